@@ -1,0 +1,206 @@
+"""The switching trajectory: smootherstep blends between the path and points inside F.
+
+One machinery serves both designs: a :class:`Reference` is a list of :class:`Segment`, each
+blending an anchor ``A(t)`` into an anchor ``B(t)`` with ``S(rho)`` (paper eq. 25-26). An
+anchor is the path ``g(t)`` or the point at a given depth inside ``F`` closest to ``g(t)``
+(depth 0 is the paper's ``x_b``, the cushion depth its ``x_eps``). Position, velocity and
+acceleration are exact (product and chain rules on analytic parts), for numpy and CasADi.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .geometry import is_symbolic, path_from_spec, region_from_spec
+from .scenario import Scenario
+
+__all__ = ["PATH", "PHASES", "Segment", "Reference", "Geometry", "smootherstep", "blend"]
+
+PATH = None
+"""Anchor marker: the desired path ``g(t)`` itself."""
+
+PHASES = ("stable", "exit", "path", "return", "hold")
+"""Phase labels: stable phase inside ``F``; the excursion's three partitions; a hold."""
+
+
+def smootherstep(r):
+    """``S(r) = 6 r^5 - 15 r^4 + 10 r^3`` and its first two derivatives.
+
+    Examples
+    --------
+    >>> [float(v) for v in smootherstep(0.5)]
+    [0.5, 1.875, 0.0]
+    """
+    r2 = r * r
+    s = r2 * r * (10.0 + r * (-15.0 + 6.0 * r))
+    ds = 30.0 * r2 * (1.0 - r) * (1.0 - r)
+    dds = 60.0 * r * (1.0 - r) * (1.0 - 2.0 * r)
+    return s, ds, dds
+
+
+def blend(r, T, A, B):
+    """``H(S(r), B, A) = S B + (1 - S) A`` with exact derivatives, ``r = (t - t0)/T``.
+
+    ``A`` and ``B`` are ``(position, velocity, acceleration)`` triples.
+    """
+    s, ds, dds = smootherstep(r)
+    (a, ad, add), (b, bd, bdd) = A, B
+    diff, diffd = b - a, bd - ad
+    pos = a + s * diff
+    vel = ad + s * diffd + (ds / T) * diff
+    acc = add + s * (bdd - add) + 2.0 * (ds / T) * diffd + (dds / (T * T)) * diff
+    return pos, vel, acc
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """The region, the path and the layout of the state, as the reference needs them."""
+
+    region: object
+    path: object
+    dim: int
+    position: tuple[int, int]
+    others: object  # "polar-angle" or tuple of constants
+
+    @classmethod
+    def from_scenario(cls, sc: Scenario) -> "Geometry":
+        """The geometry of a scenario."""
+        return cls(region_from_spec(sc.region), path_from_spec(sc.path), sc.system.dim,
+                   sc.system.position, sc.path.others)
+
+    def anchor(self, t, depth):
+        """Position, velocity, acceleration of an anchor at time(s) ``t``."""
+        g = self.path.position(t)
+        if depth is PATH:
+            return g
+        return self.region.offset_point(*g, depth)
+
+    def others_at(self, t):
+        """Non-position components of the reference and their derivatives, shape ``(N, n-2)``."""
+        t = np.atleast_1d(np.asarray(t, float))
+        if isinstance(self.others, str):
+            val = self.path.angle(t)[:, None]
+            return val, np.full_like(val, self.path.rate), np.zeros_like(val)
+        val = np.broadcast_to(np.asarray(self.others, float), (t.size, len(self.others)))
+        return val.copy(), np.zeros_like(val), np.zeros_like(val)
+
+
+@dataclass(frozen=True)
+class Segment:
+    """A blend from anchor ``start`` to anchor ``end`` over ``[t0, t1)``.
+
+    ``start``/``end`` are depths inside ``F`` (m) or :data:`PATH`. Equal anchors hold.
+    """
+
+    t0: float
+    t1: float
+    start: float | None
+    end: float | None
+    phase: str
+
+    def __post_init__(self):
+        if not (self.t1 > self.t0):
+            raise ValueError(f"segment duration must be positive (t0={self.t0}, t1={self.t1})")
+        if self.phase not in PHASES:
+            raise ValueError(f"phase = {self.phase!r}: allowed: {', '.join(PHASES)}")
+
+    @property
+    def duration(self) -> float:
+        return self.t1 - self.t0
+
+
+@dataclass
+class Reference:
+    """A switching trajectory ``xbar_d(t)``: consecutive segments over one geometry.
+
+    Examples
+    --------
+    >>> from planner.scenario import BUILTIN_SCENARIOS
+    >>> geo = Geometry.from_scenario(BUILTIN_SCENARIOS["paper-simulation"]())
+    >>> ref = Reference(geo, [Segment(0.0, 1.0, 0.9, 0.0, "stable")])
+    >>> x, xd, xdd, ph = ref.sample([0.0, 1.0])
+    >>> np.round(x[:, :2], 6).tolist()
+    [[0.1, 0.0], [0.809017, 0.587785]]
+    """
+
+    geometry: Geometry
+    segments: list[Segment] = field(default_factory=list)
+
+    @property
+    def t_start(self) -> float:
+        return self.segments[0].t0
+
+    @property
+    def t_end(self) -> float:
+        return self.segments[-1].t1
+
+    def extend(self, segments) -> None:
+        """Append segments; each must start where the last one ended."""
+        for seg in segments:
+            if self.segments and abs(seg.t0 - self.segments[-1].t1) > 1e-9:
+                raise ValueError(f"segment starts at {seg.t0}, the reference ends at "
+                                 f"{self.segments[-1].t1}")
+            self.segments.append(seg)
+
+    def sample(self, t):
+        """Full-state reference at times ``t``: ``(x, xdot, xddot, phase_index)``.
+
+        Times past the last segment hold its end anchor (zero blend velocity).
+        """
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        geo = self.geometry
+        t0s = np.array([s.t0 for s in self.segments])
+        idx = np.clip(np.searchsorted(t0s, t, side="right") - 1, 0, len(self.segments) - 1)
+        pos = np.zeros((t.size, 2))
+        vel = np.zeros((t.size, 2))
+        acc = np.zeros((t.size, 2))
+        for k in np.unique(idx):
+            seg = self.segments[k]
+            m = idx == k
+            tk = t[m]
+            r = np.clip((tk - seg.t0) / seg.duration, 0.0, 1.0)[:, None]
+            A = geo.anchor(tk, seg.start)
+            if seg.start == seg.end:
+                p, v, a = A
+            else:
+                B = geo.anchor(tk, seg.end)
+                inside = ((tk >= seg.t0) & (tk <= seg.t1))[:, None]
+                p, v, a = blend(r, seg.duration, A, B)
+                # past the end of the last segment: the end anchor, no blend terms
+                p, v, a = (np.where(inside, p, B[0]), np.where(inside, v, B[1]),
+                           np.where(inside, a, B[2]))
+            pos[m], vel[m], acc[m] = p, v, a
+        n, (i, j) = geo.dim, geo.position
+        x = np.zeros((t.size, n))
+        xd = np.zeros((t.size, n))
+        xdd = np.zeros((t.size, n))
+        x[:, [i, j]], xd[:, [i, j]], xdd[:, [i, j]] = pos, vel, acc
+        other = [k for k in range(n) if k not in (i, j)]
+        if other:
+            o, od, odd = geo.others_at(t)
+            x[:, other], xd[:, other], xdd[:, other] = o, od, odd
+        phase = np.array([PHASES.index(self.segments[k].phase) for k in idx])
+        return x, xd, xdd, phase
+
+    def position(self, t):
+        """Position part ``P xbar_d(t)``, shape ``(N, 2)``."""
+        x = self.sample(t)[0]
+        return x[:, list(self.geometry.position)]
+
+    def on_path_time(self, t0: float | None = None, t1: float | None = None) -> float:
+        """Time spent on the path segments within ``[t0, t1]``."""
+        t0 = self.t_start if t0 is None else t0
+        t1 = self.t_end if t1 is None else t1
+        return sum(max(0.0, min(s.t1, t1) - max(s.t0, t0))
+                   for s in self.segments if s.phase == "path")
+
+
+def symbolic_segment_state(geometry: Geometry, t, T, start, end, r):
+    """Position, velocity and acceleration of a blend at ``t`` (CasADi), ``r`` its fraction."""
+    A = geometry.anchor(t, start)
+    if start == end and not is_symbolic(start):
+        return A
+    B = geometry.anchor(t, end)
+    return blend(r, T, A, B)
