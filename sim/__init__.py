@@ -1,0 +1,5 @@
+"""dwellplan's closed-loop simulator: follows the planner's references with intermittent feedback."""
+
+from .closed_loop import Disturbance, SimLog, SimulationError, simulate
+
+__all__ = ["Disturbance", "SimLog", "SimulationError", "simulate"]

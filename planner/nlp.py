@@ -1,0 +1,535 @@
+"""The NLP design: a CasADi program that chooses stable durations, partition durations and depths.
+
+The reference is the paper's family (smootherstep blends between the path and points inside
+``F``), so the comparison with the paper's design is like for like. Per stable phase the
+program chooses its duration ``Ta`` and its end depth ``eta``; per excursion the partition
+durations ``T1, T2, T3`` (hence the weights ``p_i = T_i / sum T``, and the switching times)
+and the cushion depth ``delta``. It maximises the share of time on ``x_d`` subject to the
+conditions of DESIGN section 4, with the bound state ``(E1, E2)`` chained phase by phase:
+
+1. ``Vbar <= V_M`` at the end of each excursion (``Vbar`` is convex along it);
+2. each stable phase certainly inside throughout (reach below the reference's depth at
+   every sample), ending with ``Vbar <= V_T``;
+3. each excursion ends certainly inside (the cushion constraint);
+4. speed and acceleration limits at dense samples of every blend, backed off slightly so
+   that the certificate's fine grid agrees.
+
+The programs are built once per structure (phase pattern, scenario, options) and reused;
+each solve is warm-started from the last.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from .bounds import BoundModel
+from .certificate import certify
+from .policy import PhaseRecord, PlanningError, Policy
+from .reference import Geometry, Reference, Segment, blend
+from .scenario import Scenario
+from .smootherstep import excursion_segments
+
+__all__ = ["NlpOptions", "ExcursionProgram", "ProgramSolution", "NlpPolicy", "plan_offline",
+           "hold_time"]
+
+_SPEED_PEAK = 1.875           # max S'(r)
+_ACCEL_PEAK = 10 / math.sqrt(3)  # max |S''(r)|
+
+
+@dataclass(frozen=True)
+class NlpOptions:
+    """Options of the NLP design.
+
+    Attributes
+    ----------
+    method : {"tight", "paper", "single-integrator"}
+        Bound method of the constraints.
+    samples : int
+        Samples per blend for the limits and the inside condition.
+    backoff : float
+        Relative back-off of the sampled limits (the certificate checks the exact ones).
+    min_partition : float
+        Smallest ``T1``, ``T3`` (s).
+    margin : float
+        Depth margin (m) kept by the inside and cushion constraints, so that the
+        certificate's grid agrees with the program's samples.
+    solver_options : dict
+        Passed to ``casadi.nlpsol`` (for example ``{"ipopt.tol": 1e-10}``).
+    on_failure : {"error", "warn"}
+        What a failed solve does: raise :class:`PlanningError`, or warn and keep the last
+        certified plan when one exists.
+    """
+
+    method: str = "tight"
+    samples: int = 40
+    backoff: float = 5e-3
+    min_partition: float = 0.05
+    margin: float = 2e-3
+    solver_options: dict = field(default_factory=dict)
+    on_failure: str = "error"
+
+    def key(self):
+        return (self.method, self.samples, self.backoff, self.min_partition, self.margin,
+                tuple(sorted(self.solver_options.items())))
+
+
+def hold_time(bm: BoundModel, E1: float, E2: float, depth: float, horizon: float = 10.0):
+    """Time the reference must hold at ``depth`` before the state is certainly inside.
+
+    Zero when ``reach(E1, E2) <= depth`` already; ``inf`` when growth wins.
+
+    Examples
+    --------
+    >>> bm = BoundModel(3.0, 3.0, 0.5, 0.06 * 3 ** 0.5, 0.2025, 1e-4, "tight")
+    >>> round(hold_time(bm, 0.61, 0.54, 0.9), 3)
+    0.096
+    """
+    reach = lambda s: bm.reach(*bm.grow(E1, E2, s))  # noqa: E731
+    if reach(0.0) <= depth:
+        return 0.0
+    s = np.linspace(0.0, horizon, 4001)
+    ok = np.flatnonzero(np.asarray(reach(s)) <= depth)
+    if ok.size == 0:
+        return math.inf
+    lo, hi = s[ok[0] - 1], s[ok[0]]
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if reach(mid) <= depth else (mid, hi)
+    return float(hi)
+
+
+@dataclass(frozen=True)
+class ProgramSolution:
+    """Result of one solve of :class:`ExcursionProgram`.
+
+    Attributes
+    ----------
+    phases : list of dict
+        Per phase: ``kind`` and its durations/depths (``Ta``, ``eta``; ``T1, T2, T3, delta``).
+    share : float
+        On-path share over the horizon.
+    status : str
+        IPOPT's return status.
+    success : bool
+    iterations : int
+    solve_ms : float
+    """
+
+    phases: list
+    share: float
+    status: str
+    success: bool
+    iterations: int
+    solve_ms: float
+
+
+class ExcursionProgram:
+    """One CasADi/IPOPT program over a fixed pattern of phases.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    pattern : str
+        Phases in order, ``"S"`` (stable) and ``"X"`` (excursion), for example ``"SXS"``.
+    options : NlpOptions
+
+    The parameters of each solve are the start time, the bound state ``(E1, E2)``, the
+    reference's current depth and the speed and acceleration limits.
+    """
+
+    def __init__(self, scenario: Scenario, pattern: str, options: NlpOptions):
+        if not pattern or set(pattern) - {"S", "X"}:
+            raise ValueError(f"pattern = {pattern!r}: letters S and X only")
+        self.scenario, self.pattern, self.options = scenario, pattern, options
+        self.geometry = Geometry.from_scenario(scenario)
+        self.bm = BoundModel.from_scenario(scenario, method=options.method)
+        self._build()
+        self._last = None
+
+    # -- building ------------------------------------------------------------------------
+    def _build(self):
+        sc, geo, bm, opt = self.scenario, self.geometry, self.bm, self.options
+        region = geo.region
+        d = sc.design
+        M = opt.samples
+        rs = np.concatenate([[0.0], (np.arange(M) + 0.5) / M, [1.0]])
+        t0, E1, E2, depth, vmax, amax = (ca.SX.sym(n) for n in
+                                         ("t0", "E1", "E2", "depth", "vmax", "amax"))
+        w, lbw, ubw, names = [], [], [], []
+        g, lbg, ubg, tags = [], [], [], []
+        back = 1.0 - opt.backoff
+        Rmax = region.max_depth()
+
+        def var(name, lo, hi):
+            v = ca.SX.sym(name)
+            w.append(v), lbw.append(lo), ubw.append(hi), names.append(name)
+            return v
+
+        def con(expr, lo, hi, tag):
+            g.append(expr), lbg.append(lo), ubg.append(hi), tags.append(tag)
+
+        def limits(t_start, T, a, b, tag):
+            for r in rs:
+                tt = t_start + r * T
+                _, v, acc = blend(r, T, geo.anchor(tt, a), geo.anchor(tt, b))
+                con(ca.sumsqr(v) / vmax ** 2, -ca.inf, back ** 2, f"speed {tag}")
+                con(ca.sumsqr(acc) / amax ** 2, -ca.inf, back ** 2, f"accel {tag}")
+
+        t, e1, e2, dep = t0, E1, E2, depth
+        on_path, total = 0, 0
+        self._var_index = []
+        self._lifted = []   # (index of t, index of E1, index of E2) after each phase
+
+        def lift(k, t_new, e1_new, e2_new):
+            # phase-boundary states as variables: a block-sparse program, linear growth in N
+            tv = var(f"t{k + 1}", -ca.inf, ca.inf)
+            e1v = var(f"E1_{k + 1}", 0.0, 1e3)
+            e2v = var(f"E2_{k + 1}", 0.0, 1e3)
+            con(tv - t_new, 0.0, 0.0, f"time {k}")
+            con(e1v - e1_new, 0.0, 0.0, f"E1 {k}")
+            con(e2v - e2_new, 0.0, 0.0, f"E2 {k}")
+            self._lifted.append((len(w) - 3, len(w) - 2, len(w) - 1))
+            return tv, e1v, e2v
+        for k, kind in enumerate(self.pattern):
+            if kind == "S":
+                Ta = var(f"Ta{k}", d.alpha, 60.0)
+                eta = var(f"eta{k}", 0.0, 0.98 * Rmax)
+                self._var_index.append(("S", [len(w) - 2, len(w) - 1]))
+                for r in rs[1:]:
+                    s = r * Ta
+                    pos, _, _ = blend(r, Ta, geo.anchor(t + s, dep), geo.anchor(t + s, eta))
+                    E1s, E2s = bm.decay(e1, e2, s)
+                    con(region.signed_distance(pos) + bm.reach(E1s, E2s), -ca.inf, -opt.margin,
+                        f"inside S{k}")
+                limits(t, Ta, dep, eta, f"S{k}")
+                e1, e2 = bm.decay(e1, e2, Ta)
+                con(bm.V(e1, e2) / sc.bounds.V_T, -ca.inf, 1.0, f"V_T S{k}")
+                t, e1, e2 = lift(k, t + Ta, e1, e2)
+                dep = eta
+                total = total + Ta
+            else:
+                T1 = var(f"T1_{k}", opt.min_partition, 60.0)
+                T2 = var(f"T2_{k}", 0.0, 60.0)
+                T3 = var(f"T3_{k}", opt.min_partition, 60.0)
+                delta = var(f"delta{k}", 0.0, Rmax)
+                self._var_index.append(("X", [len(w) - 4, len(w) - 3, len(w) - 2, len(w) - 1]))
+                limits(t, T1, dep, None, f"X{k} exit")
+                limits(t + T1 + T2, T3, None, delta, f"X{k} return")
+                if d.v_cross is not None and d.v_cross > 0:
+                    self._crossing(var, con, t, T1, dep, None, +1, f"X{k} exit")
+                    self._crossing(var, con, t + T1 + T2, T3, None, delta, -1, f"X{k} return")
+                Tx = T1 + T2 + T3
+                e1, e2 = bm.grow(e1, e2, Tx)
+                con(bm.V(e1, e2) / sc.bounds.V_M, -ca.inf, 1.0, f"V_M X{k}")
+                tend = t + Tx
+                pend = geo.anchor(tend, delta)[0]
+                con(region.signed_distance(pend) + bm.reach(e1, e2), -ca.inf, -opt.margin,
+                    f"cushion X{k}")
+                t, e1, e2 = lift(k, tend, e1, e2)
+                dep = delta
+                on_path = on_path + T2
+                total = total + Tx
+        share = on_path / total
+        p = ca.vertcat(t0, E1, E2, depth, vmax, amax)
+        nlp = {"x": ca.vertcat(*w), "p": p, "f": -share, "g": ca.vertcat(*g)}
+        base = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
+                "ipopt.tol": 1e-8, "ipopt.max_iter": 500}
+        base.update(self.options.solver_options)
+        self._solver = ca.nlpsol("excursion_program", "ipopt", nlp, base)
+        self._share = ca.Function("share", [ca.vertcat(*w)], [share])
+        self._g_fun = ca.Function("g", [ca.vertcat(*w), p], [ca.vertcat(*g)])
+        self.lbw, self.ubw = np.array(lbw), np.array(ubw)
+        self.lbg, self.ubg = np.array(lbg), np.array(ubg)
+        self.var_names, self.tags = names, tags
+        self.n_var = len(w)
+
+    def _crossing(self, var, con, t_start, T, a, b, sign, tag):
+        """Minimum normal speed ``v_cross`` where the blend crosses the boundary."""
+        geo = self.geometry
+        rc = var(f"rc {tag}", 1e-3, 1.0 - 1e-3)
+        tt = t_start + rc * T
+        pos, v, _ = blend(rc, T, geo.anchor(tt, a), geo.anchor(tt, b))
+        con(geo.region.signed_distance(pos), 0.0, 0.0, f"crossing {tag}")
+        con(sign * ca.dot(geo.region.gradient(pos), v), self.scenario.design.v_cross, ca.inf,
+            f"v_cross {tag}")
+
+    # -- solving ---------------------------------------------------------------------------
+    def initial_guess(self, t0: float, E1: float, E2: float, depth: float):
+        """A guess built like the paper's design: its dwell times and weights."""
+        sc = self.scenario
+        bm = self.bm
+        d = sc.design
+        x = np.array([0.7 if "return" in n else 0.3 for n in self.var_names])  # rc guesses
+        e1, e2, t = E1, E2, t0
+        for (kind, idx), lifted in zip(self._var_index, self._lifted):
+            if kind == "S":
+                Ta = max(d.alpha, float(bm.min_dwell(e1, e2))) * 1.5 + 0.2
+                eta = min(0.05 + 3 * math.sqrt(2 * sc.bounds.V_T), 0.5 * sc.region.radius)
+                x[idx] = [Ta, eta]
+                e1, e2 = (float(v) for v in bm.decay(e1, e2, Ta))
+                t += Ta
+            else:
+                Tx = 0.8 * float(bm.max_dwell(e1, e2))
+                x[idx] = [0.35 * Tx, 0.3 * Tx, 0.35 * Tx,
+                          min(0.95 * sc.region.radius, 0.95 * d.cushion + 0.05)]
+                e1, e2 = (float(v) for v in bm.grow(e1, e2, Tx))
+                t += Tx
+            x[list(lifted)] = [t, e1, e2]
+        return np.clip(x, self.lbw, self.ubw)
+
+    def solve(self, t0: float, E1: float, E2: float, depth: float, *, vmax=None, amax=None,
+              warm: bool = True, guess=None) -> ProgramSolution:
+        """Solve from the bound state ``(E1, E2)`` at ``t0``, the reference at ``depth``."""
+        lim = self.scenario.limits
+        vmax = vmax if vmax is not None else (lim.speed if lim.speed is not None else 1e6)
+        amax = amax if amax is not None else (lim.accel if lim.accel is not None else 1e6)
+        p = np.array([t0, E1, E2, depth, vmax, amax], float)
+        args = dict(p=p, lbx=self.lbw, ubx=self.ubw, lbg=self.lbg, ubg=self.ubg)
+        if guess is not None:
+            args["x0"] = guess
+        elif warm and self._last is not None:
+            x0, lam_x, lam_g, t_last = self._last
+            x0 = x0.copy()
+            x0[[i for i, _, _ in self._lifted]] += t0 - t_last   # shift the switching times
+            args.update(x0=x0, lam_x0=lam_x, lam_g0=lam_g)
+        else:
+            args["x0"] = self.initial_guess(t0, E1, E2, depth)
+        tic = time.perf_counter()
+        sol = self._solver(**args)
+        ms = (time.perf_counter() - tic) * 1e3
+        stats = self._solver.stats()
+        status = stats.get("return_status", "unknown")
+        success = bool(stats.get("success", False))
+        xv = np.array(sol["x"]).ravel()
+        if success:
+            self._last = (xv, np.array(sol["lam_x"]).ravel(), np.array(sol["lam_g"]).ravel(), t0)
+        return ProgramSolution(self._unpack(xv), float(self._share(xv)), status, success,
+                               int(stats.get("iter_count", 0)), ms)
+
+    def _unpack(self, xv):
+        phases = []
+        for kind, idx in self._var_index:
+            vals = [float(xv[i]) for i in idx]
+            if kind == "S":
+                phases.append({"kind": "stable", "Ta": vals[0], "eta": vals[1]})
+            else:
+                phases.append({"kind": "excursion", "T1": vals[0], "T2": vals[1],
+                               "T3": vals[2], "delta": vals[3]})
+        return phases
+
+    def violation(self, t0, E1, E2, depth, xv, vmax=1e6, amax=1e6):
+        """Constraint values minus their bounds (positive: violated), with their tags."""
+        p = np.array([t0, E1, E2, depth, vmax, amax], float)
+        gv = np.array(self._g_fun(xv, p)).ravel()
+        return np.maximum(gv - self.ubg, self.lbg - gv), self.tags
+
+
+def phases_to_segments(t0: float, depth: float, phases, *, hold: float = 0.0):
+    """Segments of a solved phase list, starting at ``t0`` with the reference at ``depth``."""
+    segs = []
+    t = t0
+    if hold > 0:
+        segs.append(Segment(t, t + hold, depth, depth, "hold"))
+        t += hold
+    for ph in phases:
+        if ph["kind"] == "stable":
+            segs.append(Segment(t, t + ph["Ta"], depth, ph["eta"], "stable"))
+            t += ph["Ta"]
+            depth = ph["eta"]
+        else:
+            dur = (ph["T1"], ph["T2"], ph["T3"])
+            segs += excursion_segments(t, dur, depth, ph["delta"])
+            t += sum(dur)
+            depth = ph["delta"]
+    return segs
+
+
+class _Programs:
+    """Built programs, shared by policies of the same scenario (building costs ~0.1-1 s)."""
+
+    cache: dict = {}
+
+    @classmethod
+    def get(cls, scenario, pattern, options):
+        key = (scenario, pattern, options.key())
+        if key not in cls.cache:
+            if len(cls.cache) > 32:
+                cls.cache.clear()
+            cls.cache[key] = ExcursionProgram(scenario, pattern, options)
+        return cls.cache[key]
+
+
+def diagnose(scenario: Scenario, bm: BoundModel, E1: float, E2: float, start: str,
+             vmax=None, amax=None) -> str:
+    """One line naming the condition that makes the program infeasible, with its numbers."""
+    sc = scenario
+    R = sc.region.radius
+    gap = abs(math.dist(sc.path.center, sc.region.center) - sc.path.radius) - R
+    vmax = vmax or sc.limits.speed
+    amax = amax or sc.limits.accel
+
+    def t_min(D):
+        out = 0.0
+        if vmax:
+            out = max(out, _SPEED_PEAK * D / vmax)
+        if amax:
+            out = max(out, math.sqrt(_ACCEL_PEAK * D / amax))
+        return out
+
+    if start == "X" and bm.V(E1, E2) >= sc.bounds.V_M:
+        return (f"V = {bm.V(E1, E2):.4g} at the exit already exceeds V_M = {sc.bounds.V_M:g}")
+    if start == "S":
+        e1, e2 = (float(v) for v in bm.decay(E1, E2, 60.0))
+        if bm.V(e1, e2) > sc.bounds.V_T:
+            return (f"V_T = {sc.bounds.V_T:g} is not reachable inside F: the bound settles at "
+                    f"{bm.V(e1, e2):.4g} (raise V_T)")
+        E1, E2 = 0.0, math.sqrt(2 * sc.bounds.V_T)
+    Tmax = float(bm.max_dwell(E1, E2))
+    need = t_min(gap) + t_min(gap + float(bm.reach(*bm.grow(E1, E2, Tmax))))
+    reach_end = float(bm.reach(*bm.grow(E1, E2, Tmax)))
+    if reach_end > R:
+        Tfit = _max_fit(bm, E1, E2, R)
+        if need > Tfit:
+            return (f"the excursion needs {need:.3g} s to reach the path and return (speed "
+                    f"limit {vmax}, accel limit {amax}) but the cushion fits inside F "
+                    f"(radius {R:g} m) only for {Tfit:.3g} s outside: raise the limits or V_M")
+    if need > Tmax:
+        return (f"the excursion needs {need:.3g} s to reach the path and return (speed limit "
+                f"{vmax}, accel limit {amax}) but the max dwell is {Tmax:.3g} s: raise the "
+                f"limits or V_M")
+    return (f"no certified plan found from ||e1|| = {E1:.4g}, ||e2|| = {E2:.4g} "
+            f"(max dwell {Tmax:.3g} s, transitions need at least {need:.3g} s)")
+
+
+def _max_fit(bm, E1, E2, R):
+    lo, hi = 0.0, 60.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if float(bm.reach(*bm.grow(E1, E2, mid))) <= R else (lo, mid)
+    return lo
+
+
+class NlpPolicy(Policy):
+    """The NLP design as an online policy: at each scheduled switch, replan from the measured
+    errors over ``design.horizon`` cycles (ending with a stable phase) and apply the first
+    phase; every planned horizon passes the certificate.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    options : NlpOptions, optional
+    vmax, amax : float, optional
+        Limits (default: the scenario's, else none).
+    """
+
+    name = "nlp"
+
+    def __init__(self, scenario: Scenario, options: NlpOptions | None = None, *, vmax=None,
+                 amax=None):
+        super().__init__(scenario)
+        self.options = options or NlpOptions()
+        self.vmax = vmax if vmax is not None else scenario.limits.speed
+        self.amax = amax if amax is not None else scenario.limits.accel
+        self.cbm = BoundModel.from_scenario(scenario, method=self.options.method)
+        H = scenario.design.horizon
+        self.programs = {"S": _Programs.get(scenario, "S" + "XS" * H, self.options),
+                         "X": _Programs.get(scenario, "XS" * H, self.options)}
+        self.certificates = []
+
+    def _plan(self, start, t, e1, e2):
+        prog = self.programs[start]
+        hold = 0.0
+        E1, E2 = e1, e2
+        if start == "S":
+            hold = hold_time(self.cbm, e1, e2, self.depth - 2 * self.options.margin)
+            if not math.isfinite(hold):
+                raise PlanningError(f"the state cannot be certified inside F from ||e1|| = "
+                                    f"{e1:.4g}, ||e2|| = {e2:.4g} at depth {self.depth:.3g} m")
+            if hold > 0:
+                E1, E2 = (float(v) for v in self.cbm.grow(e1, e2, hold))
+        sol = None
+        for attempt in ("warm", "cold"):
+            sol = prog.solve(t + hold, E1, E2, self.depth, vmax=self.vmax, amax=self.amax,
+                             warm=attempt == "warm")
+            if sol.success:
+                break
+        if not sol.success:
+            kind = "infeasible" if "Infeasible" in sol.status else "solver"
+            msg = diagnose(self.scenario, self.cbm, E1, E2, start, self.vmax, self.amax)
+            raise PlanningError(f"{msg} [IPOPT: {sol.status}]" if kind == "solver" else msg,
+                                kind)
+        segs = phases_to_segments(t, self.depth, sol.phases, hold=hold)
+        ref = Reference(self.geometry, list(segs))
+        limits = self.scenario.limits.__class__(self.vmax, self.amax)
+        cert = certify(ref, self.scenario, e1, e2, limits=limits,
+                       first_stable_relaxed=(t == 0.0))
+        if not cert.passed:
+            raise PlanningError("the planned horizon fails the certificate: "
+                                + "; ".join(cert.failures), "solver")
+        self.certificates.append(cert)
+        return sol, segs, hold
+
+    def plan_stable(self, t, e1, e2):
+        sol, segs, hold = self._plan("S", t, e1, e2)
+        ph = sol.phases[0]
+        first = segs[:2] if hold > 0 else segs[:1]
+        self.depth = ph["eta"]
+        dur = first[-1].t1 - t
+        return first, PhaseRecord("stable", t, dur, e1, e2, float(self.cbm.min_dwell(e1, e2)),
+                                  exit_depth=ph["eta"], solve_ms=sol.solve_ms,
+                                  iterations=sol.iterations)
+
+    def plan_excursion(self, t, e1, e2):
+        sol, segs, _ = self._plan("X", t, e1, e2)
+        ph = sol.phases[0]
+        n = 3 if ph["T2"] > 0 else 2
+        first = segs[:n]
+        Tx = ph["T1"] + ph["T2"] + ph["T3"]
+        self.depth = ph["delta"]
+        return first, PhaseRecord("excursion", t, Tx, e1, e2, float(self.cbm.max_dwell(e1, e2)),
+                                  weights=(ph["T1"] / Tx, ph["T2"] / Tx, ph["T3"] / Tx),
+                                  cushion=ph["delta"], solve_ms=sol.solve_ms,
+                                  iterations=sol.iterations)
+
+
+def plan_offline(scenario: Scenario, *, cycles: int | None = None, options=None, vmax=None,
+                 amax=None):
+    """One program over ``cycles`` excursions from the scenario's initial errors.
+
+    Returns ``(reference, solution, certificate, (E1_0, E2_0), hold)``; raises
+    :class:`PlanningError` when no certified plan exists.
+    """
+    options = options or NlpOptions()
+    N = cycles or scenario.design.cycles
+    geo = Geometry.from_scenario(scenario)
+    cbm = BoundModel.from_scenario(scenario, method=options.method)
+    depth = scenario.design.cushion
+    start = Reference(geo, [Segment(0.0, 1.0, depth, depth, "hold")]).sample([0.0])[0][0]
+    E1 = float(np.linalg.norm(np.asarray(scenario.system.xhat0) - start))
+    E2 = float(np.linalg.norm(np.asarray(scenario.system.x0) - np.asarray(scenario.system.xhat0)))
+    hold = hold_time(cbm, E1, E2, depth - 2 * options.margin)
+    if not math.isfinite(hold):
+        raise PlanningError(f"the initial state cannot be certified inside F: ||e1(0)|| = "
+                            f"{E1:.4g}, ||e2(0)|| = {E2:.4g}, cushion depth {depth:g} m")
+    e1, e2 = ((float(v) for v in cbm.grow(E1, E2, hold)) if hold > 0 else (E1, E2))
+    prog = _Programs.get(scenario, "S" + "XS" * N, options)
+    vmax = vmax if vmax is not None else scenario.limits.speed
+    amax = amax if amax is not None else scenario.limits.accel
+    sol = prog.solve(hold, e1, e2, depth, vmax=vmax, amax=amax, warm=False)
+    if not sol.success:
+        kind = "infeasible" if "Infeasible" in sol.status else "solver"
+        raise PlanningError(diagnose(scenario, cbm, e1, e2, "S", vmax, amax)
+                            + ("" if kind == "infeasible" else f" [IPOPT: {sol.status}]"), kind)
+    segs = phases_to_segments(0.0, depth, sol.phases, hold=hold)
+    ref = Reference(geo, segs)
+    limits = scenario.limits.__class__(vmax, amax)
+    cert = certify(ref, scenario, E1, E2, limits=limits)
+    if not cert.passed:
+        raise PlanningError("the offline plan fails the certificate: " + "; ".join(cert.failures),
+                            "solver")
+    return ref, sol, cert, (E1, E2), hold

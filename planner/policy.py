@@ -1,0 +1,109 @@
+"""Online planning policies: at each scheduled switch, plan the next phase from measured errors."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .bounds import BoundModel
+from .reference import Geometry, Reference
+from .scenario import Scenario
+
+__all__ = ["PhaseRecord", "Policy", "PlanningError"]
+
+
+class PlanningError(RuntimeError):
+    """No certified phase exists (``infeasible``) or the solver failed (``solver``)."""
+
+    def __init__(self, message: str, kind: str = "infeasible"):
+        super().__init__(message)
+        self.kind = kind
+
+
+@dataclass(frozen=True)
+class PhaseRecord:
+    """One planned phase, as the schedule keeps it.
+
+    Attributes
+    ----------
+    kind : {"stable", "excursion"}
+    t0, duration : float
+        Scheduled start and duration (s).
+    e1, e2 : float
+        Measured ``||e1||`` and ``||e2||`` at the switch.
+    dwell_bound : float
+        The min dwell (stable) or max dwell (excursion) of the design's bound method.
+    weights : tuple or None
+        Partition weights ``p1, p2, p3`` of an excursion.
+    cushion : float or None
+        Depth of the excursion's end point (m).
+    exit_depth : float or None
+        Depth of the stable phase's end point (m).
+    solve_ms : float
+        Planning time.
+    """
+
+    kind: str
+    t0: float
+    duration: float
+    e1: float
+    e2: float
+    dwell_bound: float
+    weights: tuple | None = None
+    cushion: float | None = None
+    exit_depth: float | None = None
+    solve_ms: float = 0.0
+    iterations: int = 0
+
+
+class Policy:
+    """Base of the online designs: keeps the reference and the schedule.
+
+    Subclasses implement :meth:`plan_stable` and :meth:`plan_excursion`, each returning
+    segments and a :class:`PhaseRecord`.
+    """
+
+    name = "policy"
+
+    def __init__(self, scenario: Scenario):
+        self.scenario = scenario
+        self.geometry = Geometry.from_scenario(scenario)
+        self.bounds = BoundModel.from_scenario(scenario)
+        self.reference = Reference(self.geometry, [])
+        self.schedule: list[PhaseRecord] = []
+        self.depth = scenario.design.cushion  # depth of the reference's current end point
+        self.next_kind = "stable"
+
+    def start_point(self, t0: float) -> np.ndarray:
+        """The reference's full state at ``t0``: the cushion point (paper: both start in F)."""
+        from .reference import Segment
+
+        probe = Reference(self.geometry, [Segment(t0, t0 + 1.0, self.depth, self.depth, "hold")])
+        return probe.sample([t0])[0][0]
+
+    def begin(self, t0: float, e1: float, e2: float) -> float:
+        """Plan the first stable phase; returns the time of the next scheduled switch."""
+        return self.switch(t0, e1, e2)
+
+    def switch(self, t: float, e1: float, e2: float) -> float:
+        """Plan the next phase from the measured errors; returns its end time."""
+        tic = time.perf_counter()
+        if self.next_kind == "stable":
+            segments, rec = self.plan_stable(t, e1, e2)
+            self.next_kind = "excursion"
+        else:
+            segments, rec = self.plan_excursion(t, e1, e2)
+            self.next_kind = "stable"
+        ms = (time.perf_counter() - tic) * 1e3
+        rec = PhaseRecord(**{**rec.__dict__, "solve_ms": rec.solve_ms or ms})
+        self.reference.extend(segments)
+        self.schedule.append(rec)
+        return segments[-1].t1
+
+    def plan_stable(self, t, e1, e2):  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def plan_excursion(self, t, e1, e2):  # pragma: no cover - abstract
+        raise NotImplementedError
