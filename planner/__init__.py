@@ -11,10 +11,13 @@ from .reference import PATH, Geometry, Reference, Segment, smootherstep
 from .scenario import (BUILTIN_SCENARIOS, Scenario, ScenarioError, load_scenario,
                        scenario_from_dict, scenario_to_toml)
 from .smootherstep import SmootherstepPolicy
+from .nlp import NlpOptions, NlpPolicy
+from .plan import DESIGNS, Plan, plan
 
 __all__ = [
     "METHODS", "BoundModel", "Certificate", "certify", "CirclePath", "Disk", "PhaseRecord",
     "PlanningError", "Policy", "PATH", "Geometry", "Reference", "Segment", "smootherstep",
     "BUILTIN_SCENARIOS", "Scenario", "ScenarioError", "load_scenario", "scenario_from_dict",
-    "scenario_to_toml", "SmootherstepPolicy",
+    "scenario_to_toml", "SmootherstepPolicy", "NlpOptions", "NlpPolicy", "DESIGNS", "Plan",
+    "plan",
 ]

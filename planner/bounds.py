@@ -38,9 +38,9 @@ def _sqrt(x):
 
 def _expm1_over(c: float, s):
     """``(exp(c s) - 1)/c``, equal to ``s`` when ``c = 0``."""
-    if c == 0.0:
-        return s
-    return (_exp(c * s) - 1.0) / c
+    if abs(c) < 1e-12:
+        return s * (1.0 + 0.5 * c * s)
+    return (ca.expm1(c * s) if _sym(s) else np.expm1(c * s)) / c
 
 
 @dataclass(frozen=True)

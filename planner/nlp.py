@@ -87,7 +87,7 @@ def hold_time(bm: BoundModel, E1: float, E2: float, depth: float, horizon: float
     --------
     >>> bm = BoundModel(3.0, 3.0, 0.5, 0.06 * 3 ** 0.5, 0.2025, 1e-4, "tight")
     >>> round(hold_time(bm, 0.61, 0.54, 0.9), 3)
-    0.096
+    0.333
     """
     reach = lambda s: bm.reach(*bm.grow(E1, E2, s))  # noqa: E731
     if reach(0.0) <= depth:

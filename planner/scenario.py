@@ -639,19 +639,22 @@ def paper_experiment() -> Scenario:
     """Section VIII of the paper (Parrot Bebop 2.0, single integrator, high-gain observer).
 
     The paper gives no initial condition: we start at rest near the centre of ``F`` at 1 m
-    altitude with a 5 cm estimate error in each planar axis.
+    altitude with a 5 cm estimate error in each planar axis. The disturbance is a drift like
+    the simulation's: each component uniform on ``[0, 0.0175]``, so ``dbar = 0.035``. The
+    minimum stable duration ``alpha`` (Remark 2, not given) is 1 s, so that the reference
+    stays within a quadcopter's reach when ``V`` is already below ``V_T``.
     """
     return Scenario(
         name="paper-experiment",
         system=System(dim=4, drift="zero", A=0.0, position=(0, 1), x0=(0.0, 0.0, 1.0, 0.0),
                       xhat0=(0.05, -0.05, 1.0, 0.0)),
-        disturbance=Disturbance(kind="bounded", low=0.0, high=0.0, bound=0.035),
+        disturbance=Disturbance(kind="uniform", low=0.0, high=0.0175),
         gains=Gains(k1=0.4, k2=0.6, observer="high-gain", eps=0.1),
         bounds=Bounds(V_M=0.2025, V_T=0.0049, method="single-integrator"),
         region=Region(center=(0.0, 0.0), radius=1.0),
         path=PathSpec(center=(0.0, 0.0), radius=1.5, rate=math.pi / 15, phase=0.0,
                       others=(1.0, 0.0)),
-        design=DesignSettings(partition=(0.4, 0.2, 0.4), cushion=0.9, alpha=0.1, exit_depth=0.3,
+        design=DesignSettings(partition=(0.4, 0.2, 0.4), cushion=0.9, alpha=1.0, exit_depth=0.3,
                               cycles=8),
         simulation=Simulation(duration=185.0, dt=2e-3, seed=0, runs=3),
     )

@@ -1,0 +1,45 @@
+"""The certificate: it passes safe references and fails broken ones, naming the condition."""
+
+import dataclasses
+
+from planner.certificate import certify
+from planner.plan import plan
+from planner.reference import Geometry, Reference, Segment
+from planner.smootherstep import excursion_segments
+
+
+def test_deep_stable_phase_passes(paper_sim):
+    ref = Reference(Geometry.from_scenario(paper_sim), [Segment(0.0, 2.0, 0.9, 0.3, "stable")])
+    cert = certify(ref, paper_sim, 0.01, 0.01)
+    assert cert.passed and cert.margins["inside"] > 0
+
+
+def test_broken_plan_fails_the_certificate(paper_sim):
+    p = plan(paper_sim, "nlp", cycles=2, vmax=5.5, amax=38.0)
+    assert p.certificate.passed
+    # make the last excursion end on the boundary instead of at its cushion depth
+    segs = list(p.trajectory.segments)
+    k = max(i for i, s in enumerate(segs) if s.phase == "return")
+    segs[k] = dataclasses.replace(segs[k], end=0.0)
+    segs[k + 1] = dataclasses.replace(segs[k + 1], start=0.0)
+    broken = Reference(p.trajectory.geometry, segs)
+    cert = certify(broken, paper_sim, *p.initial_errors)
+    assert not cert.passed
+    assert any(f.startswith("condition 3") for f in cert.failures)
+
+
+def test_too_long_excursion_fails_condition_1(paper_sim):
+    geo = Geometry.from_scenario(paper_sim)
+    segs = [Segment(0.0, 0.5, 0.9, 0.05, "stable")] + excursion_segments(0.5, (0.5, 3.0, 0.6),
+                                                                          0.05, 0.9)
+    segs.append(Segment(segs[-1].t1, segs[-1].t1 + 2.0, 0.9, 0.05, "stable"))
+    cert = certify(Reference(geo, segs), paper_sim, 0.001, 0.001, first_stable_relaxed=False)
+    assert any(f.startswith("condition 1") for f in cert.failures)
+
+
+def test_speed_limit_checked(paper_sim):
+    geo = Geometry.from_scenario(paper_sim)
+    ref = Reference(geo, excursion_segments(0.0, (0.3, 0.5, 0.3), 0.0, 0.9))
+    lim = paper_sim.limits.__class__(2.0, None)
+    cert = certify(ref, paper_sim, 0.001, 0.001, limits=lim)
+    assert any("peak speed" in f for f in cert.failures)

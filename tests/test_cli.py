@@ -1,0 +1,75 @@
+"""The optimize command: files and report shape, listing, round trip, bad input."""
+
+import json
+import subprocess
+import sys
+import tomllib
+
+import pytest
+
+from dwellplan.cli import main
+from sim.metrics import FIGURES
+
+
+def run(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "planner", *args], capture_output=True,
+                          text=True, cwd=cwd)
+
+
+def test_smootherstep_end_to_end(tmp_path):
+    out = tmp_path / "out"
+    assert main(["--design", "smootherstep", "--out", str(out), "--runs", "1",
+                 "--duration", "8"]) == 0
+    names = sorted(p.name for p in out.iterdir())
+    assert names == ["lyapunov.png", "plan-smootherstep.json", "reference-smootherstep.csv",
+                     "report.json", "trajectory.png", "z_norm.png"]
+    rep = json.loads((out / "report.json").read_text())
+    assert rep["scenario"]["name"] == "paper-simulation"
+    assert list(rep["designs"]["smootherstep"]) == list(FIGURES)
+    plan = json.loads((out / "plan-smootherstep.json").read_text())
+    assert plan["schema"] == "dwellplan.plan/1" and plan["design"] == "smootherstep"
+    assert plan["bound_method"] == "paper"
+    assert {"passed", "margins", "failures"} <= set(plan["certificate"])
+    header = (out / "reference-smootherstep.csv").read_text().splitlines()[0]
+    assert header == "t,x0,x1,x2,xdot0,xdot1,xdot2,phase"
+    rows = (out / "reference-smootherstep.csv").read_text().splitlines()[1:4]
+    ts = [float(r.split(",")[0]) for r in rows]
+    assert ts[1] - ts[0] == pytest.approx(ts[2] - ts[1])
+
+
+def test_list_and_show_scenario(tmp_path):
+    r = run("--list-scenarios")
+    assert r.returncode == 0 and "paper-simulation" in r.stdout and "paper-experiment" in r.stdout
+    r = run("paper-experiment", "--show-scenario")
+    assert r.returncode == 0
+    f = tmp_path / "s.toml"
+    f.write_text(r.stdout)
+    assert tomllib.loads(r.stdout)["name"] == "paper-experiment"
+    r2 = run(str(f), "--show-scenario")
+    assert r2.stdout == r.stdout
+
+
+@pytest.mark.parametrize("content, needle", [
+    ("[gains]\nk2 = 0.2\n", "gains.k2 = 0.2: must exceed the Lipschitz constant"),
+    ("[gains\n", "TOML syntax error"),
+    ("[gainz]\nk1 = 1\n", "did you mean 'gains'?"),
+])
+def test_bad_input_exits_2_with_one_line_and_writes_nothing(tmp_path, content, needle):
+    f = tmp_path / "bad.toml"
+    f.write_text(content)
+    out = tmp_path / "out"
+    r = run(str(f), "--out", str(out))
+    assert r.returncode == 2
+    assert needle in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+    assert "Traceback" not in r.stderr
+    assert not out.exists()
+
+
+def test_unknown_scenario_name_and_bad_flag():
+    r = run("paper-simulaton")
+    assert r.returncode == 2 and "did you mean 'paper-simulation'" in r.stderr
+    r = run("--design", "magic")
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
+    r = run("--duration", "-3")
+    assert r.returncode == 2 and "simulation.duration" in r.stderr
