@@ -120,7 +120,9 @@ def _zoh(A: np.ndarray, h: float):
 
 
 def simulate(scenario: Scenario, make_policy, *, seeds=(0,), disturbance: str | None = None,
-             duration: float | None = None, dt: float | None = None):
+             duration: float | None = None, dt: float | None = None,
+             disturbance_scale: float = 1.0, actuator_lag: float = 0.0,
+             measurement_noise: float = 0.0):
     """Run the closed loop for several seeds at once.
 
     Parameters
@@ -134,6 +136,14 @@ def simulate(scenario: Scenario, make_policy, *, seeds=(0,), disturbance: str | 
         Override the scenario's disturbance kind (``"adversarial"``, ...).
     duration, dt : float, optional
         Override the scenario's simulation settings.
+    disturbance_scale : float
+        Multiplies the disturbance (beyond the model when > 1: the bounds assume ``dbar``).
+    actuator_lag : float
+        Time constant (s) of a first-order lag between the commanded and applied ``v``
+        (unmodelled; 0: none).
+    measurement_noise : float
+        Standard deviation (per component) of noise on the state measurement the observer
+        uses inside ``F`` (unmodelled; 0: none).
 
     Returns
     -------
@@ -168,6 +178,12 @@ def simulate(scenario: Scenario, make_policy, *, seeds=(0,), disturbance: str | 
     sliding = sc.gains.observer == "sliding-mode"
     hg = dbar ** 2 / sc.gains.eps
 
+    for name, val in (("disturbance_scale", disturbance_scale), ("actuator_lag", actuator_lag),
+                      ("measurement_noise", measurement_noise)):
+        if not (math.isfinite(val) and val >= 0):
+            raise ValueError(f"{name} = {val!r}: must be a finite number >= 0")
+    lag = math.exp(-dt / actuator_lag) if actuator_lag > 0 else 0.0
+    noise_rng = np.random.default_rng(None if not seeds else [s + 7919 for s in seeds])
     policies = [make_policy(sc) for _ in seeds]
     x = np.tile(np.asarray(sc.system.x0, float), (R, 1))
     xhat = np.tile(np.asarray(sc.system.xhat0, float), (R, 1))
@@ -212,18 +228,26 @@ def simulate(scenario: Scenario, make_policy, *, seeds=(0,), disturbance: str | 
             break
         e1 = xhat - xbar[:, k]
         e2 = x - xhat
+        e2m = e2 if measurement_noise == 0 else (
+            e2 + measurement_noise * noise_rng.standard_normal(e2.shape))
         if sliding:
-            vr = k2 * e2 + dbar * np.sign(e2)
+            vr = k2 * e2m + dbar * np.sign(e2m)
         else:
-            vr = (k2 + hg) * e2
+            vr = (k2 + hg) * e2m
         vr = np.where(inside[:, None], vr, 0.0)
         ff = (xbar[:, k + 1] - xbar[:, k]) / dt           # reference increment per step
         v = ff - (xhat @ A.T) - k1 * e1 - vr
+        if actuator_lag > 0:
+            v_plant = v if k == 0 else lag * v_plant + (1.0 - lag) * v
+        else:
+            v_plant = v
         if dist.kind in ("adversarial", "none"):
             d = dist.draw(None, e2)
         else:
             d = np.concatenate([dist.draw(rng, e2[i:i + 1]) for i, rng in enumerate(rngs)], 0)
-        x = x @ Phi.T + (v + d) @ Gam.T
+        if disturbance_scale != 1.0:
+            d = disturbance_scale * d
+        x = x @ Phi.T + (v_plant + d) @ Gam.T
         xhat = xhat @ Phi.T + (v + vr) @ Gam.T
     logs = []
     for r in range(R):
