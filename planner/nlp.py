@@ -365,8 +365,12 @@ class _Programs:
 
 
 def diagnose(scenario: Scenario, bm: BoundModel, E1: float, E2: float, start: str,
-             vmax=None, amax=None) -> str:
-    """One line naming the condition that makes the program infeasible, with its numbers."""
+             vmax=None, amax=None) -> tuple[str, bool]:
+    """One line naming the condition that makes the program infeasible, with its numbers.
+
+    Returns ``(message, definite)``: ``definite`` when a lower bound on the time the
+    transitions need already exceeds what the bounds allow (no certified plan exists).
+    """
     sc = scenario
     R = sc.region.radius
     gap = abs(math.dist(sc.path.center, sc.region.center) - sc.path.radius) - R
@@ -382,12 +386,13 @@ def diagnose(scenario: Scenario, bm: BoundModel, E1: float, E2: float, start: st
         return out
 
     if start == "X" and bm.V(E1, E2) >= sc.bounds.V_M:
-        return (f"V = {bm.V(E1, E2):.4g} at the exit already exceeds V_M = {sc.bounds.V_M:g}")
+        return (f"V = {bm.V(E1, E2):.4g} at the exit already exceeds V_M = {sc.bounds.V_M:g}",
+                True)
     if start == "S":
         e1, e2 = (float(v) for v in bm.decay(E1, E2, 60.0))
         if bm.V(e1, e2) > sc.bounds.V_T:
             return (f"V_T = {sc.bounds.V_T:g} is not reachable inside F: the bound settles at "
-                    f"{bm.V(e1, e2):.4g} (raise V_T)")
+                    f"{bm.V(e1, e2):.4g} (raise V_T)", True)
         E1, E2 = 0.0, math.sqrt(2 * sc.bounds.V_T)
     Tmax = float(bm.max_dwell(E1, E2))
     need = t_min(gap) + t_min(gap + float(bm.reach(*bm.grow(E1, E2, Tmax))))
@@ -396,14 +401,19 @@ def diagnose(scenario: Scenario, bm: BoundModel, E1: float, E2: float, start: st
         Tfit = _max_fit(bm, E1, E2, R)
         if need > Tfit:
             return (f"the excursion needs {need:.3g} s to reach the path and return (speed "
-                    f"limit {vmax}, accel limit {amax}) but the cushion fits inside F "
-                    f"(radius {R:g} m) only for {Tfit:.3g} s outside: raise the limits or V_M")
+                    f"limit {_fmt(vmax)} m/s, accel limit {_fmt(amax)} m/s^2) but the cushion "
+                    f"fits inside F (radius {R:g} m) only for {Tfit:.3g} s outside: raise the "
+                    f"limits or V_M", True)
     if need > Tmax:
         return (f"the excursion needs {need:.3g} s to reach the path and return (speed limit "
-                f"{vmax}, accel limit {amax}) but the max dwell is {Tmax:.3g} s: raise the "
-                f"limits or V_M")
+                f"{_fmt(vmax)} m/s, accel limit {_fmt(amax)} m/s^2) but the max dwell is "
+                f"{Tmax:.3g} s: raise the limits or V_M", True)
     return (f"no certified plan found from ||e1|| = {E1:.4g}, ||e2|| = {E2:.4g} "
-            f"(max dwell {Tmax:.3g} s, transitions need at least {need:.3g} s)")
+            f"(max dwell {Tmax:.3g} s, transitions need at least {need:.3g} s)", False)
+
+
+def _fmt(v):
+    return "none" if v is None else f"{v:.4g}"
 
 
 def _max_fit(bm, E1, E2, R):
@@ -459,10 +469,10 @@ class NlpPolicy(Policy):
             if sol.success:
                 break
         if not sol.success:
-            kind = "infeasible" if "Infeasible" in sol.status else "solver"
-            msg = diagnose(self.scenario, self.cbm, E1, E2, start, self.vmax, self.amax)
-            raise PlanningError(f"{msg} [IPOPT: {sol.status}]" if kind == "solver" else msg,
-                                kind)
+            msg, definite = diagnose(self.scenario, self.cbm, E1, E2, start, self.vmax,
+                                     self.amax)
+            kind = "infeasible" if definite or "Infeasible" in sol.status else "solver"
+            raise PlanningError(f"{msg} [IPOPT: {sol.status}]", kind)
         segs = phases_to_segments(t, self.depth, sol.phases, hold=hold)
         ref = Reference(self.geometry, list(segs))
         limits = self.scenario.limits.__class__(self.vmax, self.amax)
@@ -498,37 +508,52 @@ class NlpPolicy(Policy):
 
 
 def plan_offline(scenario: Scenario, *, cycles: int | None = None, options=None, vmax=None,
-                 amax=None):
-    """One program over ``cycles`` excursions from the scenario's initial errors.
+                 amax=None, start: str = "initial"):
+    """One program over ``cycles`` excursions, worst-case bounds chained.
+
+    ``start="initial"`` plans from the scenario's initial errors (a first stable phase, then
+    ``cycles`` excursions each followed by a stable phase); ``start="exit"`` plans steady cycles
+    from the exit state ``Vbar = V_T`` at the exit depth (excursions first).
 
     Returns ``(reference, solution, certificate, (E1_0, E2_0), hold)``; raises
     :class:`PlanningError` when no certified plan exists.
     """
+    if start not in ("initial", "exit"):
+        raise ValueError(f"start = {start!r}: allowed: 'initial', 'exit'")
     options = options or NlpOptions()
     N = cycles or scenario.design.cycles
     geo = Geometry.from_scenario(scenario)
     cbm = BoundModel.from_scenario(scenario, method=options.method)
-    depth = scenario.design.cushion
-    start = Reference(geo, [Segment(0.0, 1.0, depth, depth, "hold")]).sample([0.0])[0][0]
-    E1 = float(np.linalg.norm(np.asarray(scenario.system.xhat0) - start))
-    E2 = float(np.linalg.norm(np.asarray(scenario.system.x0) - np.asarray(scenario.system.xhat0)))
-    hold = hold_time(cbm, E1, E2, depth - 2 * options.margin)
-    if not math.isfinite(hold):
-        raise PlanningError(f"the initial state cannot be certified inside F: ||e1(0)|| = "
-                            f"{E1:.4g}, ||e2(0)|| = {E2:.4g}, cushion depth {depth:g} m")
-    e1, e2 = ((float(v) for v in cbm.grow(E1, E2, hold)) if hold > 0 else (E1, E2))
-    prog = _Programs.get(scenario, "S" + "XS" * N, options)
     vmax = vmax if vmax is not None else scenario.limits.speed
     amax = amax if amax is not None else scenario.limits.accel
+    if start == "exit":
+        depth = scenario.design.exit_depth
+        E1, E2 = 0.0, math.sqrt(2.0 * scenario.bounds.V_T)
+        hold, e1, e2 = 0.0, E1, E2
+        pattern = "XS" * N
+    else:
+        depth = scenario.design.cushion
+        pos0 = Reference(geo, [Segment(0.0, 1.0, depth, depth, "hold")]).sample([0.0])[0][0]
+        E1 = float(np.linalg.norm(np.asarray(scenario.system.xhat0) - pos0))
+        E2 = float(np.linalg.norm(np.asarray(scenario.system.x0)
+                                  - np.asarray(scenario.system.xhat0)))
+        hold = hold_time(cbm, E1, E2, depth - 2 * options.margin)
+        if not math.isfinite(hold):
+            raise PlanningError(f"the initial state cannot be certified inside F: ||e1(0)|| = "
+                                f"{E1:.4g}, ||e2(0)|| = {E2:.4g}, cushion depth {depth:g} m")
+        e1, e2 = ((float(v) for v in cbm.grow(E1, E2, hold)) if hold > 0 else (E1, E2))
+        pattern = "S" + "XS" * N
+    prog = _Programs.get(scenario, pattern, options)
     sol = prog.solve(hold, e1, e2, depth, vmax=vmax, amax=amax, warm=False)
     if not sol.success:
-        kind = "infeasible" if "Infeasible" in sol.status else "solver"
-        raise PlanningError(diagnose(scenario, cbm, e1, e2, "S", vmax, amax)
-                            + ("" if kind == "infeasible" else f" [IPOPT: {sol.status}]"), kind)
+        msg, definite = diagnose(scenario, cbm, e1, e2, pattern[0], vmax, amax)
+        kind = "infeasible" if definite or "Infeasible" in sol.status else "solver"
+        raise PlanningError(f"{msg} [IPOPT: {sol.status}]", kind)
     segs = phases_to_segments(0.0, depth, sol.phases, hold=hold)
     ref = Reference(geo, segs)
     limits = scenario.limits.__class__(vmax, amax)
-    cert = certify(ref, scenario, E1, E2, limits=limits)
+    cert = certify(ref, scenario, E1, E2, limits=limits,
+                   first_stable_relaxed=start == "initial")
     if not cert.passed:
         raise PlanningError("the offline plan fails the certificate: " + "; ".join(cert.failures),
                             "solver")

@@ -150,7 +150,7 @@ def _smootherstep_offline(scenario: Scenario, cycles: int) -> tuple[Reference, t
 
 def plan(scenario: Scenario | str, design: str = "nlp", *, cycles: int | None = None,
          options: NlpOptions | None = None, vmax: float | None = None,
-         amax: float | None = None, on_failure: str = "error") -> Plan:
+         amax: float | None = None, on_failure: str = "error", start: str = "initial") -> Plan:
     """Plan ``cycles`` excursions from the scenario's initial errors and certify the plan.
 
     Parameters
@@ -167,6 +167,9 @@ def plan(scenario: Scenario | str, design: str = "nlp", *, cycles: int | None = 
     on_failure : {"error", "warn"}
         ``"error"`` raises :class:`PlanningError` when the NLP finds no certified plan;
         ``"warn"`` warns and returns the smootherstep plan instead.
+    start : {"initial", "exit"}
+        Plan from the scenario's initial errors, or steady cycles from the exit state
+        (``Vbar = V_T`` at the exit depth), the fair ground for comparing designs.
 
     Examples
     --------
@@ -181,20 +184,30 @@ def plan(scenario: Scenario | str, design: str = "nlp", *, cycles: int | None = 
         raise ValueError(f"on_failure = {on_failure!r}: allowed: 'error', 'warn'")
     N = cycles or sc.design.cycles
     if design == "smootherstep":
-        ref, E = _smootherstep_offline(sc, N)
         lim = sc.limits.__class__(vmax if vmax is not None else sc.limits.speed,
                                   amax if amax is not None else sc.limits.accel)
+        if start == "exit":
+            from .grid import exit_state, smootherstep_cycles
+
+            out = smootherstep_cycles(sc, sc.design.partition, sc.design.cushion, cycles=N,
+                                      method=sc.bounds.method, limits=lim, stable_factors=(1.0,))
+            if out is None:
+                raise PlanningError("the smootherstep design fails the certificate from the "
+                                    "exit state with these limits")
+            return Plan(sc, design, sc.bounds.method, out[0], _cycles(out[0]), out[1], {},
+                        exit_state(sc))
+        ref, E = _smootherstep_offline(sc, N)
         cert = certify(ref, sc, *E, limits=lim)
         return Plan(sc, design, sc.bounds.method, ref, _cycles(ref), cert, {}, E)
     options = options or NlpOptions()
     try:
         ref, sol, cert, E, _ = plan_offline(sc, cycles=N, options=options, vmax=vmax,
-                                            amax=amax)
+                                            amax=amax, start=start)
     except PlanningError as exc:
         if on_failure == "error":
             raise
         warnings.warn(f"NLP failed ({exc}); returning the smootherstep plan", stacklevel=2)
-        return plan(sc, "smootherstep", cycles=N, vmax=vmax, amax=amax)
+        return plan(sc, "smootherstep", cycles=N, vmax=vmax, amax=amax, start=start)
     solver = {"status": sol.status, "success": sol.success, "iterations": sol.iterations,
               "solve_ms": sol.solve_ms}
     return Plan(sc, design, options.method, ref, _cycles(ref), cert, solver, E)

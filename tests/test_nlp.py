@@ -1,0 +1,98 @@
+"""The NLP design: certified, never worse than the smootherstep grid, limits, failures, API."""
+
+import warnings
+
+import numpy as np
+import pytest
+
+import planner
+from planner.grid import best_smootherstep
+from planner.nlp import NlpOptions
+from planner.plan import PlaybackPolicy
+from planner.policy import PlanningError
+from sim import simulate
+from sim.metrics import figures
+
+VMAX, AMAX = 5.54, 37.6   # the smootherstep design's own peaks on paper-simulation
+
+
+def test_nlp_never_worse_than_best_smootherstep_grid(paper_sim):
+    grid = best_smootherstep(paper_sim, cycles=2, vmax=VMAX, amax=AMAX)
+    assert grid is not None and grid.certificate.passed
+    nlp = planner.plan(paper_sim, "nlp", cycles=2, vmax=VMAX, amax=AMAX, start="exit")
+    assert nlp.certificate.passed
+    assert nlp.on_path_share >= grid.on_path_share
+
+
+def test_limits_hold_on_a_fine_grid(paper_sim):
+    p = planner.plan(paper_sim, "nlp", cycles=3, vmax=4.0, amax=30.0)
+    t = np.arange(0.0, p.duration, 1e-4)
+    _, xd, xdd, _ = p.reference(t)
+    assert np.linalg.norm(xd[:, :2], axis=1).max() <= 4.0 * (1 + 1e-6)
+    assert np.linalg.norm(xdd[:, :2], axis=1).max() <= 30.0 * (1 + 1e-6)
+
+
+@pytest.mark.parametrize("vmax, amax", [(1.3, 37.0), (5.0, 3.0)])
+def test_infeasible_scenario_gives_one_line_reason(paper_sim, vmax, amax):
+    with pytest.raises(PlanningError) as err:
+        planner.plan(paper_sim, "nlp", cycles=2, vmax=vmax, amax=amax)
+    msg = str(err.value)
+    assert err.value.kind == "infeasible"
+    assert "\n" not in msg and "the excursion needs" in msg and "max dwell" in msg
+
+
+def test_offline_reference_in_closed_loop_adversarial_has_no_violation(paper_sim):
+    p = planner.plan(paper_sim, "nlp", cycles=5, vmax=VMAX, amax=AMAX)
+    assert p.certificate.passed
+    log, = simulate(paper_sim, lambda s: PlaybackPolicy(s, p), disturbance="adversarial",
+                    duration=p.duration)
+    f = figures(log, paper_sim)
+    assert f["violations"] == 0
+    assert f["max_V"] <= paper_sim.bounds.V_M
+    assert f["on_path_share"] == pytest.approx(p.on_path_share, rel=1e-3)
+
+
+def test_plan_api_fields_and_solver_statistics(paper_sim):
+    p = planner.plan(paper_sim, "nlp", cycles=2, vmax=VMAX, amax=AMAX)
+    assert set(p.solver) == {"status", "success", "iterations", "solve_ms"}
+    assert p.solver["success"] and p.solver["iterations"] > 0
+    assert len(p.cycles) == 3 and p.cycles[0]["excursion"]["weights"][1] > 0.4
+    assert sum(p.cycles[0]["excursion"]["weights"]) == pytest.approx(1.0)
+    d = p.to_dict()
+    assert d["schema"] == "dwellplan.plan/1" and d["certificate"]["passed"]
+    ax = p.plot()
+    assert ax.get_xlabel() == "x (m)"
+
+
+def test_solver_options_pass_through_and_failure_policy(paper_sim):
+    opts = NlpOptions(solver_options={"ipopt.max_iter": 2})
+    with pytest.raises(PlanningError) as err:
+        planner.plan(paper_sim, "nlp", cycles=2, vmax=VMAX, amax=AMAX, options=opts)
+    assert err.value.kind == "solver" and "Maximum_Iterations_Exceeded" in str(err.value)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        p = planner.plan(paper_sim, "nlp", cycles=2, vmax=VMAX, amax=AMAX, options=opts,
+                         on_failure="warn")
+    assert p.design == "smootherstep" and any("NLP failed" in str(w.message) for w in caught)
+
+
+@pytest.mark.parametrize("method", ["paper", "tight"])
+def test_bound_methods_selectable_and_ordered(paper_sim, method):
+    p = planner.plan(paper_sim, "nlp", cycles=2, vmax=VMAX, amax=AMAX, start="exit",
+                     options=NlpOptions(method=method))
+    assert p.certificate.passed and p.method == method
+    if method == "paper":
+        tight = planner.plan(paper_sim, "nlp", cycles=2, vmax=VMAX, amax=AMAX, start="exit")
+        assert tight.on_path_share > p.on_path_share
+
+
+def test_crossing_speed_option(paper_sim):
+    sc = paper_sim.replace(design__v_cross=1.0, design__exit_depth=0.05)
+    p = planner.plan(sc, "nlp", cycles=2, vmax=VMAX, amax=AMAX, start="exit")
+    assert p.certificate.passed
+    t = np.arange(0.0, p.duration, 1e-4)
+    x, xd, _, _ = p.reference(t)
+    r = np.linalg.norm(x[:, :2], axis=1)
+    k = np.flatnonzero(np.diff(np.sign(r - 1.0)) != 0)
+    radial = np.abs(np.sum(x[k, :2] * xd[k, :2], axis=1) / r[k])
+    assert k.size >= 3 and radial.min() >= 1.0 * (1 - 1e-2)   # grid point next to the crossing
