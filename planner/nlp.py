@@ -66,7 +66,7 @@ class NlpOptions:
     """
 
     method: str = "tight"
-    samples: int = 40
+    samples: int = 9
     backoff: float = 5e-3
     min_partition: float = 0.05
     margin: float = 2e-3
@@ -101,6 +101,17 @@ def hold_time(bm: BoundModel, E1: float, E2: float, depth: float, horizon: float
         mid = 0.5 * (lo + hi)
         lo, hi = (lo, mid) if reach(mid) <= depth else (mid, hi)
     return float(hi)
+
+
+def _limit_samples(M: int) -> np.ndarray:
+    """Blend fractions where the limits are imposed: the ends, and clusters of ``M // 3``
+    points around the peaks of ``S'`` (0.5) and ``|S''|`` (``0.5 +- 1/sqrt(12)``), where the
+    peak speed and acceleration of a blend lie (shifted slightly by the moving anchors)."""
+    k = max(1, M // 3)
+    peaks = (0.5 - 1 / math.sqrt(12), 0.5, 0.5 + 1 / math.sqrt(12))
+    offsets = np.linspace(-0.08, 0.08, k) if k > 1 else np.zeros(1)
+    pts = [0.0, 1.0] + [p + o for p in peaks for o in offsets]
+    return np.unique(np.clip(pts, 0.0, 1.0))
 
 
 @dataclass(frozen=True)
@@ -157,7 +168,8 @@ class ExcursionProgram:
         region = geo.region
         d = sc.design
         M = opt.samples
-        rs = np.concatenate([[0.0], (np.arange(M) + 0.5) / M, [1.0]])
+        rs = _limit_samples(M)
+        rs_inside = np.linspace(0.0, 1.0, max(4, M // 2) + 1)
         t0, E1, E2, depth, vmax, amax = (ca.SX.sym(n) for n in
                                          ("t0", "E1", "E2", "depth", "vmax", "amax"))
         w, lbw, ubw, names = [], [], [], []
@@ -200,7 +212,7 @@ class ExcursionProgram:
                 Ta = var(f"Ta{k}", d.alpha, 60.0)
                 eta = var(f"eta{k}", 0.0, 0.98 * Rmax)
                 self._var_index.append(("S", [len(w) - 2, len(w) - 1]))
-                for r in rs[1:]:
+                for r in rs_inside[1:]:
                     s = r * Ta
                     pos, _, _ = blend(r, Ta, geo.anchor(t + s, dep), geo.anchor(t + s, eta))
                     E1s, E2s = bm.decay(e1, e2, s)
@@ -208,7 +220,7 @@ class ExcursionProgram:
                         f"inside S{k}")
                 limits(t, Ta, dep, eta, f"S{k}")
                 e1, e2 = bm.decay(e1, e2, Ta)
-                con(bm.V(e1, e2) / sc.bounds.V_T, -ca.inf, 1.0, f"V_T S{k}")
+                con(bm.V(e1, e2) / sc.bounds.V_T, -ca.inf, 1.0 - 1e-6, f"V_T S{k}")
                 t, e1, e2 = lift(k, t + Ta, e1, e2)
                 dep = eta
                 total = total + Ta
@@ -225,7 +237,7 @@ class ExcursionProgram:
                     self._crossing(var, con, t + T1 + T2, T3, None, delta, -1, f"X{k} return")
                 Tx = T1 + T2 + T3
                 e1, e2 = bm.grow(e1, e2, Tx)
-                con(bm.V(e1, e2) / sc.bounds.V_M, -ca.inf, 1.0, f"V_M X{k}")
+                con(bm.V(e1, e2) / sc.bounds.V_M, -ca.inf, 1.0 - 1e-6, f"V_M X{k}")
                 tend = t + Tx
                 pend = geo.anchor(tend, delta)[0]
                 con(region.signed_distance(pend) + bm.reach(e1, e2), -ca.inf, -opt.margin,
@@ -237,8 +249,9 @@ class ExcursionProgram:
         share = on_path / total
         p = ca.vertcat(t0, E1, E2, depth, vmax, amax)
         nlp = {"x": ca.vertcat(*w), "p": p, "f": -share, "g": ca.vertcat(*g)}
+        self._nlp = nlp
         base = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
-                "ipopt.tol": 1e-8, "ipopt.max_iter": 500}
+                "ipopt.tol": 1e-8, "ipopt.max_iter": 500, "ipopt.mu_strategy": "adaptive"}
         base.update(self.options.solver_options)
         self._solver = ca.nlpsol("excursion_program", "ipopt", nlp, base)
         self._share = ca.Function("share", [ca.vertcat(*w)], [share])

@@ -35,35 +35,85 @@ class ScenarioError(ValueError):
     """A scenario that cannot be used; the message is one line naming the field."""
 
 
+MAX_MAGNITUDE = 1e9
+"""Largest magnitude any number of a scenario may have (larger ones overflow the bounds)."""
+
+MAX_STEPS = 5e7
+"""Most fixed steps one run may take (``simulation.duration / simulation.dt``)."""
+
+MAX_LOG_SAMPLES = 4e8
+"""Most logged state samples of one batch, ``runs x steps x dim x 3``: the simulator's memory
+guard (``sim.closed_loop.MAX_SAMPLES``), applied here before anything runs."""
+
+MAX_GAIN_STEP = 0.2
+"""Largest ``gain x simulation.dt``: the fixed-step closed loop loses accuracy beyond it and
+diverges from 2 on."""
+
+MAX_PATH_STEP = 0.05
+"""Largest angle (rad) the path may turn in one simulation step."""
+
+MAX_STABLE_S = 60.0
+"""Longest stable phase the NLP may plan (s); ``design.alpha`` must not exceed it."""
+
+
+def _show(value: Any) -> str:
+    """``repr`` of a value as TOML shows it (tuples as lists), on one line, at most 80 chars."""
+    def plain(v):
+        if isinstance(v, (list, tuple)):
+            return [plain(x) for x in v]
+        if isinstance(v, dict):
+            return {k: plain(x) for k, x in v.items()}
+        return v
+    text = repr(plain(value)).replace("\n", " ")
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
 def _fail(field_name: str, value: Any, allowed: str) -> None:
-    raise ScenarioError(f"{field_name} = {value!r}: {allowed}")
+    raise ScenarioError(f"{field_name} = {_show(value)}: {allowed}".replace("\n", " "))
 
 
 def _finite(field_name: str, value: Any, *, low=None, high=None, low_open=False) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        _fail(field_name, value, "must be a number")
-    v = float(value)
+        what = "a table" if isinstance(value, dict) else type(value).__name__
+        _fail(field_name, value, f"must be a number (got {what})")
+    try:
+        v = float(value)
+    except OverflowError:  # an integer too large for a float
+        v = math.inf
     if not math.isfinite(v):
         _fail(field_name, value, "must be a finite number")
+    if abs(v) > MAX_MAGNITUDE:
+        _fail(field_name, value, f"must be a finite number of magnitude at most {MAX_MAGNITUDE:g}")
     if low is not None and (v <= low if low_open else v < low):
-        _fail(field_name, value, f"must be {'>' if low_open else '>='} {low}")
+        _fail(field_name, value, f"must be {'>' if low_open else '>='} {low:g}")
     if high is not None and v > high:
-        _fail(field_name, value, f"must be <= {high}")
+        _fail(field_name, value, f"must be <= {high:g}")
     return v
 
 
 def _vector(field_name: str, value: Any, length: int | None = None) -> tuple[float, ...]:
     if not isinstance(value, (list, tuple)):
-        _fail(field_name, value, "must be a list of numbers")
-    out = tuple(_finite(f"{field_name}[{i}]", v) for i, v in enumerate(value))
-    if length is not None and len(out) != length:
-        _fail(field_name, list(value), f"must have {length} entries")
-    return out
+        what = "a table" if isinstance(value, dict) else type(value).__name__
+        _fail(field_name, value, "must be a list of numbers"
+              + (f" with {length} entries" if length is not None else "") + f" (got {what})")
+    if length is not None and len(value) != length:
+        _fail(field_name, value, f"must have {length} entries (it has {len(value)})")
+    return tuple(_finite(f"{field_name}[{i}]", v) for i, v in enumerate(value))
+
+
+def _integer(field_name: str, value: Any, low: int, high: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+        _fail(field_name, value, f"must be an integer from {low} to {high}")
+    return value
 
 
 def _choice(field_name: str, value: Any, allowed: tuple[str, ...]) -> str:
-    if value not in allowed:
-        _fail(field_name, value, "allowed: " + ", ".join(repr(a) for a in allowed))
+    if not isinstance(value, str) or value not in allowed:
+        hint = ""
+        if isinstance(value, str):
+            close = difflib.get_close_matches(value, allowed, n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+        _fail(field_name, value, "allowed: " + ", ".join(repr(a) for a in allowed) + hint)
     return value
 
 
@@ -93,22 +143,25 @@ class System:
     xhat0: tuple[float, ...] = (0.2, 0.3, math.pi / 6)
 
     def __post_init__(self):
-        if isinstance(self.dim, bool) or not isinstance(self.dim, int) or not 2 <= self.dim <= 12:
-            _fail("system.dim", self.dim, "must be an integer from 2 to 12")
+        _integer("system.dim", self.dim, 2, 12)
         _choice("system.drift", self.drift, ("linear", "zero"))
-        if self.drift == "linear":
-            if isinstance(self.A, (list, tuple)):
-                rows = [_vector(f"system.A[{i}]", r, self.dim) for i, r in enumerate(self.A)]
-                if len(rows) != self.dim:
-                    _fail("system.A", self.A, f"must be a scalar or a {self.dim}x{self.dim} matrix")
-                object.__setattr__(self, "A", tuple(rows))
-            else:
-                object.__setattr__(self, "A", _finite("system.A", self.A))
+        n = self.dim
+        shape = f"must be a number or a {n}x{n} matrix (a list of {n} rows of {n} numbers)"
+        if isinstance(self.A, (list, tuple)):  # checked whatever the drift: it is written back
+            if len(self.A) != n or not all(isinstance(r, (list, tuple)) for r in self.A):
+                _fail("system.A", self.A, shape)
+            rows = tuple(_vector(f"system.A[{i}]", r, n) for i, r in enumerate(self.A))
+            object.__setattr__(self, "A", rows)
+        elif isinstance(self.A, bool) or not isinstance(self.A, (int, float)):
+            _fail("system.A", self.A, shape)
+        else:
+            object.__setattr__(self, "A", _finite("system.A", self.A))
         pos = self.position
         if (not isinstance(pos, (list, tuple)) or len(pos) != 2
                 or any(isinstance(i, bool) or not isinstance(i, int) for i in pos)
                 or any(not 0 <= i < self.dim for i in pos) or pos[0] == pos[1]):
-            _fail("system.position", pos, f"must be two distinct state indices in 0..{self.dim - 1}")
+            _fail("system.position", pos,
+                  f"must be two distinct integer state indices in 0..{self.dim - 1}")
         object.__setattr__(self, "position", tuple(pos))
         object.__setattr__(self, "x0", _vector("system.x0", self.x0, self.dim))
         object.__setattr__(self, "xhat0", _vector("system.xhat0", self.xhat0, self.dim))
@@ -174,6 +227,16 @@ class Disturbance:
             object.__setattr__(self, "bound", _finite("disturbance.bound", self.bound, low=0.0))
         elif self.kind in ("bounded", "adversarial"):
             _fail("disturbance.bound", None, f"is required for kind {self.kind!r}")
+
+    def _check_dim(self, dim: int) -> None:
+        """A uniform process must stay within an explicitly given bound (its largest draw
+        has norm ``sqrt(n) max(|low|, |high|)``)."""
+        if self.kind == "uniform" and self.bound is not None:
+            largest = math.sqrt(dim) * max(abs(self.low), abs(self.high))
+            if self.bound < largest * (1 - 1e-12):
+                _fail("disturbance.bound", self.bound,
+                      f"the uniform process on [{self.low:g}, {self.high:g}] in {dim} components "
+                      f"reaches norm {largest:.6g}: the bound must be at least that")
 
     def dbar(self, dim: int) -> float:
         """Euclidean bound ``dbar`` used by the bounds and the observer."""
@@ -335,7 +398,7 @@ class DesignSettings:
     exit_depth: float = 0.0
     v_cross: float | None = None
     cycles: int = 10
-    horizon: int = 2
+    horizon: int = 1
 
     def __post_init__(self):
         p = _vector("design.partition", self.partition, 3)
@@ -348,19 +411,32 @@ class DesignSettings:
                                                     low_open=True))
         object.__setattr__(self, "alpha", _finite("design.alpha", self.alpha, low=0.0,
                                                   low_open=True))
+        if self.alpha > MAX_STABLE_S:
+            _fail("design.alpha", self.alpha, f"must be <= {MAX_STABLE_S:g} s (the longest "
+                                              f"stable phase the NLP plans)")
         object.__setattr__(self, "exit_depth", _finite("design.exit_depth", self.exit_depth,
                                                        low=0.0))
         if self.v_cross is not None:
             object.__setattr__(self, "v_cross", _finite("design.v_cross", self.v_cross, low=0.0))
         for name, hi in (("cycles", 200), ("horizon", 5)):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= hi:
-                _fail(f"design.{name}", v, f"must be an integer from 1 to {hi}")
+            _integer(f"design.{name}", getattr(self, name), 1, hi)
 
 
 @dataclass(frozen=True)
 class Simulation:
-    """Closed-loop simulation settings: duration (s), fixed step (s), seed, runs."""
+    """Closed-loop simulation settings.
+
+    Attributes
+    ----------
+    duration : float
+        Mission time (s), at least 10 steps and at most ``MAX_STEPS`` steps.
+    dt : float
+        Fixed step (s), at most 0.05.
+    seed : int
+        First seed, from 0 to ``2**32 - 1``.
+    runs : int
+        Closed-loop runs per design, from 1 to 1000 (and within ``MAX_LOG_SAMPLES``).
+    """
 
     duration: float = 30.0
     dt: float = 1e-3
@@ -372,14 +448,18 @@ class Simulation:
                                                      low=0.0, low_open=True))
         object.__setattr__(self, "dt", _finite("simulation.dt", self.dt, low=0.0, low_open=True,
                                                high=0.05))
-        if self.duration / self.dt > 5e7:
+        steps = self.duration / self.dt
+        if steps > MAX_STEPS:
             _fail("simulation.dt", self.dt,
-                  f"gives {self.duration / self.dt:.3g} steps; at most 5e7 steps are allowed")
-        for name in ("seed", "runs"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < (0 if name == "seed" else 1):
-                _fail(f"simulation.{name}", v,
-                      "must be an integer >= " + ("0" if name == "seed" else "1"))
+                  f"with simulation.duration = {self.duration:g} s gives {steps:.3g} steps per run;"
+                  f" at most {MAX_STEPS:.0e} steps are allowed (enlarge dt or shorten the "
+                  f"duration)")
+        if steps < 10:
+            _fail("simulation.duration", self.duration,
+                  f"must be at least 10 steps of simulation.dt = {self.dt:g} s "
+                  f"(at least {10 * self.dt:g} s)")
+        _integer("simulation.seed", self.seed, 0, 2 ** 32 - 1)
+        _integer("simulation.runs", self.runs, 1, 1000)
 
 
 _SECTIONS = {
@@ -398,6 +478,16 @@ _SECTIONS = {
 @dataclass(frozen=True)
 class Scenario:
     """One planning problem: the system, its feedback region, the path and the settings.
+
+    Every field is checked when built (type, range, finiteness, magnitude at most
+    ``MAX_MAGNITUDE``), then the conditions across sections: ``k2 > c``; the path entirely
+    outside ``F``; the initial state inside ``F``; the cushion and the exit depth inside ``F``;
+    limits above what the path itself needs, ``v_cross`` below the speed limit; ``others``
+    filling ``dim - 2`` components; a uniform disturbance within an explicit ``bound``; the
+    Appendix bound only for zero drift; the high-gain floor below ``V_T`` (tight bounds);
+    ``gain x dt <= MAX_GAIN_STEP``, ``|rate| x dt <= MAX_PATH_STEP``, ``alpha`` shorter than the
+    mission; logs within ``MAX_LOG_SAMPLES``. Failures raise :class:`ScenarioError` with one
+    line: the field, its value, what is allowed.
 
     Examples
     --------
@@ -418,8 +508,14 @@ class Scenario:
     simulation: Simulation = field(default_factory=Simulation)
 
     def __post_init__(self):
-        if not isinstance(self.name, str) or not self.name:
-            _fail("name", self.name, "must be a non-empty string")
+        if (not isinstance(self.name, str) or not self.name or len(self.name) > 100
+                or not self.name.isprintable()):
+            _fail("name", self.name, "must be a non-empty one-line string of at most 100 "
+                                     "printable characters")
+        for name, cls in _SECTIONS.items():
+            if not isinstance(getattr(self, name), cls):
+                _fail(name, getattr(self, name), f"must be a {cls.__name__} (build scenarios "
+                                                 f"from dicts with scenario_from_dict)")
         self._check_cross_fields()
 
     @property
@@ -441,6 +537,13 @@ class Scenario:
         >>> sc.replace(limits__speed=3.0).limits.speed
         3.0
         """
+        for key in sections:
+            sec, _, name = key.partition("__")
+            if sec not in _SECTIONS:
+                _fail(key, sections[key], "unknown section" + _hint(sec, list(_SECTIONS)))
+            names = [f.name for f in fields(_SECTIONS[sec])]
+            if name and name not in names:
+                _fail(key, sections[key], f"unknown key of [{sec}]" + _hint(name, names))
         direct = {k: v for k, v in sections.items() if "__" not in k}
         for key, value in sections.items():
             if "__" in key:
@@ -455,6 +558,31 @@ class Scenario:
         c = sy.lipschitz
         if g.k2 <= c:
             _fail("gains.k2", g.k2, f"must exceed the Lipschitz constant c = {c:g}")
+        self.disturbance._check_dim(sy.dim)
+        h = self.simulation.dt
+        rates = [("gains.k1", g.k1, "k1"), ("gains.k2", g.k2, "k2")]
+        if g.observer == "high-gain":
+            rates.append(("gains.eps", g.k2 + self.dbar ** 2 / g.eps, "(k2 + dbar^2/eps)"))
+        for name, rate, what in rates:
+            if rate * h > MAX_GAIN_STEP:
+                _fail(name, getattr(g, name[6:]),
+                      f"{what} x simulation.dt = {rate:g} x {h:g} s = {rate * h:.3g}; at most "
+                      f"{MAX_GAIN_STEP:g} is allowed (the fixed-step loop diverges from 2): "
+                      f"lower the gain or simulation.dt")
+        if abs(p.rate) * h > MAX_PATH_STEP:
+            _fail("path.rate", p.rate, f"turns {abs(p.rate) * h:.3g} rad per simulation step "
+                                       f"(dt = {h:g} s); at most {MAX_PATH_STEP:g} rad is allowed")
+        if d.alpha >= self.simulation.duration:
+            _fail("design.alpha", d.alpha, f"must be < simulation.duration = "
+                                           f"{self.simulation.duration:g} s")
+        sim = self.simulation
+        samples = sim.runs * (round(sim.duration / sim.dt) + 1) * sy.dim * 3
+        if samples > MAX_LOG_SAMPLES:
+            _fail("simulation.runs", sim.runs,
+                  f"{sim.runs} runs x {round(sim.duration / sim.dt) + 1} steps x {sy.dim} states "
+                  f"need about {samples * 8 / 2 ** 30:.1f} GiB of logs; at most "
+                  f"{MAX_LOG_SAMPLES * 8 / 2 ** 30:.1f} GiB are allowed (fewer runs, a shorter "
+                  f"duration or a larger dt)")
         if b.method == "single-integrator" and sy.drift != "zero":
             _fail("bounds.method", b.method, "the Appendix bound needs system.drift = 'zero'")
         n_other = sy.dim - 2
@@ -479,6 +607,10 @@ class Scenario:
         if self.limits.speed is not None and self.limits.speed <= path_speed:
             _fail("limits.speed", self.limits.speed,
                   f"the path itself moves at {path_speed:g} m/s: the limit must exceed it")
+        if (d.v_cross is not None and self.limits.speed is not None
+                and d.v_cross >= self.limits.speed):
+            _fail("design.v_cross", d.v_cross,
+                  f"must be < limits.speed = {self.limits.speed:g} (a normal speed within it)")
         path_accel = p.rate ** 2 * p.radius
         if self.limits.accel is not None and self.limits.accel <= path_accel:
             _fail("limits.accel", self.limits.accel,
@@ -501,22 +633,50 @@ _CONVERSIONS = {"z_max": ("V_M", lambda z: z * z / 2), "z_min": ("V_T", lambda z
                 "e_max": ("V_M", lambda e: e * e / 4), "e_min": ("V_T", lambda e: e * e / 4)}
 
 
-def _section(name: str, cls, raw: Any):
+def _hint(key: str, names) -> str:
+    """``"; did you mean 'x'?"`` for the closest valid name, else ``""``."""
+    close = difflib.get_close_matches(str(key), list(names), n=1)
+    if not close:
+        low = {n.lower(): n for n in names}
+        close = [low[str(key).lower()]] if str(key).lower() in low else []
+    return f"; did you mean {close[0]!r}?" if close else ""
+
+
+def _home(key: str) -> str | None:
+    """The section that has a key of this name, if any."""
+    for sec, cls in _SECTIONS.items():
+        if key in [f.name for f in fields(cls)] or (sec == "bounds" and key in _CONVERSIONS):
+            return sec
+    return None
+
+
+def _unknown(where: str, key: str, value: Any, names) -> None:
+    home = _home(key)
+    hint = (f"; {key!r} belongs in [{home}]" if home and home != where.strip("[]")
+            else _hint(key, names))
+    _fail(f"{where}.{key}" if where else key, value,
+          f"unknown key{hint} (allowed: {', '.join(names)})")
+
+
+def _section(name: str, cls, raw: Any, given: dict | None = None):
     if not isinstance(raw, dict):
-        _fail(name, raw, "must be a table")
+        _fail(name, raw, "must be a table (a [section] of key = value lines)")
     raw = dict(raw)
+    names = [f.name for f in fields(cls)]
+    for key in (given if given is not None else raw):
+        if key not in names and not (name == "bounds" and key in _CONVERSIONS):
+            _unknown(name, key, raw[key], names + (list(_CONVERSIONS) if name == "bounds"
+                                                   else []))
     if name == "bounds":
+        for target in ("V_M", "V_T"):
+            alts = [k for k, (tg, _) in _CONVERSIONS.items() if tg == target]
+            used = [k for k in [target] + alts if k in (given if given is not None else raw)]
+            if len(used) > 1:
+                _fail(f"bounds.{used[1]}", raw[used[1]],
+                      f"give only one of {', '.join([target] + alts)} (given: {', '.join(used)})")
         for key, (target, conv) in _CONVERSIONS.items():
             if key in raw:
-                if target in raw:
-                    _fail(f"bounds.{key}", raw[key], f"give either {key} or {target}, not both")
                 raw[target] = conv(_finite(f"bounds.{key}", raw.pop(key), low=0.0, low_open=True))
-    names = [f.name for f in fields(cls)]
-    for key in raw:
-        if key not in names:
-            close = difflib.get_close_matches(key, names, n=1)
-            hint = f"; did you mean {close[0]!r}?" if close else ""
-            _fail(f"{name}.{key}", raw[key], f"unknown key{hint} (allowed: {', '.join(names)})")
     for key in ("position", "center", "x0", "xhat0", "partition"):
         if key in raw and isinstance(raw[key], list):
             raw[key] = tuple(raw[key])
@@ -539,7 +699,10 @@ def scenario_from_dict(data: dict, *, base: Scenario | None = None) -> Scenario:
     planner.scenario.ScenarioError: gains.k2 = 0.1: must exceed the Lipschitz constant c = 0.5
     """
     base = base or Scenario()
+    if not isinstance(data, dict):
+        _fail("scenario", data, "must be a table of sections")
     kwargs: dict[str, Any] = {}
+    top = ["name"] + list(_SECTIONS)
     for key, raw in data.items():
         if key == "name":
             kwargs["name"] = raw
@@ -552,12 +715,20 @@ def scenario_from_dict(data: dict, *, base: Scenario | None = None) -> Scenario:
                         if k in raw:
                             merged.pop(target, None)
                 merged.update(raw)
-            kwargs[key] = _section(key, _SECTIONS[key], merged if isinstance(raw, dict) else raw)
+            kwargs[key] = _section(key, _SECTIONS[key], merged if isinstance(raw, dict) else raw,
+                                   raw if isinstance(raw, dict) else None)
+        elif isinstance(raw, dict):
+            raise ScenarioError(f"[{key}]: unknown section{_hint(key, top)} "
+                                f"(allowed: {', '.join(top)})")
         else:
-            close = difflib.get_close_matches(key, list(_SECTIONS) + ["name"], n=1)
-            hint = f"; did you mean {close[0]!r}?" if close else ""
-            _fail(key, "...", f"unknown section{hint} (allowed: name, {', '.join(_SECTIONS)})")
-    return dataclasses.replace(base, **kwargs)
+            home = _home(key)
+            hint = (f"; {key!r} is a key of [{home}]: put it under that section header"
+                    if home else _hint(key, top))
+            _fail(key, raw, f"unknown top-level key{hint} (allowed: {', '.join(top)})")
+    try:
+        return dataclasses.replace(base, **kwargs)
+    except TypeError as exc:  # pragma: no cover - every key is checked above
+        raise ScenarioError(f"scenario: {exc}") from None
 
 
 def load_scenario(source: str | FilePath) -> Scenario:
@@ -580,14 +751,18 @@ def load_scenario(source: str | FilePath) -> Scenario:
         raise ScenarioError(f"scenario = {key!r}: not a file nor a built-in name{hint} "
                             f"(built-ins: {', '.join(BUILTIN_SCENARIOS)})")
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{path}: TOML syntax error: {exc}") from None
+        text = path.read_text(encoding="utf-8-sig")
     except (UnicodeDecodeError, OSError) as exc:
-        raise ScenarioError(f"{path}: cannot be read: {exc}") from None
+        raise ScenarioError(f"{path}: cannot be read as UTF-8 text: "
+                            f"{' '.join(str(exc).split())}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:  # the message ends "(at line L, column C)"
+        raise ScenarioError(f"{path}: TOML syntax error: {' '.join(str(exc).split())}") from None
     base = BUILTIN_SCENARIOS["paper-simulation"]()
     if "name" not in data:
-        data = {"name": path.stem, **data}
+        stem = "".join(ch if ch.isprintable() else "_" for ch in path.stem)[:100]
+        data = {"name": stem or "custom", **data}
     return scenario_from_dict(data, base=base)
 
 
