@@ -63,6 +63,16 @@ class NlpOptions:
     on_failure : {"error", "warn"}
         What a failed solve does: raise :class:`PlanningError`, or warn and keep the last
         certified plan when one exists.
+    transitions : {"smootherstep", "quintic"}
+        ``"smootherstep"``: the paper's blends, at rest relative to their anchors at every
+        switch (like for like). ``"quintic"``: the same blends with free end slopes
+        (:func:`planner.reference.blend_shape`), so the reference keeps its radial speed
+        through the switches: it accelerates while the stable phase waits for ``V_T`` and
+        crosses the boundary moving.
+    entry_speed : bool
+        With quintic transitions, let the reference also enter ``F`` moving (it then brakes
+        in the stable phase). Off by default: in closed loop the stable phase after an
+        excursion is short, and braking there costs more than the return saves.
     """
 
     method: str = "tight"
@@ -72,9 +82,20 @@ class NlpOptions:
     margin: float = 2e-3
     solver_options: dict = field(default_factory=dict)
     on_failure: str = "error"
+    transitions: str = "smootherstep"
+    entry_speed: bool = False
+
+    def __post_init__(self):
+        for name, allowed in (("method", ("tight", "paper", "single-integrator")),
+                              ("on_failure", ("error", "warn")),
+                              ("transitions", ("smootherstep", "quintic"))):
+            if getattr(self, name) not in allowed:
+                raise ValueError(f"{name} = {getattr(self, name)!r}: allowed: "
+                                 + ", ".join(repr(a) for a in allowed))
 
     def key(self):
         return (self.method, self.samples, self.backoff, self.min_partition, self.margin,
+                self.transitions, self.entry_speed,
                 tuple(sorted(self.solver_options.items())))
 
 
@@ -168,14 +189,17 @@ class ExcursionProgram:
         region = geo.region
         d = sc.design
         M = opt.samples
-        rs = _limit_samples(M)
-        rs_inside = np.linspace(0.0, 1.0, max(4, M // 2) + 1)
-        t0, E1, E2, depth, vmax, amax = (ca.SX.sym(n) for n in
-                                         ("t0", "E1", "E2", "depth", "vmax", "amax"))
+        quintic = opt.transitions == "quintic"
+        rs = np.linspace(0.0, 1.0, 4 * M + 1) if quintic else _limit_samples(M)
+        rs_inside = np.linspace(0.0, 1.0, (2 * M if quintic else max(4, M // 2)) + 1)
+        t0, E1, E2, depth, vmax, amax, vr0 = (ca.SX.sym(n) for n in
+                                              ("t0", "E1", "E2", "depth", "vmax", "amax", "vr0"))
         w, lbw, ubw, names = [], [], [], []
         g, lbg, ubg, tags = [], [], [], []
+        slopes = []
         back = 1.0 - opt.backoff
         Rmax = region.max_depth()
+        vfree = 1e3 if quintic else 0.0   # junction speeds: free, or zero (smootherstep)
 
         def var(name, lo, hi):
             v = ca.SX.sym(name)
@@ -185,14 +209,14 @@ class ExcursionProgram:
         def con(expr, lo, hi, tag):
             g.append(expr), lbg.append(lo), ubg.append(hi), tags.append(tag)
 
-        def limits(t_start, T, a, b, tag):
+        def limits(t_start, T, a, b, s0, s1, tag):
             for r in rs:
                 tt = t_start + r * T
-                _, v, acc = blend(r, T, geo.anchor(tt, a), geo.anchor(tt, b))
+                _, v, acc = blend(r, T, geo.anchor(tt, a), geo.anchor(tt, b), s0, s1)
                 con(ca.sumsqr(v) / vmax ** 2, -ca.inf, back ** 2, f"speed {tag}")
                 con(ca.sumsqr(acc) / amax ** 2, -ca.inf, back ** 2, f"accel {tag}")
 
-        t, e1, e2, dep = t0, E1, E2, depth
+        t, e1, e2, dep, vr = t0, E1, E2, depth, vr0
         on_path, total = 0, 0
         self._var_index = []
         self._lifted = []   # (index of t, index of E1, index of E2) after each phase
@@ -207,66 +231,91 @@ class ExcursionProgram:
             con(e2v - e2_new, 0.0, 0.0, f"E2 {k}")
             self._lifted.append((len(w) - 3, len(w) - 2, len(w) - 1))
             return tv, e1v, e2v
+
         for k, kind in enumerate(self.pattern):
             if kind == "S":
                 Ta = var(f"Ta{k}", d.alpha, 60.0)
                 eta = var(f"eta{k}", 0.0, 0.98 * Rmax)
-                self._var_index.append(("S", [len(w) - 2, len(w) - 1]))
+                vexit = var(f"vexit{k}", 0.0, vfree)
+                self._var_index.append(("S", [len(w) - 3, len(w) - 2, len(w) - 1]))
+                # radial speeds at the ends set the slopes (all anchors lie on one ray)
+                dr = geo.radius(t, eta) - geo.radius(t, dep)
+                if quintic:
+                    con(dr, 0.02, ca.inf, f"outward S{k}")
+                    s0, s1 = vr * Ta / dr, vexit * Ta / dr
+                else:
+                    s0 = s1 = 0.0
+                slopes.append((s0, s1))
                 for r in rs_inside[1:]:
-                    s = r * Ta
-                    pos, _, _ = blend(r, Ta, geo.anchor(t + s, dep), geo.anchor(t + s, eta))
-                    E1s, E2s = bm.decay(e1, e2, s)
-                    con(region.signed_distance(pos) + bm.reach(E1s, E2s), -ca.inf, -opt.margin,
-                        f"inside S{k}")
-                limits(t, Ta, dep, eta, f"S{k}")
+                    sr = r * Ta
+                    pos, _, _ = blend(r, Ta, geo.anchor(t + sr, dep), geo.anchor(t + sr, eta),
+                                      s0, s1)
+                    E1s, E2s = bm.decay(e1, e2, sr)
+                    sd = region.signed_distance(pos)
+                    con(sd + bm.reach(E1s, E2s), -ca.inf, -opt.margin, f"inside S{k}")
+                    if quintic:
+                        con(sd, -0.98 * Rmax, ca.inf, f"not past the centre S{k}")
+                limits(t, Ta, dep, eta, s0, s1, f"S{k}")
                 e1, e2 = bm.decay(e1, e2, Ta)
                 con(bm.V(e1, e2) / sc.bounds.V_T, -ca.inf, 1.0 - 1e-6, f"V_T S{k}")
                 t, e1, e2 = lift(k, t + Ta, e1, e2)
-                dep = eta
+                dep, vr = eta, vexit
                 total = total + Ta
             else:
                 T1 = var(f"T1_{k}", opt.min_partition, 60.0)
                 T2 = var(f"T2_{k}", 0.0, 60.0)
                 T3 = var(f"T3_{k}", opt.min_partition, 60.0)
                 delta = var(f"delta{k}", 0.0, Rmax)
-                self._var_index.append(("X", [len(w) - 4, len(w) - 3, len(w) - 2, len(w) - 1]))
-                limits(t, T1, dep, None, f"X{k} exit")
-                limits(t + T1 + T2, T3, None, delta, f"X{k} return")
+                ventry = var(f"ventry{k}", 0.0, vfree if opt.entry_speed else 0.0)
+                self._var_index.append(("X", [len(w) - 5, len(w) - 4, len(w) - 3, len(w) - 2,
+                                              len(w) - 1]))
+                t3 = t + T1 + T2
+                tend = t3 + T3
+                if quintic:
+                    s0_1 = vr * T1 / (geo.radius(t, None) - geo.radius(t, dep))
+                    s1_3 = ventry * T3 / (geo.radius(tend, None) - geo.radius(tend, delta))
+                else:
+                    s0_1 = s1_3 = 0.0
+                slopes.append((s0_1, 0.0))
+                slopes.append((0.0, s1_3))
+                limits(t, T1, dep, None, s0_1, 0.0, f"X{k} exit")
+                limits(t3, T3, None, delta, 0.0, s1_3, f"X{k} return")
                 if d.v_cross is not None and d.v_cross > 0:
-                    self._crossing(var, con, t, T1, dep, None, +1, f"X{k} exit")
-                    self._crossing(var, con, t + T1 + T2, T3, None, delta, -1, f"X{k} return")
+                    self._crossing(var, con, t, T1, dep, None, s0_1, 0.0, +1, f"X{k} exit")
+                    self._crossing(var, con, t3, T3, None, delta, 0.0, s1_3, -1,
+                                   f"X{k} return")
                 Tx = T1 + T2 + T3
                 e1, e2 = bm.grow(e1, e2, Tx)
                 con(bm.V(e1, e2) / sc.bounds.V_M, -ca.inf, 1.0 - 1e-6, f"V_M X{k}")
-                tend = t + Tx
                 pend = geo.anchor(tend, delta)[0]
                 con(region.signed_distance(pend) + bm.reach(e1, e2), -ca.inf, -opt.margin,
                     f"cushion X{k}")
                 t, e1, e2 = lift(k, tend, e1, e2)
-                dep = delta
+                dep, vr = delta, -ventry
                 on_path = on_path + T2
                 total = total + Tx
         share = on_path / total
-        p = ca.vertcat(t0, E1, E2, depth, vmax, amax)
+        p = ca.vertcat(t0, E1, E2, depth, vmax, amax, vr0)
         nlp = {"x": ca.vertcat(*w), "p": p, "f": -share, "g": ca.vertcat(*g)}
-        self._nlp = nlp
         base = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
                 "ipopt.tol": 1e-8, "ipopt.max_iter": 500, "ipopt.mu_strategy": "adaptive"}
         base.update(self.options.solver_options)
         self._solver = ca.nlpsol("excursion_program", "ipopt", nlp, base)
         self._share = ca.Function("share", [ca.vertcat(*w)], [share])
+        flat = [v for pair in slopes for v in pair]
+        self._slopes = ca.Function("slopes", [ca.vertcat(*w), p], [ca.vertcat(*flat)])
         self._g_fun = ca.Function("g", [ca.vertcat(*w), p], [ca.vertcat(*g)])
         self.lbw, self.ubw = np.array(lbw), np.array(ubw)
         self.lbg, self.ubg = np.array(lbg), np.array(ubg)
         self.var_names, self.tags = names, tags
         self.n_var = len(w)
 
-    def _crossing(self, var, con, t_start, T, a, b, sign, tag):
+    def _crossing(self, var, con, t_start, T, a, b, s0, s1, sign, tag):
         """Minimum normal speed ``v_cross`` where the blend crosses the boundary."""
         geo = self.geometry
         rc = var(f"rc {tag}", 1e-3, 1.0 - 1e-3)
         tt = t_start + rc * T
-        pos, v, _ = blend(rc, T, geo.anchor(tt, a), geo.anchor(tt, b))
+        pos, v, _ = blend(rc, T, geo.anchor(tt, a), geo.anchor(tt, b), s0, s1)
         con(geo.region.signed_distance(pos), 0.0, 0.0, f"crossing {tag}")
         con(sign * ca.dot(geo.region.gradient(pos), v), self.scenario.design.v_cross, ca.inf,
             f"v_cross {tag}")
@@ -283,25 +332,26 @@ class ExcursionProgram:
             if kind == "S":
                 Ta = max(d.alpha, float(bm.min_dwell(e1, e2))) * 1.5 + 0.2
                 eta = min(0.05 + 3 * math.sqrt(2 * sc.bounds.V_T), 0.5 * sc.region.radius)
-                x[idx] = [Ta, eta]
+                x[idx] = [Ta, eta, 0.0]
                 e1, e2 = (float(v) for v in bm.decay(e1, e2, Ta))
                 t += Ta
             else:
                 Tx = 0.8 * float(bm.max_dwell(e1, e2))
                 x[idx] = [0.35 * Tx, 0.3 * Tx, 0.35 * Tx,
-                          min(0.95 * sc.region.radius, 0.95 * d.cushion + 0.05)]
+                          min(0.95 * sc.region.radius, 0.95 * d.cushion + 0.05), 0.0]
                 e1, e2 = (float(v) for v in bm.grow(e1, e2, Tx))
                 t += Tx
             x[list(lifted)] = [t, e1, e2]
         return np.clip(x, self.lbw, self.ubw)
 
     def solve(self, t0: float, E1: float, E2: float, depth: float, *, vmax=None, amax=None,
-              warm: bool = True, guess=None) -> ProgramSolution:
-        """Solve from the bound state ``(E1, E2)`` at ``t0``, the reference at ``depth``."""
+              warm: bool = True, guess=None, radial_speed: float = 0.0) -> ProgramSolution:
+        """Solve from the bound state ``(E1, E2)`` at ``t0``, the reference at ``depth``
+        moving at ``radial_speed`` (outward positive; zero for smootherstep transitions)."""
         lim = self.scenario.limits
         vmax = vmax if vmax is not None else (lim.speed if lim.speed is not None else 1e6)
         amax = amax if amax is not None else (lim.accel if lim.accel is not None else 1e6)
-        p = np.array([t0, E1, E2, depth, vmax, amax], float)
+        p = np.array([t0, E1, E2, depth, vmax, amax, radial_speed], float)
         args = dict(p=p, lbx=self.lbw, ubx=self.ubw, lbg=self.lbg, ubg=self.ubg)
         if guess is not None:
             args["x0"] = guess
@@ -321,23 +371,30 @@ class ExcursionProgram:
         xv = np.array(sol["x"]).ravel()
         if success:
             self._last = (xv, np.array(sol["lam_x"]).ravel(), np.array(sol["lam_g"]).ravel(), t0)
-        return ProgramSolution(self._unpack(xv), float(self._share(xv)), status, success,
+        return ProgramSolution(self._unpack(xv, p), float(self._share(xv)), status, success,
                                int(stats.get("iter_count", 0)), ms)
 
-    def _unpack(self, xv):
+    def _unpack(self, xv, p):
         phases = []
+        sl = np.array(self._slopes(xv, p)).ravel()
+        k = 0
         for kind, idx in self._var_index:
             vals = [float(xv[i]) for i in idx]
             if kind == "S":
-                phases.append({"kind": "stable", "Ta": vals[0], "eta": vals[1]})
+                phases.append({"kind": "stable", "Ta": vals[0], "eta": vals[1],
+                               "vexit": vals[2], "slopes": (float(sl[k]), float(sl[k + 1]))})
+                k += 2
             else:
                 phases.append({"kind": "excursion", "T1": vals[0], "T2": vals[1],
-                               "T3": vals[2], "delta": vals[3]})
+                               "T3": vals[2], "delta": vals[3], "ventry": vals[4],
+                               "slopes": (float(sl[k]), float(sl[k + 1]),
+                                          float(sl[k + 2]), float(sl[k + 3]))})
+                k += 4
         return phases
 
-    def violation(self, t0, E1, E2, depth, xv, vmax=1e6, amax=1e6):
+    def violation(self, t0, E1, E2, depth, xv, vmax=1e6, amax=1e6, radial_speed=0.0):
         """Constraint values minus their bounds (positive: violated), with their tags."""
-        p = np.array([t0, E1, E2, depth, vmax, amax], float)
+        p = np.array([t0, E1, E2, depth, vmax, amax, radial_speed], float)
         gv = np.array(self._g_fun(xv, p)).ravel()
         return np.maximum(gv - self.ubg, self.lbg - gv), self.tags
 
@@ -351,12 +408,14 @@ def phases_to_segments(t0: float, depth: float, phases, *, hold: float = 0.0):
         t += hold
     for ph in phases:
         if ph["kind"] == "stable":
-            segs.append(Segment(t, t + ph["Ta"], depth, ph["eta"], "stable"))
+            s0, s1 = ph.get("slopes", (0.0, 0.0))
+            segs.append(Segment(t, t + ph["Ta"], depth, ph["eta"], "stable", s0, s1))
             t += ph["Ta"]
             depth = ph["eta"]
         else:
             dur = (ph["T1"], ph["T2"], ph["T3"])
-            segs += excursion_segments(t, dur, depth, ph["delta"])
+            segs += excursion_segments(t, dur, depth, ph["delta"],
+                                       slopes=ph.get("slopes", (0.0, 0.0, 0.0, 0.0)))
             t += sum(dur)
             depth = ph["delta"]
     return segs
@@ -463,6 +522,7 @@ class NlpPolicy(Policy):
         self.programs = {"S": _Programs.get(scenario, "S" + "XS" * H, self.options),
                          "X": _Programs.get(scenario, "XS" * H, self.options)}
         self.certificates = []
+        self.radial_speed = 0.0   # of the reference at the end of the applied phases
 
     def _plan(self, start, t, e1, e2):
         prog = self.programs[start]
@@ -474,11 +534,15 @@ class NlpPolicy(Policy):
                 raise PlanningError(f"the state cannot be certified inside F from ||e1|| = "
                                     f"{e1:.4g}, ||e2|| = {e2:.4g} at depth {self.depth:.3g} m")
             if hold > 0:
+                if abs(self.radial_speed) > 1e-9:
+                    raise PlanningError(f"the state is not certainly inside at the end of the "
+                                        f"excursion (t = {t:.3f} s) and the reference is moving",
+                                        "solver")
                 E1, E2 = (float(v) for v in self.cbm.grow(e1, e2, hold))
         sol = None
         for attempt in ("warm", "cold"):
             sol = prog.solve(t + hold, E1, E2, self.depth, vmax=self.vmax, amax=self.amax,
-                             warm=attempt == "warm")
+                             warm=attempt == "warm", radial_speed=self.radial_speed)
             if sol.success:
                 break
         if not sol.success:
@@ -502,6 +566,7 @@ class NlpPolicy(Policy):
         ph = sol.phases[0]
         first = segs[:2] if hold > 0 else segs[:1]
         self.depth = ph["eta"]
+        self.radial_speed = ph["vexit"]
         dur = first[-1].t1 - t
         return first, PhaseRecord("stable", t, dur, e1, e2, float(self.cbm.min_dwell(e1, e2)),
                                   exit_depth=ph["eta"], solve_ms=sol.solve_ms,
@@ -514,6 +579,7 @@ class NlpPolicy(Policy):
         first = segs[:n]
         Tx = ph["T1"] + ph["T2"] + ph["T3"]
         self.depth = ph["delta"]
+        self.radial_speed = -ph["ventry"]
         return first, PhaseRecord("excursion", t, Tx, e1, e2, float(self.cbm.max_dwell(e1, e2)),
                                   weights=(ph["T1"] / Tx, ph["T2"] / Tx, ph["T3"] / Tx),
                                   cushion=ph["delta"], solve_ms=sol.solve_ms,

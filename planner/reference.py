@@ -11,12 +11,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import casadi as ca
 import numpy as np
 
 from .geometry import is_symbolic, path_from_spec, region_from_spec
 from .scenario import Scenario
 
-__all__ = ["PATH", "PHASES", "Segment", "Reference", "Geometry", "smootherstep", "blend"]
+__all__ = ["PATH", "PHASES", "Segment", "Reference", "Geometry", "smootherstep", "blend",
+           "blend_shape"]
 
 PATH = None
 """Anchor marker: the desired path ``g(t)`` itself."""
@@ -40,12 +42,40 @@ def smootherstep(r):
     return s, ds, dds
 
 
-def blend(r, T, A, B):
-    """``H(S(r), B, A) = S B + (1 - S) A`` with exact derivatives, ``r = (t - t0)/T``.
+def blend_shape(r, s0=0.0, s1=0.0):
+    """The blend weight ``sigma(r)`` and its derivatives: smootherstep plus quintic Hermite terms.
 
-    ``A`` and ``B`` are ``(position, velocity, acceleration)`` triples.
+    ``sigma = S + s0 h0 + s1 h1`` with ``h0 = r - 6r^3 + 8r^4 - 3r^5`` and
+    ``h1 = -4r^3 + 7r^4 - 3r^5``: ``sigma(0) = 0``, ``sigma(1) = 1``, ``sigma'(0) = s0``,
+    ``sigma'(1) = s1``, ``sigma''(0) = sigma''(1) = 0``. With ``s0 = s1 = 0`` it is the paper's
+    smootherstep.
+
+    Examples
+    --------
+    >>> [round(float(v), 6) for v in blend_shape(1.0, 0.5, 2.0)]
+    [1.0, 2.0, 0.0]
     """
     s, ds, dds = smootherstep(r)
+    if isinstance(s0, (int, float)) and isinstance(s1, (int, float)) and s0 == 0 and s1 == 0:
+        return s, ds, dds
+    r2 = r * r
+    r3 = r2 * r
+    h0 = r - 6 * r3 + 8 * r3 * r - 3 * r3 * r2
+    dh0 = 1 - 18 * r2 + 32 * r3 - 15 * r3 * r
+    ddh0 = -36 * r + 96 * r2 - 60 * r3
+    h1 = -4 * r3 + 7 * r3 * r - 3 * r3 * r2
+    dh1 = -12 * r2 + 28 * r3 - 15 * r3 * r
+    ddh1 = -24 * r + 84 * r2 - 60 * r3
+    return s + s0 * h0 + s1 * h1, ds + s0 * dh0 + s1 * dh1, dds + s0 * ddh0 + s1 * ddh1
+
+
+def blend(r, T, A, B, s0=0.0, s1=0.0):
+    """``H(sigma(r), B, A) = sigma B + (1 - sigma) A`` with exact derivatives, ``r = (t - t0)/T``.
+
+    ``A`` and ``B`` are ``(position, velocity, acceleration)`` triples; ``s0``, ``s1`` the end
+    slopes of :func:`blend_shape` (zero: the paper's smootherstep blend).
+    """
+    s, ds, dds = blend_shape(r, s0, s1)
     (a, ad, add), (b, bd, bdd) = A, B
     diff, diffd = b - a, bd - ad
     pos = a + s * diff
@@ -77,6 +107,14 @@ class Geometry:
             return g
         return self.region.offset_point(*g, depth)
 
+    def radius(self, t, depth):
+        """Distance of an anchor from the region's centre (all anchors lie on one ray)."""
+        p = self.anchor(t, depth)[0]
+        c = self.region.center
+        if is_symbolic(p):
+            return ca.norm_2(p - ca.DM(list(c)))
+        return np.linalg.norm(p - np.asarray(c), axis=-1)
+
     def others_at(self, t):
         """Non-position components of the reference and their derivatives, shape ``(N, n-2)``."""
         t = np.atleast_1d(np.asarray(t, float))
@@ -92,6 +130,8 @@ class Segment:
     """A blend from anchor ``start`` to anchor ``end`` over ``[t0, t1)``.
 
     ``start``/``end`` are depths inside ``F`` (m) or :data:`PATH`. Equal anchors hold.
+    ``slope0``/``slope1`` are the blend's end slopes (:func:`blend_shape`; zero for the
+    paper's smootherstep, which starts and ends at rest relative to its anchors).
     """
 
     t0: float
@@ -99,6 +139,8 @@ class Segment:
     start: float | None
     end: float | None
     phase: str
+    slope0: float = 0.0
+    slope1: float = 0.0
 
     def __post_init__(self):
         if not (self.t1 > self.t0):
@@ -167,7 +209,7 @@ class Reference:
             else:
                 B = geo.anchor(tk, seg.end)
                 inside = ((tk >= seg.t0) & (tk <= seg.t1))[:, None]
-                p, v, a = blend(r, seg.duration, A, B)
+                p, v, a = blend(r, seg.duration, A, B, seg.slope0, seg.slope1)
                 # past the end of the last segment: the end anchor, no blend terms
                 p, v, a = (np.where(inside, p, B[0]), np.where(inside, v, B[1]),
                            np.where(inside, a, B[2]))
@@ -195,12 +237,3 @@ class Reference:
         t1 = self.t_end if t1 is None else t1
         return sum(max(0.0, min(s.t1, t1) - max(s.t0, t0))
                    for s in self.segments if s.phase == "path")
-
-
-def symbolic_segment_state(geometry: Geometry, t, T, start, end, r):
-    """Position, velocity and acceleration of a blend at ``t`` (CasADi), ``r`` its fraction."""
-    A = geometry.anchor(t, start)
-    if start == end and not is_symbolic(start):
-        return A
-    B = geometry.anchor(t, end)
-    return blend(r, T, A, B)

@@ -10,8 +10,11 @@ from .reference import PATH, Segment
 __all__ = ["SmootherstepPolicy", "excursion_segments"]
 
 
-def excursion_segments(t: float, durations, exit_depth: float, cushion: float):
+def excursion_segments(t: float, durations, exit_depth: float, cushion: float,
+                       slopes=(0.0, 0.0, 0.0, 0.0)):
     """The excursion's segments: exit point -> ``g``, on ``g``, ``g`` -> cushion point.
+
+    ``slopes`` are the end slopes of the exit and return blends (zero: the paper's).
 
     Examples
     --------
@@ -19,10 +22,11 @@ def excursion_segments(t: float, durations, exit_depth: float, cushion: float):
     ['exit', 'path', 'return']
     """
     T1, T2, T3 = durations
-    segs = [Segment(t, t + T1, exit_depth, PATH, "exit")]
+    segs = [Segment(t, t + T1, exit_depth, PATH, "exit", slopes[0], slopes[1])]
     if T2 > 0:
         segs.append(Segment(t + T1, t + T1 + T2, PATH, PATH, "path"))
-    segs.append(Segment(t + T1 + T2, t + T1 + T2 + T3, PATH, cushion, "return"))
+    segs.append(Segment(t + T1 + T2, t + T1 + T2 + T3, PATH, cushion, "return", slopes[2],
+                        slopes[3]))
     return segs
 
 

@@ -96,3 +96,21 @@ def test_crossing_speed_option(paper_sim):
     k = np.flatnonzero(np.diff(np.sign(r - 1.0)) != 0)
     radial = np.abs(np.sum(x[k, :2] * xd[k, :2], axis=1) / r[k])
     assert k.size >= 3 and radial.min() >= 1.0 * (1 - 1e-2)   # grid point next to the crossing
+
+
+def test_quintic_transitions_option_pays_and_stays_certified(paper_sim):
+    smooth = planner.plan(paper_sim, "nlp", cycles=2, vmax=VMAX, amax=AMAX, start="exit")
+    quintic = planner.plan(paper_sim, "nlp", cycles=2, vmax=VMAX, amax=AMAX, start="exit",
+                           options=NlpOptions(transitions="quintic"))
+    assert quintic.certificate.passed
+    assert quintic.on_path_share > smooth.on_path_share
+    # the reference keeps its radial speed through the switch from stable phase to exit
+    seg = [s for s in quintic.trajectory.segments if s.phase == "exit"][1]
+    _, xd, _, _ = quintic.reference([seg.t0 - 1e-7, seg.t0 + 1e-7])
+    assert np.allclose(xd[0], xd[1], atol=1e-4)
+    assert np.linalg.norm(xd[0, :2]) > paper_sim.path.rate * 1.0 + 0.5
+
+
+def test_options_are_validated():
+    with pytest.raises(ValueError, match="transitions = 'bang': allowed"):
+        NlpOptions(transitions="bang")

@@ -55,3 +55,18 @@ def test_segment_rejects_bad_input():
         Segment(1.0, 1.0, 0.0, PATH, "exit")
     with pytest.raises(ValueError, match="allowed"):
         Segment(0.0, 1.0, 0.0, PATH, "cruise")
+
+
+def test_blend_shape_end_conditions_and_derivatives():
+    from planner.reference import blend_shape
+
+    s0, s1 = 0.7, -1.3
+    r = np.linspace(0.0, 1.0, 201)
+    s, ds, dds = blend_shape(r, s0, s1)
+    assert (s[0], s[-1], ds[0], ds[-1]) == pytest.approx((0.0, 1.0, s0, s1))
+    assert (dds[0], dds[-1]) == pytest.approx((0.0, 0.0), abs=1e-12)
+    h = 1e-6
+    sp, dsp, _ = blend_shape(r + h, s0, s1)
+    sm, dsm, _ = blend_shape(r - h, s0, s1)
+    assert np.allclose(ds, (sp - sm) / (2 * h), atol=1e-6)
+    assert np.allclose(dds, (dsp - dsm) / (2 * h), atol=1e-5)
