@@ -496,6 +496,18 @@ def _max_fit(bm, E1, E2, R):
     return lo
 
 
+@dataclass(frozen=True)
+class _Fallback:
+    """A solution-like record of a phase planned by the fallback design."""
+
+    phases: list
+    share: float = float("nan")
+    status: str = "fallback"
+    success: bool = True
+    iterations: int = 0
+    solve_ms: float = 0.0
+
+
 class NlpPolicy(Policy):
     """The NLP design as an online policy: at each scheduled switch, replan from the measured
     errors over ``design.horizon`` cycles (ending with a stable phase) and apply the first
@@ -523,6 +535,7 @@ class NlpPolicy(Policy):
                          "X": _Programs.get(scenario, "XS" * H, self.options)}
         self.certificates = []
         self.radial_speed = 0.0   # of the reference at the end of the applied phases
+        self.fallbacks = []       # (time, why) of the phases planned by the fallback
 
     def _plan(self, start, t, e1, e2):
         prog = self.programs[start]
@@ -539,27 +552,80 @@ class NlpPolicy(Policy):
                                         f"excursion (t = {t:.3f} s) and the reference is moving",
                                         "solver")
                 E1, E2 = (float(v) for v in self.cbm.grow(e1, e2, hold))
-        sol = None
-        for attempt in ("warm", "cold"):
-            sol = prog.solve(t + hold, E1, E2, self.depth, vmax=self.vmax, amax=self.amax,
-                             warm=attempt == "warm", radial_speed=self.radial_speed)
-            if sol.success:
-                break
-        if not sol.success:
-            msg, definite = diagnose(self.scenario, self.cbm, E1, E2, start, self.vmax,
-                                     self.amax)
-            kind = "infeasible" if definite or "Infeasible" in sol.status else "solver"
-            raise PlanningError(f"{msg} [IPOPT: {sol.status}]", kind)
-        segs = phases_to_segments(t, self.depth, sol.phases, hold=hold)
-        ref = Reference(self.geometry, list(segs))
         limits = self.scenario.limits.__class__(self.vmax, self.amax)
-        cert = certify(ref, self.scenario, e1, e2, limits=limits,
-                       first_stable_relaxed=(t == 0.0))
-        if not cert.passed:
-            raise PlanningError("the planned horizon fails the certificate: "
-                                + "; ".join(cert.failures), "solver")
-        self.certificates.append(cert)
-        return sol, segs, hold
+        failures = []
+        # retry policy: the warm start, then a cold start from the paper-like guess, then a
+        # perturbed guess; a plan is only taken when it passes the certificate
+        for attempt in ("warm", "cold", "perturbed"):
+            guess = None
+            if attempt == "perturbed":
+                rng = np.random.default_rng(len(self.schedule))
+                base = prog.initial_guess(t + hold, E1, E2, self.depth)
+                guess = np.clip(base * rng.uniform(0.8, 1.2, base.size), prog.lbw, prog.ubw)
+            sol = prog.solve(t + hold, E1, E2, self.depth, vmax=self.vmax, amax=self.amax,
+                             warm=attempt == "warm", guess=guess,
+                             radial_speed=self.radial_speed)
+            if not sol.success:
+                failures.append(f"{attempt}: IPOPT {sol.status}")
+                continue
+            segs = phases_to_segments(t, self.depth, sol.phases, hold=hold)
+            cert = certify(Reference(self.geometry, list(segs)), self.scenario, e1, e2,
+                           limits=limits, first_stable_relaxed=(t == 0.0))
+            if cert.passed:
+                self.certificates.append(cert)
+                return sol, segs, hold
+            failures.append(f"{attempt}: certificate: {cert.failures[0]}")
+        fallback = self._fallback(start, t, e1, e2, hold, limits)
+        if fallback is not None:
+            self.fallbacks.append((t, "; ".join(failures)))
+            return fallback
+        msg, definite = diagnose(self.scenario, self.cbm, E1, E2, start, self.vmax, self.amax)
+        statuses = [f for f in failures if "IPOPT" in f]
+        kind = "infeasible" if definite or any("Infeasible" in f for f in statuses) else "solver"
+        raise PlanningError(f"{msg} [{'; '.join(failures)}]", kind)
+
+    def _fallback(self, start, t, e1, e2, hold, limits):
+        """The paper's design with tight dwell times, taken only if it passes the certificate."""
+        sc, bm = self.scenario, self.cbm
+        d = sc.design
+        E1, E2 = (float(v) for v in bm.grow(e1, e2, hold)) if hold > 0 else (e1, e2)
+        if start == "S":
+            eta = max(d.exit_depth, 3 * math.sqrt(2 * sc.bounds.V_T) + 2 * self.options.margin)
+            for factor in (1.0, 1.5, 2.0, 3.0):
+                Ta = max(d.alpha, float(bm.min_dwell(E1, E2))) * factor + 0.05
+                ph = {"kind": "stable", "Ta": Ta, "eta": eta, "vexit": 0.0,
+                      "slopes": (self._slope_from(t + hold, self.depth, eta, Ta), 0.0)}
+                segs = phases_to_segments(t, self.depth, [ph], hold=hold)
+                cert = certify(Reference(self.geometry, list(segs)), sc, e1, e2, limits=limits,
+                               first_stable_relaxed=(t == 0.0))
+                if cert.passed:
+                    self.certificates.append(cert)
+                    return _Fallback([ph]), segs, hold
+            return None
+        Tx = float(bm.max_dwell(E1, E2))
+        for factor in (0.9, 0.75, 0.6):
+            T = Tx * factor
+            dur = [p * T for p in d.partition]
+            s0 = self._slope_from(t, self.depth, None, dur[0])
+            ph = {"kind": "excursion", "T1": dur[0], "T2": dur[1], "T3": dur[2],
+                  "delta": d.cushion, "ventry": 0.0, "slopes": (s0, 0.0, 0.0, 0.0)}
+            segs = phases_to_segments(t, self.depth, [ph])
+            e1x, e2x = (float(v) for v in bm.grow(E1, E2, T))
+            tail = max(d.alpha, float(bm.min_dwell(e1x, e2x))) + 0.1
+            check = segs + [Segment(t + T, t + T + tail, d.cushion, d.cushion, "hold")]
+            cert = certify(Reference(self.geometry, check), sc, e1, e2, limits=limits)
+            if cert.passed:
+                self.certificates.append(cert)
+                return _Fallback([ph]), segs, 0.0
+        return None
+
+    def _slope_from(self, t, depth_from, depth_to, T):
+        """Start slope that keeps the reference's current radial speed."""
+        if self.radial_speed == 0.0:
+            return 0.0
+        dr = float(self.geometry.radius(np.array([t]), depth_to)[0]
+                   - self.geometry.radius(np.array([t]), depth_from)[0])
+        return self.radial_speed * T / dr
 
     def plan_stable(self, t, e1, e2):
         sol, segs, hold = self._plan("S", t, e1, e2)

@@ -114,3 +114,17 @@ def test_quintic_transitions_option_pays_and_stays_certified(paper_sim):
 def test_options_are_validated():
     with pytest.raises(ValueError, match="transitions = 'bang': allowed"):
         NlpOptions(transitions="bang")
+
+
+def test_failed_solves_fall_back_to_a_certified_paper_phase(paper_sim):
+    """IPOPT stopped after 2 iterations: retries fail, the certified fallback flies."""
+    from planner.nlp import NlpPolicy
+
+    opts = NlpOptions(solver_options={"ipopt.max_iter": 2})
+    log, = simulate(paper_sim, lambda s: NlpPolicy(s, opts, vmax=VMAX, amax=AMAX),
+                    duration=10.0, disturbance="adversarial")
+    pol = log.policy
+    assert len(pol.fallbacks) == len(pol.schedule) >= 4
+    assert "IPOPT Maximum_Iterations_Exceeded" in pol.fallbacks[0][1]
+    assert all(c.passed for c in pol.certificates)
+    assert figures(log, paper_sim)["violations"] == 0
