@@ -689,17 +689,23 @@ def plan_offline(scenario: Scenario, *, cycles: int | None = None, options=None,
         e1, e2 = ((float(v) for v in cbm.grow(E1, E2, hold)) if hold > 0 else (E1, E2))
         pattern = "S" + "XS" * N
     prog = _Programs.get(scenario, pattern, options)
-    sol = prog.solve(hold, e1, e2, depth, vmax=vmax, amax=amax, warm=False)
-    if not sol.success:
-        msg, definite = diagnose(scenario, cbm, e1, e2, pattern[0], vmax, amax)
-        kind = "infeasible" if definite or "Infeasible" in sol.status else "solver"
-        raise PlanningError(f"{msg} [IPOPT: {sol.status}]", kind)
-    segs = phases_to_segments(0.0, depth, sol.phases, hold=hold)
-    ref = Reference(geo, segs)
     limits = scenario.limits.__class__(vmax, amax)
-    cert = certify(ref, scenario, E1, E2, limits=limits,
-                   first_stable_relaxed=start == "initial")
-    if not cert.passed:
-        raise PlanningError("the offline plan fails the certificate: " + "; ".join(cert.failures),
-                            "solver")
-    return ref, sol, cert, (E1, E2), hold
+    failures = []
+    base = prog.initial_guess(hold, e1, e2, depth)
+    rng = np.random.default_rng(0)
+    for attempt in range(3):   # the paper-like guess, then two perturbed ones
+        guess = base if attempt == 0 else np.clip(base * rng.uniform(0.8, 1.2, base.size),
+                                                  prog.lbw, prog.ubw)
+        sol = prog.solve(hold, e1, e2, depth, vmax=vmax, amax=amax, guess=guess)
+        if not sol.success:
+            failures.append(f"IPOPT {sol.status}")
+            continue
+        ref = Reference(geo, phases_to_segments(0.0, depth, sol.phases, hold=hold))
+        cert = certify(ref, scenario, E1, E2, limits=limits,
+                       first_stable_relaxed=start == "initial")
+        if cert.passed:
+            return ref, sol, cert, (E1, E2), hold
+        failures.append(f"certificate: {cert.failures[0]}")
+    msg, definite = diagnose(scenario, cbm, e1, e2, pattern[0], vmax, amax)
+    kind = "infeasible" if definite or any("Infeasible" in f for f in failures) else "solver"
+    raise PlanningError(f"{msg} [{'; '.join(failures)}]", kind)

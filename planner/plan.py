@@ -166,7 +166,8 @@ def plan(scenario: Scenario | str, design: str = "nlp", *, cycles: int | None = 
         Speed and acceleration limits (default: the scenario's).
     on_failure : {"error", "warn"}
         ``"error"`` raises :class:`PlanningError` when the NLP finds no certified plan;
-        ``"warn"`` warns and returns the smootherstep plan instead.
+        ``"warn"`` warns and returns the smootherstep plan instead, when that one passes the
+        certificate (else it raises too).
     start : {"initial", "exit"}
         Plan from the scenario's initial errors, or steady cycles from the exit state
         (``Vbar = V_T`` at the exit depth), the fair ground for comparing designs.
@@ -206,8 +207,12 @@ def plan(scenario: Scenario | str, design: str = "nlp", *, cycles: int | None = 
     except PlanningError as exc:
         if on_failure == "error":
             raise
+        fallback = plan(sc, "smootherstep", cycles=N, vmax=vmax, amax=amax, start=start)
+        if not fallback.certificate.passed:
+            raise PlanningError(f"{exc}; the smootherstep fallback fails the certificate too: "
+                                f"{fallback.certificate.failures[0]}", exc.kind) from None
         warnings.warn(f"NLP failed ({exc}); returning the smootherstep plan", stacklevel=2)
-        return plan(sc, "smootherstep", cycles=N, vmax=vmax, amax=amax, start=start)
+        return fallback
     solver = {"status": sol.status, "success": sol.success, "iterations": sol.iterations,
               "solve_ms": sol.solve_ms}
     return Plan(sc, design, options.method, ref, _cycles(ref), cert, solver, E)

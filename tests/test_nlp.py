@@ -69,11 +69,17 @@ def test_solver_options_pass_through_and_failure_policy(paper_sim):
     with pytest.raises(PlanningError) as err:
         planner.plan(paper_sim, "nlp", cycles=2, vmax=VMAX, amax=AMAX, options=opts)
     assert err.value.kind == "solver" and "Maximum_Iterations_Exceeded" in str(err.value)
+    # the fallback is taken only when it passes the certificate: from the initial errors the
+    # paper's design does not, from the exit state (no limits) it does
+    with pytest.raises(PlanningError, match="fallback fails the certificate"):
+        planner.plan(paper_sim, "nlp", cycles=2, vmax=VMAX, amax=AMAX, options=opts,
+                     on_failure="warn")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        p = planner.plan(paper_sim, "nlp", cycles=2, vmax=VMAX, amax=AMAX, options=opts,
-                         on_failure="warn")
-    assert p.design == "smootherstep" and any("NLP failed" in str(w.message) for w in caught)
+        p = planner.plan(paper_sim, "nlp", cycles=2, options=opts, on_failure="warn",
+                         start="exit")
+    assert p.design == "smootherstep" and p.certificate.passed
+    assert any("NLP failed" in str(w.message) for w in caught)
 
 
 @pytest.mark.parametrize("method", ["paper", "tight"])
