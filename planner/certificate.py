@@ -198,5 +198,7 @@ def certify(reference: Reference, scenario: Scenario, E1_0: float, E2_0: float, 
     for key in ("V_M", "inside", "cushion"):
         if margins[key] == math.inf:
             margins[key] = None
+    if len(failures) > 6:   # a failure early in a plan cascades through the later phases
+        failures = failures[:5] + [f"... and {len(failures) - 5} more failures after these"]
     return Certificate(not failures, margins, tuple(failures), grid, E1, E2, Vbar, certain,
                        peak_v, peak_a)
