@@ -30,7 +30,7 @@ import numpy as np
 from .bounds import BoundModel
 from .certificate import certify
 from .policy import PhaseRecord, PlanningError, Policy
-from .reference import Geometry, Reference, Segment, blend
+from .reference import Geometry, Reference, Segment, blend, blend_shape
 from .scenario import Scenario
 from .smootherstep import excursion_segments
 
@@ -69,6 +69,9 @@ class NlpOptions:
         (:func:`planner.reference.blend_shape`), so the reference keeps its radial speed
         through the switches: it accelerates while the stable phase waits for ``V_T`` and
         crosses the boundary moving.
+    aggregate : bool
+        Gather the samples of each blend into one smooth constraint (Kreisselmeier-Steinhauser,
+        conservative by at most ``ln(n)/rho``); otherwise one constraint per sample.
     entry_speed : bool
         With quintic transitions, let the reference also enter ``F`` moving (it then brakes
         in the stable phase). Off by default: in closed loop the stable phase after an
@@ -84,6 +87,7 @@ class NlpOptions:
     on_failure: str = "error"
     transitions: str = "smootherstep"
     entry_speed: bool = False
+    aggregate: bool = True
 
     def __post_init__(self):
         for name, allowed in (("method", ("tight", "paper", "single-integrator")),
@@ -95,7 +99,7 @@ class NlpOptions:
 
     def key(self):
         return (self.method, self.samples, self.backoff, self.min_partition, self.margin,
-                self.transitions, self.entry_speed,
+                self.transitions, self.entry_speed, self.aggregate,
                 tuple(sorted(self.solver_options.items())))
 
 
@@ -160,6 +164,52 @@ class ProgramSolution:
     solve_ms: float
 
 
+class _Kinematics:
+    """Signed distance, squared speed and squared acceleration of a blend, symbolically.
+
+    Every anchor lies on the ray from the region's centre through ``g(t)``. When the path is
+    a circle concentric with the disk, that ray turns at the path's rate and each blend is a
+    radius profile ``r(t)`` on it, so the exact polar forms
+    ``|v|^2 = r'^2 + (r w)^2`` and ``|a|^2 = (r'' - r w^2)^2 + (2 r' w)^2`` replace the
+    general anchor algebra (much smaller expressions: faster solves).
+    """
+
+    def __init__(self, geo: Geometry):
+        self.geo = geo
+        reg, path = geo.region, geo.path
+        self.polar = (math.dist(reg.center, path.center) < 1e-12)
+        self.R = reg.radius
+        self.Rp = path.radius
+        self.w = path.rate
+
+    def radius(self, t, anchor):
+        if self.polar:
+            return self.Rp if anchor is None else self.R - anchor
+        return self.geo.radius(t, anchor)
+
+    def blend(self, t_start, T, a, b, s0, s1, r):
+        """``(signed distance, |v|^2, |a|^2)`` at fraction ``r`` of the blend."""
+        if self.polar:
+            ra, rb = self.radius(None, a), self.radius(None, b)
+            sg, dsg, ddsg = blend_shape(r, s0, s1)
+            rr = ra + sg * (rb - ra)
+            rd = dsg / T * (rb - ra)
+            rdd = ddsg / (T * T) * (rb - ra)
+            w = self.w
+            return (rr - self.R, rd * rd + (rr * w) ** 2,
+                    (rdd - rr * w * w) ** 2 + (2.0 * rd * w) ** 2)
+        geo = self.geo
+        tt = t_start + r * T
+        pos, v, acc = blend(r, T, geo.anchor(tt, a), geo.anchor(tt, b), s0, s1)
+        return geo.region.signed_distance(pos), ca.sumsqr(v), ca.sumsqr(acc)
+
+    def depth_point_sd(self, t, depth):
+        """Signed distance of the anchor at ``depth``."""
+        if self.polar:
+            return -depth
+        return self.geo.region.signed_distance(self.geo.anchor(t, depth)[0])
+
+
 class ExcursionProgram:
     """One CasADi/IPOPT program over a fixed pattern of phases.
 
@@ -209,12 +259,26 @@ class ExcursionProgram:
         def con(expr, lo, hi, tag):
             g.append(expr), lbg.append(lo), ubg.append(hi), tags.append(tag)
 
+        kin = _Kinematics(geo)
+        self.polar = kin.polar
+
+        def upper(exprs, hi, rho, tag):
+            # all samples of one blend in one smooth constraint (Kreisselmeier-Steinhauser:
+            # KS >= max, by at most ln(n)/rho): a sparse, small program
+            if opt.aggregate:
+                con(ca.logsumexp(rho * ca.vertcat(*exprs)) / rho, -ca.inf, hi, tag)
+            else:
+                for e in exprs:
+                    con(e, -ca.inf, hi, tag)
+
         def limits(t_start, T, a, b, s0, s1, tag):
+            v2s, a2s = [], []
             for r in rs:
-                tt = t_start + r * T
-                _, v, acc = blend(r, T, geo.anchor(tt, a), geo.anchor(tt, b), s0, s1)
-                con(ca.sumsqr(v) / vmax ** 2, -ca.inf, back ** 2, f"speed {tag}")
-                con(ca.sumsqr(acc) / amax ** 2, -ca.inf, back ** 2, f"accel {tag}")
+                _, v2, a2 = kin.blend(t_start, T, a, b, s0, s1, r)
+                v2s.append(v2 / vmax ** 2)
+                a2s.append(a2 / amax ** 2)
+            upper(v2s, back ** 2, 400.0, f"speed {tag}")
+            upper(a2s, back ** 2, 400.0, f"accel {tag}")
 
         t, e1, e2, dep, vr = t0, E1, E2, depth, vr0
         on_path, total = 0, 0
@@ -239,22 +303,23 @@ class ExcursionProgram:
                 vexit = var(f"vexit{k}", 0.0, vfree)
                 self._var_index.append(("S", [len(w) - 3, len(w) - 2, len(w) - 1]))
                 # radial speeds at the ends set the slopes (all anchors lie on one ray)
-                dr = geo.radius(t, eta) - geo.radius(t, dep)
+                dr = kin.radius(t, eta) - kin.radius(t, dep)
                 if quintic:
                     con(dr, 0.02, ca.inf, f"outward S{k}")
                     s0, s1 = vr * Ta / dr, vexit * Ta / dr
                 else:
                     s0 = s1 = 0.0
                 slopes.append((s0, s1))
+                ins, centre = [], []
                 for r in rs_inside[1:]:
                     sr = r * Ta
-                    pos, _, _ = blend(r, Ta, geo.anchor(t + sr, dep), geo.anchor(t + sr, eta),
-                                      s0, s1)
+                    sd = kin.blend(t, Ta, dep, eta, s0, s1, r)[0]
                     E1s, E2s = bm.decay(e1, e2, sr)
-                    sd = region.signed_distance(pos)
-                    con(sd + bm.reach(E1s, E2s), -ca.inf, -opt.margin, f"inside S{k}")
-                    if quintic:
-                        con(sd, -0.98 * Rmax, ca.inf, f"not past the centre S{k}")
+                    ins.append((sd + bm.reach(E1s, E2s)) / Rmax)
+                    centre.append(-sd / Rmax)
+                upper(ins, -opt.margin / Rmax, 4000.0, f"inside S{k}")
+                if quintic:
+                    upper(centre, 0.98, 4000.0, f"not past the centre S{k}")
                 limits(t, Ta, dep, eta, s0, s1, f"S{k}")
                 e1, e2 = bm.decay(e1, e2, Ta)
                 con(bm.V(e1, e2) / sc.bounds.V_T, -ca.inf, 1.0 - 1e-6, f"V_T S{k}")
@@ -272,8 +337,8 @@ class ExcursionProgram:
                 t3 = t + T1 + T2
                 tend = t3 + T3
                 if quintic:
-                    s0_1 = vr * T1 / (geo.radius(t, None) - geo.radius(t, dep))
-                    s1_3 = ventry * T3 / (geo.radius(tend, None) - geo.radius(tend, delta))
+                    s0_1 = vr * T1 / (kin.radius(t, None) - kin.radius(t, dep))
+                    s1_3 = ventry * T3 / (kin.radius(tend, None) - kin.radius(tend, delta))
                 else:
                     s0_1 = s1_3 = 0.0
                 slopes.append((s0_1, 0.0))
@@ -287,14 +352,19 @@ class ExcursionProgram:
                 Tx = T1 + T2 + T3
                 e1, e2 = bm.grow(e1, e2, Tx)
                 con(bm.V(e1, e2) / sc.bounds.V_M, -ca.inf, 1.0 - 1e-6, f"V_M X{k}")
-                pend = geo.anchor(tend, delta)[0]
-                con(region.signed_distance(pend) + bm.reach(e1, e2), -ca.inf, -opt.margin,
+                con(kin.depth_point_sd(tend, delta) + bm.reach(e1, e2), -ca.inf, -opt.margin,
                     f"cushion X{k}")
                 t, e1, e2 = lift(k, tend, e1, e2)
                 dep, vr = delta, -ventry
                 on_path = on_path + T2
                 total = total + Tx
-        share = on_path / total
+        # the share as a ratio of two lifted sums: the objective's Hessian is then 2x2, not
+        # dense over every duration of the horizon
+        P = var("on_path_total", 0.0, ca.inf)
+        D = var("duration_total", 1e-3, ca.inf)
+        con(P - on_path, 0.0, 0.0, "on-path sum")
+        con(D - total, 0.0, 0.0, "duration sum")
+        share = P / D
         p = ca.vertcat(t0, E1, E2, depth, vmax, amax, vr0)
         nlp = {"x": ca.vertcat(*w), "p": p, "f": -share, "g": ca.vertcat(*g)}
         base = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
@@ -342,6 +412,8 @@ class ExcursionProgram:
                 e1, e2 = (float(v) for v in bm.grow(e1, e2, Tx))
                 t += Tx
             x[list(lifted)] = [t, e1, e2]
+        on_path = sum(x[idx[1]] for kind, idx in self._var_index if kind == "X")
+        x[-2:] = [on_path, t - t0]
         return np.clip(x, self.lbw, self.ubw)
 
     def solve(self, t0: float, E1: float, E2: float, depth: float, *, vmax=None, amax=None,
