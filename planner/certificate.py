@@ -17,7 +17,7 @@ from .bounds import BoundModel
 from .reference import PHASES, Reference
 from .scenario import Scenario
 
-__all__ = ["Certificate", "certify", "phase_intervals"]
+__all__ = ["Certificate", "certify", "phase_intervals", "propagate_e2", "propagate_e2_loop"]
 
 _STABLE = {PHASES.index("stable"), PHASES.index("hold")}
 
@@ -60,6 +60,54 @@ class Certificate:
                 "margins": {k: (None if v is None else float(v)) for k, v in self.margins.items()},
                 "failures": list(self.failures), "peak_speed": float(self.peak_speed),
                 "peak_accel": float(self.peak_accel)}
+
+
+def _status(sd, E1, E2, k):
+    """Certainly inside over step ``k`` (both ends), with ``E2`` at the step's start."""
+    return (sd[k] + E1[k] + E2 <= 0.0) & (sd[k + 1] + E1[k + 1] + E2 <= 0.0)
+
+
+def propagate_e2_loop(bm: BoundModel, grid, sd, E1, E2_0):
+    """Step-by-step propagation of the ``||e2||`` bound (reference implementation)."""
+    E2 = np.empty_like(grid)
+    certain = np.zeros(grid.size, dtype=bool)
+    E2[0] = E2_0
+    h = np.diff(grid)
+    for k in range(grid.size - 1):
+        ok = bool(_status(sd, E1, E2[k], k))
+        certain[k] = ok
+        E2[k + 1] = bm.tight_e2_in(E2[k], h[k]) if ok else bm.tight_e2_out(E2[k], h[k])
+    certain[-1] = sd[-1] + E1[-1] + E2[-1] <= 0.0
+    return E2, certain
+
+
+def propagate_e2(bm: BoundModel, grid, sd, E1, E2_0, max_runs: int = 200):
+    """Propagate the ``||e2||`` bound along the grid: the inside law while certainly inside.
+
+    The same result as :func:`propagate_e2_loop`, run by run: while the status holds, ``E2``
+    follows one closed-form law from the run's start (the laws compose exactly), so each run
+    is one vectorised pass. Falls back to the loop when the status flips too often.
+    """
+    n = grid.size
+    E2 = np.empty(n)
+    certain = np.zeros(n, dtype=bool)
+    E2[0] = E2_0
+    k, runs = 0, 0
+    while k < n - 1:
+        runs += 1
+        if runs > max_runs:
+            return propagate_e2_loop(bm, grid, sd, E1, E2_0)
+        c = bool(_status(sd, E1, E2[k], k))
+        law = bm.tight_e2_in if c else bm.tight_e2_out
+        e2 = law(E2[k], grid[k:] - grid[k])          # E2 at j = k..n-1 under this law
+        st = _status(sd[k:], E1[k:], e2[:-1], np.arange(n - 1 - k))
+        flips = np.flatnonzero(st != c)
+        end = k + (flips[0] if flips.size else n - 1 - k)   # first step with another status
+        E2[k + 1:end + 1] = e2[1:end - k + 1]
+        certain[k:end] = c
+        k = end
+    certain[-1] = sd[-1] + E1[-1] + E2[-1] <= 0.0
+    return E2, certain
 
 
 def phase_intervals(reference: Reference):
@@ -119,16 +167,7 @@ def certify(reference: Reference, scenario: Scenario, E1_0: float, E2_0: float, 
     pos = x[:, [i, j]]
     sd = reference.geometry.region.signed_distance(pos)[:, 0]
     E1 = bm.tight_e1(E1_0, grid - t0)
-    E2 = np.empty_like(grid)
-    certain = np.zeros(grid.size, dtype=bool)
-    E2[0] = E2_0
-    h = np.diff(grid)
-    for k in range(grid.size - 1):
-        e2 = E2[k]
-        ok = sd[k] + E1[k] + e2 <= 0.0 and sd[k + 1] + E1[k + 1] + e2 <= 0.0
-        certain[k] = ok
-        E2[k + 1] = bm.tight_e2_in(e2, h[k]) if ok else bm.tight_e2_out(e2, h[k])
-    certain[-1] = sd[-1] + E1[-1] + E2[-1] <= 0.0
+    E2, certain = propagate_e2(bm, grid, sd, E1, E2_0)
     Vbar = bm.V(E1, E2)
     depth_margin = -(sd + E1 + E2)
 

@@ -43,3 +43,22 @@ def test_speed_limit_checked(paper_sim):
     lim = paper_sim.limits.__class__(2.0, None)
     cert = certify(ref, paper_sim, 0.001, 0.001, limits=lim)
     assert any("peak speed" in f for f in cert.failures)
+
+
+def test_run_by_run_propagation_equals_the_step_loop(paper_sim):
+    import numpy as np
+
+    from planner.bounds import BoundModel
+    from planner.certificate import propagate_e2, propagate_e2_loop
+
+    p = plan(paper_sim, "nlp", cycles=2, vmax=5.5, amax=38.0)
+    bm = BoundModel.from_scenario(paper_sim, "tight")
+    grid = np.linspace(0.0, p.duration, 20001)
+    pos = p.trajectory.position(grid)
+    sd = p.trajectory.geometry.region.signed_distance(pos)[:, 0]
+    for E1_0, E2_0 in ((0.6, 0.5), (0.01, 0.001), (0.0, 0.3)):
+        E1 = bm.tight_e1(E1_0, grid)
+        a, ca_ = propagate_e2(bm, grid, sd, E1, E2_0)
+        b, cb = propagate_e2_loop(bm, grid, sd, E1, E2_0)
+        assert np.allclose(a, b, rtol=1e-9, atol=1e-12)
+        assert np.mean(ca_ == cb) > 0.9999
