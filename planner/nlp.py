@@ -69,6 +69,11 @@ class NlpOptions:
         (:func:`planner.reference.blend_shape`), so the reference keeps its radial speed
         through the switches: it accelerates while the stable phase waits for ``V_T`` and
         crosses the boundary moving.
+    fast_path : bool
+        Warm solves first try Newton's method on the last solve's active set (a few
+        hundred microseconds); the result is taken only when it satisfies every constraint with
+        multipliers of the right signs, that is when it is the optimum IPOPT would return.
+        Otherwise IPOPT runs.
     aggregate : bool
         Gather the samples of each blend into one smooth constraint (Kreisselmeier-Steinhauser,
         conservative by at most ``ln(n)/rho``); otherwise one constraint per sample.
@@ -88,6 +93,7 @@ class NlpOptions:
     transitions: str = "smootherstep"
     entry_speed: bool = False
     aggregate: bool = True
+    fast_path: bool = True
 
     def __post_init__(self):
         for name, allowed in (("method", ("tight", "paper", "single-integrator")),
@@ -99,7 +105,7 @@ class NlpOptions:
 
     def key(self):
         return (self.method, self.samples, self.backoff, self.min_partition, self.margin,
-                self.transitions, self.entry_speed, self.aggregate,
+                self.transitions, self.entry_speed, self.aggregate, self.fast_path,
                 tuple(sorted(self.solver_options.items())))
 
 
@@ -232,6 +238,7 @@ class ExcursionProgram:
         self.bm = BoundModel.from_scenario(scenario, method=options.method)
         self._build()
         self._last = None
+        self.fast_solves = 0
 
     # -- building ------------------------------------------------------------------------
     def _build(self):
@@ -288,8 +295,10 @@ class ExcursionProgram:
         def lift(k, t_new, e1_new, e2_new):
             # phase-boundary states as variables: a block-sparse program, linear growth in N
             tv = var(f"t{k + 1}", -ca.inf, ca.inf)
-            e1v = var(f"E1_{k + 1}", 0.0, 1e3)
-            e2v = var(f"E2_{k + 1}", 0.0, 1e3)
+            # no bounds: the equalities define them (bounds would only make active sets
+            # degenerate when a bound is zero)
+            e1v = var(f"E1_{k + 1}", -ca.inf, ca.inf)
+            e2v = var(f"E2_{k + 1}", -ca.inf, ca.inf)
             con(tv - t_new, 0.0, 0.0, f"time {k}")
             con(e1v - e1_new, 0.0, 0.0, f"E1 {k}")
             con(e2v - e2_new, 0.0, 0.0, f"E2 {k}")
@@ -375,6 +384,13 @@ class ExcursionProgram:
         flat = [v for pair in slopes for v in pair]
         self._slopes = ca.Function("slopes", [ca.vertcat(*w), p], [ca.vertcat(*flat)])
         self._g_fun = ca.Function("g", [ca.vertcat(*w), p], [ca.vertcat(*g)])
+        # the KKT system for the active-set fast path (Newton on the last active set)
+        W, G = ca.vertcat(*w), ca.vertcat(*g)
+        lam = ca.SX.sym("lam", G.shape[0])
+        lag = -share + ca.dot(lam, G)
+        grad, _ = ca.gradient(lag, W), None
+        self._kkt = ca.Function("kkt", [W, lam, p], [grad, G, ca.jacobian(G, W),
+                                                     ca.hessian(lag, W)[0]])
         self.lbw, self.ubw = np.array(lbw), np.array(ubw)
         self.lbg, self.ubg = np.array(lbg), np.array(ubg)
         self.var_names, self.tags = names, tags
@@ -435,6 +451,15 @@ class ExcursionProgram:
         else:
             args["x0"] = self.initial_guess(t0, E1, E2, depth)
         tic = time.perf_counter()
+        if warm and guess is None and self._last is not None and self.options.fast_path:
+            fast = self._active_set_newton(args["x0"], args["lam_x0"], args["lam_g0"], p)
+            if fast is not None:
+                xv, lam_x, lam_g = fast
+                ms = (time.perf_counter() - tic) * 1e3
+                self._last = (xv, lam_x, lam_g, t0)
+                self.fast_solves += 1
+                return ProgramSolution(self._unpack(xv, p), float(self._share(xv)),
+                                       "Active_Set_Newton", True, 0, ms)
         sol = self._solver(**args)
         ms = (time.perf_counter() - tic) * 1e3
         stats = self._solver.stats()
@@ -445,6 +470,70 @@ class ExcursionProgram:
             self._last = (xv, np.array(sol["lam_x"]).ravel(), np.array(sol["lam_g"]).ravel(), t0)
         return ProgramSolution(self._unpack(xv, p), float(self._share(xv)), status, success,
                                int(stats.get("iter_count", 0)), ms)
+
+    def _active_set_newton(self, x0, lam_x0, lam_g0, p, *, tol=1e-7, max_iter=8):
+        """Re-solve the KKT conditions on the last solve's active set (Newton's method).
+
+        Returns ``(x, lam_x, lam_g)`` when it converges to a point that satisfies every
+        constraint and whose multipliers have the right signs (so it is the same optimum IPOPT
+        would find), else ``None``.
+        """
+        act_tol = 1e-8
+        eq = self.lbg == self.ubg
+        A = np.flatnonzero(eq | (np.abs(lam_g0) > act_tol))
+        fixed = self.lbw == self.ubw
+        B = np.flatnonzero(fixed | (np.abs(lam_x0) > act_tol))
+        # which side is active: IPOPT's multipliers are positive at upper bounds
+        bA = np.where(eq[A] | (lam_g0[A] > 0), self.ubg[A], self.lbg[A])
+        bB = np.where(fixed[B] | (lam_x0[B] > 0), self.ubw[B], self.lbw[B])
+        if not (np.all(np.isfinite(bA)) and np.all(np.isfinite(bB))):
+            return None
+        n, nA, nB = x0.size, A.size, B.size
+        x, lamA, lamB = x0.copy(), lam_g0[A].copy(), lam_x0[B].copy()
+        for _ in range(max_iter):
+            lam = np.zeros(self.lbg.size)
+            lam[A] = lamA
+            grad, gv, J, H = (np.array(v) for v in self._kkt(x, lam, p))
+            grad = grad.ravel()
+            gv = gv.ravel()
+            r1 = grad.copy()
+            r1[B] += lamB
+            res = np.concatenate([r1, gv[A] - bA, x[B] - bB])
+            if np.max(np.abs(res)) < tol:
+                break
+            K = np.zeros((n + nA + nB, n + nA + nB))
+            K[:n, :n] = H
+            K[:n, n:n + nA] = J[A].T
+            K[n:n + nA, :n] = J[A]
+            K[:n, n + nA:][B, np.arange(nB)] = 1.0
+            K[n + nA:, :n][np.arange(nB), B] = 1.0
+            # least squares: degenerate active sets (dependent constraints) keep a step
+            step = np.linalg.lstsq(K, -res, rcond=1e-12)[0]
+            x = x + step[:n]
+            lamA = lamA + step[n:n + nA]
+            lamB = lamB + step[n + nA:]
+        else:
+            return None
+        gv = np.array(self._g_fun(x, p)).ravel()
+        slack = 1e-7
+        if np.any(gv < self.lbg - slack) or np.any(gv > self.ubg + slack):
+            return None
+        if np.any(x < self.lbw - slack) or np.any(x > self.ubw + slack):
+            return None
+        ineqA = ~eq[A]
+        sideA = lam_g0[A] > 0
+        if np.any(ineqA & sideA & (lamA < -act_tol)) or np.any(ineqA & ~sideA & (lamA > act_tol)):
+            return None
+        sideB = lam_x0[B] > 0
+        freeB = ~fixed[B]
+        if (np.any(freeB & sideB & (lamB < -act_tol))
+                or np.any(freeB & ~sideB & (lamB > act_tol))):
+            return None
+        lam_g = np.zeros(self.lbg.size)
+        lam_g[A] = lamA
+        lam_x = np.zeros(self.lbw.size)
+        lam_x[B] = lamB
+        return x, lam_x, lam_g
 
     def _unpack(self, xv, p):
         phases = []
