@@ -134,3 +134,23 @@ def test_failed_solves_fall_back_to_a_certified_paper_phase(paper_sim):
     assert "IPOPT Maximum_Iterations_Exceeded" in pol.fallbacks[0][1]
     assert all(c.passed for c in pol.certificates)
     assert figures(log, paper_sim)["violations"] == 0
+
+
+def test_active_set_fast_path_finds_the_ipopt_optimum(paper_sim):
+    from planner.nlp import ExcursionProgram
+
+    sc = paper_sim.replace(limits__speed=VMAX, limits__accel=AMAX)
+    fast = ExcursionProgram(sc, "XS", NlpOptions(fast_path=True))
+    slow = ExcursionProgram(sc, "XS", NlpOptions(fast_path=False))
+    for prog in (fast, slow):
+        prog.solve(0.0, 0.0, 0.0141, 0.0, warm=False)
+    for k in range(6):
+        args = (0.3 * k, 1e-4 * k, 0.0141 * (1 + 0.03 * k), 0.0)
+        a, b = fast.solve(*args), slow.solve(*args)
+        assert a.success and b.success
+        assert a.share == pytest.approx(b.share, rel=1e-6)
+        for pa, pb in zip(a.phases, b.phases):
+            for key in ("T1", "T2", "T3", "delta", "Ta", "eta"):
+                if key in pa:
+                    assert pa[key] == pytest.approx(pb[key], rel=1e-5, abs=1e-7), key
+    assert fast.fast_solves >= 5 and slow.fast_solves == 0
