@@ -223,7 +223,8 @@ class Reference:
         if other:
             o, od, odd = geo.others_at(t)
             x[:, other], xd[:, other], xdd[:, other] = o, od, odd
-        phase = np.array([PHASES.index(self.segments[k].phase) for k in idx])
+        codes = np.array([PHASES.index(s.phase) for s in self.segments])
+        phase = codes[idx]
         return x, xd, xdd, phase
 
     def position(self, t):
