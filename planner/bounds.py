@@ -198,7 +198,7 @@ class BoundModel:
         E2 = np.asarray(E2, float)
         V0 = self.V(E1, E2)
         if self.method != "tight":
-            with np.errstate(divide="ignore"):
+            with np.errstate(divide="ignore", over="ignore"):
                 return -np.log(np.minimum(self.V_T / V0, 1.0)) / self.lam_s
         return np.where(V0 <= self.V_T, 0.0,
                         _first_crossing(lambda s: self.V_T - self.V(*self.decay(E1, E2, s)),
