@@ -10,7 +10,8 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["plot_plan", "plot_trajectory", "plot_z", "plot_lyapunov", "plot_errors",
-           "plot_timeline", "draw_region"]
+           "plot_timeline", "draw_region", "plot_share_sweep", "plot_samples",
+           "plot_monte_carlo", "plot_dwell_times"]
 
 COLORS = {"smootherstep": "tab:orange", "nlp": "tab:blue", "nlp-offline": "tab:blue",
           "smootherstep-offline": "tab:orange"}
@@ -155,4 +156,110 @@ def plot_timeline(references, ax=None, *, t_end=None):
               bbox_to_anchor=(0.5, -0.35))
     ax.set_xlabel("t (s)")
     ax.set_title("phases of the reference")
+    return ax
+
+
+def plot_share_sweep(sweep, ax=None, *, title=None):
+    """On-path share of each design's offline plan against the speed limit, with upper bounds.
+
+    ``sweep`` has the fields of ``dwellplan.studies.Sweep``: ``vmax``, ``share`` (design ->
+    shares, NaN where no certified plan), ``bound`` and optionally ``transit_bound``.
+    """
+    _, ax = _axes(ax, figsize=(6, 4))
+    v = np.asarray(sweep.vmax, float)
+    for name, share in sweep.share.items():
+        ax.plot(v, share, "o-", color=COLORS.get(name, None), label=f"{name} (certified plan)")
+    ax.plot(v, sweep.bound, "k--", lw=1, label="upper bound, any certified plan")
+    transit = getattr(sweep, "transit_bound", None)
+    if transit is not None:
+        ax.plot(v, transit, "k:", lw=1, label="transit-only bound (distance / $v_{max}$)")
+    ax.set_xlabel(r"speed limit $v_{max}$ (m/s)")
+    ax.set_ylabel("on-path share")
+    ax.set_ylim(0, 1)
+    ax.set_title(title or f"on-path share against the speed limit "
+                          f"($a_{{max}}$ = {sweep.amax:.3g} m/s$^2$)")
+    ax.legend(loc="upper left", fontsize=7)
+    return ax
+
+
+def _edges(groups, ref, bins, discrete):
+    pooled = np.concatenate([np.asarray(s, float) for s in groups if len(s)] or [np.zeros(1)])
+    if ref is not None:
+        pooled = np.append(pooled, ref)
+    if discrete:
+        lo, hi = int(np.floor(pooled.min())), int(np.ceil(pooled.max()))
+        return np.arange(lo - 0.5, hi + 1.5)
+    lo, hi = float(pooled.min()), float(pooled.max())
+    pad = 0.05 * (hi - lo) if hi > lo else 0.5 * max(abs(lo), 1e-3)
+    return np.linspace(lo - pad, hi + pad, bins + 1)
+
+
+def plot_samples(samples, ax=None, *, xlabel, ref=None, ref_label=None, bins=15,
+                 discrete=False, edges=None, title=None):
+    """Overlaid step histograms of labelled samples (label -> values), sharing their bins.
+
+    A label that names a design takes its colour. ``ref`` draws a dashed vertical line (a
+    limit); ``discrete`` centres the bins on integers.
+    """
+    _, ax = _axes(ax, figsize=(5, 3.2))
+    if edges is None:
+        edges = _edges(list(samples.values()), ref, bins, discrete)
+    for n, (label, s) in enumerate(samples.items()):
+        s = np.asarray(s, float)
+        if s.size:
+            ax.hist(s, bins=edges, histtype="step", lw=1.5, color=COLORS.get(label, f"C{n}"),
+                    label=f"{label} ({s.size})")
+    if ref is not None:
+        ax.axvline(ref, color="r", ls="--", lw=1, label=ref_label)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("count")
+    if title:
+        ax.set_title(title)
+    ax.legend(loc="best", fontsize=7)
+    return ax
+
+
+def plot_monte_carlo(mc, key, *, xlabel, ref=None, ref_label=None, axes=None, bins=15,
+                     discrete=False, title=None):
+    """Histograms of one Monte Carlo quantity, one panel per disturbance, designs overlaid.
+
+    ``mc`` has the interface of ``dwellplan.studies.MonteCarlo``: ``designs``,
+    ``disturbances`` and ``values(key, design, disturbance)``. ``ref`` draws a dashed
+    vertical line (a limit: 1 for ``V / V_M``, 0 for a margin). All panels share their bins.
+    Returns the axes.
+    """
+    kinds = list(mc.disturbances)
+    if axes is None:
+        plt = _plt()
+        _, axes = plt.subplots(1, len(kinds), figsize=(5 * len(kinds), 3.2), squeeze=False)
+        axes = axes.ravel()
+    samples = {k: {d: mc.values(key, d, k) for d in mc.designs} for k in kinds}
+    edges = _edges([s for g in samples.values() for s in g.values()], ref, bins, discrete)
+    for ax, k in zip(axes, kinds):
+        plot_samples(samples[k], ax, xlabel=xlabel, ref=ref, ref_label=ref_label, edges=edges,
+                     title=title.format(disturbance=k) if title else f"{k} disturbance")
+    return axes
+
+
+def plot_dwell_times(series, ax=None, *, cap=None, cap_label=None, title=None):
+    """Max and min dwell time of each cycle for several sources (designs, the paper's table).
+
+    ``series``: label -> ``{"max": [...], "min": [...]}`` (s). Max dwells are filled markers,
+    min dwells open ones; ``cap`` draws a dashed line (a bound on the max dwell).
+    """
+    _, ax = _axes(ax, figsize=(7, 3.5))
+    for n, (label, dw) in enumerate(series.items()):
+        color = "k" if label == "paper" else COLORS.get(label, f"C{n}")
+        mx, mn = np.asarray(dw.get("max", []), float), np.asarray(dw.get("min", []), float)
+        ax.plot(np.arange(1, mx.size + 1), mx, "o-", color=color, ms=5,
+                label=f"{label}: max dwell (mean {np.mean(mx):.3g} s)" if mx.size else None)
+        ax.plot(np.arange(1, mn.size + 1), mn, "s--", color=color, ms=5, mfc="none",
+                label=f"{label}: min dwell (mean {np.mean(mn):.3g} s)" if mn.size else None)
+    if cap is not None:
+        ax.axhline(cap, color="r", ls="--", lw=1, label=cap_label)
+    ax.set_xlabel("cycle")
+    ax.set_ylabel("dwell time (s)")
+    ax.set_ylim(bottom=0)
+    ax.set_title(title or "dwell times per cycle")
+    ax.legend(loc="center right", fontsize=7)
     return ax

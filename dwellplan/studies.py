@@ -1,0 +1,722 @@
+"""Studies behind the notebooks: the paper's tables, speed sweeps, Monte Carlo runs, upper bounds.
+
+Every number a notebook shows is computed here (or in ``planner`` and ``sim``); the notebooks
+only call these functions, print their results and draw them with :mod:`planner.plotting`.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from collections import Counter
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+import planner
+from planner.bounds import BoundModel
+from planner.certificate import certify
+from planner.plan import DESIGNS, online_policy, plan
+from planner.policy import PlanningError
+from planner.scenario import Scenario
+from sim.closed_loop import simulate
+from sim.metrics import average_figures, cycle_crossings, figures, violations
+
+from .report import fair_limits
+
+__all__ = ["PAPER_RESULTS", "paper_results", "markdown_table", "comparison_rows", "dwell_times",
+           "stable_end_z", "reproduction_rows", "min_dwell_gap", "chatter_summary",
+           "appendix_cap", "experiment_rows", "transition_gap", "share_upper_bound", "Sweep",
+           "speed_sweep", "switch_margins", "MonteCarlo", "monte_carlo"]
+
+PAPER_RESULTS = (Path(planner.__file__).resolve().parents[2] / "shared" / "reference"
+                 / "paper_results.json")
+"""The paper's numbers, beside the repository (``../shared/reference/paper_results.json``)."""
+
+_MISSING = "paper_results.json not found"
+
+
+def paper_results(path: Path | str | None = None) -> dict | None:
+    """The paper's numbers, or ``None`` when the file is missing.
+
+    Parameters
+    ----------
+    path : path, optional
+        Default :data:`PAPER_RESULTS`.
+
+    Examples
+    --------
+    >>> paper_results("/nonexistent/paper_results.json") is None
+    True
+    """
+    p = Path(PAPER_RESULTS if path is None else path)
+    if not p.is_file():
+        return None
+    return json.loads(p.read_text(encoding="utf-8"))
+
+
+def _fmt(v) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, (int, np.integer)):
+        return str(v)
+    if isinstance(v, (float, np.floating)):
+        if not math.isfinite(v):
+            return "-"
+        return f"{v:.3g}" if abs(v) < 1e4 else f"{v:.3e}"
+    return str(v)
+
+
+def markdown_table(rows: list[dict], columns: list[str] | None = None) -> str:
+    """Rows of dicts as a Markdown table (numbers with 3 significant digits).
+
+    Examples
+    --------
+    >>> print(markdown_table([{"figure": "max dwell (s)", "paper": 2.16, "ours": 2.1648}]))
+    | figure | paper | ours |
+    |---|---|---|
+    | max dwell (s) | 2.16 | 2.16 |
+    """
+    columns = columns or list(rows[0])
+    lines = ["| " + " | ".join(c.replace("|", "\\|") for c in columns) + " |",
+             "|" + "---|" * len(columns)]
+    for r in rows:
+        lines.append("| " + " | ".join(_fmt(r.get(c)).replace("|", "\\|") for c in columns)
+                     + " |")
+    return "\n".join(lines)
+
+
+def comparison_rows(figures_by_design: dict, keys=None) -> list[dict]:
+    """Section 8 figures as rows (one per figure), one column per design.
+
+    Examples
+    --------
+    >>> comparison_rows({"a": {"max_V": 0.1}, "b": {"max_V": 0.2}})
+    [{'figure': 'max_V', 'a': 0.1, 'b': 0.2}]
+    """
+    names = list(figures_by_design)
+    keys = keys or list(figures_by_design[names[0]])
+    return [{"figure": k, **{n: figures_by_design[n].get(k) for n in names}} for k in keys]
+
+
+# -- Section VII: the reproduction -----------------------------------------------------------------
+
+def dwell_times(log) -> dict:
+    """Scheduled dwell times of the phases completed within a run.
+
+    Returns
+    -------
+    dict
+        ``"max"``: excursion durations (the max dwells), ``"min"``: stable durations (the
+        min dwells, the first one included), in order (s).
+
+    Examples
+    --------
+    >>> from planner import load_scenario, SmootherstepPolicy
+    >>> from sim import simulate
+    >>> log, = simulate(load_scenario("paper-simulation"), SmootherstepPolicy, duration=5.0)
+    >>> dw = dwell_times(log)
+    >>> len(dw["max"]), len(dw["min"]), round(dw["max"][0], 1)
+    (1, 2, 2.2)
+    """
+    T = log.t[-1] + 1e-9
+    sched = log.policy.schedule
+    return {"max": [r.duration for r in sched if r.kind == "excursion" and r.t0 + r.duration <= T],
+            "min": [r.duration for r in sched if r.kind == "stable" and r.t0 + r.duration <= T]}
+
+
+def stable_end_z(log) -> np.ndarray:
+    """``||z||`` at the scheduled end of each stable phase completed within the run.
+
+    Examples
+    --------
+    >>> from planner import load_scenario, SmootherstepPolicy
+    >>> from sim import simulate
+    >>> log, = simulate(load_scenario("paper-simulation"), SmootherstepPolicy, duration=5.0)
+    >>> bool(stable_end_z(log).max() <= 0.02)   # the paper's sqrt(2 V_T)
+    True
+    """
+    dt = log.t[1] - log.t[0]
+    ends = [r.t0 + r.duration for r in log.policy.schedule
+            if r.kind == "stable" and r.t0 + r.duration < log.t[-1]]
+    return np.array([log.z[round(te / dt)] for te in ends])
+
+
+def _agree(ours: float, paper, rel: float) -> bool | None:
+    if paper is None:
+        return None
+    return bool(abs(ours - paper) <= rel * abs(paper))
+
+
+def reproduction_rows(logs, scenario: Scenario, paper: dict | None = None, *,
+                      rel: float = 0.05) -> list[dict]:
+    """The Section VII figures of closed-loop runs next to the paper's.
+
+    Parameters
+    ----------
+    logs : list of SimLog
+        Runs of the smootherstep design on ``paper-simulation``.
+    scenario : Scenario
+    paper : dict, optional
+        Content of ``paper_results.json`` (``None``: the paper column says it is missing).
+    rel : float
+        Relative tolerance under which a value figure agrees.
+
+    Returns
+    -------
+    list of dict
+        ``figure``, ``paper``, ``dwellplan``, ``agrees`` (``None`` where the paper gives no
+        number).
+
+    Examples
+    --------
+    >>> from planner import load_scenario, SmootherstepPolicy
+    >>> from sim import simulate
+    >>> sc = load_scenario("paper-simulation")
+    >>> logs = simulate(sc, SmootherstepPolicy, duration=8.0)
+    >>> row = reproduction_rows(logs, sc, {"simulation": {"avg_max_dwell_s": 2.16}})[0]
+    >>> row["figure"], row["paper"], row["agrees"]
+    ('average max dwell (s)', 2.16, True)
+    >>> reproduction_rows(logs, sc, None)[0]["paper"]
+    'paper_results.json not found'
+    """
+    sim = (paper or {}).get("simulation")
+
+    def get(key):
+        return sim.get(key) if sim else None
+
+    f = average_figures(logs, scenario)
+    miss = None if sim else _MISSING
+    p2 = float(np.mean([r.weights[1] for lg in logs for r in lg.policy.schedule
+                        if r.kind == "excursion"]))
+    mx, mn = f["avg_max_dwell_s"], f["avg_min_dwell_s"]
+    cycle_share = p2 * mx / (mx + mn)
+    z_end = max(float(stable_end_z(lg).max()) for lg in logs)
+    viol = sum(sum(violations(lg, scenario).values()) for lg in logs)
+    rows = []
+
+    def value(name, key, ours):
+        pv = get(key)
+        rows.append({"figure": name, "paper": pv if sim else miss, "dwellplan": ours,
+                     "agrees": _agree(ours, pv, rel)})
+
+    def below(name, key, ours, inclusive):
+        pv = get(key)
+        ok = None if pv is None else bool(ours <= pv if inclusive else ours < pv)
+        label = None if pv is None else f"{'at most' if inclusive else 'below'} {pv:g}"
+        rows.append({"figure": name, "paper": label if sim else miss, "dwellplan": ours,
+                     "agrees": ok})
+
+    value("average max dwell (s)", "avg_max_dwell_s", mx)
+    value("average min dwell (s)", "avg_min_dwell_s", mn)
+    value("out/in ratio (max dwell / min dwell)", "out_in_ratio", f["out_in_ratio"])
+    value("on-path share of the max dwell (p2)", "on_path_share_of_max_dwell", p2)
+    value("on-path share of a cycle, p2 max/(max+min)", "on_path_share_of_cycle", cycle_share)
+    below("max ||z|| after the first exit (m)", "max_z_norm_below", f["max_z_norm"], False)
+    below("max ||z|| at the end of a stable phase (m)",
+          "z_norm_at_end_of_stable_phase_at_most", z_end, True)
+    rows.append({"figure": "true crossings per cycle", "paper": "not reported (2 intended)",
+                 "dwellplan": f["crossings_per_cycle"], "agrees": None})
+    rows.append({"figure": "violations (V > V_M, early exit, late entry)",
+                 "paper": "none" if sim else miss, "dwellplan": int(viol),
+                 "agrees": (viol == 0) if sim else None})
+    return rows
+
+
+def min_dwell_gap(logs, scenario: Scenario, paper_min_dwell: float = 0.26) -> dict:
+    """Why the min dwell differs from the paper's: ``V`` at the scheduled re-entries.
+
+    Eq. (21) gives ``dt_a = ln(V(t_a)/V_T)/lam_s``, linear in ``ln V(t_a)``: the geometric mean
+    of the measured ``V(t_a)`` gives the mean min dwell of the re-entries. The first stable
+    phase (from the initial errors) is left out.
+
+    Returns
+    -------
+    dict
+        ``disturbance_mean`` (m/s per component), ``lam_s``, ``V_entry`` (geometric mean of
+        ``V(t_a)`` over the re-entries), ``e2_entry`` (mean ``||e2||`` there, m),
+        ``min_dwell_eq21`` (s, from ``V_entry``), ``min_dwell_reentries`` (mean scheduled
+        min dwell of the re-entries, s), ``min_dwell_first`` (mean first stable phase, s),
+        ``V_needed`` (the ``V(t_a)`` that gives ``paper_min_dwell``), ``paper_min_dwell``.
+
+    Examples
+    --------
+    >>> from planner import load_scenario, SmootherstepPolicy
+    >>> from sim import simulate
+    >>> sc = load_scenario("paper-simulation")
+    >>> g = min_dwell_gap(simulate(sc, SmootherstepPolicy, duration=8.0), sc)
+    >>> g["disturbance_mean"], bool(g["V_entry"] > g["V_needed"])
+    (0.03, True)
+    """
+    bm = BoundModel.from_scenario(scenario, method="paper")
+    recs = [r for lg in logs for r in lg.policy.schedule if r.kind == "stable" and r.t0 > 0
+            and r.t0 + r.duration <= lg.t[-1] + 1e-9]
+    first = [r.duration for lg in logs for r in lg.policy.schedule
+             if r.kind == "stable" and r.t0 == 0]
+    V = np.array([0.5 * (r.e1 ** 2 + r.e2 ** 2) for r in recs])
+    Vg = float(np.exp(np.mean(np.log(V))))
+    d = scenario.disturbance
+    return {"disturbance_mean": 0.5 * (d.low + d.high), "lam_s": bm.lam_s,
+            "V_entry": Vg, "e2_entry": float(np.mean([r.e2 for r in recs])),
+            "min_dwell_eq21": float(bm.min_dwell(0.0, math.sqrt(2 * Vg))),
+            "min_dwell_reentries": float(np.mean([r.duration for r in recs])),
+            "min_dwell_first": float(np.mean(first)) if first else math.nan,
+            "V_needed": scenario.bounds.V_T * math.exp(bm.lam_s * paper_min_dwell),
+            "paper_min_dwell": paper_min_dwell}
+
+
+def chatter_summary(logs, scenario: Scenario) -> dict:
+    """True-state boundary crossings per completed cycle, and where stable phases end.
+
+    Returns
+    -------
+    dict
+        ``mean`` crossings per cycle, ``counts`` (crossings per cycle -> number of cycles),
+        ``exit_depth`` (m, depth of the reference at the end of each stable phase).
+
+    Examples
+    --------
+    >>> from planner import load_scenario, SmootherstepPolicy
+    >>> from sim import simulate
+    >>> sc = load_scenario("paper-simulation")
+    >>> ch = chatter_summary(simulate(sc, SmootherstepPolicy, duration=8.0), sc)
+    >>> ch["exit_depth"], bool(ch["mean"] >= 2)
+    (0.0, True)
+    """
+    per = [c for lg in logs for c in cycle_crossings(lg)]
+    return {"mean": float(np.mean(per)) if per else math.nan,
+            "counts": dict(sorted(Counter(per).items())),
+            "exit_depth": scenario.design.exit_depth}
+
+
+# -- Section VIII: the experiment ------------------------------------------------------------------
+
+def appendix_cap(scenario: Scenario) -> float:
+    """Largest max dwell the Appendix bound allows: ``sqrt(2 V_M)/dbar`` (from zero error).
+
+    Examples
+    --------
+    >>> from planner import load_scenario
+    >>> round(appendix_cap(load_scenario("paper-experiment")), 2)
+    18.18
+    """
+    bm = BoundModel.from_scenario(scenario, method="single-integrator")
+    return float(bm.max_dwell(0.0, 0.0))
+
+
+def experiment_rows(log, paper: dict | None = None) -> list[dict]:
+    """Per-cycle dwell times of one run next to the paper's Table (Section VIII).
+
+    Returns
+    -------
+    list of dict
+        ``cycle``, ``paper max``, ``dwellplan max``, ``paper min``, ``dwellplan min`` (s),
+        then a row of averages.
+
+    Examples
+    --------
+    >>> from planner import load_scenario, SmootherstepPolicy
+    >>> from sim import simulate
+    >>> log, = simulate(load_scenario("paper-experiment"), SmootherstepPolicy, duration=40.0,
+    ...                 dt=5e-3)
+    >>> rows = experiment_rows(log, {"experiment": {"max_dwell_s": [19.12],
+    ...                                             "avg_max_dwell_s": 19.12}})
+    >>> rows[0]["paper max"], rows[-1]["cycle"], bool(rows[-1]["dwellplan max"] < 18.2)
+    (19.12, 'average', True)
+    """
+    def at(seq, k):
+        return seq[k] if k < len(seq) else None
+
+    def mean(seq):
+        return float(np.mean(seq)) if len(seq) else None
+
+    ours = dwell_times(log)
+    exp = (paper or {}).get("experiment") or {}
+    pmax, pmin = exp.get("max_dwell_s", []), exp.get("min_dwell_s", [])
+    n = max(len(ours["max"]), len(ours["min"]), len(pmax), len(pmin))
+    rows = [{"cycle": k + 1, "paper max": at(pmax, k), "dwellplan max": at(ours["max"], k),
+             "paper min": at(pmin, k), "dwellplan min": at(ours["min"], k)} for k in range(n)]
+    rows.append({"cycle": "average",
+                 "paper max": exp.get("avg_max_dwell_s", _MISSING if paper is None else None),
+                 "dwellplan max": mean(ours["max"]),
+                 "paper min": exp.get("avg_min_dwell_s"), "dwellplan min": mean(ours["min"])})
+    return rows
+
+
+# -- speed sweep and its upper bound ---------------------------------------------------------------
+
+def transition_gap(scenario: Scenario) -> float:
+    """Distance from ``F`` to the path (m): the least distance of each transition.
+
+    Examples
+    --------
+    >>> from planner import load_scenario
+    >>> transition_gap(load_scenario("paper-simulation"))
+    1.0
+    """
+    r, p = scenario.region, scenario.path
+    return abs(math.dist(p.center, r.center) - p.radius) - r.radius
+
+
+def share_upper_bound(scenario: Scenario, vmax, *, decay: bool = True):
+    """Upper bound on the on-path share of any certified plan under a speed limit.
+
+    Per cycle (an excursion and the stable phase after it), let ``U`` be the time the state
+    is not certainly inside ``F``. The tight bound on ``||e2||`` grows over ``U`` at least as
+    from zero error, to ``E(U)``; ``Vbar <= V_M`` gives ``U <= T0``, the tight max dwell from
+    zero error. Within ``U`` the reference goes from ``F`` to the path and back to a depth of
+    at least ``E(U)`` (the cushion condition), so its transitions cover at least
+    ``2 gap + E(U)`` (:func:`transition_gap`) and take at least that over ``vmax``. After ``U``,
+    the bound must fall to ``sqrt(2 V_T)`` while certainly inside, and a stable phase lasts at
+    least ``alpha``: ``T_in(U)``. The share is at most
+    ``max_U (U - (2 gap + E(U))/vmax) / (U + T_in(U))``.
+
+    With ``decay=False``, the transit-only bound ``(T0 - 2 gap/vmax) / (T0 + alpha)``: no
+    transition is faster than its distance over ``vmax``, nothing else.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    vmax : float or array
+        Speed limit(s) (m/s).
+    decay : bool
+
+    Returns
+    -------
+    float or array
+
+    Examples
+    --------
+    >>> from planner import load_scenario
+    >>> sc = load_scenario("paper-simulation")
+    >>> b = share_upper_bound(sc, [2.0, 5.5, 1e6])
+    >>> bool(b[0] < b[1] < b[2] < 1.0)
+    True
+    >>> bool(share_upper_bound(sc, 5.5, decay=False) > share_upper_bound(sc, 5.5))
+    True
+    """
+    bm = BoundModel.from_scenario(scenario, method="tight")
+    T0 = float(bm.max_dwell(0.0, 0.0))
+    alpha = scenario.design.alpha
+    gap = transition_gap(scenario)
+    v = np.atleast_1d(np.asarray(vmax, float))[:, None]
+    if decay:
+        U = np.linspace(T0 * 1e-3, T0, 2000)
+        E = np.asarray(bm.grow(0.0, 0.0, U)[1], float)
+        T_in = np.maximum(alpha, bm.min_dwell(np.zeros_like(E), E))
+        share = (U - (2.0 * gap + E) / v) / (U + T_in)
+    else:
+        share = (T0 - 2.0 * gap / v) / (T0 + alpha)
+    share = np.clip(np.max(share, axis=1), 0.0, 1.0)
+    return float(share[0]) if np.ndim(vmax) == 0 else share
+
+
+@dataclass
+class Sweep:
+    """Offline plans of the designs over speed limits.
+
+    Attributes
+    ----------
+    vmax : array
+        Speed limits (m/s).
+    amax : float
+        The acceleration limit of every plan (m/s^2).
+    cycles : int
+    start : str
+        Where the plans start (``"exit"``: steady cycles from ``Vbar = V_T``).
+    share : dict
+        Design -> on-path share of its plan at each limit (NaN: no certified plan).
+    plans : dict
+        Design -> list of :class:`~planner.plan.Plan` or ``None``.
+    wall_s : dict
+        Design -> planning time at each limit (s).
+    bound, transit_bound : array
+        :func:`share_upper_bound` with and without the decay and cushion terms.
+    """
+
+    vmax: np.ndarray
+    amax: float
+    cycles: int
+    start: str = "exit"
+    share: dict = field(default_factory=dict)
+    plans: dict = field(default_factory=dict)
+    wall_s: dict = field(default_factory=dict)
+    bound: np.ndarray = None
+    transit_bound: np.ndarray = None
+
+    def rows(self) -> list[dict]:
+        """One row per speed limit: the shares of the designs and the bounds."""
+        out = []
+        for k, v in enumerate(self.vmax):
+            row = {"vmax (m/s)": float(v)}
+            for d in self.share:
+                row[f"{d} share"] = float(self.share[d][k])
+            row["upper bound"] = float(self.bound[k])
+            row["transit-only bound"] = float(self.transit_bound[k])
+            out.append(row)
+        return out
+
+
+def speed_sweep(scenario: Scenario, vmaxs, *, amax: float, cycles: int = 3,
+                designs=DESIGNS, start: str = "exit", grid: dict | None = None) -> Sweep:
+    """Plan each design offline at each speed limit (same acceleration limit).
+
+    The NLP re-solves one cached program (the limits are its parameters) with
+    ``planner.plan(..., start=start)``; the smootherstep design is the best certified plan of
+    :func:`planner.grid.best_smootherstep` under the limits, which starts from the exit state
+    (``start="exit"`` puts the NLP on the same ground). A limit where a design finds no
+    certified plan gives a NaN share.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    vmaxs : sequence of float
+    amax : float
+    cycles : int
+        Excursions per plan, both designs.
+    designs : sequence of {"nlp", "smootherstep"}
+    start : {"exit", "initial"}
+        Start of the NLP's plans.
+    grid : dict, optional
+        ``p1``, ``p3``, ``cushions`` of :func:`planner.grid.best_smootherstep` (its default
+        grid otherwise).
+
+    Examples
+    --------
+    >>> from planner import load_scenario
+    >>> sw = speed_sweep(load_scenario("paper-simulation"), [5.5], amax=40.0, cycles=1,
+    ...                  designs=("nlp",))
+    >>> bool(0 < sw.share["nlp"][0] < sw.bound[0] < sw.transit_bound[0])
+    True
+    """
+    v = np.asarray(list(vmaxs), float)
+    sw = Sweep(v, float(amax), int(cycles), start)
+    for d in designs:
+        shares, plans, wall = [], [], []
+        for vk in v:
+            tic = time.perf_counter()
+            try:
+                if d == "nlp":
+                    p = plan(scenario, "nlp", cycles=cycles, vmax=float(vk), amax=float(amax),
+                             start=start)
+                else:
+                    from planner.grid import best_smootherstep
+
+                    p = best_smootherstep(scenario, cycles=cycles, vmax=float(vk),
+                                          amax=float(amax), **(grid or {}))
+            except PlanningError:
+                p = None
+            wall.append(time.perf_counter() - tic)
+            ok = p is not None and p.certificate.passed
+            plans.append(p if ok else None)
+            shares.append(p.on_path_share if ok else math.nan)
+        sw.share[d], sw.plans[d], sw.wall_s[d] = np.array(shares), plans, np.array(wall)
+    sw.bound = np.atleast_1d(share_upper_bound(scenario, v))
+    sw.transit_bound = np.atleast_1d(share_upper_bound(scenario, v, decay=False))
+    return sw
+
+
+# -- Monte Carlo -----------------------------------------------------------------------------------
+
+def switch_margins(log, scenario: Scenario, *, dt: float = 2e-3,
+                   first: bool = False) -> list[dict]:
+    """Certificate margins of each phase the run followed, from the errors measured at its switch.
+
+    Each completed phase of the schedule is checked with :func:`planner.certificate.certify`
+    on the reference the run followed, from the ``||e1||, ||e2||`` measured when it started:
+    an excursion gives ``V_M`` (``V_M - max Vbar``) and ``cushion`` (depth of the state's
+    reach at its end, m); a stable phase gives ``inside`` (smallest depth of the reach while it
+    must stay inside, until ``Vbar <= V_T``, m) and ``reaches_V_T`` (``Vbar`` falls to ``V_T``
+    within the phase while certainly inside; when it does not, ``inside`` is the smallest depth
+    of the reach from the first certain instant to the phase's end). Negative margins: the
+    worst case that ``dbar`` allows breaks the guarantee.
+
+    The first stable phase starts from the scenario's initial errors, where ``V`` may exceed
+    ``V_M``; it is left out unless ``first=True``.
+
+    Returns
+    -------
+    list of dict
+        ``kind``, ``t0``, ``passed`` and the margins above.
+
+    Examples
+    --------
+    >>> from planner import load_scenario, SmootherstepPolicy
+    >>> from sim import simulate
+    >>> sc = load_scenario("paper-simulation")
+    >>> log, = simulate(sc, SmootherstepPolicy, duration=8.0)
+    >>> [(m["kind"], m["passed"]) for m in switch_margins(log, sc)][:2]
+    [('excursion', True), ('stable', False)]
+    """
+    ref = log.policy.reference
+    T = log.t[-1]
+    out = []
+    for r in log.policy.schedule:
+        t1 = r.t0 + r.duration
+        if t1 > T or t1 >= ref.t_end or (r.t0 == 0.0 and not first):
+            continue
+        if r.kind == "excursion":
+            # one grid step into the next stable phase, so that the cushion is checked
+            c = certify(ref, scenario, r.e1, r.e2, t0=r.t0, t1=min(t1 + dt, ref.t_end), dt=dt,
+                        first_stable_relaxed=False)
+            m = {"V_M": float(c.margins["V_M"]), "cushion": float(c.margins["cushion"])}
+            ok = m["V_M"] >= 0 and m["cushion"] >= 0
+        else:
+            c = certify(ref, scenario, r.e1, r.e2, t0=r.t0, t1=t1, dt=dt,
+                        first_stable_relaxed=r.t0 == 0.0)
+            reaches = not any("Vbar only falls" in f or "never certainly inside" in f
+                              for f in c.failures)
+            inside = c.margins["inside"]
+            if not reaches or inside is None or not math.isfinite(inside):
+                # the whole phase must stay inside: smallest depth of the reach from the
+                # first certain instant (or the start) to the end of the phase
+                geo = ref.geometry
+                x = ref.sample(c.t)[0][:, list(geo.position)]
+                depth = -(geo.region.signed_distance(x)[:, 0] + c.E1 + c.E2)
+                k0 = int(np.argmax(c.certain)) if np.any(c.certain) else 0
+                inside = float(depth[k0:].min())
+            m = {"inside": float(inside), "reaches_V_T": reaches}
+            ok = c.passed
+        out.append({"kind": r.kind, "t0": r.t0, "passed": bool(ok), **m})
+    return out
+
+
+@dataclass
+class MonteCarlo:
+    """Closed-loop runs of the designs over seeds and disturbance kinds.
+
+    Attributes
+    ----------
+    scenario : Scenario
+    limits : dict
+        Speed and acceleration limits given to the NLP.
+    designs, disturbances : tuple of str
+    runs : list of dict
+        One per run: ``design``, ``disturbance``, ``seed``, ``max_V_over_VM`` (after the first
+        exit), ``on_path_share``, ``crossings`` (per completed cycle), ``violations`` (dict),
+        ``margins`` (:func:`switch_margins`), ``planner_margins`` (the NLP's own certificates
+        of each planned horizon; empty for smootherstep).
+    logs : dict
+        ``(design, disturbance)`` -> list of SimLog.
+    """
+
+    scenario: Scenario
+    limits: dict
+    designs: tuple
+    disturbances: tuple
+    runs: list = field(default_factory=list)
+    logs: dict = field(default_factory=dict)
+
+    def values(self, key: str, design: str, disturbance: str) -> np.ndarray:
+        """Pooled samples of one quantity for a design and a disturbance.
+
+        ``key``: ``max_V_over_VM``, ``on_path_share``, ``crossings``, ``violations`` (total
+        per run), a margin name (``V_M``, ``cushion``, ``inside``: one sample per phase) or
+        ``planner_`` + a margin name (the NLP's own certificates).
+        """
+        out = []
+        for r in self.runs:
+            if r["design"] != design or r["disturbance"] != disturbance:
+                continue
+            if key == "crossings":
+                out += r["crossings"]
+            elif key == "violations":
+                out.append(sum(r["violations"].values()))
+            elif key in ("max_V_over_VM", "on_path_share"):
+                out.append(r[key])
+            else:
+                src, name = (("planner_margins", key[8:]) if key.startswith("planner_")
+                             else ("margins", key))
+                out += [m[name] for m in r[src]
+                        if m.get(name) is not None and not math.isnan(m[name])]
+        return np.array(out, float)
+
+    def rows(self) -> list[dict]:
+        """Summary per design and disturbance: shares, ``V / V_M``, crossings, violations by
+        kind, the smallest margins and the phases failing the certificate."""
+        return [self._row(d, k) for d in self.designs for k in self.disturbances]
+
+    def _row(self, design: str, disturbance: str) -> dict:
+        runs = [r for r in self.runs if r["design"] == design and r["disturbance"] == disturbance]
+        cr = self.values("crossings", design, disturbance)
+        peak = self.values("max_V_over_VM", design, disturbance)
+        row = {"design": design, "disturbance": disturbance, "runs": len(runs),
+               "on-path share": float(np.mean(self.values("on_path_share", design,
+                                                          disturbance))),
+               "max V/V_M (worst run)": float(np.max(peak)),
+               "cycles": int(cr.size),
+               "crossings/cycle": float(np.mean(cr)) if cr.size else math.nan}
+        for label, kind in (("V > V_M", "V_M"), ("early exits", "early_exit"),
+                            ("late entries", "late_entry")):
+            row[label] = int(sum(r["violations"][kind] for r in runs))
+        for label, name in (("min V_M margin", "V_M"), ("min cushion margin (m)", "cushion"),
+                            ("min inside margin (m)", "inside")):
+            v = self.values(name, design, disturbance)
+            row[label] = float(np.min(v)) if v.size else None
+        for label, kind in (("excursions failing", "excursion"),
+                            ("stable phases failing", "stable")):
+            row[label] = int(sum(not m["passed"] for r in runs for m in r["margins"]
+                                 if m["kind"] == kind))
+        return row
+
+
+def monte_carlo(scenario: Scenario, designs=DESIGNS, *, seeds=range(6),
+                disturbances=("uniform", "adversarial"), duration: float = 15.0,
+                dt: float | None = None, limits: dict | None = None) -> MonteCarlo:
+    """Run the online designs in closed loop for every seed and disturbance kind.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    designs : sequence of {"smootherstep", "nlp"}
+    seeds : sequence of int
+    disturbances : sequence of str
+        Disturbance kinds of :class:`sim.Disturbance` (``"uniform"``: the scenario's random
+        drift; ``"adversarial"``: ``dbar`` along ``e2``, the worst case of the bounds).
+    duration, dt : float, optional
+    limits : dict, optional
+        ``{"speed", "accel"}`` for the NLP; default :func:`dwellplan.report.fair_limits` from
+        the smootherstep runs under the first disturbance.
+
+    Examples
+    --------
+    >>> from planner import load_scenario
+    >>> mc = monte_carlo(load_scenario("paper-simulation"), ["smootherstep"], seeds=[0],
+    ...                  disturbances=["uniform"], duration=3.0)
+    >>> mc.rows()[0]["early exits"], mc.rows()[0]["runs"]
+    (0, 1)
+    """
+    sc = scenario
+    designs, disturbances, seeds = tuple(designs), tuple(disturbances), list(seeds)
+    mc = MonteCarlo(sc, dict(limits) if limits else {}, designs, disturbances)
+    order = [d for d in ("smootherstep", "nlp") if d in designs]
+    if "nlp" in order and not limits and "smootherstep" not in order:
+        order.insert(0, "smootherstep")
+    for name in order:
+        for kind in disturbances:
+            if name == "nlp":
+                if not mc.limits:
+                    mc.limits = fair_limits(sc, average_figures(
+                        mc.logs[("smootherstep", disturbances[0])], sc))
+                factory = online_policy("nlp", vmax=mc.limits["speed"],
+                                        amax=mc.limits["accel"])
+            else:
+                factory = online_policy(name)
+            logs = simulate(sc, factory, seeds=seeds, disturbance=kind, duration=duration, dt=dt)
+            mc.logs[(name, kind)] = logs
+            if name not in designs:
+                continue
+            for lg in logs:
+                f = figures(lg, sc)
+                pm = [dict(c.margins) for c in getattr(lg.policy, "certificates", [])]
+                mc.runs.append({
+                    "design": name, "disturbance": kind, "seed": lg.seed,
+                    "max_V_over_VM": f["max_V"] / sc.bounds.V_M,
+                    "on_path_share": f["on_path_share"],
+                    "crossings": cycle_crossings(lg), "violations": violations(lg, sc),
+                    "margins": switch_margins(lg, sc), "planner_margins": pm})
+    return mc
