@@ -3,7 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
+import os
 import sys
+import traceback
+import warnings
 from pathlib import Path
 
 __all__ = ["main"]
@@ -20,7 +25,9 @@ def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="optimize", description=(
         "Plan switching trajectories for path following with intermittent state feedback, "
         "certify them, and compare the NLP design with the paper's smootherstep design in "
-        "closed loop."))
+        "closed loop."), epilog=(
+        "Exit status: 0 done; 2 bad input or an infeasible scenario; 3 solver failure; "
+        "1 internal error. Errors are one line on stderr and leave no files behind."))
     p.add_argument("scenario", nargs="?", default="paper-simulation",
                    help="a TOML file or a built-in name (default: paper-simulation)")
     p.add_argument("--list-scenarios", action="store_true", help="list the built-in scenarios")
@@ -36,21 +43,73 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--disturbance", choices=("uniform", "bounded", "adversarial", "none"),
                    default=None, help="override the scenario's disturbance process")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
-    p.add_argument("--verbose", action="store_true", help="progress and solver output")
+    p.add_argument("--verbose", action="store_true",
+                   help="progress, IPOPT's output, and the traceback of an internal error")
     return p
 
 
+def _one_line(text) -> str:
+    return " ".join(str(text).split())
+
+
 def _fail(code: int, message: str) -> int:
-    print(f"optimize: {message}", file=sys.stderr)
+    print(f"optimize: {_one_line(message)}", file=sys.stderr)
     return code
 
 
+class _InputError(Exception):
+    """Bad input found by the command itself (exit 2)."""
+
+
+def _writable_target(path: Path, what: str, *, folder: bool) -> None:
+    """Refuse an output path that cannot be written, before anything runs."""
+    if path.exists():
+        if folder and not path.is_dir():
+            raise _InputError(f"{what} {str(path)!r}: exists and is not a folder")
+        if not folder and path.is_dir():
+            raise _InputError(f"{what} {str(path)!r}: is a folder; give a file name")
+        where = path if folder else path.parent
+    else:
+        where = next((d for d in path.parents if d.exists()), Path("."))
+        if not where.is_dir():
+            raise _InputError(f"{what} {str(path)!r}: {str(where)!r} is not a folder")
+    if not os.access(where, os.W_OK | os.X_OK):
+        raise _InputError(f"{what} {str(path)!r}: {str(where)!r} is not writable")
+
+
+@contextlib.contextmanager
+def _both(a, b):
+    with a, b:
+        yield
+
+
 def main(argv=None) -> int:
-    """Run the command; returns the exit status."""
-    args = _parser().parse_args(argv)
+    """Run the command; returns the exit status.
+
+    0 done; 1 a bug (one line, the traceback with ``--verbose``); 2 bad input or an
+    infeasible scenario; 3 a solver failure. Errors are one line on stderr, and nothing is
+    written unless the run succeeds.
+    """
+    try:
+        args = _parser().parse_args(argv)
+    except SystemExit as exc:  # --help (0) or a usage error (2, one line already printed)
+        return exc.code if isinstance(exc.code, int) else EXIT_INPUT
+    try:
+        return _run(args)
+    except KeyboardInterrupt:
+        return _fail(130, "interrupted; nothing written")
+    except Exception as exc:  # a bug: say so in one line
+        if args.verbose:
+            traceback.print_exc()
+        where = ("see the traceback above" if args.verbose
+                 else "rerun with --verbose for the traceback")
+        return _fail(EXIT_BUG, f"internal error: {type(exc).__name__}: {_one_line(exc)} "
+                               f"(a bug; {where}); nothing written")
+
+
+def _run(args) -> int:
     from planner.policy import PlanningError
-    from planner.scenario import BUILTIN_SCENARIOS, ScenarioError, load_scenario, \
-        scenario_to_toml
+    from planner.scenario import BUILTIN_SCENARIOS, ScenarioError, load_scenario, scenario_to_toml
 
     if args.list_scenarios:
         for name, make in BUILTIN_SCENARIOS.items():
@@ -68,42 +127,89 @@ def main(argv=None) -> int:
             sim["runs"] = args.runs
         if sim:
             sc = sc.replace(**{f"simulation__{k}": v for k, v in sim.items()})
+        if args.disturbance in ("bounded", "adversarial") and sc.dbar <= 0:
+            raise ScenarioError(f"--disturbance {args.disturbance}: the scenario's disturbance "
+                                f"bound is 0; set disturbance.bound")
     except ScenarioError as exc:
         return _fail(EXIT_INPUT, str(exc))
     if args.show_scenario:
         sys.stdout.write(scenario_to_toml(sc))
         return EXIT_OK
+    try:
+        if args.out is not None:
+            _writable_target(args.out, "--out", folder=True)
+        if args.report is not None:
+            _writable_target(args.report, "--report", folder=False)
+    except _InputError as exc:
+        return _fail(EXIT_INPUT, str(exc))
+
+    from planner.nlp import NlpOptions
     from sim.closed_loop import SimulationError
-    from .report import compare, write_outputs
+
+    from .report import compare, thin_margins, write_outputs
 
     designs = ("nlp", "smootherstep") if args.design == "both" else (args.design,)
     progress = (lambda m: print(f"optimize: {m}", file=sys.stderr)) if args.verbose else None
-    try:
-        cmp = compare(sc, designs, disturbance=args.disturbance, progress=progress)
-    except PlanningError as exc:
-        if exc.kind == "infeasible":
-            return _fail(EXIT_INPUT, f"infeasible scenario: {exc}")
-        return _fail(EXIT_SOLVER, f"solver failure: {exc}")
-    except SimulationError as exc:
-        return _fail(EXIT_INPUT, str(exc))
-    out = write_outputs(cmp, args.out, args.report, figures_too=not args.no_figures)
+    options = (NlpOptions(solver_options={"ipopt.print_level": 5, "print_time": True})
+               if args.verbose else None)
+    # the solver's own messages (CasADi warnings, IPOPT) only with --verbose
+    chatter = io.StringIO()
+    quiet = (contextlib.nullcontext() if args.verbose else
+             _both(contextlib.redirect_stdout(chatter), contextlib.redirect_stderr(chatter)))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("default")
+        try:
+            with quiet:
+                cmp = compare(sc, designs, disturbance=args.disturbance, progress=progress,
+                              options=options)
+        except PlanningError as exc:
+            if exc.kind == "infeasible":
+                return _fail(EXIT_INPUT, f"infeasible scenario: {exc}; nothing written")
+            return _fail(EXIT_SOLVER, f"solver failure: {exc}; nothing written")
+        except SimulationError as exc:
+            return _fail(EXIT_INPUT, f"{exc}; nothing written")
+        except ScenarioError as exc:
+            return _fail(EXIT_INPUT, f"{exc}; nothing written")
+        # everything printed after the writing is made before it: a bug here writes nothing
+        notes = [f"{w.category.__name__}: {w.message}" for w in caught]
+        said = chatter.getvalue().splitlines()
+        if said:
+            notes.append(f"the solver printed {len(said)} line(s) of messages (for example "
+                         f"{said[0][:120]!r}); --verbose shows them")
+        for p in cmp.plans.values():
+            notes += thin_margins(p)
+        table = _table(sc, cmp)
+        try:
+            out = write_outputs(cmp, args.out, args.report, figures_too=not args.no_figures)
+        except OSError as exc:
+            return _fail(EXIT_INPUT, f"cannot write the outputs: {exc}; nothing written")
+    for note in dict.fromkeys(notes):  # unique, in order
+        print(f"optimize: warning: {_one_line(note)}", file=sys.stderr)
+    print(table)
+    for path in out:
+        print(f"wrote {path}")
+    return EXIT_OK
+
+
+
+def _table(sc, cmp) -> str:
+    """The summary printed on stdout."""
     rep = cmp.report()
     names = list(rep["designs"])
     rows = ["on_path_share", "tracked_share", "avg_max_dwell_s", "avg_min_dwell_s",
             "out_in_ratio", "crossings_per_cycle", "max_V", "violations", "solve_ms_median"]
-    print(f"{sc.name}: {len(cmp.seeds)} runs, disturbance {cmp.disturbance}")
-    print(f"{'figure':24s}" + "".join(f"{n:>14s}" for n in names))
+    lines = [f"{sc.name}: {len(cmp.seeds)} runs, disturbance {cmp.disturbance}",
+             f"{'figure':24s}" + "".join(f"{n:>14s}" for n in names)]
     for r in rows:
-        print(f"{r:24s}" + "".join(f"{rep['designs'][n][r]:14.4g}" for n in names))
+        lines.append(f"{r:24s}" + "".join(f"{rep['designs'][n][r]:14.4g}" for n in names))
     if rep.get("nlp_over_smootherstep_on_path"):
-        print(f"nlp / smootherstep on-path share: {rep['nlp_over_smootherstep_on_path']:.3f}")
+        lines.append(f"nlp / smootherstep on-path share: "
+                     f"{rep['nlp_over_smootherstep_on_path']:.3f}")
     for name, off in rep["offline"].items():
-        print(f"offline {name} plan: certified={off['certified']}, planned on-path share "
-              f"{off['on_path_share_planned']:.3f}, adversarial closed-loop violations "
-              f"{off['closed_loop_adversarial']['violations']}")
-    for path in out:
-        print(f"wrote {path}")
-    return EXIT_OK
+        lines.append(f"offline {name} plan: certified={off['certified']}, planned on-path share "
+                     f"{off['on_path_share_planned']:.3f}, adversarial closed-loop violations "
+                     f"{off['closed_loop_adversarial']['violations']}")
+    return "\n".join(lines)
 
 
 if __name__ == "__main__":  # pragma: no cover

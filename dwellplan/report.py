@@ -5,7 +5,9 @@ from __future__ import annotations
 import csv
 import io
 import json
+import math
 import os
+import shutil
 import tempfile
 import tomllib
 from dataclasses import dataclass, field
@@ -13,13 +15,25 @@ from pathlib import Path
 
 import numpy as np
 
+from planner.certificate import phase_intervals
+from planner.nlp import NlpOptions
 from planner.plan import DESIGNS, Plan, PlaybackPolicy, online_policy, plan
 from planner.reference import PHASES
 from planner.scenario import Scenario, scenario_to_toml
 from sim.closed_loop import simulate
 from sim.metrics import average_figures, cycle_crossings, figures
 
-__all__ = ["Comparison", "compare", "fair_limits", "write_outputs", "reference_csv"]
+__all__ = ["Comparison", "compare", "fair_limits", "write_outputs", "write_files", "reference_csv",
+           "plan_margins", "thin_margins", "THIN_DEPTH_M", "THIN_VM_SHARE"]
+
+THIN_DEPTH_M = 5e-3
+"""A certificate depth margin (inside or cushion) below this many metres is thin: it is the
+order of the measurement noise (3 to 10 mm standard deviation) at which the NLP design's
+closed loop on ``paper-simulation`` first shows violations (see :mod:`sim.robustness`)."""
+
+THIN_VM_SHARE = 0.05
+"""A certificate ``V_M`` margin below this share of ``V_M`` is thin: ``V`` grows about as
+``dbar^2`` outside ``F``, so it absorbs a disturbance only about 2.5 % above the bound."""
 
 
 @dataclass
@@ -97,11 +111,14 @@ def fair_limits(scenario: Scenario, smootherstep_figures: dict | None) -> dict:
 
 
 def compare(scenario: Scenario, designs=DESIGNS, *, seeds=None, disturbance=None,
-            duration=None, offline: bool = True, progress=None) -> Comparison:
+            duration=None, offline: bool = True, progress=None,
+            options: NlpOptions | None = None) -> Comparison:
     """Run the designs online in closed loop, plan them offline, and gather the figures.
 
     The smootherstep design runs first; its peak reference speed and acceleration become the
-    NLP's limits unless the scenario sets limits.
+    NLP's limits unless the scenario sets limits. ``options`` (:class:`~planner.nlp.NlpOptions`)
+    go to the NLP's online policy and offline plan alike (for example solver output with
+    ``NlpOptions(solver_options={"ipopt.print_level": 5})``).
 
     Examples
     --------
@@ -128,7 +145,8 @@ def compare(scenario: Scenario, designs=DESIGNS, *, seeds=None, disturbance=None
         if name == "nlp":
             lim = fair_limits(sc, ss_fig)
             cmp.limits = lim
-            factory = online_policy("nlp", vmax=lim["speed"], amax=lim["accel"])
+            factory = online_policy("nlp", options=options, vmax=lim["speed"],
+                                    amax=lim["accel"])
         else:
             factory = online_policy(name)
         logs = simulate(sc, factory, seeds=seeds, disturbance=kind, duration=duration)
@@ -141,14 +159,90 @@ def compare(scenario: Scenario, designs=DESIGNS, *, seeds=None, disturbance=None
         if offline and name in designs:
             if progress:
                 progress(f"offline plan: {name}")
-            kw = {"vmax": cmp.limits.get("speed"), "amax": cmp.limits.get("accel")} \
-                if name == "nlp" else {}
+            kw = {"vmax": cmp.limits.get("speed"), "amax": cmp.limits.get("accel"),
+                  "options": options} if name == "nlp" else {}
             p = plan(sc, name, **kw)
             cmp.plans[name] = p
             cmp.offline_logs[name] = simulate(sc, lambda s, p=p: PlaybackPolicy(s, p),
                                               seeds=[seeds[0]], disturbance="adversarial",
                                               duration=p.duration)
     return cmp
+
+
+def plan_margins(p: Plan) -> dict:
+    """The certificate's margins of a plan, as the thin-margin warning reads them.
+
+    ``V_M_share``: ``(V_M - max Vbar) / V_M`` after the first stable phase; ``inside`` (m):
+    the smallest depth of the state's reach in the stable phases that start certainly inside
+    (a first stable phase that starts uncertain has a margin of 0 by construction, at the
+    instant the state becomes certainly inside, and says nothing about robustness);
+    ``cushion`` (m): the smallest depth of the reach at the end of an excursion. ``None``
+    where the plan has no such phase.
+
+    Examples
+    --------
+    >>> from planner import plan
+    >>> m = plan_margins(plan("paper-experiment", design="smootherstep", cycles=1))
+    >>> sorted(m), m["inside"] > 0.5
+    (['V_M_share', 'cushion', 'inside'], True)
+    """
+    cert = p.certificate
+    sc = p.scenario
+    t = cert.t
+    x = p.reference(t)[0]
+    geo = p.trajectory.geometry
+    sd = geo.region.signed_distance(x[:, list(geo.position)])[:, 0]
+    depth = -(sd + cert.E1 + cert.E2)
+    inside = math.inf
+    for kind, a, b in phase_intervals(p.trajectory):
+        if kind != "stable":
+            continue
+        idx = np.flatnonzero((t >= a - 1e-12) & (t <= b + 1e-12))
+        if idx.size == 0 or not cert.certain[idx[0]]:
+            continue
+        low = idx[cert.Vbar[idx] <= sc.bounds.V_T * (1 + 1e-9)]
+        end = low[0] if low.size else idx[-1]
+        inside = min(inside, float(depth[idx[0]:end + 1].min()))
+    vm = cert.margins.get("V_M")
+    return {"V_M_share": None if vm is None else float(vm) / sc.bounds.V_M,
+            "inside": None if inside == math.inf else inside,
+            "cushion": cert.margins.get("cushion")}
+
+
+def thin_margins(p: Plan, *, depth: float | None = None, vm_share: float | None = None):
+    """One-line warnings for a plan whose certificate fails or holds with thin margins.
+
+    Thin: a depth margin (``inside``, ``cushion`` of :func:`plan_margins`) below ``depth``
+    metres (default :data:`THIN_DEPTH_M`, 5 mm), or a ``V_M`` margin below ``vm_share`` of
+    ``V_M`` (default :data:`THIN_VM_SHARE`, 5 %). Such a plan is safe for the model (every
+    disturbance within ``dbar``), but unmodelled effects (actuator lag, measurement noise, a
+    larger disturbance) eat the margins first; see :mod:`sim.robustness`.
+
+    Examples
+    --------
+    >>> from planner import plan
+    >>> p = plan("paper-experiment", design="smootherstep", cycles=1)
+    >>> thin_margins(p), len(thin_margins(p, depth=1.0))
+    ([], 1)
+    """
+    depth = THIN_DEPTH_M if depth is None else depth
+    vm_share = THIN_VM_SHARE if vm_share is None else vm_share
+    name = f"{p.design} offline plan"
+    cert = p.certificate
+    if not cert.passed:
+        return [f"{name} is not certified: {cert.failures[0]}"
+                + (f" (and {len(cert.failures) - 1} more)" if len(cert.failures) > 1 else "")]
+    m = plan_margins(p)
+    thin = []
+    if m["V_M_share"] is not None and m["V_M_share"] < vm_share:
+        thin.append(f"V_M margin {m['V_M_share']:.1%} of V_M < {vm_share:.0%}")
+    for key in ("inside", "cushion"):
+        if m[key] is not None and m[key] < depth:
+            thin.append(f"{key} margin {m[key] * 1e3:.2f} mm < {depth * 1e3:g} mm")
+    if not thin:
+        return []
+    return [f"{name} has thin certificate margins ({'; '.join(thin)}): safe within the model, "
+            f"but unmodelled lag, noise or a larger disturbance may violate the bounds"]
 
 
 def reference_csv(p: Plan, dt: float) -> str:
@@ -215,11 +309,16 @@ def write_outputs(cmp: Comparison, out_dir: Path | None, report_file: Path | Non
                   *, figures_too: bool = True) -> list[Path]:
     """Write plans, references, the report and figures; all or nothing.
 
-    Every file is first written to a temporary name in its folder, then renamed.
+    Every file's content is made first (figures included); then every file is written to a
+    temporary name in its folder and renamed over its target. When anything fails, the files
+    already renamed are restored (or removed, if they did not exist), the temporary files
+    removed, and the folders this call created removed: the file system is left as it was
+    found, and the exception propagates.
     """
     files: dict[Path, bytes] = {}
     report = json.dumps(_clean(cmp.report()), indent=2, default=_json_default).encode()
     if out_dir is not None:
+        out_dir = Path(out_dir)
         for name, p in cmp.plans.items():
             files[out_dir / f"plan-{name}.json"] = json.dumps(
                 _clean(p.to_dict()), indent=2, default=_json_default).encode()
@@ -230,21 +329,75 @@ def write_outputs(cmp: Comparison, out_dir: Path | None, report_file: Path | Non
             for name, data in _figures_png(cmp).items():
                 files[out_dir / name] = data
     if report_file is not None:
-        files[report_file] = report
-    written, temps = [], []
+        files[Path(report_file)] = report
+    return write_files(files)
+
+
+def write_files(files: dict) -> list[Path]:
+    """Write ``{path: bytes}`` all or nothing (see :func:`write_outputs`); returns the paths.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> [p.name for p in write_files({d / "new" / "a.txt": b"1", d / "b.txt": b"2"})]
+    ['a.txt', 'b.txt']
+    """
+    files = {Path(p): data for p, data in files.items()}
+    mask = os.umask(0)
+    os.umask(mask)
+    created: list[Path] = []       # folders made here, outermost first
+    temps: dict[Path, str] = {}    # target -> temporary file
+    backups: dict[Path, str] = {}  # target -> link to the content it had
+    done: list[Path] = []          # targets renamed into place
+    ok = False
     try:
+        for path in files:
+            missing = [d for d in [path.parent, *path.parent.parents] if not d.exists()]
+            for d in reversed(missing):
+                d.mkdir()
+                created.append(d)
         for path, data in files.items():
-            path.parent.mkdir(parents=True, exist_ok=True)
+            if path.is_dir():
+                raise IsADirectoryError(f"{path} is a folder, not a file")
             fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-            temps.append(tmp)
+            temps[path] = tmp
             with os.fdopen(fd, "wb") as fh:
                 fh.write(data)
-        for (path, _), tmp in zip(files.items(), temps):
+                fh.flush()
+                os.fsync(fh.fileno())
+            os.chmod(tmp, 0o666 & ~mask)
+        for path in files:
+            if path.exists():
+                fd, bk = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".bak",
+                                          dir=path.parent)
+                os.close(fd)
+                backups[path] = bk
+                shutil.copy2(path, bk)
+        for path, tmp in temps.items():
             os.replace(tmp, path)
-            written.append(path)
+            done.append(path)
+        ok = True
     finally:
-        for tmp in temps:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-    return written
-
+        if not ok:
+            for path in reversed(done):
+                try:
+                    if path in backups:
+                        os.replace(backups.pop(path), path)
+                    else:
+                        path.unlink()
+                except OSError:
+                    pass
+        for tmp in list(temps.values()) + list(backups.values()):
+            try:
+                if os.path.lexists(tmp):
+                    os.unlink(tmp)
+            except OSError:
+                pass
+        if not ok:
+            for d in reversed(created):
+                try:
+                    d.rmdir()
+                except OSError:
+                    pass
+    return done

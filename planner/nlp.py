@@ -247,8 +247,13 @@ class ExcursionProgram:
         d = sc.design
         M = opt.samples
         quintic = opt.transitions == "quintic"
-        rs = np.linspace(0.0, 1.0, 4 * M + 1) if quintic else _limit_samples(M)
-        rs_inside = np.linspace(0.0, 1.0, (2 * M if quintic else max(4, M // 2)) + 1)
+        kin = _Kinematics(geo)
+        self.polar = kin.polar
+        # the peaks of a smootherstep blend between anchors on a turning ray lie near those of
+        # S' and S'' (clustered samples); otherwise sample uniformly and densely
+        clustered = kin.polar and not quintic
+        rs = _limit_samples(M) if clustered else np.linspace(0.0, 1.0, 4 * M + 1)
+        rs_inside = np.linspace(0.0, 1.0, 2 * M + 1)
         t0, E1, E2, depth, vmax, amax, vr0 = (ca.SX.sym(n) for n in
                                               ("t0", "E1", "E2", "depth", "vmax", "amax", "vr0"))
         w, lbw, ubw, names = [], [], [], []
@@ -265,9 +270,6 @@ class ExcursionProgram:
 
         def con(expr, lo, hi, tag):
             g.append(expr), lbg.append(lo), ubg.append(hi), tags.append(tag)
-
-        kin = _Kinematics(geo)
-        self.polar = kin.polar
 
         def upper(exprs, hi, rho, tag):
             # all samples of one blend in one smooth constraint (Kreisselmeier-Steinhauser:
@@ -507,8 +509,13 @@ class ExcursionProgram:
             K[n:n + nA, :n] = J[A]
             K[:n, n + nA:][B, np.arange(nB)] = 1.0
             K[n + nA:, :n][np.arange(nB), B] = 1.0
+            if not (np.all(np.isfinite(K)) and np.all(np.isfinite(res))):
+                return None
             # least squares: degenerate active sets (dependent constraints) keep a step
-            step = np.linalg.lstsq(K, -res, rcond=1e-12)[0]
+            try:
+                step = np.linalg.lstsq(K, -res, rcond=1e-12)[0]
+            except np.linalg.LinAlgError:
+                return None
             x = x + step[:n]
             lamA = lamA + step[n:n + nA]
             lamB = lamB + step[n + nA:]
@@ -540,7 +547,8 @@ class ExcursionProgram:
         sl = np.array(self._slopes(xv, p)).ravel()
         k = 0
         for kind, idx in self._var_index:
-            vals = [float(xv[i]) for i in idx]
+            # IPOPT may relax bounds by ~1e-8: clamp to them so segments never overlap
+            vals = [float(min(max(xv[i], self.lbw[i]), self.ubw[i])) for i in idx]
             if kind == "S":
                 phases.append({"kind": "stable", "Ta": vals[0], "eta": vals[1],
                                "vexit": vals[2], "slopes": (float(sl[k]), float(sl[k + 1]))})
@@ -657,6 +665,16 @@ def _max_fit(bm, E1, E2, R):
     return lo
 
 
+def _tightened(cert, vmax, amax):
+    """Limits shrunk by the excess the certificate found between the program's samples, or
+    ``None`` when the certificate failed for another reason."""
+    if any(not f.startswith("condition 4") for f in cert.failures):
+        return None
+    v = vmax if vmax is None or cert.peak_speed <= vmax else vmax * vmax / cert.peak_speed * 0.999
+    a = amax if amax is None or cert.peak_accel <= amax else amax * amax / cert.peak_accel * 0.999
+    return v, a
+
+
 @dataclass(frozen=True)
 class _Fallback:
     """A solution-like record of a phase planned by the fallback design."""
@@ -717,14 +735,17 @@ class NlpPolicy(Policy):
         failures = []
         # retry policy: the warm start, then a cold start from the paper-like guess, then a
         # perturbed guess; a plan is only taken when it passes the certificate
-        for attempt in ("warm", "cold", "perturbed"):
+        attempts = ["warm", "cold", "perturbed"]
+        vm, am = self.vmax, self.amax
+        while attempts:
+            attempt = attempts.pop(0)
             guess = None
             if attempt == "perturbed":
                 rng = np.random.default_rng(len(self.schedule))
                 base = prog.initial_guess(t + hold, E1, E2, self.depth)
                 guess = np.clip(base * rng.uniform(0.8, 1.2, base.size), prog.lbw, prog.ubw)
-            sol = prog.solve(t + hold, E1, E2, self.depth, vmax=self.vmax, amax=self.amax,
-                             warm=attempt == "warm", guess=guess,
+            sol = prog.solve(t + hold, E1, E2, self.depth, vmax=vm, amax=am,
+                             warm=attempt != "cold" and guess is None, guess=guess,
                              radial_speed=self.radial_speed)
             if not sol.success:
                 failures.append(f"{attempt}: IPOPT {sol.status}")
@@ -736,6 +757,11 @@ class NlpPolicy(Policy):
                 self.certificates.append(cert)
                 return sol, segs, hold
             failures.append(f"{attempt}: certificate: {cert.failures[0]}")
+            tighter = _tightened(cert, vm, am)
+            if tighter is not None and attempt != "tightened":
+                # a peak between the samples: shrink the sampled limits by the excess, retry
+                vm, am = tighter
+                attempts.insert(0, "tightened")
         fallback = self._fallback(start, t, e1, e2, hold, limits)
         if fallback is not None:
             self.fallbacks.append((t, "; ".join(failures)))
@@ -743,7 +769,7 @@ class NlpPolicy(Policy):
         msg, definite = diagnose(self.scenario, self.cbm, E1, E2, start, self.vmax, self.amax)
         statuses = [f for f in failures if "IPOPT" in f]
         kind = "infeasible" if definite or any("Infeasible" in f for f in statuses) else "solver"
-        raise PlanningError(f"{msg} [{'; '.join(failures)}]", kind)
+        raise PlanningError(f"{msg} [{'; '.join(dict.fromkeys(failures))}]", kind)
 
     def _fallback(self, start, t, e1, e2, hold, limits):
         """The paper's design with tight dwell times, taken only if it passes the certificate."""
@@ -854,10 +880,13 @@ def plan_offline(scenario: Scenario, *, cycles: int | None = None, options=None,
     failures = []
     base = prog.initial_guess(hold, e1, e2, depth)
     rng = np.random.default_rng(0)
-    for attempt in range(3):   # the paper-like guess, then two perturbed ones
+    attempts = [0, 1, 2]     # the paper-like guess, then two perturbed ones
+    vm, am, tightened = vmax, amax, False
+    while attempts:
+        attempt = attempts.pop(0)
         guess = base if attempt == 0 else np.clip(base * rng.uniform(0.8, 1.2, base.size),
                                                   prog.lbw, prog.ubw)
-        sol = prog.solve(hold, e1, e2, depth, vmax=vmax, amax=amax, guess=guess)
+        sol = prog.solve(hold, e1, e2, depth, vmax=vm, amax=am, guess=guess)
         if not sol.success:
             failures.append(f"IPOPT {sol.status}")
             continue
@@ -867,6 +896,11 @@ def plan_offline(scenario: Scenario, *, cycles: int | None = None, options=None,
         if cert.passed:
             return ref, sol, cert, (E1, E2), hold
         failures.append(f"certificate: {cert.failures[0]}")
+        tighter = _tightened(cert, vm, am)
+        if tighter is not None and not tightened:
+            # a peak between the samples: shrink the sampled limits by the excess, retry
+            vm, am, tightened = tighter[0], tighter[1], True
+            attempts.insert(0, attempt)
     msg, definite = diagnose(scenario, cbm, e1, e2, pattern[0], vmax, amax)
     kind = "infeasible" if definite or any("Infeasible" in f for f in failures) else "solver"
-    raise PlanningError(f"{msg} [{'; '.join(failures)}]", kind)
+    raise PlanningError(f"{msg} [{'; '.join(dict.fromkeys(failures))}]", kind)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import json
 import math
 import tomllib
 from dataclasses import dataclass, field, fields
@@ -41,10 +42,6 @@ MAX_MAGNITUDE = 1e9
 MAX_STEPS = 5e7
 """Most fixed steps one run may take (``simulation.duration / simulation.dt``)."""
 
-MAX_LOG_SAMPLES = 4e8
-"""Most logged state samples of one batch, ``runs x steps x dim x 3``: the simulator's memory
-guard (``sim.closed_loop.MAX_SAMPLES``), applied here before anything runs."""
-
 MAX_GAIN_STEP = 0.2
 """Largest ``gain x simulation.dt``: the fixed-step closed loop loses accuracy beyond it and
 diverges from 2 on."""
@@ -57,15 +54,39 @@ MAX_STABLE_S = 60.0
 
 
 def _show(value: Any) -> str:
-    """``repr`` of a value as TOML shows it (tuples as lists), on one line, at most 80 chars."""
-    def plain(v):
+    """A value as TOML writes it (``true``, ``"text"``, ``[1, 2]``, ``{k = 1}``), on one line,
+    at most 80 characters.
+
+    Examples
+    --------
+    >>> _show({"k": [True, "a", 1.5, None]})
+    '{k = [true, "a", 1.5, (not set)]}'
+    """
+    def toml(v):
+        if v is None:
+            return "(not set)"
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        if isinstance(v, str):
+            return json.dumps(v)
+        if isinstance(v, (int, float)):
+            return repr(v)
         if isinstance(v, (list, tuple)):
-            return [plain(x) for x in v]
+            return "[" + ", ".join(toml(x) for x in v) + "]"
         if isinstance(v, dict):
-            return {k: plain(x) for k, x in v.items()}
-        return v
-    text = repr(plain(value)).replace("\n", " ")
+            return "{" + ", ".join(f"{k} = {toml(x)}" for k, x in v.items()) + "}"
+        return str(v)
+    text = " ".join(toml(value).split())
     return text if len(text) <= 80 else text[:77] + "..."
+
+
+def _kind(value: Any) -> str:
+    """What a TOML value is, in words."""
+    for types, word in ((bool, "a boolean"), (str, "a string"), ((int, float), "a number"),
+                        ((list, tuple), "a list"), (dict, "a table")):
+        if isinstance(value, types):
+            return word
+    return "a " + type(value).__name__
 
 
 def _fail(field_name: str, value: Any, allowed: str) -> None:
@@ -74,8 +95,7 @@ def _fail(field_name: str, value: Any, allowed: str) -> None:
 
 def _finite(field_name: str, value: Any, *, low=None, high=None, low_open=False) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        what = "a table" if isinstance(value, dict) else type(value).__name__
-        _fail(field_name, value, f"must be a number (got {what})")
+        _fail(field_name, value, f"must be a number (got {_kind(value)})")
     try:
         v = float(value)
     except OverflowError:  # an integer too large for a float
@@ -93,9 +113,9 @@ def _finite(field_name: str, value: Any, *, low=None, high=None, low_open=False)
 
 def _vector(field_name: str, value: Any, length: int | None = None) -> tuple[float, ...]:
     if not isinstance(value, (list, tuple)):
-        what = "a table" if isinstance(value, dict) else type(value).__name__
         _fail(field_name, value, "must be a list of numbers"
-              + (f" with {length} entries" if length is not None else "") + f" (got {what})")
+              + (f" with {length} entries" if length is not None else "")
+              + f" (got {_kind(value)})")
     if length is not None and len(value) != length:
         _fail(field_name, value, f"must have {length} entries (it has {len(value)})")
     return tuple(_finite(f"{field_name}[{i}]", v) for i, v in enumerate(value))
@@ -435,7 +455,8 @@ class Simulation:
     seed : int
         First seed, from 0 to ``2**32 - 1``.
     runs : int
-        Closed-loop runs per design, from 1 to 1000 (and within ``MAX_LOG_SAMPLES``).
+        Closed-loop runs per design, from 1 to 10000 (the simulator refuses batches whose
+        logs would not fit in memory, with its estimate).
     """
 
     duration: float = 30.0
@@ -459,7 +480,7 @@ class Simulation:
                   f"must be at least 10 steps of simulation.dt = {self.dt:g} s "
                   f"(at least {10 * self.dt:g} s)")
         _integer("simulation.seed", self.seed, 0, 2 ** 32 - 1)
-        _integer("simulation.runs", self.runs, 1, 1000)
+        _integer("simulation.runs", self.runs, 1, 10000)
 
 
 _SECTIONS = {
@@ -486,8 +507,8 @@ class Scenario:
     filling ``dim - 2`` components; a uniform disturbance within an explicit ``bound``; the
     Appendix bound only for zero drift; the high-gain floor below ``V_T`` (tight bounds);
     ``gain x dt <= MAX_GAIN_STEP``, ``|rate| x dt <= MAX_PATH_STEP``, ``alpha`` shorter than the
-    mission; logs within ``MAX_LOG_SAMPLES``. Failures raise :class:`ScenarioError` with one
-    line: the field, its value, what is allowed.
+    mission. Failures raise :class:`ScenarioError` with one line: the field, its value, what
+    is allowed.
 
     Examples
     --------
@@ -528,7 +549,7 @@ class Scenario:
         """Lipschitz constant ``c`` of the drift."""
         return self.system.lipschitz
 
-    def replace(self, **sections) -> "Scenario":
+    def replace(self, **sections) -> Scenario:
         """A copy with whole sections, or ``section__field`` values, replaced.
 
         Examples
@@ -545,11 +566,13 @@ class Scenario:
             if name and name not in names:
                 _fail(key, sections[key], f"unknown key of [{sec}]" + _hint(name, names))
         direct = {k: v for k, v in sections.items() if "__" not in k}
+        changes: dict = {}  # every field of a section at once: the checks see them together
         for key, value in sections.items():
             if "__" in key:
                 sec, name = key.split("__", 1)
-                base = direct.get(sec, getattr(self, sec))
-                direct[sec] = dataclasses.replace(base, **{name: value})
+                changes.setdefault(sec, {})[name] = value
+        for sec, kw in changes.items():
+            direct[sec] = dataclasses.replace(direct.get(sec, getattr(self, sec)), **kw)
         return dataclasses.replace(self, **direct)
 
     def _check_cross_fields(self):
@@ -575,21 +598,14 @@ class Scenario:
         if d.alpha >= self.simulation.duration:
             _fail("design.alpha", d.alpha, f"must be < simulation.duration = "
                                            f"{self.simulation.duration:g} s")
-        sim = self.simulation
-        samples = sim.runs * (round(sim.duration / sim.dt) + 1) * sy.dim * 3
-        if samples > MAX_LOG_SAMPLES:
-            _fail("simulation.runs", sim.runs,
-                  f"{sim.runs} runs x {round(sim.duration / sim.dt) + 1} steps x {sy.dim} states "
-                  f"need about {samples * 8 / 2 ** 30:.1f} GiB of logs; at most "
-                  f"{MAX_LOG_SAMPLES * 8 / 2 ** 30:.1f} GiB are allowed (fewer runs, a shorter "
-                  f"duration or a larger dt)")
         if b.method == "single-integrator" and sy.drift != "zero":
             _fail("bounds.method", b.method, "the Appendix bound needs system.drift = 'zero'")
         n_other = sy.dim - 2
         if isinstance(p.others, str):
             if n_other != 1:
                 _fail("path.others", p.others,
-                      f"'polar-angle' fills one component; this system has {n_other}")
+                      f"'polar-angle' fills one component, and system.dim = {sy.dim} leaves "
+                      f"{n_other} besides the position: give a list of {n_other} constants")
         elif len(p.others) != n_other:
             _fail("path.others", list(p.others), f"must have {n_other} entries (dim - 2)")
         gap = math.dist(p.center, r.center)
@@ -642,18 +658,16 @@ def _hint(key: str, names) -> str:
     return f"; did you mean {close[0]!r}?" if close else ""
 
 
-def _home(key: str) -> str | None:
-    """The section that has a key of this name, if any."""
-    for sec, cls in _SECTIONS.items():
-        if key in [f.name for f in fields(cls)] or (sec == "bounds" and key in _CONVERSIONS):
-            return sec
-    return None
+def _homes(key: str) -> str:
+    """The sections that have a key of this name, as ``"[a] or [b]"`` (``""`` if none)."""
+    secs = [sec for sec, cls in _SECTIONS.items()
+            if key in [f.name for f in fields(cls)] or (sec == "bounds" and key in _CONVERSIONS)]
+    return " or ".join(f"[{sec}]" for sec in secs)
 
 
 def _unknown(where: str, key: str, value: Any, names) -> None:
-    home = _home(key)
-    hint = (f"; {key!r} belongs in [{home}]" if home and home != where.strip("[]")
-            else _hint(key, names))
+    home = _homes(key)
+    hint = f"; {key!r} belongs in {home}" if home else _hint(key, names)
     _fail(f"{where}.{key}" if where else key, value,
           f"unknown key{hint} (allowed: {', '.join(names)})")
 
@@ -674,9 +688,19 @@ def _section(name: str, cls, raw: Any, given: dict | None = None):
             if len(used) > 1:
                 _fail(f"bounds.{used[1]}", raw[used[1]],
                       f"give only one of {', '.join([target] + alts)} (given: {', '.join(used)})")
+        origin = {}
         for key, (target, conv) in _CONVERSIONS.items():
             if key in raw:
+                origin[target] = f"bounds.{key} = {_show(raw[key])}"
                 raw[target] = conv(_finite(f"bounds.{key}", raw.pop(key), low=0.0, low_open=True))
+        try:
+            return cls(**raw)
+        except ScenarioError as exc:  # name the key the user gave, not the converted one
+            msg = str(exc)
+            for target, given_as in origin.items():
+                if msg.startswith(f"bounds.{target} "):
+                    msg += f" (bounds.{target} is given as {given_as})"
+            raise ScenarioError(msg) from None
     for key in ("position", "center", "x0", "xhat0", "partition"):
         if key in raw and isinstance(raw[key], list):
             raw[key] = tuple(raw[key])
@@ -721,8 +745,8 @@ def scenario_from_dict(data: dict, *, base: Scenario | None = None) -> Scenario:
             raise ScenarioError(f"[{key}]: unknown section{_hint(key, top)} "
                                 f"(allowed: {', '.join(top)})")
         else:
-            home = _home(key)
-            hint = (f"; {key!r} is a key of [{home}]: put it under that section header"
+            home = _homes(key)
+            hint = (f"; {key!r} is a key of {home}: put it under that section header"
                     if home else _hint(key, top))
             _fail(key, raw, f"unknown top-level key{hint} (allowed: {', '.join(top)})")
     try:
@@ -751,10 +775,16 @@ def load_scenario(source: str | FilePath) -> Scenario:
         raise ScenarioError(f"scenario = {key!r}: not a file nor a built-in name{hint} "
                             f"(built-ins: {', '.join(BUILTIN_SCENARIOS)})")
     try:
-        text = path.read_text(encoding="utf-8-sig")
-    except (UnicodeDecodeError, OSError) as exc:
-        raise ScenarioError(f"{path}: cannot be read as UTF-8 text: "
-                            f"{' '.join(str(exc).split())}") from None
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise ScenarioError(f"{path}: cannot be read: {' '.join(str(exc).split())}") from None
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = raw[:exc.start].count(b"\n") + 1
+        col = exc.start - (raw.rfind(b"\n", 0, exc.start) + 1) + 1
+        raise ScenarioError(f"{path}: not UTF-8 text: byte 0x{raw[exc.start]:02x} at line "
+                            f"{line}, column {col} (TOML files are UTF-8)") from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:  # the message ends "(at line L, column C)"

@@ -1,9 +1,18 @@
 """The closed loop of DESIGN section 2: plant, observer/predictor, controller, many runs at once.
 
-Runs advance together as arrays (one row per run); each run keeps its own policy, switching
-state and reference. Which law runs (observer or predictor) is decided by the true state.
-The plant is integrated exactly over each step with the inputs held (zero-order hold), and the
-controller's feedforward is the reference's increment over the step.
+Runs advance together as arrays (one column per run, one row per state component); each run
+keeps its own policy, switching state, reference and random stream. Which law runs (observer
+or predictor) is decided by the true state. The plant is integrated exactly over each step with
+the inputs held (zero-order hold), and the controller's feedforward is the reference's increment
+over the step.
+
+The engine (:class:`Batch`) does only array work per step: the reference of every run is
+evaluated from a small table (the segment each run follows), the disturbance is drawn in blocks
+of steps from each run's own generator, and Python runs only at events (scheduled switches,
+segment ends, boundary crossings). What a run leaves behind is the business of a *sink*:
+:func:`simulate` logs every sample (:class:`SimLog`), :func:`sim.montecarlo.montecarlo`
+accumulates the figures online. Each run's result depends only on its seed, not on the runs
+batched with it.
 """
 
 from __future__ import annotations
@@ -13,13 +22,25 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from planner.geometry import region_from_spec
+from planner.geometry import Disk
+from planner.reference import Geometry
 from planner.scenario import Scenario
 
-__all__ = ["SimLog", "simulate", "Disturbance", "SimulationError", "MAX_SAMPLES"]
+__all__ = ["SimLog", "simulate", "Disturbance", "SimulationError", "MAX_SAMPLES", "Batch",
+           "sqrt_threshold"]
 
 MAX_SAMPLES = 4e8
 """Refuse runs whose logs would hold more state samples than this (memory guard)."""
+
+_GEOMETRY_CHUNK = 4096
+"""Steps of shared geometry (path point, boundary point, inward normal) evaluated at once."""
+
+_SCALAR_RUNS = 2
+"""Up to this many runs, the reference is evaluated run by run in Python floats (the same
+arithmetic as the array evaluation, so results do not depend on the batch size)."""
+
+_SWITCH_EPS = 1e-9
+"""A scheduled switch is due at the first step not earlier than its time minus this (s)."""
 
 
 class SimulationError(RuntimeError):
@@ -81,7 +102,14 @@ class Disturbance:
         Euclidean bound.
     low, high : float
         Component range of the uniform kind.
+
+    Notes
+    -----
+    The random kinds are drawn from each run's own generator in blocks of steps
+    (:meth:`block`); a block of ``K`` uniform steps is the same stream as ``K`` single draws.
     """
+
+    RANDOM = ("uniform", "bounded")
 
     def __init__(self, kind: str, dim: int, dbar: float, low: float = 0.0, high: float = 0.0):
         self.kind, self.dim, self.dbar, self.low, self.high = kind, dim, dbar, low, high
@@ -89,17 +117,78 @@ class Disturbance:
     def draw(self, rng: np.random.Generator, e2: np.ndarray) -> np.ndarray:
         """Disturbance for states with estimation errors ``e2`` (runs x dim)."""
         R = e2.shape[0]
-        if self.kind == "uniform":
-            return rng.uniform(self.low, self.high, size=(R, self.dim))
-        if self.kind == "bounded":
-            g = rng.standard_normal((R, self.dim))
-            g /= np.linalg.norm(g, axis=1, keepdims=True)
-            r = self.dbar * rng.uniform(size=(R, 1)) ** (1.0 / self.dim)
-            return g * r
+        if self.kind in self.RANDOM:
+            return np.concatenate([self.block(rng, 1) for _ in range(R)], 0)
         if self.kind == "adversarial":
             n = np.linalg.norm(e2, axis=1, keepdims=True)
             return np.where(n > 0, self.dbar * e2 / np.where(n > 0, n, 1.0), 0.0)
         return np.zeros((R, self.dim))
+
+    def block(self, rng: np.random.Generator, steps: int) -> np.ndarray:
+        """``steps`` consecutive draws of one run, shape ``(steps, dim)`` (random kinds)."""
+        if self.kind == "uniform":
+            return rng.uniform(self.low, self.high, size=(steps, self.dim))
+        if self.kind == "bounded":
+            g = rng.standard_normal((steps, self.dim))
+            g /= np.sqrt(_sum_rows(g * g, axis=1))[:, None]
+            return g * (self.dbar * rng.uniform(size=(steps, 1)) ** (1.0 / self.dim))
+        raise ValueError(f"disturbance kind {self.kind!r} is not random")
+
+
+def _sum_rows(a: np.ndarray, axis: int) -> np.ndarray:
+    """Sum over one axis in index order, element by element (the same rounding for any batch).
+
+    NumPy's own reductions add in an order that depends on the memory layout; the closed loop
+    must not, so that a run's result is the same alone and in a batch.
+    """
+    if axis != 0:
+        a = np.moveaxis(a, axis, 0)
+    out = a[0].copy()
+    for row in a[1:]:
+        out += row
+    return out
+
+
+def _transpose(buf: np.ndarray, scale: float) -> np.ndarray:
+    """``scale * buf`` from run-major ``(R, steps, n)`` to step-major ``(steps, n, R)``,
+    copied in cache-sized blocks."""
+    R, steps, n = buf.shape
+    flat = buf.reshape(R, steps * n)
+    out = np.empty((steps, n, R))
+    dst = out.reshape(steps * n, R)
+    for c in range(0, steps * n, 64):
+        np.multiply(flat[:, c:c + 64].T, scale, out=dst[c:c + 64])
+    return out
+
+
+def _matvec(M: np.ndarray, X: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """``out = M @ X`` for ``X`` of shape (n, R), summed in index order (no BLAS: the same
+    rounding for any number of runs)."""
+    for i in range(M.shape[0]):
+        row = out[i]
+        np.multiply(X[0], M[i, 0], out=row)
+        for j in range(1, M.shape[1]):
+            row += M[i, j] * X[j]
+    return out
+
+
+def sqrt_threshold(limit: float) -> float:
+    """Largest ``q`` with ``sqrt(q) <= limit`` in floating point.
+
+    ``q <= sqrt_threshold(L)`` decides ``sqrt(q) <= L`` exactly, without the square root.
+
+    Examples
+    --------
+    >>> q = sqrt_threshold(0.1)
+    >>> bool(np.sqrt(q) <= 0.1), bool(np.sqrt(np.nextafter(q, 1.0)) <= 0.1)
+    (True, False)
+    """
+    q = limit * limit
+    while math.sqrt(q) > limit:
+        q = math.nextafter(q, -math.inf)
+    while math.sqrt(math.nextafter(q, math.inf)) <= limit:
+        q = math.nextafter(q, math.inf)
+    return q
 
 
 def _zoh(A: np.ndarray, h: float):
@@ -117,6 +206,542 @@ def _zoh(A: np.ndarray, h: float):
     for _ in range(k):
         E = E @ E
     return E[:n, :n], E[:n, n:]
+
+
+def _check_options(disturbance_scale, actuator_lag, measurement_noise):
+    for name, val in (("disturbance_scale", disturbance_scale), ("actuator_lag", actuator_lag),
+                      ("measurement_noise", measurement_noise)):
+        if not (math.isfinite(val) and val >= 0):
+            raise ValueError(f"{name} = {val!r}: must be a finite number >= 0")
+
+
+class Batch:
+    """Runs of one scenario advanced together, one column of the state arrays per run.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    make_policy : callable
+        ``make_policy(scenario) -> Policy``, called once per run.
+    seeds : sequence of int
+        One run per seed (its disturbance and measurement-noise streams).
+    disturbance : str, optional
+        Override the scenario's disturbance kind.
+    duration, dt : float, optional
+        Override the scenario's simulation settings.
+    disturbance_scale, actuator_lag, measurement_noise : float
+        Effects beyond the model, as in :func:`simulate`.
+
+    Notes
+    -----
+    The reference of each run is a blend ``S(r)`` between two anchors, each the path ``g(t)``
+    or the point at a depth inside ``F`` closest to it. Anchors are affine in the depth
+    (``x_b(t) + depth * n(t)``, the contract of the region's ``offset_point``), so per step
+    the engine evaluates ``g``, ``x_b`` and ``n`` once for all runs and combines them with
+    per-run weights: ``xbar = x_b + d(s) n + w(s) (g - x_b)``.
+    """
+
+    def __init__(self, scenario: Scenario, make_policy, seeds, *, disturbance=None,
+                 duration=None, dt=None, disturbance_scale: float = 1.0,
+                 actuator_lag: float = 0.0, measurement_noise: float = 0.0):
+        sc = scenario
+        _check_options(disturbance_scale, actuator_lag, measurement_noise)
+        self.scenario = sc
+        self.duration = sc.simulation.duration if duration is None else float(duration)
+        self.dt = sc.simulation.dt if dt is None else float(dt)
+        self.seeds = [int(s) for s in seeds]
+        self.R, self.n = len(self.seeds), sc.system.dim
+        self.N = int(round(self.duration / self.dt)) + 1
+        self.kind = disturbance or sc.disturbance.kind
+        self.dist = Disturbance(self.kind, self.n, sc.dbar, sc.disturbance.low,
+                                sc.disturbance.high)
+        self.scale, self.noise = float(disturbance_scale), float(measurement_noise)
+        self.lag = math.exp(-self.dt / actuator_lag) if actuator_lag > 0 else 0.0
+        self.geo = Geometry.from_scenario(sc)
+        self.P = list(sc.system.position)
+        self.others = [i for i in range(self.n) if i not in self.P]
+        A = sc.system.matrix
+        self.A = A
+        self.diagonal = bool(np.all(A == np.diag(np.diag(A))))
+        Phi, Gam = _zoh(A, self.dt)
+        self.Phi, self.Gam = Phi, Gam
+        if self.diagonal:
+            self.phi = np.diag(Phi).copy()[:, None]
+            self.gam = np.diag(Gam).copy()[:, None]
+            self.a = np.diag(A).copy()[:, None]
+        g = sc.gains
+        self.k1, self.k2, self.dbar = g.k1, g.k2, sc.dbar
+        self.sliding = g.observer == "sliding-mode"
+        self.hg = self.dbar ** 2 / g.eps
+        region = self.geo.region
+        self.disk = isinstance(region, Disk)
+        if self.disk:
+            self.center = tuple(float(c) for c in region.center)
+            self._center2 = np.array(self.center, float)[:, None]
+            self.q_in = sqrt_threshold(float(region.radius))
+        self._check_affine()
+        self._pols = [make_policy(sc) for _ in self.seeds]
+
+    # -- shared geometry ---------------------------------------------------------------------
+    def _check_affine(self):
+        """The engine's anchor formula needs anchors affine in the depth; check it once."""
+        t = np.array([0.0, 0.37, 1.9])
+        g = self.geo.path.position(t)
+        p0 = self.geo.region.offset_point(*g, 0.0)[0]
+        p1 = self.geo.region.offset_point(*g, 1.0)[0]
+        pd = self.geo.region.offset_point(*g, 0.3)[0]
+        if not np.allclose(pd, p0 + 0.3 * (p1 - p0), rtol=1e-9, atol=1e-9):
+            raise SimulationError("the region's offset points are not affine in the depth; "
+                                  "the batched simulator needs x_b + depth * normal")
+
+    def _geometry(self, k0: int):
+        """Shared geometry at steps ``k0 .. k0 + chunk`` as Python lists."""
+        k1 = min(self.N, k0 + _GEOMETRY_CHUNK + 1)
+        t = np.arange(k0, k1) * self.dt
+        g = self.geo.path.position(t)
+        xb = self.geo.region.offset_point(*g, 0.0)[0]
+        nin = self.geo.region.offset_point(*g, 1.0)[0] - xb
+        p = g[0]
+        oth = self.geo.others_at(t)[0] if self.others else np.zeros((t.size, 0))
+        self._g0 = k0
+        self._g1 = k1
+        self._G = [p[:, 0].tolist(), p[:, 1].tolist(), xb[:, 0].tolist(), xb[:, 1].tolist(),
+                   nin[:, 0].tolist(), nin[:, 1].tolist()]
+        self._O = [oth[:, j].tolist() for j in range(oth.shape[1])]
+        # the same numbers as columns, for operations on the two position rows at once
+        self._G2 = p[:, :, None].copy()
+        self._B2 = xb[:, :, None].copy()
+        self._N2 = nin[:, :, None].copy()
+        self._GB2 = (p - xb)[:, :, None]
+
+    def shared(self, k: int):
+        """``(gx, gy, bx, by, nx, ny), others`` at step ``k``: path point, boundary point,
+        inward normal, non-position components of the reference."""
+        if not (self._g0 <= k < self._g1):
+            self._geometry(k)
+        j = k - self._g0
+        G = self._G
+        return (G[0][j], G[1][j], G[2][j], G[3][j], G[4][j], G[5][j]), [o[j] for o in self._O]
+
+    def path_point(self, k: int) -> np.ndarray:
+        """``g(t_k)`` as a (2, 1) column."""
+        if not (self._g0 <= k < self._g1):
+            self._geometry(k)
+        return self._G2[k - self._g0]
+
+    # -- the per-run reference table -------------------------------------------------------------
+    def _load(self, r: int, i: int) -> None:
+        """Run ``r`` follows segment ``i`` of its current phase."""
+        segs = self._segs[r]
+        seg = segs[i]
+        wA = 1.0 if seg.start is None else 0.0
+        dA = 0.0 if seg.start is None else float(seg.start)
+        wB = 1.0 if seg.end is None else 0.0
+        dB = 0.0 if seg.end is None else float(seg.end)
+        s0 = float(getattr(seg, "slope0", 0.0))
+        s1 = float(getattr(seg, "slope1", 0.0))
+        row = (float(seg.t0), float(seg.duration), wA, dA, wB - wA, dB - dA, s0, s1)
+        old = self._rows[r]
+        self._nslope += (s0 != 0.0 or s1 != 0.0) - (old is not None and (old[6] != 0.0
+                                                                          or old[7] != 0.0))
+        self._rows[r] = row
+        self._ptr[r] = i
+        (self.T0[r], self.TT[r], self.WA[r], self.DA[r], self.DW[r], self.DD[r], self.S0[r],
+         self.S1[r]) = row
+        self.NXT[r] = float(segs[i + 1].t0) if i + 1 < len(segs) else math.inf
+
+    def _new_phase(self, r: int) -> None:
+        """Take the segments the policy of run ``r`` just appended."""
+        segs = self._pols[r].reference.segments
+        self._segs[r] = segs[self._seen[r]:]
+        self._seen[r] = len(segs)
+        self._load(r, 0)
+
+    def _seek(self, r: int, tau: float) -> None:
+        """Advance run ``r`` to the segment that holds ``tau`` (the last one starting by it)."""
+        segs, i = self._segs[r], self._ptr[r]
+        j = i
+        while j + 1 < len(segs) and tau >= segs[j + 1].t0:
+            j += 1
+        if j != i:
+            self._load(r, j)
+
+    def _ref_all(self, k: int, out: np.ndarray) -> None:
+        """Reference of every run at step ``k`` into ``out`` (n x R)."""
+        if self.R <= _SCALAR_RUNS:        # a few runs: Python floats beat array calls
+            for r in range(self.R):
+                self._ref_one(r, k, out)
+            return
+        tau = k * self.dt
+        if tau >= self._nxt_min:
+            for r in np.flatnonzero(self.NXT <= tau):
+                self._seek(int(r), tau)
+            self._nxt_min = float(self.NXT.min())
+        if not (self._g0 <= k < self._g1):
+            self._geometry(k)
+        jg = k - self._g0
+        rb, sb, r2, w, cd = self._rbuf
+        np.subtract(tau, self.T0, out=rb)
+        np.divide(rb, self.TT, out=rb)
+        np.maximum(rb, 0.0, out=rb)
+        np.minimum(rb, 1.0, out=rb)
+        # S(r) = r^3 (10 + r (-15 + 6 r)), as planner.reference.smootherstep
+        np.multiply(rb, 6.0, out=sb)
+        sb -= 15.0
+        sb *= rb
+        sb += 10.0
+        np.multiply(rb, rb, out=r2)
+        r2 *= rb
+        sb *= r2
+        if self._nslope:
+            # end slopes (planner.reference.blend_shape): + s0 h0(r) + s1 h1(r),
+            # h0 = r + r^3 (-6 + r (8 - 3 r)), h1 = r^3 (-4 + r (7 - 3 r))
+            for c0, c1, S in ((8.0, 6.0, self.S0), (7.0, 4.0, self.S1)):
+                np.multiply(rb, -3.0, out=w)
+                w += c0
+                w *= rb
+                w -= c1
+                w *= r2
+                if S is self.S0:
+                    w += rb
+                w *= S
+                sb += w
+        np.multiply(sb, self.DW, out=w)
+        w += self.WA
+        np.multiply(sb, self.DD, out=cd)
+        cd += self.DA
+        # position rows: x_b + cd n + w (g - x_b)
+        pos, tmp = self._pbuf
+        i, j = self.P
+        dst = out[i:i + 2] if j == i + 1 else pos
+        np.multiply(cd, self._N2[jg], out=dst)
+        dst += self._B2[jg]
+        np.multiply(w, self._GB2[jg], out=tmp)
+        dst += tmp
+        if dst is pos:
+            out[i], out[j] = pos
+        for o, val in zip(self.others, self._O):
+            out[o] = val[jg]
+
+    def _ref_one(self, r: int, k: int, out: np.ndarray) -> None:
+        """Reference of run ``r`` at step ``k`` into column ``r`` of ``out`` (same arithmetic
+        as :meth:`_ref_all`, in Python floats)."""
+        tau = k * self.dt
+        self._seek(r, tau)
+        (gx, gy, bx, by, nx, ny), oth = self.shared(k)
+        t0, T, wA, dA, dw, dd, s0, s1 = self._rows[r]
+        rr = (tau - t0) / T
+        rr = min(max(rr, 0.0), 1.0)
+        s = (rr * 6.0 - 15.0) * rr + 10.0
+        r3 = rr * rr * rr
+        s *= r3
+        if s0 != 0.0 or s1 != 0.0:
+            s += (((rr * -3.0 + 8.0) * rr - 6.0) * r3 + rr) * s0
+            s += (((rr * -3.0 + 7.0) * rr - 4.0) * r3) * s1
+        w = s * dw + wA
+        cd = s * dd + dA
+        i, j = self.P
+        out[i, r] = cd * nx + bx + w * (gx - bx)
+        out[j, r] = cd * ny + by + w * (gy - by)
+        for o, val in zip(self.others, oth):
+            out[o, r] = val
+
+    # -- events --------------------------------------------------------------------------------
+    def _switch(self, k: int, xh, e2, xr) -> None:
+        """Scheduled switches due at step ``k``: measure, plan, take the new reference."""
+        tk = k * self.dt
+        due = np.flatnonzero(tk >= self.next_switch - _SWITCH_EPS)
+        xhs, d2 = xh[:, due], e2[:, due]
+        bad = ~(np.isfinite(xhs).all(axis=0) & np.isfinite(d2).all(axis=0))
+        if np.any(bad):
+            self._sink.diverged(self, k, due[bad])
+        d1 = xhs - xr[:, due]
+        e1n = np.sqrt(_sum_rows(d1 * d1, 0)).tolist()
+        e2n = np.sqrt(_sum_rows(d2 * d2, 0)).tolist()
+        with np.errstate(**self._err):      # the caller's floating-point policy for planners
+            for m, r in enumerate(due.tolist()):
+                pol = self._pols[r]
+                ts = float(self.next_switch[r])
+                self.switches[r].append((ts, pol.next_kind))
+                self.next_switch[r] = pol.switch(ts, e1n[m], e2n[m])
+                self._new_phase(r)
+                self._ref_one(r, k, xr)
+        self._sw_min = float(self.next_switch.min()) - _SWITCH_EPS
+        self._nxt_min = float(self.NXT.min())
+
+    def _diverged(self, t: float, runs) -> None:
+        raise SimulationError(f"non-finite state at t = {t:.4f} s in run seed "
+                              f"{self.seeds[runs[0]]}: the closed loop diverged")
+
+    def _draw(self, k: int) -> None:
+        """Disturbance (and measurement noise) of every run for the block from step ``k``."""
+        K = self._block
+        steps = min(K, self.N - 1 - k)
+        n, R = self.n, self.R
+        self._blk0 = k
+        if self.dist.kind == "uniform":
+            # rng.uniform(low, high) is low + (high - low) * rng.random(): the same stream,
+            # transformed for all runs at once
+            buf = np.empty((R, steps, n))
+            for r, rng in enumerate(self._rngs):
+                rng.random(out=buf[r])
+            D = _transpose(buf, self.dist.high - self.dist.low)
+            D += self.dist.low
+            if self.scale != 1.0:
+                D *= self.scale
+            self._D = D
+        elif self.dist.kind in Disturbance.RANDOM:
+            buf = np.empty((R, steps, n))
+            for r, rng in enumerate(self._rngs):
+                buf[r] = self.dist.block(rng, steps)
+            self._D = _transpose(buf, self.scale)
+        if self.noise > 0:
+            buf = np.empty((R, steps, n))
+            for r, rng in enumerate(self._noise_rngs):
+                buf[r] = rng.standard_normal((steps, n))
+            self._W = _transpose(buf, self.noise)
+
+    def _inside(self, p, out):
+        """True state inside ``F``: ``sd_F(P x) <= 0`` for positions ``p`` (2 x R)."""
+        if self.disk and self.R <= _SCALAR_RUNS:
+            cx, cy = self.center
+            for r in range(self.R):
+                dx, dy = float(p[0, r]) - cx, float(p[1, r]) - cy
+                out[r] = dx * dx + dy * dy <= self.q_in
+            return out
+        if self.disk:       # sqrt(dx^2 + dy^2) - radius <= 0, decided without the root
+            d, q = self._ibuf
+            np.subtract(p, self._center2, out=d)
+            d *= d
+            np.add(d[0], d[1], out=q)
+            return np.less_equal(q, self.q_in, out=out)
+        return np.less_equal(self.geo.region.signed_distance(p.T)[:, 0], 0.0, out=out)
+
+    # -- the loop ------------------------------------------------------------------------------
+    def run(self, sink, progress=None):
+        """Advance all runs over the mission; ``sink`` sees every step (see :func:`simulate`).
+
+        The state of each run is its estimate ``xhat`` and its estimation error
+        ``e2 = x - xhat`` (the true state is ``x = xhat + e2``): with the control law of
+        DESIGN section 2, the observer correction cancels in ``xhat``, and
+        ``e2' = f(x) - f(xhat) + d - v_r`` is integrated directly.
+        ``progress(steps)`` is called now and then with the number of steps done.
+        """
+        sc, n, R, N, dt = self.scenario, self.n, self.R, self.N, self.dt
+        x0 = np.asarray(sc.system.x0, float)
+        xh0 = np.asarray(sc.system.xhat0, float)
+        xh = np.tile(xh0[:, None], (1, R))
+        e2 = np.tile((x0 - xh0)[:, None], (1, R))
+        self._rngs = [np.random.default_rng(s) for s in self.seeds]
+        self._noise_rngs = [np.random.default_rng([7919, s]) for s in self.seeds]
+        self.switches = [[] for _ in range(R)]
+        self._segs, self._rows = [None] * R, [None] * R
+        self._ptr, self._seen = [0] * R, [0] * R
+        self.T0, self.TT, self.WA, self.DA, self.DW, self.DD, self.S0, self.S1, self.NXT = (
+            np.zeros(R) for _ in range(9))
+        self._nslope = 0
+        self._rbuf = [np.empty(R) for _ in range(5)]
+        self._pbuf = [np.empty((2, R)) for _ in range(2)]
+        self._ibuf = [np.empty((2, R)), np.empty(R)]
+        self._g0 = self._g1 = -1
+        self.next_switch = np.zeros(R)
+        xr0, xr1 = np.zeros((n, R)), np.zeros((n, R))
+        for r, pol in enumerate(self._pols):
+            start = np.asarray(pol.start_point(0.0), float)
+            e1n = math.sqrt(float(_sum_rows((xh[:, r] - start) ** 2, 0)))
+            e2n = math.sqrt(float(_sum_rows(e2[:, r] ** 2, 0)))
+            self.switches[r].append((0.0, pol.next_kind))
+            self.next_switch[r] = pol.begin(0.0, e1n, e2n)
+            self._new_phase(r)
+        self._sw_min = float(self.next_switch.min()) - _SWITCH_EPS
+        self._nxt_min = float(self.NXT.min())
+        self._ref_all(0, xr0)
+        self._block = max(64, min(4096, (1 << 20) // max(1, R * n)))
+        self._blk0, self._D, self._W = -(1 << 62), None, None
+        random = self.dist.kind in Disturbance.RANDOM
+        adversarial = self.dist.kind == "adversarial"
+        e1, vr, v, w, tmp = (np.empty((n, R)) for _ in range(5))
+        xpos = np.empty((2, R))
+        vp = np.zeros((n, R)) if self.lag > 0 else None
+        fast = self.diagonal and vp is None
+        if fast:
+            # xhat_{k+1} = c1 xhat + c2 (xbar_{k+1} - xbar_k) + c3 xbar_k: the ZOH of
+            # xhat' = A xhat + xbar' - A xhat - k1 (xhat - xbar) with xbar' the increment
+            c1 = self.phi - self.gam * (self.a + self.k1)
+            c2 = self.gam / dt
+            c3 = self.gam * self.k1
+        ins = [np.empty(R, dtype=bool), np.empty(R, dtype=bool)]
+        chg = np.empty(R, dtype=bool)
+        k1, k2, dbar, kv = self.k1, self.k2, self.dbar, self.k2 + self.hg
+        i, j = self.P
+        adjacent = j == i + 1
+        self._sink = sink
+        self._err = np.geterr()
+        sink.start(self)
+        done = 0
+        with np.errstate(over="ignore", invalid="ignore"):
+            for k in range(N):
+                if k * dt >= self._sw_min:
+                    self._switch(k, xh, e2, xr0)
+                if adjacent:
+                    np.add(xh[i:i + 2], e2[i:i + 2], out=xpos)
+                else:
+                    np.add(xh[[i, j]], e2[[i, j]], out=xpos)
+                inside = self._inside(xpos, ins[k & 1])
+                if k > 0:
+                    np.not_equal(inside, ins[(k - 1) & 1], out=chg)
+                    if chg.any():
+                        sink.cross(k, np.flatnonzero(chg), inside)
+                sink.step(k, xh, e2, xr0, inside, xpos)
+                if k == N - 1:
+                    break
+                if k - self._blk0 >= self._block:
+                    self._check_finite(k, xh, e2)
+                    self._draw(k)
+                    if progress is not None:
+                        progress(k - done)
+                        done = k
+                jd = k - self._blk0
+                self._ref_all(k + 1, xr1)
+                # observer correction v_r (inside F only), on the measured e2
+                e2m = e2 if self.noise == 0 else np.add(e2, self._W[jd], out=tmp)
+                if self.sliding:
+                    np.sign(e2m, out=vr)
+                    vr *= dbar
+                    np.multiply(e2m, k2, out=v)
+                    vr += v
+                else:
+                    np.multiply(e2m, kv, out=vr)
+                np.multiply(vr, inside, out=vr)
+                # the disturbance d, then tmp = d - v_r
+                if random:
+                    np.subtract(self._D[jd], vr, out=tmp)
+                elif adversarial:
+                    nrm = np.sqrt(_sum_rows(e2 * e2, 0))
+                    dd = np.where(nrm > 0, dbar * e2 / np.where(nrm > 0, nrm, 1.0), 0.0)
+                    if self.scale != 1.0:
+                        dd *= self.scale
+                    np.subtract(dd, vr, out=tmp)
+                else:
+                    np.negative(vr, out=tmp)
+                if fast:
+                    np.subtract(xr1, xr0, out=w)
+                    w *= c2
+                    np.multiply(xr0, c3, out=v)
+                    w += v
+                    xh *= c1
+                    xh += w
+                    # e2' = A e2 + d - v_r
+                    tmp *= self.gam
+                    e2 *= self.phi
+                    e2 += tmp
+                    xr0, xr1 = xr1, xr0
+                    continue
+                # general drift or actuator lag: v = xbar' - f(xhat) - k1 e1 - v_r
+                np.subtract(xr1, xr0, out=w)
+                w /= dt
+                if self.diagonal:
+                    np.multiply(xh, self.a, out=v)
+                else:
+                    _matvec(self.A, xh, v)
+                w -= v
+                np.subtract(xh, xr0, out=e1)
+                e1 *= k1
+                w -= e1                         # w = v + v_r
+                if vp is not None:              # applied v lags the commanded one
+                    np.subtract(w, vr, out=v)
+                    if k == 0:
+                        vp[...] = v
+                    else:
+                        vp *= self.lag
+                        vp += (1.0 - self.lag) * v
+                    tmp += vp
+                    tmp -= v
+                if self.diagonal:
+                    xh *= self.phi
+                    w *= self.gam
+                    xh += w
+                    e2 *= self.phi
+                    tmp *= self.gam
+                    e2 += tmp
+                else:
+                    _matvec(self.Phi, xh, v)
+                    _matvec(self.Gam, w, xh)
+                    xh += v
+                    _matvec(self.Phi, e2, v)
+                    _matvec(self.Gam, tmp, e2)
+                    e2 += v
+                xr0, xr1 = xr1, xr0
+        self._check_finite(N - 1, xh, e2)
+        if progress is not None:
+            progress(N - 1 - done)
+        return sink.finish(self)
+
+    def _check_finite(self, k: int, xh, e2) -> None:
+        ok = np.isfinite(xh).all(0) & np.isfinite(e2).all(0)
+        if not ok.all():
+            self._sink.diverged(self, k, np.flatnonzero(~ok))
+
+    @property
+    def policies(self) -> list:
+        """The runs' policies."""
+        return self._pols
+
+
+class _LogSink:
+    """Keeps every sample of every run and returns :class:`SimLog` objects."""
+
+    def start(self, b: Batch) -> None:
+        n, R, N = b.n, b.R, b.N
+        # run-major, so that each run's log is a contiguous view (no copy at the end)
+        self.X = np.empty((R, N, n))
+        self.XH = np.empty((R, N, n))
+        self.XB = np.empty((R, N, n))
+        self.S2 = np.empty((R, N))
+        self.INS = np.empty((R, N), dtype=bool)
+        self.crossings = [[] for _ in range(R)]
+        self.dt = b.dt
+        self._x = np.empty((n, R))
+        self._sq = np.empty((n, R))
+
+    def cross(self, k: int, runs, inside) -> None:
+        t = float(k * self.dt)
+        for r in runs.tolist():
+            self.crossings[r].append((t, "in" if inside[r] else "out"))
+
+    def step(self, k, xh, e2, xr, inside, xpos) -> None:
+        np.add(xh, e2, out=self._x)
+        self.X[:, k] = self._x.T
+        self.XH[:, k] = xh.T
+        self.XB[:, k] = xr.T
+        self.INS[:, k] = inside
+        sq = np.multiply(e2, e2, out=self._sq)
+        s2 = sq[0] + sq[1]
+        for row in sq[2:]:
+            s2 += row
+        self.S2[:, k] = s2
+
+    def diverged(self, b: Batch, k: int, bad) -> None:
+        """Report the first logged step with a non-finite state (at most step ``k``)."""
+        first = {}
+        for r in np.asarray(bad).tolist():
+            ok = np.isfinite(self.X[r, :k]).all(1) & np.isfinite(self.XH[r, :k]).all(1)
+            first[r] = k if ok.all() else int(np.argmin(ok))
+        r = min(first, key=first.get)
+        b._diverged(float(first[r] * b.dt), [r])
+
+    def finish(self, b: Batch) -> list:
+        t = np.arange(b.N) * b.dt
+        logs = []
+        for r in range(b.R):
+            x, xh, xb = self.X[r], self.XH[r], self.XB[r]
+            d1 = xh - xb
+            s1, s2 = _sum_rows(d1 * d1, 1), self.S2[r]
+            V = 0.5 * (s1 + s2)
+            logs.append(SimLog(t, x, xh, xb, self.INS[r], np.sqrt(s1), np.sqrt(s2), V,
+                               self.crossings[r], b.switches[r], b.policies[r], b.seeds[r],
+                               b.kind))
+        return logs
 
 
 def simulate(scenario: Scenario, make_policy, *, seeds=(0,), disturbance: str | None = None,
@@ -149,6 +774,11 @@ def simulate(scenario: Scenario, make_policy, *, seeds=(0,), disturbance: str | 
     -------
     list of SimLog
 
+    Notes
+    -----
+    Every sample is kept; for many runs or long missions use
+    :func:`sim.montecarlo.montecarlo`, which keeps only the figures and gives the same ones.
+
     Examples
     --------
     >>> from planner import load_scenario, SmootherstepPolicy
@@ -157,6 +787,7 @@ def simulate(scenario: Scenario, make_policy, *, seeds=(0,), disturbance: str | 
     True
     """
     sc = scenario
+    _check_options(disturbance_scale, actuator_lag, measurement_noise)
     duration = sc.simulation.duration if duration is None else float(duration)
     dt = sc.simulation.dt if dt is None else float(dt)
     seeds = list(seeds)
@@ -165,101 +796,10 @@ def simulate(scenario: Scenario, make_policy, *, seeds=(0,), disturbance: str | 
     if R * N * n * 3 > MAX_SAMPLES:
         raise SimulationError(f"simulation too large: {R} runs x {N} steps x {n} states would "
                               f"need about {R * N * n * 24 / 2**30:.1f} GiB; shorten the duration, "
-                              f"enlarge dt or use fewer runs")
-    t = np.arange(N) * dt
-    kind = disturbance or sc.disturbance.kind
-    dist = Disturbance(kind, n, sc.dbar, sc.disturbance.low, sc.disturbance.high)
-    rngs = [np.random.default_rng(s) for s in seeds]
-    region = region_from_spec(sc.region)
-    P = list(sc.system.position)
-    A = sc.system.matrix
-    Phi, Gam = _zoh(A, dt)
-    k1, k2, dbar = sc.gains.k1, sc.gains.k2, sc.dbar
-    sliding = sc.gains.observer == "sliding-mode"
-    hg = dbar ** 2 / sc.gains.eps
-
-    for name, val in (("disturbance_scale", disturbance_scale), ("actuator_lag", actuator_lag),
-                      ("measurement_noise", measurement_noise)):
-        if not (math.isfinite(val) and val >= 0):
-            raise ValueError(f"{name} = {val!r}: must be a finite number >= 0")
-    lag = math.exp(-dt / actuator_lag) if actuator_lag > 0 else 0.0
-    noise_rng = np.random.default_rng(None if not seeds else [s + 7919 for s in seeds])
-    policies = [make_policy(sc) for _ in seeds]
-    x = np.tile(np.asarray(sc.system.x0, float), (R, 1))
-    xhat = np.tile(np.asarray(sc.system.xhat0, float), (R, 1))
-    xbar = np.zeros((R, N, n))
-    next_switch = np.zeros(R)
-    switches = [[] for _ in seeds]
-    for r, pol in enumerate(policies):
-        start = pol.start_point(0.0)
-        e1n = float(np.linalg.norm(xhat[r] - start))
-        e2n = float(np.linalg.norm(x[r] - xhat[r]))
-        switches[r].append((0.0, pol.next_kind))
-        next_switch[r] = pol.begin(0.0, e1n, e2n)
-        _fill(xbar[r], pol.reference, t, 0, next_switch[r])
-
-    X = np.zeros((R, N, n))
-    XH = np.zeros((R, N, n))
-    INS = np.zeros((R, N), dtype=bool)
-    crossings = [[] for _ in seeds]
-    prev_inside = None
-    for k in range(N):
-        # scheduled switches of the runs whose phase ended
-        due = np.flatnonzero(t[k] >= next_switch - 1e-9)
-        for r in due:
-            pol = policies[r]
-            e1n = float(np.linalg.norm(xhat[r] - xbar[r, k]))
-            e2n = float(np.linalg.norm(x[r] - xhat[r]))
-            ts = float(next_switch[r])
-            switches[r].append((ts, pol.next_kind))
-            next_switch[r] = pol.switch(ts, e1n, e2n)
-            _fill(xbar[r], pol.reference, t, k, next_switch[r])
-        inside = region.signed_distance(x[:, P])[:, 0] <= 0.0
-        if prev_inside is not None:
-            for r in np.flatnonzero(inside != prev_inside):
-                crossings[r].append((float(t[k]), "in" if inside[r] else "out"))
-        prev_inside = inside
-        X[:, k], XH[:, k], INS[:, k] = x, xhat, inside
-        if not np.all(np.isfinite(x)) or not np.all(np.isfinite(xhat)):
-            bad = int(np.flatnonzero(~np.all(np.isfinite(x) & np.isfinite(xhat), axis=1))[0])
-            raise SimulationError(f"non-finite state at t = {t[k]:.4f} s in run seed "
-                                  f"{seeds[bad]}: the closed loop diverged")
-        if k == N - 1:
-            break
-        e1 = xhat - xbar[:, k]
-        e2 = x - xhat
-        e2m = e2 if measurement_noise == 0 else (
-            e2 + measurement_noise * noise_rng.standard_normal(e2.shape))
-        if sliding:
-            vr = k2 * e2m + dbar * np.sign(e2m)
-        else:
-            vr = (k2 + hg) * e2m
-        vr = np.where(inside[:, None], vr, 0.0)
-        ff = (xbar[:, k + 1] - xbar[:, k]) / dt           # reference increment per step
-        v = ff - (xhat @ A.T) - k1 * e1 - vr
-        if actuator_lag > 0:
-            v_plant = v if k == 0 else lag * v_plant + (1.0 - lag) * v
-        else:
-            v_plant = v
-        if dist.kind in ("adversarial", "none"):
-            d = dist.draw(None, e2)
-        else:
-            d = np.concatenate([dist.draw(rng, e2[i:i + 1]) for i, rng in enumerate(rngs)], 0)
-        if disturbance_scale != 1.0:
-            d = disturbance_scale * d
-        x = x @ Phi.T + (v_plant + d) @ Gam.T
-        xhat = xhat @ Phi.T + (v + vr) @ Gam.T
-    logs = []
-    for r in range(R):
-        e1 = np.linalg.norm(XH[r] - xbar[r], axis=1)
-        e2 = np.linalg.norm(X[r] - XH[r], axis=1)
-        logs.append(SimLog(t, X[r], XH[r], xbar[r], INS[r], e1, e2,
-                           0.5 * (e1 ** 2 + e2 ** 2), crossings[r], switches[r], policies[r],
-                           seeds[r], kind))
-    return logs
-
-
-def _fill(buf: np.ndarray, reference, t: np.ndarray, k: int, t_next: float) -> None:
-    """Sample the reference on the grid from index ``k`` through the step after ``t_next``."""
-    k_end = min(len(t), int(np.searchsorted(t, t_next, side="right")) + 1)
-    buf[k:k_end] = reference.sample(t[k:k_end])[0]
+                              f"enlarge dt, use fewer runs or sim.montecarlo (no logs)")
+    if R == 0:
+        return []
+    b = Batch(sc, make_policy, seeds, disturbance=disturbance, duration=duration, dt=dt,
+                     disturbance_scale=disturbance_scale, actuator_lag=actuator_lag,
+                     measurement_noise=measurement_noise)
+    return b.run(_LogSink())

@@ -1,14 +1,18 @@
-"""The figures of DESIGN section 8, from closed-loop runs."""
+"""The figures of DESIGN section 8, from closed-loop runs (stored logs or online tallies)."""
 
 from __future__ import annotations
 
+import bisect
 import math
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from planner.bounds import BoundModel
+from planner.reference import blend
 
-__all__ = ["FIGURES", "figures", "average_figures", "cycle_crossings", "violations"]
+__all__ = ["FIGURES", "figures", "average", "average_figures", "cycle_crossings", "violations",
+           "reference_peaks", "max_dwell_tight", "Tally", "figures_from_tally"]
 
 FIGURES = ("on_path_share", "tracked_share", "out_in_ratio", "avg_max_dwell_s",
            "avg_min_dwell_s", "time_out_per_cycle_s", "time_in_per_cycle_s", "max_z_norm",
@@ -16,12 +20,12 @@ FIGURES = ("on_path_share", "tracked_share", "out_in_ratio", "avg_max_dwell_s",
            "solve_ms_median")
 """Names of the figures, in report order."""
 
+_MAXIMA = ("max_z_norm", "max_V", "peak_speed", "peak_accel")
 
-def _excursions(log):
+
+def _excursions(schedule, T):
     """Scheduled excursions that start within the run: ``(t0, t1)``."""
-    T = log.t[-1]
-    return [(r.t0, r.t0 + r.duration) for r in log.policy.schedule
-            if r.kind == "excursion" and r.t0 < T]
+    return [(r.t0, r.t0 + r.duration) for r in schedule if r.kind == "excursion" and r.t0 < T]
 
 
 def cycle_crossings(log) -> list[int]:
@@ -29,13 +33,307 @@ def cycle_crossings(log) -> list[int]:
 
     Only cycles completed within the run count.
     """
-    starts = [a for a, _ in _excursions(log)]
+    starts = [a for a, _ in _excursions(log.policy.schedule, log.t[-1])]
     out = []
     for a, b in zip(starts, starts[1:]):
         out.append(sum(1 for tc, _ in log.crossings if a <= tc < b))
     return out
 
 
+# -- bounds ---------------------------------------------------------------------------------------
+def max_dwell_tight(bm: BoundModel, E1, E2, *, iters: int = 80) -> np.ndarray:
+    """Max dwell of the tight bound from ``(E1, E2)``, element by element.
+
+    The same quantity as ``bm.with_method("tight").max_dwell``, by a bisection whose steps do
+    not depend on the other elements (a fixed number of halvings), so that many runs' exits
+    evaluated at once give each run's own result.
+    """
+    tb = bm.with_method("tight")
+    E1 = np.atleast_1d(np.asarray(E1, float))
+    E2 = np.atleast_1d(np.asarray(E2, float))
+    V0 = tb.V(E1, E2)
+
+    def h(s):
+        return tb.V(*tb.grow(E1, E2, s)) - tb.V_M
+
+    lo, hi = np.zeros(E1.shape), np.ones(E1.shape)
+    with np.errstate(over="ignore", invalid="ignore"):
+        for _ in range(80):
+            low = h(hi) <= 0
+            if not np.any(low & (hi < 1e6)):
+                break
+            hi = np.where(low & (hi < 1e6), 2.0 * hi, hi)
+        never = h(hi) <= 0
+        for _ in range(iters):
+            mid = 0.5 * (lo + hi)
+            pos = h(mid) > 0
+            lo, hi = np.where(pos, lo, mid), np.where(pos, mid, hi)
+    return np.where(V0 >= tb.V_M, 0.0, np.where(never, math.inf, hi))
+
+
+def _late_entries(exits, allowed, entries, t_end: float, dt: float) -> int:
+    """Excursions of the true state longer than their allowed max dwell (+ 2 steps)."""
+    late = 0
+    for tc, a in zip(exits, allowed):
+        i = bisect.bisect_right(entries, tc)          # the first entry after the exit
+        spent = (entries[i] if i < len(entries) else t_end) - tc
+        if spent > float(a) + 2 * dt:
+            late += 1
+    return late
+
+
+# -- the reference's peaks -----------------------------------------------------------------------
+def _segment_table(references, t_end: float):
+    """Segments of the references starting by ``t_end``, as arrays (one entry per segment):
+    owner, start time, duration, last fraction within ``[0, t_end]``, start anchor (path?,
+    depth), end anchor (path?, depth), end slopes."""
+    segs, owner = [], []
+    for i, ref in enumerate(references):
+        kept = [s for s in ref.segments if s.t0 <= t_end]
+        segs += kept
+        owner += [i] * len(kept)
+    if not segs:
+        return None
+    t0 = np.array([s.t0 for s in segs], float)
+    T = np.array([s.t1 for s in segs], float) - t0
+    start = np.array([s.start for s in segs], float)     # PATH (None) becomes nan
+    end = np.array([s.end for s in segs], float)
+    s0 = np.array([getattr(s, "slope0", 0.0) for s in segs], float)
+    s1 = np.array([getattr(s, "slope1", 0.0) for s in segs], float)
+    a_path, b_path = np.isnan(start), np.isnan(end)
+    return (np.array(owner, int), t0, T, np.minimum(1.0, (t_end - t0) / T),
+            a_path, np.where(a_path, 0.0, start), b_path, np.where(b_path, 0.0, end), s0, s1)
+
+
+def _speed_accel(geo, seg, r):
+    """Speed and acceleration norms of the position part of blends at fractions ``r``."""
+    _, t0, T, _, a_path, a_depth, b_path, b_depth, s0, s1 = seg
+    t = t0 + r * T
+    g = geo.path.position(t)
+    A = geo.region.offset_point(*g, a_depth[:, None])
+    B = geo.region.offset_point(*g, b_depth[:, None])
+    A = tuple(np.where(a_path[:, None], gi, ai) for gi, ai in zip(g, A))
+    B = tuple(np.where(b_path[:, None], gi, bi) for gi, bi in zip(g, B))
+    if np.any(s0 != 0.0) or np.any(s1 != 0.0):   # free end slopes (planner.reference)
+        _, vel, acc = blend(r[:, None], T[:, None], A, B, s0[:, None], s1[:, None])
+    else:
+        _, vel, acc = blend(r[:, None], T[:, None], A, B)
+    return (np.sqrt(vel[:, 0] * vel[:, 0] + vel[:, 1] * vel[:, 1]),
+            np.sqrt(acc[:, 0] * acc[:, 0] + acc[:, 1] * acc[:, 1]))
+
+
+def _vertex(x0, x1, x2, f0, f1, f2):
+    """Abscissa of the parabola's vertex through three points, kept within ``[x0, x2]``."""
+    p, q = (x1 - x0) * (f1 - f2), (x1 - x2) * (f1 - f0)
+    den = p - q
+    num = (x1 - x0) * p - (x1 - x2) * q
+    with np.errstate(divide="ignore", invalid="ignore"):
+        xv = np.where(den != 0.0, x1 - 0.5 * num / den, x1)
+    return np.clip(np.where(np.isfinite(xv), xv, x1), x0, x2)
+
+
+def reference_peaks(references, t_end: float, *, coarse: int = 11, iterations: int = 3,
+                    keep: float = 0.95):
+    """Peak speed and acceleration of the position part of references over ``[0, t_end]``.
+
+    Each segment is sampled at ``coarse`` points; on the segments whose coarse peak is within
+    ``keep`` of their reference's coarse peak, the best sample and the best one of the other
+    half of the segment (a blend's acceleration has two lobes) are refined by ``iterations``
+    parabolic steps. The peaks of a blend are smooth, so the result is the continuous peak
+    to about ``1e-7`` relative, at a few dozen evaluations per segment.
+
+    Parameters
+    ----------
+    references : Reference or list of Reference
+    t_end : float
+
+    Returns
+    -------
+    (speed, accel) : floats for one reference, arrays for a list
+    """
+    one = not isinstance(references, (list, tuple))
+    refs = [references] if one else list(references)
+    tab = _segment_table(refs, t_end)
+    if tab is None:
+        return (0.0, 0.0) if one else (np.zeros(len(refs)), np.zeros(len(refs)))
+    geo = refs[0].geometry
+    owner, r_hi = tab[0], tab[3]
+    S, Q = owner.size, coarse
+    rr = r_hi[:, None] * np.linspace(0.0, 1.0, Q)[None, :]
+    rep = tuple(np.repeat(c, Q) for c in tab)
+    values = [v.reshape(S, Q) for v in _speed_accel(geo, rep, rr.ravel())]
+    result = []
+    for which, f in enumerate(values):
+        fmax = f.max(axis=1)
+        peak_coarse = np.zeros(len(refs))
+        np.maximum.at(peak_coarse, owner, fmax)
+        sel = np.flatnonzero(fmax >= keep * peak_coarse[owner])
+        fs, rs = f[sel], rr[sel]
+        first = np.argmax(fs, axis=1)
+        other = np.where(np.arange(Q)[None, :] < Q // 2, 1, 0) != (first[:, None] < Q // 2)
+        second = np.argmax(np.where(other, fs, -np.inf), axis=1)
+        cand = np.concatenate([first, second])
+        rows = np.concatenate([np.arange(sel.size), np.arange(sel.size)])
+        c = np.clip(cand, 1, Q - 2)
+        x0, x1, x2 = (rs[rows, c + d] for d in (-1, 0, 1))
+        f0, f1, f2 = (fs[rows, c + d] for d in (-1, 0, 1))
+        sub = tuple(np.concatenate([col[sel], col[sel]]) for col in tab)
+        best = np.maximum(f1, np.maximum(f0, f2))
+        for _ in range(iterations):
+            xv = _vertex(x0, x1, x2, f0, f1, f2)
+            fv = _speed_accel(geo, sub, xv)[which]
+            best = np.maximum(best, fv)
+            up, left = fv > f1, xv < x1
+            # keep a bracket around the best point: (x0, x1, x2) with x1 the best
+            x0, x1, x2, f0, f1, f2 = (
+                np.where(up, np.where(left, x0, x1), np.where(left, xv, x0)),
+                np.where(up, xv, x1),
+                np.where(up, np.where(left, x1, x2), np.where(left, x2, xv)),
+                np.where(up, np.where(left, f0, f1), np.where(left, fv, f0)),
+                np.where(up, fv, f1),
+                np.where(up, np.where(left, f1, f2), np.where(left, f2, fv)))
+        peak = peak_coarse.copy()
+        np.maximum.at(peak, owner[sel[rows]], best)
+        result.append(peak)
+    speed, accel = result
+    return (float(speed[0]), float(accel[0])) if one else (speed, accel)
+
+
+# -- per-run tallies ------------------------------------------------------------------------------
+@dataclass
+class Tally:
+    """What the figures need from the states of one run, gathered from a log or online.
+
+    Attributes
+    ----------
+    steps : int
+        Samples of the run (``N``); the mission lasts ``(N - 1) dt``.
+    dt : float
+    crossings : int
+        True-state boundary crossings.
+    exits : list of float
+        Times of the true exits.
+    exit_e1, exit_e2 : list of float
+        ``||e1||`` and ``||e2||`` at the step before each exit.
+    entries : list of float
+        Times of the true entries.
+    early_exits : int
+        Exits while ``V > V_T`` at the step before.
+    vm_violations : int
+        Intervals after the first exit where ``V > V_M``.
+    max_V_after : float
+        Largest ``V`` from the first exit on (``nan`` without exit).
+    max_V_all : float
+        Largest ``V`` of the run (needed only without exit; ``nan`` when accumulated online
+        for a run that left ``F``).
+    tracked_steps, in_steps, out_steps : int
+        Samples within ``tol`` of ``g(t)``; steps (all but the last sample) inside/outside.
+    """
+
+    steps: int
+    dt: float
+    crossings: int = 0
+    exits: list = field(default_factory=list)
+    exit_e1: list = field(default_factory=list)
+    exit_e2: list = field(default_factory=list)
+    entries: list = field(default_factory=list)
+    early_exits: int = 0
+    vm_violations: int = 0
+    max_V_after: float = math.nan
+    max_V_all: float = 0.0
+    tracked_steps: int = 0
+    in_steps: int = 0
+    out_steps: int = 0
+
+    @classmethod
+    def from_log(cls, log, scenario, *, tol: float = 0.1) -> "Tally":
+        """The tally of a stored run."""
+        t, V = log.t, log.V
+        tally = cls(len(t), float(t[1] - t[0]))
+        tally.crossings = len(log.crossings)
+        dt = tally.dt
+        k_of = lambda tc: min(len(t) - 1, int(round(tc / dt)))  # noqa: E731
+        for tc, kind in log.crossings:
+            if kind == "out":
+                k = max(0, k_of(tc) - 1)
+                tally.exits.append(tc)
+                tally.exit_e1.append(float(log.e1[k]))
+                tally.exit_e2.append(float(log.e2[k]))
+                if V[k] > scenario.bounds.V_T:
+                    tally.early_exits += 1
+            else:
+                tally.entries.append(tc)
+        if tally.exits:
+            after = t >= tally.exits[0]
+            above = after & (V > scenario.bounds.V_M)
+            tally.vm_violations = int(np.sum(above[1:] & ~above[:-1]) + (1 if above[0] else 0))
+            tally.max_V_after = float(V[after].max())
+        tally.max_V_all = float(V.max())
+        P = list(scenario.system.position)
+        g = log.policy.reference.geometry.path.position(t)[0]
+        d = log.x[:, P] - g
+        tally.tracked_steps = int(np.sum(np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1]) <= tol))
+        tally.in_steps = int(np.sum(log.inside[:-1]))
+        tally.out_steps = int(np.sum(~log.inside[:-1]))
+        return tally
+
+
+def _plan_figures(policy, T: float) -> dict:
+    """The figures of the schedule and the reference (not of the states)."""
+    sched = policy.schedule
+    ex = [r.duration for r in sched if r.kind == "excursion" and r.t0 + r.duration <= T + 1e-9]
+    st = [r.duration for r in sched if r.kind == "stable" and r.t0 + r.duration <= T + 1e-9]
+    solve = [r.solve_ms for r in sched]
+    avg_max = float(np.mean(ex)) if ex else math.nan
+    avg_min = float(np.mean(st)) if st else math.nan
+    return {"on_path_share": policy.reference.on_path_time(0.0, T) / T,
+            "out_in_ratio": avg_max / avg_min if st and ex else math.nan,
+            "avg_max_dwell_s": avg_max, "avg_min_dwell_s": avg_min,
+            "cycles": max(1, len(_excursions(sched, T))),
+            "solve_ms_median": float(np.median(solve)) if solve else 0.0}
+
+
+def figures_from_tally(tally: Tally, policy, scenario, *, allowed=None, peaks=None) -> dict:
+    """The section 8 figures of one run from its tally and its policy.
+
+    Parameters
+    ----------
+    tally : Tally
+    policy : Policy
+    scenario : Scenario
+    allowed : sequence of float, optional
+        Max dwell at each exit (default: :func:`max_dwell_tight` of the exit errors).
+    peaks : (float, float), optional
+        Peak speed and acceleration of the reference (default: :func:`reference_peaks`).
+    """
+    T = (tally.steps - 1) * tally.dt
+    plan = _plan_figures(policy, T)
+    if allowed is None:
+        bm = BoundModel.from_scenario(scenario, method="tight")
+        allowed = max_dwell_tight(bm, tally.exit_e1, tally.exit_e2) if tally.exits else []
+    late = _late_entries(tally.exits, allowed, tally.entries, T, tally.dt)
+    vs, va = peaks if peaks is not None else reference_peaks(policy.reference, T)
+    cycles = plan["cycles"]
+    maxV = tally.max_V_after if tally.exits else tally.max_V_all
+    return {
+        "on_path_share": plan["on_path_share"],
+        "tracked_share": tally.tracked_steps / tally.steps,
+        "out_in_ratio": plan["out_in_ratio"],
+        "avg_max_dwell_s": plan["avg_max_dwell_s"],
+        "avg_min_dwell_s": plan["avg_min_dwell_s"],
+        "time_out_per_cycle_s": float(tally.out_steps * tally.dt / cycles),
+        "time_in_per_cycle_s": float(tally.in_steps * tally.dt / cycles),
+        "max_z_norm": float(np.sqrt(2.0 * maxV)),
+        "max_V": float(maxV),
+        "crossings_per_cycle": tally.crossings / cycles,
+        "violations": int(tally.vm_violations + tally.early_exits + late),
+        "peak_speed": float(vs),
+        "peak_accel": float(va),
+        "solve_ms_median": plan["solve_ms_median"],
+    }
+
+
+# -- the public figures -------------------------------------------------------------------------
 def violations(log, scenario) -> dict:
     """Count the violations of the guarantees in one run.
 
@@ -44,26 +342,11 @@ def violations(log, scenario) -> dict:
     excursions longer than the max dwell of the tight bound from the errors at the true exit
     (the most permissive valid bound).
     """
+    tally = Tally.from_log(log, scenario)
     bm = BoundModel.from_scenario(scenario, method="tight")
-    V, t = log.V, log.t
-    dt = t[1] - t[0]
-    outs = [tc for tc, kind in log.crossings if kind == "out"]
-    ins = [tc for tc, kind in log.crossings if kind == "in"]
-    first_exit = outs[0] if outs else t[-1] + 1
-    after = t >= first_exit
-    above = after & (V > scenario.bounds.V_M)
-    n_vm = int(np.sum(above[1:] & ~above[:-1]) + (1 if above[0] else 0))
-    k_of = lambda tc: min(len(t) - 1, int(round(tc / dt)))  # noqa: E731
-    early = sum(1 for tc in outs if V[max(0, k_of(tc) - 1)] > scenario.bounds.V_T)
-    late = 0
-    for tc in outs:
-        k = max(0, k_of(tc) - 1)
-        allowed = float(bm.max_dwell(log.e1[k], log.e2[k]))
-        back = [ti for ti in ins if ti > tc]
-        spent = (back[0] if back else t[-1]) - tc
-        if spent > allowed + 2 * dt:
-            late += 1
-    return {"V_M": n_vm, "early_exit": early, "late_entry": late}
+    allowed = max_dwell_tight(bm, tally.exit_e1, tally.exit_e2) if tally.exits else []
+    late = _late_entries(tally.exits, allowed, tally.entries, float(log.t[-1]), tally.dt)
+    return {"V_M": tally.vm_violations, "early_exit": tally.early_exits, "late_entry": late}
 
 
 def figures(log, scenario, *, tol: float = 0.1) -> dict:
@@ -75,56 +358,33 @@ def figures(log, scenario, *, tol: float = 0.1) -> dict:
     scenario : Scenario
     tol : float
         Distance to ``g(t)`` that counts as tracking it (m), for ``tracked_share``.
+
+    Notes
+    -----
+    ``max_V`` and ``max_z_norm`` are taken from the first true exit on (over the whole run
+    when the state never leaves ``F``). ``peak_speed`` and ``peak_accel`` are the continuous
+    peaks of the reference over the mission (:func:`reference_peaks`).
+    :func:`sim.montecarlo.montecarlo` gives the same figures without the log.
     """
-    t = log.t
-    T = t[-1]
-    dt = t[1] - t[0]
-    pol = log.policy
-    ref = pol.reference
-    on_path = ref.on_path_time(0.0, T)
-    P = list(scenario.system.position)
-    g = ref.geometry.path.position(t)[0]
-    tracked = np.linalg.norm(log.x[:, P] - g, axis=1) <= tol
-    sched = pol.schedule
-    ex = [r.duration for r in sched if r.kind == "excursion" and r.t0 + r.duration <= T + 1e-9]
-    st = [r.duration for r in sched if r.kind == "stable" and r.t0 + r.duration <= T + 1e-9]
-    cycles = max(1, len(_excursions(log)))
-    outs = [tc for tc, kind in log.crossings if kind == "out"]
-    first_exit = outs[0] if outs else T
-    after = t >= first_exit
-    _, xd, xdd, _ = ref.sample(t)
-    viol = violations(log, scenario)
-    solve = [r.solve_ms for r in sched]
-    avg_max = float(np.mean(ex)) if ex else math.nan
-    avg_min = float(np.mean(st)) if st else math.nan
-    return {
-        "on_path_share": on_path / T,
-        "tracked_share": float(np.mean(tracked)),
-        "out_in_ratio": avg_max / avg_min if st and ex else math.nan,
-        "avg_max_dwell_s": avg_max,
-        "avg_min_dwell_s": avg_min,
-        "time_out_per_cycle_s": float(np.sum(~log.inside[:-1]) * dt / cycles),
-        "time_in_per_cycle_s": float(np.sum(log.inside[:-1]) * dt / cycles),
-        "max_z_norm": float(log.z[after].max()) if np.any(after) else float(log.z.max()),
-        "max_V": float(log.V[after].max()) if np.any(after) else float(log.V.max()),
-        "crossings_per_cycle": len(log.crossings) / cycles,
-        "violations": int(sum(viol.values())),
-        "peak_speed": float(np.linalg.norm(xd[:, P], axis=1).max()),
-        "peak_accel": float(np.linalg.norm(xdd[:, P], axis=1).max()),
-        "solve_ms_median": float(np.median(solve)) if solve else 0.0,
-    }
+    return figures_from_tally(Tally.from_log(log, scenario, tol=tol), log.policy, scenario)
 
 
-def average_figures(logs, scenario, **kw) -> dict:
+def average(per_run) -> dict:
     """Figures averaged over runs (``violations`` summed, maxima taken as maxima)."""
-    per = [figures(log, scenario, **kw) for log in logs]
+    per = list(per_run)
     out = {}
     for key in FIGURES:
         vals = [p[key] for p in per]
         if key == "violations":
             out[key] = int(sum(vals))
-        elif key in ("max_z_norm", "max_V", "peak_speed", "peak_accel"):
+        elif key in _MAXIMA:
             out[key] = float(max(vals))
         else:
-            out[key] = float(np.nanmean(vals))
+            vals = np.asarray(vals, float)
+            out[key] = float(np.nanmean(vals)) if np.any(~np.isnan(vals)) else math.nan
     return out
+
+
+def average_figures(logs, scenario, **kw) -> dict:
+    """Figures of stored runs averaged over runs (see :func:`average`)."""
+    return average(figures(log, scenario, **kw) for log in logs)

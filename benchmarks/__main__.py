@@ -1,0 +1,249 @@
+"""``python -m benchmarks``: run the benchmarks, print the table, optionally write JSON."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import sys
+import time
+
+from sim.montecarlo import cpu_count
+
+from . import suite
+from .harness import Row, format_table
+
+# (full, quick) sizes of each benchmark
+SIZES = {
+    "replan": ({"solves": 200, "cold": 10}, {"solves": 40, "cold": 5}),
+    "floor": ({"calls": 2000}, {"calls": 300}),
+    "slsqp": ({"solves": 30, "cold": 5}, {"solves": 8, "cold": 3}),
+    "offline": ({"cycles": (1, 5, 20, 50), "repeats": 3}, {"cycles": (1, 5, 20), "repeats": 1}),
+    "single": ({"duration": 30.0, "repeats": 3}, {"duration": 30.0, "repeats": 1}),
+    "batched": ({"runs": 1000, "duration": 30.0, "repeats": 3}, {"runs": 1000, "duration": 30.0,
+                                                                  "repeats": 1}),
+    "ivp": ({"duration": 5.0}, {"duration": 2.0}),
+    "mc_nlp": ({"runs": 20, "duration": 30.0}, {"runs": 4, "duration": 30.0}),
+}
+BENCHMARKS = tuple(SIZES)
+
+
+def _log(msg: str) -> None:
+    print(f"benchmarks: {msg}", file=sys.stderr, flush=True)
+
+
+def run(quick: bool = False, only=None, workers: int = 2) -> dict:
+    """Run the benchmarks; returns ``{"raw": {...}, "report": {...}}``."""
+    pick = lambda name: SIZES[name][1 if quick else 0]  # noqa: E731
+    todo = [b for b in BENCHMARKS if only is None or b in only]
+    raw = {}
+    for name in todo:
+        tic = time.perf_counter()
+        _log(f"{name} ...")
+        if name == "replan":
+            raw[name] = suite.replan_nlp(**pick(name))
+        elif name == "floor":
+            raw[name] = suite.replan_smootherstep(**pick(name))
+        elif name == "slsqp":
+            raw[name] = suite.replan_slsqp(**pick(name))
+        elif name == "offline":
+            raw[name] = suite.offline_planning(**pick(name))
+        elif name == "single":
+            raw[name] = suite.throughput_single(**pick(name))
+        elif name == "batched":
+            raw[name] = suite.throughput_batched(**pick(name), workers=1)
+            if workers > 1:
+                raw["batched_workers"] = suite.throughput_batched(**pick(name), workers=workers)
+        elif name == "ivp":
+            raw[name] = suite.ivp_baseline(**pick(name))
+        elif name == "mc_nlp":
+            raw[name] = suite.montecarlo_nlp(**pick(name))
+        _log(f"{name} done in {time.perf_counter() - tic:.1f} s")
+    return {"raw": raw, "report": report(raw, quick)}
+
+
+def _get(d, *keys, default=math.nan):
+    for k in keys:
+        if not isinstance(d, dict) or k not in d:
+            return default
+        d = d[k]
+    return d
+
+
+def report(raw: dict, quick: bool) -> dict:
+    """The machine-readable report (the keys of the issue, and more)."""
+    off20 = _get(raw, "offline", "per_cycles", 20)
+    ss_mc = _get(raw, "batched", "wall", "median")
+    nlp_mc = (suite.extrapolate_nlp(raw["mc_nlp"], ss_mc) if "mc_nlp" in raw
+              and math.isfinite(ss_mc) else math.nan)
+    single = _get(raw, "single", "simulate_steps_per_s")
+    ivp = _get(raw, "ivp", "ivp_steps_per_s")
+    rep = {
+        "replan_ms_median": _get(raw, "replan", "warm", "median"),
+        "replan_ms_p95": _get(raw, "replan", "warm", "p95"),
+        "replan_cold_ms": _get(raw, "replan", "cold", "median"),
+        "offline20_ms": _get(off20, "solve", "median"),
+        "growth_exponent": _get(raw, "offline", "growth_exponent"),
+        "sim_steps_per_s_single": single,
+        "sim_steps_per_s_batched": _get(raw, "batched", "steps_per_s"),
+        "montecarlo_1000_s": ss_mc + nlp_mc,
+        "speedup_vs_scipy_slsqp": _get(raw, "slsqp", "speedup_warm"),
+        "speedup_vs_solve_ivp": single / ivp,
+        "cpu_count": cpu_count(),
+        # more
+        "replan_first_solve_ms": _get(raw, "replan", "first_ms"),
+        "replan_wall_ms_median": _get(raw, "replan", "warm_wall", "median"),
+        "replan_build_ms": _get(raw, "replan", "build_ms"),
+        "replan_failures": _get(raw, "replan", "failures"),
+        "smootherstep_plan_excursion_us": _get(raw, "floor", "excursion", "median"),
+        "smootherstep_plan_stable_us": _get(raw, "floor", "stable", "median"),
+        "slsqp_warm_ms_median": _get(raw, "slsqp", "slsqp_warm", "median"),
+        "slsqp_cold_ms_median": _get(raw, "slsqp", "slsqp_cold", "median"),
+        "speedup_vs_scipy_slsqp_cold": _get(raw, "slsqp", "speedup_cold"),
+        "slsqp_share_diff_max": _get(raw, "slsqp", "share_diff_max"),
+        "slsqp_var_rel_diff_max": _get(raw, "slsqp", "var_rel_diff_max"),
+        "offline20_total_ms": _get(off20, "total", "median"),
+        "offline20_build_ms": _get(off20, "build_ms"),
+        "offline_solve_ms": {str(N): _get(v, "solve", "median")
+                             for N, v in _get(raw, "offline", "per_cycles", default={}).items()},
+        "offline_total_ms": {str(N): _get(v, "total", "median")
+                             for N, v in _get(raw, "offline", "per_cycles", default={}).items()},
+        "offline_build_ms": {str(N): _get(v, "build_ms")
+                             for N, v in _get(raw, "offline", "per_cycles", default={}).items()},
+        "growth_exponent_total": _get(raw, "offline", "growth_exponent_total"),
+        "growth_exponent_local": _get(raw, "offline", "growth_exponent_local", default={}),
+        "sim_steps_per_s_single_streaming": _get(raw, "single", "montecarlo_steps_per_s"),
+        "sim_steps_per_cpu_s_batched": _get(raw, "batched", "steps_per_cpu_s"),
+        "sim_steps_per_s_batched_workers": _get(raw, "batched_workers", "steps_per_s"),
+        "batched_workers": _get(raw, "batched_workers", "workers"),
+        "speedup_vs_solve_ivp_batched": _get(raw, "batched", "steps_per_s") / ivp,
+        "solve_ivp_steps_per_s": ivp,
+        "solve_ivp_max_state_diff": _get(raw, "ivp", "max_state_diff"),
+        "montecarlo_1000_s_smootherstep": ss_mc,
+        "montecarlo_1000_s_smootherstep_workers": _get(raw, "batched_workers", "wall",
+                                                       "median"),
+        "montecarlo_1000_s_nlp_extrapolated": nlp_mc,
+        "montecarlo_nlp_runs_measured": _get(raw, "mc_nlp", "runs"),
+        "montecarlo_nlp_measured_wall_s": _get(raw, "mc_nlp", "wall_s"),
+        "montecarlo_nlp_switch_s_per_run": _get(raw, "mc_nlp", "switch_s_per_run"),
+        "montecarlo_nlp_switch_ms_median": _get(raw, "mc_nlp", "switch_ms", "median"),
+        "montecarlo_nlp_solve_ms_median": _get(raw, "mc_nlp", "solve_ms", "median"),
+        "montecarlo_nlp_solve_share_of_switch": _get(raw, "mc_nlp", "solve_share_of_switch"),
+        "replan_warm_statuses": _get(raw, "replan", "warm_statuses", default={}),
+        "montecarlo_1000_nlp_extrapolated": True,
+        "quick": quick,
+        "load_average_1min": os.getloadavg()[0] if hasattr(os, "getloadavg") else None,
+        "python": platform.python_version(),
+    }
+    return rep
+
+
+def rows(rep: dict, raw: dict) -> list:
+    """The table of the report."""
+    def met(v, limit, below=True):
+        if v is None or not isinstance(v, (int, float)) or not math.isfinite(v):
+            return None
+        return v <= limit if below else v >= limit
+
+    def spread(*keys, scale=1.0, unit=""):
+        s = _get(raw, *keys, default=None)
+        if not isinstance(s, dict):
+            return ""
+        return f"min {s['min'] * scale:.3g}, max {s['max'] * scale:.3g}{unit}, n = {s['n']}"
+
+    ss_floor = rep["smootherstep_plan_excursion_us"]
+    R = [
+        Row("NLP replanning, warm, median", rep["replan_ms_median"], "ms", "<= 1",
+            met(rep["replan_ms_median"], 1.0),
+            f"{spread('replan', 'warm')}; pattern {_get(raw, 'replan', 'pattern', default='?')}"
+            "; ends: " + ", ".join(f"{k} {v}" for k, v in rep["replan_warm_statuses"].items())),
+        Row("NLP replanning, warm, p95", rep["replan_ms_p95"], "ms"),
+        Row("NLP replanning, cold", rep["replan_cold_ms"], "ms", "",
+            None, f"first solve after build {rep['replan_first_solve_ms']:.3g} ms; build "
+                  f"{rep['replan_build_ms']:.0f} ms"),
+        Row("smootherstep plan_excursion (floor)", ss_floor / 1e3, "ms", "", None,
+            f"plan_stable {rep['smootherstep_plan_stable_us'] / 1e3:.3g} ms"),
+        Row("SLSQP (numpy, FD gradients), warm, median", rep["slsqp_warm_ms_median"], "ms", "",
+            None, f"cold {rep['slsqp_cold_ms_median']:.3g} ms; optima agree: share within "
+                  f"{rep['slsqp_share_diff_max']:.1e}, T1..Ta within "
+                  f"{rep['slsqp_var_rel_diff_max']:.1e} rel."),
+        Row("speed-up NLP (CasADi) vs SLSQP, warm", rep["speedup_vs_scipy_slsqp"], "x",
+            ">= 20",
+            met(rep["speedup_vs_scipy_slsqp"], 20.0, below=False),
+            f"cold {rep['speedup_vs_scipy_slsqp_cold']:.3g} x"),
+        Row("offline plan, 20 cycles, solve", rep["offline20_ms"], "ms", "<= 100",
+            met(rep["offline20_ms"], 100.0),
+            f"whole call {rep['offline20_total_ms']:.0f} ms (certificate included); one-time "
+            f"build {rep['offline20_build_ms']:.0f} ms"),
+        Row("offline growth exponent (solve vs cycles)", rep["growth_exponent"], "", "<= 1.3",
+            met(rep["growth_exponent"], 1.3),
+            "solve ms by cycles: " + ", ".join(f"{k}: {v:.3g}" for k, v in
+                                                rep["offline_solve_ms"].items())
+            + "; local slopes " + ", ".join(f"{k}: {v:.2f}" for k, v in
+                                            rep["growth_exponent_local"].items())),
+        Row("closed loop, one run", rep["sim_steps_per_s_single"], "steps/s", "", None,
+            f"streaming {rep['sim_steps_per_s_single_streaming']:.3g} steps/s"),
+        Row("closed loop, 1000 runs batched, 1 process", rep["sim_steps_per_s_batched"],
+            "steps/s", ">= 5e6", met(rep["sim_steps_per_s_batched"], 5e6, below=False),
+            f"wall {spread('batched', 'wall', unit=' s')}; per CPU-second (what the machine's "
+            f"other load does not take): {rep['sim_steps_per_cpu_s_batched']:.3g}"),
+        Row(f"closed loop, 1000 runs, {rep['batched_workers']} processes",
+            rep["sim_steps_per_s_batched_workers"], "steps/s", "", None, ""),
+        Row("solve_ivp baseline, one run", rep["solve_ivp_steps_per_s"], "steps/s", "", None,
+            f"max state difference {rep['solve_ivp_max_state_diff']:.1e} m"),
+        Row("speed-up vs solve_ivp, one run", rep["speedup_vs_solve_ivp"], "x", "", None,
+            f"batched: {rep['speedup_vs_solve_ivp_batched']:.3g} x"),
+        Row("Monte Carlo 1000 runs, smootherstep", rep["montecarlo_1000_s_smootherstep"], "s",
+            "", None, f"{rep['batched_workers']} processes: "
+                      f"{rep['montecarlo_1000_s_smootherstep_workers']:.3g} s"),
+        Row("Monte Carlo 1000 runs, NLP (EXTRAPOLATED)",
+            rep["montecarlo_1000_s_nlp_extrapolated"], "s", "", None,
+            f"1000 x switch time per run of {rep['montecarlo_nlp_runs_measured']} measured "
+            f"runs + the smootherstep line's array work; switch median "
+            f"{rep['montecarlo_nlp_switch_ms_median']:.3g} ms, the solve "
+            f"{rep['montecarlo_nlp_solve_ms_median']:.3g} ms of it"),
+        Row("Monte Carlo 1000 runs, both designs", rep["montecarlo_1000_s"], "s", "<= 60",
+            met(rep["montecarlo_1000_s"], 60.0), "NLP part extrapolated"),
+    ]
+    return R
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m benchmarks", description=(
+        "Benchmarks of dwellplan on paper-simulation: NLP replanning latency and offline "
+        "planning, closed-loop throughput, 1000-run Monte Carlo, next to SciPy SLSQP, SciPy "
+        "solve_ivp and the paper's closed-form design."))
+    p.add_argument("--quick", action="store_true", help="smaller sizes: under 2 minutes")
+    p.add_argument("--json", metavar="FILE", help="write the report (and raw numbers) here")
+    p.add_argument("--only", nargs="+", choices=BENCHMARKS, help="run only these")
+    p.add_argument("--workers", type=int, default=2,
+                   help="processes for the parallel Monte Carlo line (default 2)")
+    args = p.parse_args(argv)
+    tic = time.perf_counter()
+    out = run(args.quick, args.only, args.workers)
+    rep, raw = out["report"], out["raw"]
+    if args.only is None:
+        print(format_table(rows(rep, raw)))
+    else:
+        print(json.dumps(rep, indent=2, default=str))
+    print(f"\n{'quick' if args.quick else 'full'} run, {time.perf_counter() - tic:.0f} s, "
+          f"{rep['cpu_count']} cores, load average {rep['load_average_1min']:.2f} at the end",
+          file=sys.stderr)
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as fh:
+            json.dump({**rep, "raw": raw}, fh, indent=2, default=_jsonable)
+    return 0
+
+
+def _jsonable(o):
+    if hasattr(o, "item"):
+        return o.item()
+    if isinstance(o, tuple):
+        return list(o)
+    return str(o)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

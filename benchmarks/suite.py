@@ -1,0 +1,321 @@
+"""The benchmarks: NLP replanning and offline planning, closed-loop throughput, Monte Carlo,
+and the baselines (SciPy SLSQP, SciPy solve_ivp, the closed-form smootherstep design).
+
+Each function is plain and parametrised, returns a dict of measured numbers and leaves the
+verdict to :mod:`benchmarks.__main__`. Timings are wall times on the machine as it is
+(shared: report medians).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+
+import numpy as np
+
+from planner import SmootherstepPolicy, load_scenario
+from planner import nlp
+from planner.plan import online_policy
+from sim import simulate
+from sim.montecarlo import montecarlo
+
+from .harness import Timing, repeat, timed
+from .ivp import simulate_ivp
+from .slsqp import VARIABLES, SlsqpExcursion, phases_vector
+
+__all__ = ["VMAX", "AMAX", "exit_states", "replan_nlp", "replan_smootherstep",
+           "replan_slsqp", "offline_planning", "throughput_single", "throughput_batched",
+           "ivp_baseline", "montecarlo_nlp", "extrapolate_nlp", "growth_exponent"]
+
+VMAX, AMAX = 5.54, 37.6
+"""The smootherstep design's own peak reference speed (m/s) and acceleration (m/s^2) on
+``paper-simulation``: the NLP's limits in the fair comparison."""
+
+SCENARIO = "paper-simulation"
+
+
+def _scenario():
+    return load_scenario(SCENARIO)
+
+
+def exit_states(count: int, *, seed: int = 0, cycle: float = 2.9):
+    """Typical measured states at successive exits: ``(t0, E1, E2, depth)``.
+
+    ``E1 ~ 1e-3``, ``E2`` uniform on ``[0.01, 0.1]``, the reference ``0.02`` m deep, one
+    cycle apart.
+    """
+    rng = np.random.default_rng(seed)
+    return [(cycle * (k + 1), 1e-3 * rng.uniform(0.5, 1.5), rng.uniform(0.01, 0.1), 0.02)
+            for k in range(count)]
+
+
+def replan_nlp(*, solves: int = 200, cold: int = 10, pattern: str | None = None,
+               vmax: float = VMAX, amax: float = AMAX) -> dict:
+    """Online replanning latency of the NLP design at an exit.
+
+    A program over ``"XS" * horizon`` (built once), solved at ``solves`` successive exits
+    warm-started from the last solve, and ``cold`` times from the initial guess.
+
+    Returns
+    -------
+    dict
+        ``build_ms``, ``first_ms`` (the first solve after the build), ``cold`` and ``warm``
+        (timing summaries, ms, of the solve as the program reports it, and ``*_wall`` of the
+        whole ``solve`` call), ``failures``, ``iterations_median``, ``warm_statuses``
+        (how the warm solves ended: IPOPT's status or the program's fast path), ``pattern``.
+    """
+    sc = _scenario()
+    pattern = pattern or "XS" * sc.design.horizon
+    prog, build = timed(nlp.ExcursionProgram, sc, pattern, nlp.NlpOptions())
+    states = exit_states(solves + cold)
+    t0, E1, E2, depth = states[0]
+    first, _ = timed(prog.solve, t0, E1, E2, depth, vmax=vmax, amax=amax, warm=False)
+    cold_ms, cold_wall = [], []
+    for t0, E1, E2, depth in states[solves:]:
+        sol, w = timed(prog.solve, t0, E1, E2, depth, vmax=vmax, amax=amax, warm=False)
+        cold_ms.append(sol.solve_ms / 1e3)
+        cold_wall.append(w)
+    warm_ms, warm_wall, iters, fails, statuses = [], [], [], 0, {}
+    prog.solve(*states[0], vmax=vmax, amax=amax, warm=False)
+    for t0, E1, E2, depth in states[:solves]:
+        sol, w = timed(prog.solve, t0, E1, E2, depth, vmax=vmax, amax=amax, warm=True)
+        warm_ms.append(sol.solve_ms / 1e3)
+        warm_wall.append(w)
+        iters.append(sol.iterations)
+        fails += not sol.success
+        statuses[sol.status] = statuses.get(sol.status, 0) + 1
+    return {"pattern": pattern, "build_ms": build * 1e3, "first_ms": first.solve_ms,
+            "cold": Timing(tuple(cold_ms)).summary(1e3),
+            "cold_wall": Timing(tuple(cold_wall)).summary(1e3),
+            "warm": Timing(tuple(warm_ms)).summary(1e3),
+            "warm_wall": Timing(tuple(warm_wall)).summary(1e3),
+            "iterations_median": float(np.median(iters)), "failures": fails,
+            "warm_statuses": statuses,
+            "n_var": getattr(prog, "n_var", None), "n_con": len(getattr(prog, "lbg", []))}
+
+
+def replan_smootherstep(*, calls: int = 2000) -> dict:
+    """Latency of the paper's closed-form design: ``plan_excursion`` and ``plan_stable``
+    (its dwell times from the measured errors), per call, in microseconds."""
+    sc = _scenario()
+    pol = SmootherstepPolicy(sc)
+    states = exit_states(calls)
+    ex, st = [], []
+    for t0, E1, E2, _ in states:
+        _, a = timed(pol.plan_excursion, t0, E1, E2)
+        _, b = timed(pol.plan_stable, t0 + 2.0, 1e-3, 0.05)
+        ex.append(a)
+        st.append(b)
+    return {"excursion": Timing(tuple(ex)).summary(1e6),
+            "stable": Timing(tuple(st)).summary(1e6)}
+
+
+def replan_slsqp(*, solves: int = 30, cold: int = 5, vmax: float = VMAX,
+                 amax: float = AMAX) -> dict:
+    """The excursion program ``XS`` by the NLP design (CasADi: IPOPT, and its warm-start path)
+    and by SciPy's SLSQP (numpy), side by side on the same exits, cold (the same initial
+    guess) and warm (each from its own last solution); with the agreement of the optima.
+
+    Returns
+    -------
+    dict
+        ``nlp_cold``, ``slsqp_cold``, ``nlp_warm``, ``slsqp_warm`` (ms summaries),
+        ``speedup_cold``, ``speedup_warm`` (SLSQP median over the NLP's median),
+        ``share_diff_max`` (largest difference of the on-path share), ``var_rel_diff_max``
+        (largest relative difference of ``T1, T2, T3, delta, Ta``; ``eta`` does not enter
+        the objective and is not unique), ``slsqp_failures``, ``nlp_failures``.
+    """
+    sc = _scenario()
+    prog = nlp.ExcursionProgram(sc, "XS", nlp.NlpOptions())
+    base = SlsqpExcursion(sc)
+    states = exit_states(solves + cold, seed=1)
+    out = {"nlp_cold": [], "slsqp_cold": [], "nlp_warm": [], "slsqp_warm": []}
+    share_diff, var_diff, fail_s, fail_i = [], [], 0, 0
+
+    def compare(a, b):
+        nonlocal fail_s, fail_i
+        fail_i += not a.success
+        fail_s += not b["success"]
+        if a.success and b["success"]:
+            share_diff.append(abs(a.share - b["share"]))
+            za, zb = phases_vector(a.phases)[:5], b["z"][:5]
+            var_diff.append(float(np.max(np.abs(za - zb) / np.maximum(1e-3, np.abs(za)))))
+
+    for t0, E1, E2, depth in states[solves:]:
+        a = prog.solve(t0, E1, E2, depth, vmax=vmax, amax=amax, warm=False)
+        guess = base.guess(E1, E2)
+        b = base.solve(t0, E1, E2, depth, vmax=vmax, amax=amax, guess=guess)
+        out["nlp_cold"].append(a.solve_ms / 1e3)
+        out["slsqp_cold"].append(b["solve_ms"] / 1e3)
+        compare(a, b)
+    prog.solve(*states[0], vmax=vmax, amax=amax, warm=False)
+    base.solve(*states[0], vmax=vmax, amax=amax, warm=False)
+    for t0, E1, E2, depth in states[:solves]:
+        a = prog.solve(t0, E1, E2, depth, vmax=vmax, amax=amax, warm=True)
+        b = base.solve(t0, E1, E2, depth, vmax=vmax, amax=amax, warm=True)
+        out["nlp_warm"].append(a.solve_ms / 1e3)
+        out["slsqp_warm"].append(b["solve_ms"] / 1e3)
+        compare(a, b)
+    res = {k: Timing(tuple(v)).summary(1e3) for k, v in out.items()}
+    res["speedup_cold"] = res["slsqp_cold"]["median"] / res["nlp_cold"]["median"]
+    res["speedup_warm"] = res["slsqp_warm"]["median"] / res["nlp_warm"]["median"]
+    res["share_diff_max"] = max(share_diff) if share_diff else math.nan
+    res["var_rel_diff_max"] = max(var_diff) if var_diff else math.nan
+    res["variables"] = list(VARIABLES[:5])
+    res["slsqp_failures"], res["nlp_failures"] = fail_s, fail_i
+    return res
+
+
+def growth_exponent(cycles, times) -> float:
+    """Least-squares slope of ``log(time)`` against ``log(cycles)``."""
+    x, y = np.log(np.asarray(cycles, float)), np.log(np.asarray(times, float))
+    return float(np.polyfit(x, y, 1)[0]) if len(x) > 1 else math.nan
+
+
+def offline_planning(*, cycles=(1, 5, 20, 50), repeats: int = 3, vmax: float = VMAX,
+                     amax: float = AMAX) -> dict:
+    """Offline planning time (:func:`planner.nlp.plan_offline`) for several cycle counts.
+
+    The first call after emptying the program cache builds the program; the next ``repeats``
+    calls reuse it. Per cycle count: ``build_ms`` (first call minus the median of the others),
+    ``solve_ms`` (IPOPT's solve, median), ``total_ms`` (the whole call with the program
+    built: solve, certificate, reference; median), ``iterations``. ``growth_exponent`` fits
+    ``solve_ms`` against the cycle count.
+    """
+    sc = _scenario()
+    cache = getattr(getattr(nlp, "_Programs", None), "cache", None)
+    out = {}
+    for N in cycles:
+        if cache is not None:
+            cache.clear()
+        _, w_first = timed(nlp.plan_offline, sc, cycles=N, vmax=vmax, amax=amax)
+        sols, walls = [], []
+        for _ in range(repeats):
+            res, w = timed(nlp.plan_offline, sc, cycles=N, vmax=vmax, amax=amax)
+            sols.append(res[1])
+            walls.append(w)
+        total = float(np.median(walls))
+        out[N] = {"build_ms": max(0.0, w_first - total) * 1e3 if cache is not None else None,
+                  "first_call_ms": w_first * 1e3,
+                  "solve": Timing(tuple(s.solve_ms / 1e3 for s in sols)).summary(1e3),
+                  "total": Timing(tuple(walls)).summary(1e3),
+                  "iterations": int(np.median([s.iterations for s in sols])),
+                  "certified": bool(res[2].passed), "status": sols[-1].status}
+    Ns = [N for N in cycles if out[N]["solve"]["median"] > 0]
+    sol = [out[N]["solve"]["median"] for N in Ns]
+    return {"per_cycles": out,
+            "growth_exponent": growth_exponent(Ns, sol),
+            "growth_exponent_local": {f"{a}-{b}": growth_exponent([a, b], [ta, tb])
+                                      for a, b, ta, tb in zip(Ns, Ns[1:], sol, sol[1:])},
+            "growth_exponent_total": growth_exponent(Ns, [out[N]["total"]["median"]
+                                                          for N in Ns])}
+
+
+def throughput_single(*, duration: float = 30.0, repeats: int = 3) -> dict:
+    """One smootherstep run of ``paper-simulation``: system-steps per second, logged
+    (:func:`sim.simulate`) and streaming (:func:`sim.montecarlo.montecarlo`)."""
+    sc = _scenario()
+    steps = int(round(duration / sc.simulation.dt))
+    _, t_log = repeat(lambda: simulate(sc, SmootherstepPolicy, seeds=[0], duration=duration),
+                      repeats)
+    _, t_mc = repeat(lambda: montecarlo(sc, SmootherstepPolicy, [0], duration=duration,
+                                        progress=False), repeats)
+    return {"steps": steps, "simulate": t_log.summary(), "montecarlo": t_mc.summary(),
+            "simulate_steps_per_s": steps / t_log.median,
+            "montecarlo_steps_per_s": steps / t_mc.median}
+
+
+def throughput_batched(*, runs: int = 1000, duration: float = 30.0, repeats: int = 3,
+                       workers: int = 1, design: str = "smootherstep") -> dict:
+    """A Monte Carlo of ``paper-simulation``: wall time and system-steps per second."""
+    sc = _scenario()
+    factory = online_policy(design) if design == "smootherstep" else online_policy(
+        design, vmax=VMAX, amax=AMAX)
+    cpu = []
+
+    def once():
+        c0 = _cpu_s()
+        out = montecarlo(sc, factory, range(runs), duration=duration, workers=workers,
+                         progress=False)
+        cpu.append(_cpu_s() - c0)
+        return out
+
+    res, t = repeat(once, repeats)
+    avg = res.average()
+    return {"runs": runs, "duration_s": duration, "workers": workers, "wall": t.summary(),
+            "cpu": Timing(tuple(cpu)).summary(), "steps_per_s": res.system_steps / t.median,
+            "steps_per_cpu_s": res.system_steps / float(np.median(cpu)),
+            "violations": avg["violations"], "avg_max_dwell_s": avg["avg_max_dwell_s"],
+            "on_path_share": avg["on_path_share"]}
+
+
+def _cpu_s() -> float:
+    """CPU time of this process and its finished children (s)."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
+
+
+def ivp_baseline(*, duration: float = 3.0, seed: int = 0) -> dict:
+    """One run by ``solve_ivp`` next to the same run by :func:`sim.simulate`: throughput and
+    agreement (largest state difference, crossings)."""
+    sc = _scenario()
+    ivp = simulate_ivp(sc, SmootherstepPolicy, seed=seed, duration=duration)
+    log, wall = timed(simulate, sc, SmootherstepPolicy, seeds=[seed], duration=duration)
+    log = log[0]
+    return {"duration_s": duration, "ivp_wall_s": ivp["wall_s"],
+            "ivp_steps_per_s": ivp["steps"] / ivp["wall_s"],
+            "ivp_rhs_per_step": ivp["rhs_evaluations"] / ivp["steps"],
+            "sim_wall_s": wall, "sim_steps_per_s": ivp["steps"] / wall,
+            "max_state_diff": float(np.max(np.abs(ivp["x"] - log.x))),
+            "same_crossings": len(ivp["crossings"]) == len(log.crossings)}
+
+
+def montecarlo_nlp(*, runs: int = 10, duration: float = 30.0, vmax: float = VMAX,
+                   amax: float = AMAX) -> dict:
+    """Monte Carlo runs of the NLP design (batched), with the cost of its switches taken
+    apart.
+
+    Returns the wall time, the time spent in the policies' switches (per run: this part is
+    linear in the number of runs), the solve times they report, and
+    ``switch_s_per_run`` for the extrapolation to 1000 runs (see :func:`extrapolate_nlp`).
+    """
+    sc = _scenario()
+    switch_s = []
+    factory = online_policy("nlp", vmax=vmax, amax=amax)
+
+    def make(s):
+        pol = factory(s)
+        inner = pol.switch
+
+        def switch(t, e1, e2):
+            tic = time.perf_counter()
+            try:
+                return inner(t, e1, e2)
+            finally:
+                switch_s.append(time.perf_counter() - tic)
+        pol.switch = switch
+        return pol
+
+    make(sc)          # build the programs once (cached per scenario), outside the timing
+    switch_s.clear()
+    res, wall = timed(montecarlo, sc, make, range(runs), duration=duration, progress=False,
+                      keep_policies=True)
+    solve = [r.solve_ms for p in res.policies for r in p.schedule]
+    avg = res.average()
+    per_run = wall / runs
+    return {"runs": runs, "duration_s": duration, "wall_s": wall, "per_run_s": per_run,
+            "switches": len(switch_s), "switch_ms": Timing(tuple(switch_s)).summary(1e3),
+            "switch_share_of_wall": sum(switch_s) / wall,
+            "solve_ms": Timing(tuple(np.asarray(solve) / 1e3)).summary(1e3),
+            "solve_share_of_switch": (sum(solve) / 1e3) / max(1e-12, sum(switch_s)),
+            "switch_s_per_run": sum(switch_s) / runs, "violations": avg["violations"],
+            "on_path_share": avg["on_path_share"]}
+
+
+def extrapolate_nlp(nlp: dict, smootherstep_1000_s: float, runs: int = 1000) -> float:
+    """Wall time of a ``runs``-run NLP Monte Carlo from a smaller one: the NLP's switches
+    (measured per run, times ``runs``) plus the array work of the same Monte Carlo, taken as
+    the measured wall time of the smootherstep one (which also holds the smootherstep's own
+    cheap switches: a slight overestimate)."""
+    return nlp["switch_s_per_run"] * runs + smootherstep_1000_s

@@ -1,0 +1,148 @@
+"""Fuzzing: valid random scenarios give a certified plan that holds, or a typed PlanningError."""
+
+import math
+import os
+
+import numpy as np
+from hypothesis import HealthCheck, Phase, event, example, given, settings
+from hypothesis import strategies as st
+
+import planner
+from planner.plan import PlaybackPolicy
+from planner.policy import PlanningError
+from planner.scenario import ScenarioError, scenario_from_dict
+from sim import simulate
+from sim.metrics import figures, violations
+
+MAX_EXAMPLES = int(os.environ.get("DWELLPLAN_FUZZ_EXAMPLES", "18"))
+
+# no shrinking: a failure prints its example at once (shrinking plans takes many minutes)
+FUZZ = settings(max_examples=MAX_EXAMPLES, deadline=None, derandomize=True, database=None,
+                phases=[Phase.explicit, Phase.generate],
+                suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+
+
+@st.composite
+def scenarios(draw):
+    """Valid scenarios over gains, bounds, radii, rates and limits (a dict for scenario_from_dict).
+
+    Every draw satisfies the cross-field conditions by construction: the path outside F, the
+    cushion and the initial state inside, ``k2 > c``, limits above the path's own speed and
+    acceleration, ``V_T < V_M``. The path also lies farther from F than the largest position
+    error the bounds allow (``e_max = 2 sqrt(V_M)``), as in ``paper-simulation``: with a closer
+    path the true state can re-enter F while the reference is on the path and chatter across
+    the boundary, which the certificate does not exclude and the early-exit count flags
+    (reported to the lead as a finding, not tested here).
+    """
+    f = lambda lo, hi: draw(st.floats(lo, hi, allow_nan=False))
+    c = f(0.0, 1.0)
+    R = f(0.6, 2.0)
+    off = f(0.0, 0.3)
+    e_max = f(0.5, 1.1) * R
+    Rp = R + off + e_max + f(0.05, 2.0)   # the path's closest point: beyond F + e_max
+    rate = f(0.15, 1.0) * draw(st.sampled_from([1.0, -1.0]))
+    e_min = f(0.01, 0.06)
+    cushion = f(0.5, 0.95) * R
+    ang = f(0.0, 2 * math.pi)
+    r0 = f(0.0, 0.5) * R
+    phase = f(-3.0, 3.0)   # the heading starts near the path's polar angle, as in the paper
+    x0 = [r0 * math.cos(ang), r0 * math.sin(ang), phase + f(-0.3, 0.3)]
+    xhat0 = [x0[0] + f(-0.1, 0.1), x0[1] + f(-0.1, 0.1), x0[2] + f(-0.3, 0.3)]
+    data = {
+        "name": "fuzz",
+        "system": {"A": c, "x0": x0, "xhat0": xhat0},
+        "disturbance": {"kind": "uniform", "low": 0.0, "high": f(0.005, 0.08)},
+        "gains": {"k1": f(1.0, 8.0), "k2": c + f(0.5, 7.0)},
+        "bounds": {"e_max": e_max, "e_min": e_min,
+                   "method": draw(st.sampled_from(["paper", "tight"]))},
+        "region": {"radius": R},
+        "path": {"radius": Rp, "center": [off, 0.0], "rate": rate,
+                 "phase": phase},
+        "design": {"cushion": cushion, "exit_depth": f(0.0, 0.3) * R},
+    }
+    if draw(st.booleans()):
+        speed = abs(rate) * Rp
+        accel = rate ** 2 * Rp
+        data["limits"] = {"speed": speed * f(1.5, 8.0), "accel": max(accel * 2.0, f(5.0, 60.0))}
+    return data
+
+
+PAPER_LIKE = {"name": "fuzz-paper", "limits": {"speed": 5.54, "accel": 37.6}}
+TIGHT_LIMITS = {"name": "fuzz-infeasible", "limits": {"speed": 1.3, "accel": 1.0}}
+
+
+@FUZZ
+@given(scenarios())
+@example(PAPER_LIKE)      # certified: the closed-loop branch always runs
+@example(TIGHT_LIMITS)    # infeasible: the typed-error branch always runs
+def test_random_scenario_gives_certified_plan_or_typed_error(data):
+    try:
+        sc = scenario_from_dict(data)
+    except ScenarioError as exc:  # the strategy builds valid scenarios only
+        raise AssertionError(f"the strategy drew an invalid scenario: {exc}") from None
+    try:
+        p = planner.plan(sc, "nlp", cycles=2)
+    except PlanningError as exc:
+        assert exc.kind in ("infeasible", "solver")
+        event(f"PlanningError {exc.kind}: {str(exc)[:40]}")
+        msg = str(exc)
+        assert msg and "\n" not in msg and len(msg) < 2000
+        if data.get("name") == "fuzz-infeasible":
+            assert exc.kind == "infeasible"
+        return
+    event("certified plan")
+    assert p.certificate.passed, p.certificate.failures
+    assert p.solver["success"]
+    assert np.isfinite(p.duration) and p.duration > 0
+    log, = simulate(sc, lambda s: PlaybackPolicy(s, p), disturbance="adversarial",
+                    duration=p.duration)
+    fig = figures(log, sc)
+    assert fig["violations"] == 0, (violations(log, sc), data)
+    if data.get("name") == "fuzz-paper":
+        assert fig["max_V"] <= sc.bounds.V_M
+
+
+# -- the validator itself: any TOML-shaped input gives a scenario or one ScenarioError line ---
+
+_SECTION_KEYS = {
+    "system": ["dim", "drift", "A", "position", "x0", "xhat0"],
+    "disturbance": ["kind", "low", "high", "bound"],
+    "gains": ["k1", "k2", "observer", "eps"],
+    "bounds": ["V_M", "V_T", "method", "e_max", "e_min", "z_max", "z_min"],
+    "region": ["kind", "center", "radius"],
+    "path": ["kind", "center", "radius", "rate", "phase", "others"],
+    "limits": ["speed", "accel"],
+    "design": ["partition", "cushion", "alpha", "exit_depth", "v_cross", "cycles", "horizon"],
+    "simulation": ["duration", "dt", "seed", "runs"],
+}
+_scalars = (st.none() | st.booleans() | st.integers(-10 ** 25, 10 ** 25)
+            | st.floats(allow_nan=True, allow_infinity=True) | st.text(max_size=12)
+            | st.sampled_from(["linear", "zero", "tight", "paper", "high-gain", "polar-angle"]))
+_values = st.recursive(_scalars, lambda inner: st.lists(inner, max_size=4)
+                       | st.dictionaries(st.text(max_size=6), inner, max_size=3), max_leaves=8)
+_keys = st.sampled_from([k for ks in _SECTION_KEYS.values() for k in ks] + ["kk1", "name", ""])
+
+
+@st.composite
+def toml_like(draw):
+    data = {}
+    for sec in draw(st.lists(st.sampled_from(list(_SECTION_KEYS) + ["gainz"]), max_size=3)):
+        if draw(st.integers(0, 9)) == 0:
+            data[sec] = draw(_values)  # a section that is not a table
+        else:
+            data[sec] = draw(st.dictionaries(_keys, _values, max_size=3))
+    if draw(st.booleans()):
+        data[draw(_keys)] = draw(_values)
+    return data
+
+
+@settings(max_examples=400, deadline=None, derandomize=True, database=None)
+@given(toml_like())
+def test_validator_never_raises_anything_but_one_line_scenario_errors(data):
+    try:
+        sc = scenario_from_dict(data)
+    except ScenarioError as exc:
+        msg = str(exc)
+        assert msg and "\n" not in msg and len(msg) < 600, msg
+        return
+    assert sc.system.dim == len(sc.system.x0)
