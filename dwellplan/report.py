@@ -21,7 +21,12 @@ from planner.plan import DESIGNS, Plan, PlaybackPolicy, online_policy, plan
 from planner.reference import PHASES
 from planner.scenario import Scenario, scenario_to_toml
 from sim.closed_loop import simulate
-from sim.metrics import average_figures, cycle_crossings, figures
+from sim.metrics import average, average_figures, cycle_crossings, figures
+from sim.montecarlo import montecarlo
+
+LOGGED_RUNS = 20
+"""Above this many runs per design, :func:`compare` streams the figures (no logs kept) and
+logs only the first ``LOGGED_RUNS`` runs."""
 
 __all__ = ["Comparison", "compare", "fair_limits", "write_outputs", "write_files", "reference_csv",
            "plan_margins", "thin_margins", "THIN_DEPTH_M", "THIN_VM_SHARE"]
@@ -149,9 +154,18 @@ def compare(scenario: Scenario, designs=DESIGNS, *, seeds=None, disturbance=None
                                     amax=lim["accel"])
         else:
             factory = online_policy(name)
-        logs = simulate(sc, factory, seeds=seeds, disturbance=kind, duration=duration)
-        per = [figures(lg, sc) for lg in logs]
-        fig = average_figures(logs, sc)
+        if len(seeds) > LOGGED_RUNS:
+            # many runs: figures streamed by the batched Monte Carlo; a log of the first
+            # LOGGED_RUNS runs only, for the plots and the per-cycle crossings
+            mc = montecarlo(sc, factory, seeds, disturbance=kind, duration=duration)
+            per = mc.figures
+            fig = average(per)
+            logs = simulate(sc, factory, seeds=seeds[:LOGGED_RUNS], disturbance=kind,
+                            duration=duration)
+        else:
+            logs = simulate(sc, factory, seeds=seeds, disturbance=kind, duration=duration)
+            per = [figures(lg, sc) for lg in logs]
+            fig = average_figures(logs, sc)
         if name == "smootherstep":
             ss_fig = fig
         if name in designs:

@@ -511,11 +511,14 @@ class ExcursionProgram:
             K[n + nA:, :n][np.arange(nB), B] = 1.0
             if not (np.all(np.isfinite(K)) and np.all(np.isfinite(res))):
                 return None
-            # least squares: degenerate active sets (dependent constraints) keep a step
             try:
-                step = np.linalg.lstsq(K, -res, rcond=1e-12)[0]
+                step = np.linalg.solve(K, -res)
             except np.linalg.LinAlgError:
-                return None
+                # degenerate active sets (dependent constraints): least squares keeps a step
+                try:
+                    step = np.linalg.lstsq(K, -res, rcond=1e-12)[0]
+                except np.linalg.LinAlgError:
+                    return None
             x = x + step[:n]
             lamA = lamA + step[n:n + nA]
             lamB = lamB + step[n + nA:]
