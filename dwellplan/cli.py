@@ -42,6 +42,10 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--runs", type=int, default=None, help="closed-loop runs per design")
     p.add_argument("--disturbance", choices=("uniform", "bounded", "adversarial", "none"),
                    default=None, help="override the scenario's disturbance process")
+    p.add_argument("--transitions", choices=("smootherstep", "quintic"), default="smootherstep",
+                   help="NLP blends: the paper's smootherstep (like for like, default) or "
+                        "quintic blends with free end slopes (keep their speed through the "
+                        "exit switch)")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--verbose", action="store_true",
                    help="progress, IPOPT's output, and the traceback of an internal error")
@@ -150,8 +154,9 @@ def _run(args) -> int:
 
     designs = ("nlp", "smootherstep") if args.design == "both" else (args.design,)
     progress = (lambda m: print(f"optimize: {m}", file=sys.stderr)) if args.verbose else None
-    options = (NlpOptions(solver_options={"ipopt.print_level": 5, "print_time": True})
-               if args.verbose else None)
+    options = NlpOptions(transitions=args.transitions,
+                         solver_options=({"ipopt.print_level": 5, "print_time": True}
+                                         if args.verbose else {}))
     # the solver's own messages (CasADi warnings, IPOPT) only with --verbose
     chatter = io.StringIO()
     quiet = (contextlib.nullcontext() if args.verbose else

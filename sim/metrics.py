@@ -218,7 +218,8 @@ class Tally:
     entries : list of float
         Times of the true entries.
     early_exits : int
-        Exits while ``V > V_T`` at the step before.
+        Exits from a stay in ``F`` during which ``V`` never fell to ``V_T`` (the min dwell not
+        completed by the true state).
     vm_violations : int
         Intervals after the first exit where ``V > V_M``.
     max_V_after : float
@@ -253,16 +254,18 @@ class Tally:
         tally.crossings = len(log.crossings)
         dt = tally.dt
         k_of = lambda tc: min(len(t) - 1, int(round(tc / dt)))  # noqa: E731
+        k_in = 0                                   # first step of the current stay in F
         for tc, kind in log.crossings:
             if kind == "out":
                 k = max(0, k_of(tc) - 1)
                 tally.exits.append(tc)
                 tally.exit_e1.append(float(log.e1[k]))
                 tally.exit_e2.append(float(log.e2[k]))
-                if V[k] > scenario.bounds.V_T:
+                if V[k_in:k + 1].min() > scenario.bounds.V_T:   # V never fell to V_T in F
                     tally.early_exits += 1
             else:
                 tally.entries.append(tc)
+                k_in = k_of(tc)
         if tally.exits:
             after = t >= tally.exits[0]
             above = after & (V > scenario.bounds.V_M)
@@ -338,7 +341,8 @@ def violations(log, scenario) -> dict:
     """Count the violations of the guarantees in one run.
 
     ``V_M``: intervals after the first exit where ``V > V_M``; ``early_exit``: true exits
-    while ``V > V_T`` (the min dwell not completed by the true state); ``late_entry``: true
+    from a stay in ``F`` during which ``V`` never fell to ``V_T`` (the min dwell not completed
+    by the true state); ``late_entry``: true
     excursions longer than the max dwell of the tight bound from the errors at the true exit
     (the most permissive valid bound).
     """

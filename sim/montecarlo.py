@@ -94,6 +94,8 @@ class _FigureSink:
         self.exit_e2 = [[] for _ in range(R)]
         self.entries = [[] for _ in range(R)]
         self.early = [0] * R
+        self.min_in = np.full(R, np.inf)   # least U since the last entry into F
+        self.tmp2 = z()
 
     def cross(self, k: int, runs, inside) -> None:
         s1, s2, U = self.buf[self.cur ^ 1]           # the step before the crossing
@@ -102,11 +104,12 @@ class _FigureSink:
             self.crossings[r] += 1
             if inside[r]:
                 self.entries[r].append(t)
+                self.min_in[r] = np.inf
                 continue
             self.exits[r].append(t)
             self.exit_e1[r].append(float(np.sqrt(s1[r])))
             self.exit_e2[r].append(float(np.sqrt(s2[r])))
-            if U[r] > self.U_T:
+            if self.min_in[r] > self.U_T:    # V never fell to V_T during this stay in F
                 self.early[r] += 1
             if not self.after[r]:
                 self.after[r] = True
@@ -124,6 +127,8 @@ class _FigureSink:
             for row in sq[2:]:
                 s += row
         np.add(s1, s2, out=U)
+        np.minimum(self.min_in, U, out=self.tmp2)
+        np.copyto(self.min_in, self.tmp2, where=inside)
         if self.all_after:          # every run has left F once: only the maxima after
             np.maximum(self.max_after, U, out=self.max_after)
             np.greater(U, self.U_M, out=self.hi)
