@@ -1,4 +1,4 @@
-"""Benchmarks of dwellplan, kept apart from the tests: ``python -m benchmarks [--quick] [--json F]``.
+"""Benchmarks of dwellplan, apart from the tests: ``python -m benchmarks [--quick] [--json F]``.
 
 They time, on ``paper-simulation``: the NLP design's online replanning (cold and warm solves of
 its excursion program) and offline planning (1 to 50 cycles, build apart from solve, with the

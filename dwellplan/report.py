@@ -1,4 +1,4 @@
-"""The comparison the command, the notebooks and users' scripts run: plans, closed loops, figures."""
+"""The comparison that the command, the notebooks and scripts run: plans, closed loops, figures."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The best smootherstep design under given limits, found by a grid over weights and cushion depth."""
+"""The best smootherstep design under given limits, by a grid over weights and cushion depth."""
 
 from __future__ import annotations
 

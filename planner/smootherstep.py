@@ -1,4 +1,4 @@
-"""The paper's design (eq. 25-26): smootherstep blends, fixed partition weights, online dwell times."""
+"""The paper's design (eq. 25-26): smootherstep blends, fixed weights, online dwell times."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""dwellplan's closed-loop simulator: follows the planner's references with intermittent feedback."""
+"""dwellplan's closed loop: follows the planner's references with intermittent feedback."""
 
 from .closed_loop import Disturbance, SimLog, SimulationError, simulate
 

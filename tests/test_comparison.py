@@ -1,4 +1,4 @@
-"""The closed-loop comparison on paper-simulation, 20 seeds of random and adversarial disturbance."""
+"""The closed-loop comparison on paper-simulation: 20 seeds, random and adversarial disturbance."""
 
 import numpy as np
 import pytest

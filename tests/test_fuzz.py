@@ -34,7 +34,9 @@ def scenarios(draw):
     the boundary, which the certificate does not exclude and the early-exit count flags
     (reported to the lead as a finding, not tested here).
     """
-    f = lambda lo, hi: draw(st.floats(lo, hi, allow_nan=False))
+    def f(lo, hi):
+        return draw(st.floats(lo, hi, allow_nan=False))
+
     c = f(0.0, 1.0)
     R = f(0.6, 2.0)
     off = f(0.0, 0.3)
