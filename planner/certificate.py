@@ -33,8 +33,9 @@ class Certificate:
     margins : dict
         ``V_M`` (``V_M - max Vbar``), ``inside`` (smallest depth of the state's reach while a
         stable phase must stay inside, m), ``cushion`` (smallest depth of the reach at the end
-        of an excursion, m), ``speed`` and ``accel`` (limit minus peak, or ``None``), all
-        ``>= 0`` when passed.
+        of an excursion, m), ``outside`` (smallest distance to ``F`` of the reach while on the
+        path, m), ``speed`` and ``accel`` (limit minus peak, or ``None``), all ``>= 0`` when
+        passed.
     failures : tuple of str
         One line per failed condition, with its numbers.
     t, E1, E2, Vbar, certain : numpy arrays
@@ -125,7 +126,9 @@ def phase_intervals(reference: Reference):
 def certify(reference: Reference, scenario: Scenario, E1_0: float, E2_0: float, *,
             t0: float | None = None, t1: float | None = None, limits=None, dt: float = 1e-3,
             first_stable_relaxed: bool | None = None) -> Certificate:
-    """Check conditions 1-4 of DESIGN section 4 on ``reference`` from the bounds at ``t0``.
+    """Check conditions 1-4 of DESIGN section 4 on ``reference`` from the bounds at ``t0``,
+    and a fifth: while on the path the state is certainly outside ``F`` (it cannot touch ``F``
+    and leave again before ``V`` has fallen to ``V_T``).
 
     Parameters
     ----------
@@ -173,6 +176,7 @@ def certify(reference: Reference, scenario: Scenario, E1_0: float, E2_0: float, 
 
     failures = []
     margins: dict = {"V_M": math.inf, "inside": math.inf, "cushion": math.inf,
+                     "outside": None,
                      "speed": None, "accel": None}
     tol = 1e-9
     intervals = [(k, max(a, t0), min(b, t1)) for k, a, b in phase_intervals(reference)
@@ -226,6 +230,17 @@ def certify(reference: Reference, scenario: Scenario, E1_0: float, E2_0: float, 
                     failures.append(f"condition 3: the excursion ending at t = {grid[kend]:.3f} s "
                                     f"leaves a reach of {E1[kend] + E2[kend]:.4f} m at depth "
                                     f"{-sd[kend]:.4f} m")
+    # condition 5 (ours): on the path the state is certainly outside F, so it cannot touch F
+    # and leave it again before V has fallen to V_T (an unplanned, too short stay)
+    on_path = ph == PHASES.index("path")
+    if np.any(on_path):
+        out_margin = sd - (E1 + E2)
+        k = int(np.argmin(np.where(on_path, out_margin, np.inf)))
+        margins["outside"] = float(out_margin[k])
+        if out_margin[k] < -tol:
+            failures.append(f"condition 5: on the path at t = {grid[k]:.3f} s the reach "
+                            f"{E1[k] + E2[k]:.4f} m exceeds the distance to F {sd[k]:.4f} m: "
+                            f"the state may touch F")
     speed = np.linalg.norm(xd[:, [i, j]], axis=1)
     accel = np.linalg.norm(xdd[:, [i, j]], axis=1)
     peak_v, peak_a = float(speed.max()), float(accel.max())

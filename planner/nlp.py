@@ -209,6 +209,12 @@ class _Kinematics:
         pos, v, acc = blend(r, T, geo.anchor(tt, a), geo.anchor(tt, b), s0, s1)
         return geo.region.signed_distance(pos), ca.sumsqr(v), ca.sumsqr(acc)
 
+    def path_sd(self, t):
+        """Signed distance of ``g(t)`` to ``F``."""
+        if self.polar:
+            return self.Rp - self.R
+        return self.geo.region.signed_distance(self.geo.path.position(t)[0])
+
     def depth_point_sd(self, t, depth):
         """Signed distance of the anchor at ``depth``."""
         if self.polar:
@@ -360,6 +366,13 @@ class ExcursionProgram:
                     self._crossing(var, con, t, T1, dep, None, s0_1, 0.0, +1, f"X{k} exit")
                     self._crossing(var, con, t3, T3, None, delta, 0.0, s1_3, -1,
                                    f"X{k} return")
+                # condition 5: on the path, the reach stays off F (it grows along the path)
+                outs = []
+                for r in (np.linspace(0.0, 1.0, 5) if not kin.polar else (1.0,)):
+                    E1p, E2p = bm.grow(e1, e2, T1 + r * T2)
+                    sd_g = kin.path_sd(t + T1 + r * T2)
+                    outs.append((bm.reach(E1p, E2p) - sd_g) / Rmax)
+                upper(outs, -opt.margin / Rmax, 4000.0, f"outside X{k}")
                 Tx = T1 + T2 + T3
                 e1, e2 = bm.grow(e1, e2, Tx)
                 con(bm.V(e1, e2) / sc.bounds.V_M, -ca.inf, 1.0 - 1e-6, f"V_M X{k}")

@@ -28,11 +28,9 @@ def scenarios(draw):
 
     Every draw satisfies the cross-field conditions by construction: the path outside F, the
     cushion and the initial state inside, ``k2 > c``, limits above the path's own speed and
-    acceleration, ``V_T < V_M``. The path also lies farther from F than the largest position
-    error the bounds allow (``e_max = 2 sqrt(V_M)``), as in ``paper-simulation``: with a closer
-    path the true state can re-enter F while the reference is on the path and chatter across
-    the boundary, which the certificate does not exclude and the early-exit count flags
-    (reported to the lead as a finding, not tested here).
+    acceleration, ``V_T < V_M``. The path may lie closer to F than the largest position error
+    the bounds allow (``e_max = 2 sqrt(V_M)``): the certificate's fifth condition (certainly
+    outside F while on the path) keeps the true state from touching F there.
     """
     def f(lo, hi):
         return draw(st.floats(lo, hi, allow_nan=False))
@@ -41,7 +39,7 @@ def scenarios(draw):
     R = f(0.6, 2.0)
     off = f(0.0, 0.3)
     e_max = f(0.5, 1.1) * R
-    Rp = R + off + e_max + f(0.05, 2.0)   # the path's closest point: beyond F + e_max
+    Rp = R + off + f(0.05, e_max + 2.0)   # the path's closest point: near F or far
     rate = f(0.15, 1.0) * draw(st.sampled_from([1.0, -1.0]))
     e_min = f(0.01, 0.06)
     cushion = f(0.5, 0.95) * R
@@ -71,12 +69,22 @@ def scenarios(draw):
 
 PAPER_LIKE = {"name": "fuzz-paper", "limits": {"speed": 5.54, "accel": 37.6}}
 TIGHT_LIMITS = {"name": "fuzz-infeasible", "limits": {"speed": 1.3, "accel": 1.0}}
+NEAR_PATH = {"name": "fuzz-near-path",
+             "system": {"A": 0.0, "x0": [0, 0, 0], "xhat0": [1e-38, 0, 0]},
+             "disturbance": {"high": 0.006575407294733733},
+             "gains": {"k1": 1.0, "k2": 5.60809580889114},
+             "bounds": {"e_max": 1.370609590519859, "e_min": 0.011871374717076912,
+                        "method": "paper"},
+             "region": {"radius": 1.5813413224120962},
+             "path": {"radius": 1.9146746557454295, "rate": 0.5, "phase": 0.0},
+             "design": {"cushion": 0.7906706612060481, "exit_depth": 0.0}}
 
 
 @FUZZ
 @given(scenarios())
 @example(PAPER_LIKE)      # certified: the closed-loop branch always runs
 @example(TIGHT_LIMITS)    # infeasible: the typed-error branch always runs
+@example(NEAR_PATH)       # a path nearer F than e_max: once certified with 316 early exits
 def test_random_scenario_gives_certified_plan_or_typed_error(data):
     try:
         sc = scenario_from_dict(data)
