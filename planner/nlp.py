@@ -404,8 +404,11 @@ class ExcursionProgram:
         lam = ca.SX.sym("lam", G.shape[0])
         lag = -share + ca.dot(lam, G)
         grad, _ = ca.gradient(lag, W), None
-        self._kkt = ca.Function("kkt", [W, lam, p], [grad, G, ca.jacobian(G, W),
-                                                     ca.hessian(lag, W)[0]])
+        # one dense output (gradient, constraints, Jacobian, Hessian): one conversion a call
+        Jg = ca.densify(ca.jacobian(G, W))
+        Hl = ca.densify(ca.hessian(lag, W)[0])
+        self._kkt = ca.Function("kkt", [W, lam, p], [ca.vertcat(grad, G, ca.vec(Jg.T),
+                                                                ca.vec(Hl))])
         self.lbw, self.ubw = np.array(lbw), np.array(ubw)
         self.lbg, self.ubg = np.array(lbg), np.array(ubg)
         self.var_names, self.tags = names, tags
@@ -508,9 +511,11 @@ class ExcursionProgram:
         for _ in range(max_iter):
             lam = np.zeros(self.lbg.size)
             lam[A] = lamA
-            grad, gv, J, H = (np.array(v) for v in self._kkt(x, lam, p))
-            grad = grad.ravel()
-            gv = gv.ravel()
+            out = self._kkt(x, lam, p).full().ravel()
+            m = self.lbg.size
+            grad, gv = out[:n], out[n:n + m]
+            J = out[n + m:n + m + m * n].reshape(m, n)
+            H = out[n + m + m * n:].reshape(n, n)
             r1 = grad.copy()
             r1[B] += lamB
             res = np.concatenate([r1, gv[A] - bA, x[B] - bB])
@@ -524,14 +529,14 @@ class ExcursionProgram:
             K[n + nA:, :n][np.arange(nB), B] = 1.0
             if not (np.all(np.isfinite(K)) and np.all(np.isfinite(res))):
                 return None
+            # a tiny primal-dual regularisation keeps K regular when the active constraints
+            # are dependent (Newton's residual is still evaluated exactly)
+            K[np.arange(n), np.arange(n)] += 1e-10
+            K[np.arange(n, K.shape[0]), np.arange(n, K.shape[0])] -= 1e-10
             try:
                 step = np.linalg.solve(K, -res)
             except np.linalg.LinAlgError:
-                # degenerate active sets (dependent constraints): least squares keeps a step
-                try:
-                    step = np.linalg.lstsq(K, -res, rcond=1e-12)[0]
-                except np.linalg.LinAlgError:
-                    return None
+                return None
             x = x + step[:n]
             lamA = lamA + step[n:n + nA]
             lamB = lamB + step[n + nA:]
