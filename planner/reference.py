@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from .geometry import is_symbolic, path_from_spec, region_from_spec
+from .geometry import CirclePath, Disk, is_symbolic, path_from_spec, region_from_spec
 from .scenario import Scenario
 
 __all__ = ["PATH", "PHASES", "Segment", "Reference", "Geometry", "smootherstep", "blend",
@@ -107,6 +107,12 @@ class Geometry:
             return g
         return self.region.offset_point(*g, depth)
 
+    @property
+    def concentric(self) -> bool:
+        """The path is a circle about the region's centre."""
+        return (isinstance(self.path, CirclePath) and isinstance(self.region, Disk)
+                and np.allclose(self.path.center, self.region.center, rtol=0, atol=1e-12))
+
     def radius(self, t, depth):
         """Distance of an anchor from the region's centre (all anchors lie on one ray)."""
         p = self.anchor(t, depth)[0]
@@ -186,15 +192,68 @@ class Reference:
                                  f"{self.segments[-1].t1}")
             self.segments.append(seg)
 
-    def sample(self, t):
+    def sample(self, t, *, general: bool = False):
         """Full-state reference at times ``t``: ``(x, xdot, xddot, phase_index)``.
 
-        Times past the last segment hold its end anchor (zero blend velocity).
+        Times past the last segment hold its end anchor (zero blend velocity). When the path
+        is concentric with the region, every anchor lies on the ray at the path's angle and
+        the reference is a radius profile on it, evaluated in one vectorised pass (the same
+        values as the general anchor algebra, which ``general=True`` forces).
         """
         t = np.atleast_1d(np.asarray(t, dtype=float))
         geo = self.geometry
         t0s = np.array([s.t0 for s in self.segments])
         idx = np.clip(np.searchsorted(t0s, t, side="right") - 1, 0, len(self.segments) - 1)
+        if geo.concentric and not general:
+            pos, vel, acc = self._polar(t, idx)
+        else:
+            pos, vel, acc = self._general(t, idx)
+        n, (i, j) = geo.dim, geo.position
+        x = np.zeros((t.size, n))
+        xd = np.zeros((t.size, n))
+        xdd = np.zeros((t.size, n))
+        x[:, [i, j]], xd[:, [i, j]], xdd[:, [i, j]] = pos, vel, acc
+        other = [k for k in range(n) if k not in (i, j)]
+        if other:
+            o, od, odd = geo.others_at(t)
+            x[:, other], xd[:, other], xdd[:, other] = o, od, odd
+        codes = np.array([PHASES.index(s.phase) for s in self.segments])
+        phase = codes[idx]
+        return x, xd, xdd, phase
+
+    def _polar(self, t, idx):
+        geo = self.geometry
+        R, Rp, w = geo.region.radius, geo.path.radius, geo.path.rate
+        segs = self.segments
+        rad = lambda a: Rp if a is PATH else R - a  # noqa: E731
+        rA = np.array([rad(s.start) for s in segs])[idx]
+        rB = np.array([rad(s.end) for s in segs])[idx]
+        T = np.array([s.duration for s in segs])[idx]
+        t0 = np.array([s.t0 for s in segs])[idx]
+        s0 = np.array([s.slope0 for s in segs])[idx]
+        s1 = np.array([s.slope1 for s in segs])[idx]
+        rho = np.clip((t - t0) / T, 0.0, 1.0)
+        sg, dsg, ddsg = blend_shape(rho, s0, s1)
+        past = t > t0 + T          # past the last segment: its end anchor
+        before = t < t0            # before the first one: its start anchor
+        sg = np.where(past, 1.0, np.where(before, 0.0, sg))
+        dsg = np.where(past | before, 0.0, dsg)
+        ddsg = np.where(past | before, 0.0, ddsg)
+        dr = rB - rA
+        r = rA + sg * dr
+        rd = dsg / T * dr
+        rdd = ddsg / (T * T) * dr
+        phi = geo.path.angle(t)
+        u = np.stack([np.cos(phi), np.sin(phi)], axis=-1)
+        up = np.stack([-u[:, 1], u[:, 0]], axis=-1)
+        c = np.asarray(geo.region.center, float)
+        pos = c + r[:, None] * u
+        vel = rd[:, None] * u + (r * w)[:, None] * up
+        acc = (rdd - r * w * w)[:, None] * u + (2.0 * rd * w)[:, None] * up
+        return pos, vel, acc
+
+    def _general(self, t, idx):
+        geo = self.geometry
         pos = np.zeros((t.size, 2))
         vel = np.zeros((t.size, 2))
         acc = np.zeros((t.size, 2))
@@ -208,24 +267,15 @@ class Reference:
                 p, v, a = A
             else:
                 B = geo.anchor(tk, seg.end)
-                inside = ((tk >= seg.t0) & (tk <= seg.t1))[:, None]
+                past = (tk > seg.t1)[:, None]
+                before = (tk < seg.t0)[:, None]
                 p, v, a = blend(r, seg.duration, A, B, seg.slope0, seg.slope1)
-                # past the end of the last segment: the end anchor, no blend terms
-                p, v, a = (np.where(inside, p, B[0]), np.where(inside, v, B[1]),
-                           np.where(inside, a, B[2]))
+                # past the last segment its end anchor, before the first its start anchor
+                p, v, a = (np.where(past, B[0], np.where(before, A[0], p)),
+                           np.where(past, B[1], np.where(before, A[1], v)),
+                           np.where(past, B[2], np.where(before, A[2], a)))
             pos[m], vel[m], acc[m] = p, v, a
-        n, (i, j) = geo.dim, geo.position
-        x = np.zeros((t.size, n))
-        xd = np.zeros((t.size, n))
-        xdd = np.zeros((t.size, n))
-        x[:, [i, j]], xd[:, [i, j]], xdd[:, [i, j]] = pos, vel, acc
-        other = [k for k in range(n) if k not in (i, j)]
-        if other:
-            o, od, odd = geo.others_at(t)
-            x[:, other], xd[:, other], xdd[:, other] = o, od, odd
-        codes = np.array([PHASES.index(s.phase) for s in self.segments])
-        phase = codes[idx]
-        return x, xd, xdd, phase
+        return pos, vel, acc
 
     def position(self, t):
         """Position part ``P xbar_d(t)``, shape ``(N, 2)``."""

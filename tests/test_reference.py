@@ -70,3 +70,20 @@ def test_blend_shape_end_conditions_and_derivatives():
     sm, dsm, _ = blend_shape(r - h, s0, s1)
     assert np.allclose(ds, (sp - sm) / (2 * h), atol=1e-6)
     assert np.allclose(dds, (dsp - dsm) / (2 * h), atol=1e-5)
+
+
+def test_polar_sampling_equals_the_general_anchor_algebra(paper_sim):
+    from planner.reference import PATH, Segment
+
+    geo = Geometry.from_scenario(paper_sim)
+    assert geo.concentric
+    segs = [Segment(0.0, 0.8, 0.9, 0.05, "stable", 0.0, 2.0),
+            Segment(0.8, 1.3, 0.05, PATH, "exit", 0.7, 0.0),
+            Segment(1.3, 2.0, PATH, PATH, "path"),
+            Segment(2.0, 2.6, PATH, 0.6, "return", 0.0, 0.4)]
+    ref = Reference(geo, segs)
+    t = np.linspace(-0.1, 3.0, 777)
+    fast, slow = ref.sample(t), ref.sample(t, general=True)
+    for a, b in zip(fast[:3], slow[:3]):
+        assert np.allclose(a, b, rtol=1e-10, atol=1e-10)
+    assert np.array_equal(fast[3], slow[3])
