@@ -26,6 +26,8 @@ SIZES = {
                                                                   "repeats": 1}),
     "ivp": ({"duration": 5.0}, {"duration": 2.0}),
     "mc_nlp": ({"runs": 20, "duration": 30.0}, {"runs": 4, "duration": 30.0}),
+    # the whole 1000-run Monte Carlo of both designs, measured (full run only)
+    "mc_full": ({"runs": 1000, "duration": 30.0}, None),
 }
 BENCHMARKS = tuple(SIZES)
 
@@ -37,7 +39,8 @@ def _log(msg: str) -> None:
 def run(quick: bool = False, only=None, workers: int = 2) -> dict:
     """Run the benchmarks; returns ``{"raw": {...}, "report": {...}}``."""
     pick = lambda name: SIZES[name][1 if quick else 0]  # noqa: E731
-    todo = [b for b in BENCHMARKS if only is None or b in only]
+    todo = [b for b in BENCHMARKS if (only is None or b in only)
+            and SIZES[b][1 if quick else 0] is not None]
     raw = {}
     for name in todo:
         tic = time.perf_counter()
@@ -60,6 +63,8 @@ def run(quick: bool = False, only=None, workers: int = 2) -> dict:
             raw[name] = suite.ivp_baseline(**pick(name))
         elif name == "mc_nlp":
             raw[name] = suite.montecarlo_nlp(**pick(name))
+        elif name == "mc_full":
+            raw[name] = suite.montecarlo_both(**pick(name), workers=workers)
         _log(f"{name} done in {time.perf_counter() - tic:.1f} s")
     return {"raw": raw, "report": report(raw, quick)}
 
@@ -88,7 +93,8 @@ def report(raw: dict, quick: bool) -> dict:
         "growth_exponent": _get(raw, "offline", "growth_exponent"),
         "sim_steps_per_s_single": single,
         "sim_steps_per_s_batched": _get(raw, "batched", "steps_per_s"),
-        "montecarlo_1000_s": ss_mc + nlp_mc,
+        "montecarlo_1000_s": (_get(raw, "mc_full", "total_s") if "mc_full" in raw
+                              else ss_mc + nlp_mc),
         "speedup_vs_scipy_slsqp": _get(raw, "slsqp", "speedup_warm"),
         "speedup_vs_solve_ivp": single / ivp,
         "cpu_count": cpu_count(),
@@ -132,7 +138,11 @@ def report(raw: dict, quick: bool) -> dict:
         "montecarlo_nlp_solve_ms_median": _get(raw, "mc_nlp", "solve_ms", "median"),
         "montecarlo_nlp_solve_share_of_switch": _get(raw, "mc_nlp", "solve_share_of_switch"),
         "replan_warm_statuses": _get(raw, "replan", "warm_statuses", default={}),
-        "montecarlo_1000_nlp_extrapolated": True,
+        "montecarlo_1000_nlp_extrapolated": "mc_full" not in raw,
+        "montecarlo_1000_measured_workers": _get(raw, "mc_full", "workers"),
+        "montecarlo_1000_measured_nlp_s": _get(raw, "mc_full", "nlp_s"),
+        "montecarlo_1000_measured_smootherstep_s": _get(raw, "mc_full", "smootherstep_s"),
+        "montecarlo_1000_measured_nlp_violations": _get(raw, "mc_full", "nlp_violations"),
         "quick": quick,
         "load_average_1min": os.getloadavg()[0] if hasattr(os, "getloadavg") else None,
         "python": platform.python_version(),
@@ -205,7 +215,12 @@ def rows(rep: dict, raw: dict) -> list:
             f"{rep['montecarlo_nlp_switch_ms_median']:.3g} ms, the solve "
             f"{rep['montecarlo_nlp_solve_ms_median']:.3g} ms of it"),
         Row("Monte Carlo 1000 runs, both designs", rep["montecarlo_1000_s"], "s", "<= 60",
-            met(rep["montecarlo_1000_s"], 60.0), "NLP part extrapolated"),
+            met(rep["montecarlo_1000_s"], 60.0),
+            "NLP part extrapolated" if rep["montecarlo_1000_nlp_extrapolated"] else
+            f"measured, {rep['montecarlo_1000_measured_workers']} processes: NLP "
+            f"{rep['montecarlo_1000_measured_nlp_s']:.3g} s "
+            f"({rep['montecarlo_1000_measured_nlp_violations']} violations), smootherstep "
+            f"{rep['montecarlo_1000_measured_smootherstep_s']:.3g} s"),
     ]
     return R
 

@@ -26,7 +26,8 @@ from .slsqp import VARIABLES, SlsqpExcursion, phases_vector
 
 __all__ = ["VMAX", "AMAX", "exit_states", "replan_nlp", "replan_smootherstep",
            "replan_slsqp", "offline_planning", "throughput_single", "throughput_batched",
-           "ivp_baseline", "montecarlo_nlp", "extrapolate_nlp", "growth_exponent"]
+           "ivp_baseline", "montecarlo_nlp", "montecarlo_both", "extrapolate_nlp",
+           "growth_exponent"]
 
 VMAX, AMAX = 5.54, 37.6
 """The smootherstep design's own peak reference speed (m/s) and acceleration (m/s^2) on
@@ -311,6 +312,21 @@ def montecarlo_nlp(*, runs: int = 10, duration: float = 30.0, vmax: float = VMAX
             "solve_share_of_switch": (sum(solve) / 1e3) / max(1e-12, sum(switch_s)),
             "switch_s_per_run": sum(switch_s) / runs, "violations": avg["violations"],
             "on_path_share": avg["on_path_share"]}
+
+
+def montecarlo_both(*, runs: int = 1000, duration: float = 30.0, workers: int = 2) -> dict:
+    """The whole Monte Carlo of both designs, measured: wall time of each (``workers``
+    processes), their sum, and the NLP's violations."""
+    sc = _scenario()
+    nlp = online_policy("nlp", vmax=VMAX, amax=AMAX)
+    nlp(sc)           # build the programs once, before the workers fork
+    res_n, wall_n = timed(montecarlo, sc, nlp, range(runs), duration=duration,
+                          workers=workers, progress=False)
+    res_s, wall_s = timed(montecarlo, sc, online_policy("smootherstep"), range(runs),
+                          duration=duration, workers=workers, progress=False)
+    return {"runs": runs, "workers": workers, "nlp_s": wall_n, "smootherstep_s": wall_s,
+            "total_s": wall_n + wall_s, "nlp_violations": res_n.average()["violations"],
+            "nlp_on_path_share": res_n.average()["on_path_share"]}
 
 
 def extrapolate_nlp(nlp: dict, smootherstep_1000_s: float, runs: int = 1000) -> float:

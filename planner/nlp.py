@@ -540,9 +540,12 @@ class ExcursionProgram:
             x = x + step[:n]
             lamA = lamA + step[n:n + nA]
             lamB = lamB + step[n + nA:]
+            if np.max(np.abs(step)) < 1e-10:
+                # converged quadratically: the residual after this step is of order step^2
+                gv = np.array(self._g_fun(x, p)).ravel()
+                break
         else:
             return None
-        gv = np.array(self._g_fun(x, p)).ravel()
         slack = 1e-7
         if np.any(gv < self.lbg - slack) or np.any(gv > self.ubg + slack):
             return None
