@@ -49,7 +49,7 @@ def test_non_finite_state_stops_the_run_with_its_time(paper_sim, nominal_plan, u
     assert m, str(err.value)
     # |1.5|^k passes 1e308 near k = 1750 steps
     t_stop = float(m.group(1))
-    assert 1.0 < t_stop < 2.5
+    assert t_stop > 1.0 and t_stop < 2.5
 
 
 def test_the_documented_gain_step_limit_of_divergence(paper_sim, nominal_plan, unchecked):
