@@ -245,7 +245,7 @@ def thin_margins(p: Plan, *, depth: float | None = None, vm_share: float | None 
     cert = p.certificate
     if not cert.passed:
         return [f"{name} is not certified: {cert.failures[0]}"
-                + (f" (and {len(cert.failures) - 1} more)" if len(cert.failures) > 1 else "")]
+                + (" (more in its plan file)" if len(cert.failures) > 1 else "")]
     m = plan_margins(p)
     thin = []
     if m["V_M_share"] is not None and m["V_M_share"] < vm_share:

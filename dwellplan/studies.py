@@ -35,6 +35,10 @@ PAPER_RESULTS = (Path(planner.__file__).resolve().parents[2] / "shared" / "refer
                  / "paper_results.json")
 """The paper's numbers, beside the repository (``../shared/reference/paper_results.json``)."""
 
+PACKAGED_RESULTS = Path(__file__).resolve().parent / "paper_results.json"
+"""A copy of the same file shipped with the package, used when the one beside the repository
+is missing (a clone on its own)."""
+
 _MISSING = "paper_results.json not found"
 
 
@@ -44,14 +48,17 @@ def paper_results(path: Path | str | None = None) -> dict | None:
     Parameters
     ----------
     path : path, optional
-        Default :data:`PAPER_RESULTS`.
+        Default :data:`PAPER_RESULTS`, else :data:`PACKAGED_RESULTS`.
 
     Examples
     --------
     >>> paper_results("/nonexistent/paper_results.json") is None
     True
     """
-    p = Path(PAPER_RESULTS if path is None else path)
+    if path is None:
+        p = PAPER_RESULTS if PAPER_RESULTS.is_file() else PACKAGED_RESULTS
+    else:
+        p = Path(path)
     if not p.is_file():
         return None
     return json.loads(p.read_text(encoding="utf-8"))

@@ -9,6 +9,7 @@ are the sharpest valid ones: a plan certified here is safe for every disturbance
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -109,6 +110,12 @@ def propagate_e2(bm: BoundModel, grid, sd, E1, E2_0, max_runs: int = 200):
         k = end
     certain[-1] = sd[-1] + E1[-1] + E2[-1] <= 0.0
     return E2, certain
+
+
+def _failure_time(message: str) -> float:
+    """The first time a failure line names (``t = ...`` or a phase ``[a, b]``), else inf."""
+    m = re.search(r"t = (-?[\d.]+)|\[(-?[\d.]+),", message)
+    return float(m.group(1) or m.group(2)) if m else math.inf
 
 
 def phase_intervals(reference: Reference):
@@ -252,6 +259,7 @@ def certify(reference: Reference, scenario: Scenario, E1_0: float, E2_0: float, 
     for key in ("V_M", "inside", "cushion"):
         if margins[key] == math.inf:
             margins[key] = None
+    failures.sort(key=_failure_time)   # earliest first: the cause before its consequences
     if len(failures) > 6:   # a failure early in a plan cascades through the later phases
         failures = failures[:5] + [f"... and {len(failures) - 5} more failures after these"]
     return Certificate(not failures, margins, tuple(failures), grid, E1, E2, Vbar, certain,

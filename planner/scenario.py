@@ -836,7 +836,7 @@ def scenario_to_toml(sc: Scenario) -> str:
 # -- built-ins ---------------------------------------------------------------------------------
 
 def paper_simulation() -> Scenario:
-    """Section VII of the paper, read as DESIGN.md section 6 says."""
+    """Section VII of the paper: dbar = 0.06 sqrt(3), V_M = 0.2025, V_T = 1e-4, 30 s."""
     return Scenario(name="paper-simulation")
 
 

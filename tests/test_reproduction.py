@@ -1,16 +1,13 @@
 """Reproduction of the paper's Section VII simulation, and the experiment scenario running."""
 
-import json
-from pathlib import Path
-
 import numpy as np
 import pytest
 
+from dwellplan import studies
 from planner import SmootherstepPolicy
 from sim import simulate
 from sim.metrics import average_figures, violations
 
-PAPER = Path(__file__).resolve().parents[1].parent / "shared" / "reference" / "paper_results.json"
 
 
 @pytest.fixture(scope="module")
@@ -24,9 +21,10 @@ def runs():
 def test_average_max_dwell_matches_paper(runs):
     sc, logs = runs
     f = average_figures(logs, sc)
-    assert f["avg_max_dwell_s"] == pytest.approx(2.16, abs=0.04)
-    if PAPER.exists():   # the shared reference file, when present beside the repo
-        assert json.loads(PAPER.read_text())["simulation"]["avg_max_dwell_s"] == 2.16
+    paper = studies.paper_results()
+    assert paper["simulation"]["avg_max_dwell_s"] == 2.16
+    assert f["avg_max_dwell_s"] == pytest.approx(paper["simulation"]["avg_max_dwell_s"],
+                                                  abs=0.04)
 
 
 def test_z_stays_below_09_and_ends_stable_phases_below_002(runs):
