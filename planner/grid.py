@@ -10,16 +10,12 @@ import numpy as np
 from .bounds import BoundModel
 from .certificate import certify
 from .plan import Plan, _cycles
+from .policy import exit_state
 from .reference import Geometry, Reference, Segment
 from .scenario import Limits, Scenario
 from .smootherstep import excursion_segments
 
 __all__ = ["exit_state", "smootherstep_cycles", "best_smootherstep"]
-
-
-def exit_state(scenario: Scenario) -> tuple[float, float]:
-    """The bound state at the end of a completed stable phase: ``Vbar = V_T``, all in ``e2``."""
-    return 0.0, math.sqrt(2.0 * scenario.bounds.V_T)
 
 
 def smootherstep_cycles(scenario: Scenario, partition, cushion: float, *, cycles: int = 2,

@@ -29,7 +29,8 @@ import numpy as np
 
 from .bounds import BoundModel
 from .certificate import certify
-from .policy import PhaseRecord, PlanningError, Policy
+from .policy import (PhaseRecord, PlanningError, Policy, exit_state, initial_errors,
+                     point_at_depth)
 from .reference import Geometry, Reference, Segment, blend, blend_shape
 from .scenario import Scenario
 from .smootherstep import excursion_segments
@@ -658,7 +659,7 @@ def diagnose(scenario: Scenario, bm: BoundModel, E1: float, E2: float, start: st
         if bm.V(e1, e2) > sc.bounds.V_T:
             return (f"V_T = {sc.bounds.V_T:g} is not reachable inside F: the bound settles at "
                     f"{bm.V(e1, e2):.4g} (raise V_T)", True)
-        E1, E2 = 0.0, math.sqrt(2 * sc.bounds.V_T)
+        E1, E2 = exit_state(sc)
     Tmax = float(bm.max_dwell(E1, E2))
     need = t_min(gap) + t_min(gap + float(bm.reach(*bm.grow(E1, E2, Tmax))))
     reach_end = float(bm.reach(*bm.grow(E1, E2, Tmax)))
@@ -884,15 +885,12 @@ def plan_offline(scenario: Scenario, *, cycles: int | None = None, options=None,
     amax = amax if amax is not None else scenario.limits.accel
     if start == "exit":
         depth = scenario.design.exit_depth
-        E1, E2 = 0.0, math.sqrt(2.0 * scenario.bounds.V_T)
+        E1, E2 = exit_state(scenario)
         hold, e1, e2 = 0.0, E1, E2
         pattern = "XS" * N
     else:
         depth = scenario.design.cushion
-        pos0 = Reference(geo, [Segment(0.0, 1.0, depth, depth, "hold")]).sample([0.0])[0][0]
-        E1 = float(np.linalg.norm(np.asarray(scenario.system.xhat0) - pos0))
-        E2 = float(np.linalg.norm(np.asarray(scenario.system.x0)
-                                  - np.asarray(scenario.system.xhat0)))
+        E1, E2 = initial_errors(scenario, point_at_depth(geo, depth))
         hold = hold_time(cbm, E1, E2, depth - 2 * options.margin)
         if not math.isfinite(hold):
             raise PlanningError(f"the initial state cannot be certified inside F: ||e1(0)|| = "

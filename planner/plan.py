@@ -6,11 +6,10 @@ import math
 import warnings
 from dataclasses import dataclass, field
 
-import numpy as np
 
 from .certificate import Certificate, certify, phase_intervals
 from .nlp import NlpOptions, NlpPolicy, plan_offline
-from .policy import PhaseRecord, PlanningError, Policy
+from .policy import PhaseRecord, PlanningError, Policy, initial_errors
 from .reference import Reference, Segment
 from .scenario import Scenario, load_scenario
 from .smootherstep import SmootherstepPolicy
@@ -98,13 +97,6 @@ class Plan:
         from .plotting import plot_plan
 
         return plot_plan(self, ax=ax)
-
-
-def initial_errors(scenario: Scenario, start: np.ndarray) -> tuple[float, float]:
-    """``(||e1(0)||, ||e2(0)||)`` for a reference starting at ``start``."""
-    x0 = np.asarray(scenario.system.x0, float)
-    xh = np.asarray(scenario.system.xhat0, float)
-    return float(np.linalg.norm(xh - start)), float(np.linalg.norm(x0 - xh))
 
 
 def _cycles(reference: Reference) -> list:

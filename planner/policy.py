@@ -11,7 +11,28 @@ from .bounds import BoundModel
 from .reference import Geometry, Reference
 from .scenario import Scenario
 
-__all__ = ["PhaseRecord", "Policy", "PlanningError"]
+__all__ = ["PhaseRecord", "Policy", "PlanningError", "point_at_depth", "initial_errors",
+           "exit_state"]
+
+
+def point_at_depth(geometry: Geometry, depth: float, t0: float = 0.0) -> np.ndarray:
+    """Full state of the anchor at ``depth`` inside ``F`` at time ``t0``."""
+    from .reference import Segment
+
+    probe = Reference(geometry, [Segment(t0, t0 + 1.0, depth, depth, "hold")])
+    return probe.sample([t0])[0][0]
+
+
+def initial_errors(scenario: Scenario, start: np.ndarray) -> tuple[float, float]:
+    """``(||e1(0)||, ||e2(0)||)`` for a reference starting at ``start``."""
+    x0 = np.asarray(scenario.system.x0, float)
+    xh = np.asarray(scenario.system.xhat0, float)
+    return float(np.linalg.norm(xh - start)), float(np.linalg.norm(x0 - xh))
+
+
+def exit_state(scenario: Scenario) -> tuple[float, float]:
+    """The bound state at the end of a completed stable phase: ``Vbar = V_T``, all in ``e2``."""
+    return 0.0, float(np.sqrt(2.0 * scenario.bounds.V_T))
 
 
 class PlanningError(RuntimeError):
@@ -78,10 +99,7 @@ class Policy:
 
     def start_point(self, t0: float) -> np.ndarray:
         """The reference's full state at ``t0``: the cushion point (paper: both start in F)."""
-        from .reference import Segment
-
-        probe = Reference(self.geometry, [Segment(t0, t0 + 1.0, self.depth, self.depth, "hold")])
-        return probe.sample([t0])[0][0]
+        return point_at_depth(self.geometry, self.depth, t0)
 
     def begin(self, t0: float, e1: float, e2: float) -> float:
         """Plan the first stable phase; returns the time of the next scheduled switch."""
