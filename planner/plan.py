@@ -6,7 +6,6 @@ import math
 import warnings
 from dataclasses import dataclass, field
 
-
 from .certificate import Certificate, certify, phase_intervals
 from .nlp import NlpOptions, NlpPolicy, plan_offline
 from .policy import PhaseRecord, PlanningError, Policy, initial_errors
