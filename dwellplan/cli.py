@@ -42,10 +42,15 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--runs", type=int, default=None, help="closed-loop runs per design")
     p.add_argument("--disturbance", choices=("uniform", "bounded", "adversarial", "none"),
                    default=None, help="override the scenario's disturbance process")
-    p.add_argument("--transitions", choices=("smootherstep", "quintic"), default="smootherstep",
-                   help="NLP blends: the paper's smootherstep (like for like, default) or "
+    p.add_argument("--transitions", choices=("smootherstep", "quintic", "free"),
+                   default="smootherstep",
+                   help="NLP blends: the paper's smootherstep (like for like, default); "
                         "quintic blends with free end slopes (keep their speed through the "
-                        "exit switch)")
+                        "exit switch); or free: the return in two blends through a via point, "
+                        "entering F at speed and braking inside")
+    p.add_argument("--remeasure", type=float, default=None, metavar="SECONDS",
+                   help="with --transitions free: while the reference holds inside F, measure "
+                        "the errors again every SECONDS and replan the rest of the stable phase")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--verbose", action="store_true",
                    help="progress, IPOPT's output, and the traceback of an internal error")
@@ -139,24 +144,28 @@ def _run(args) -> int:
     if args.show_scenario:
         sys.stdout.write(scenario_to_toml(sc))
         return EXIT_OK
+    from planner.nlp import NlpOptions
+
     try:
         if args.out is not None:
             _writable_target(args.out, "--out", folder=True)
         if args.report is not None:
             _writable_target(args.report, "--report", folder=False)
+        try:
+            options = NlpOptions(transitions=args.transitions, remeasure=args.remeasure,
+                                 solver_options=({"ipopt.print_level": 5, "print_time": True}
+                                                 if args.verbose else {}))
+        except ValueError as exc:
+            raise _InputError(f"--{str(exc).replace('_', '-')}") from None
     except _InputError as exc:
         return _fail(EXIT_INPUT, str(exc))
 
-    from planner.nlp import NlpOptions
     from sim.closed_loop import SimulationError
 
     from .report import compare, thin_margins, write_outputs
 
     designs = ("nlp", "smootherstep") if args.design == "both" else (args.design,)
     progress = (lambda m: print(f"optimize: {m}", file=sys.stderr)) if args.verbose else None
-    options = NlpOptions(transitions=args.transitions,
-                         solver_options=({"ipopt.print_level": 5, "print_time": True}
-                                         if args.verbose else {}))
     # the solver's own messages (CasADi warnings, IPOPT) only with --verbose
     chatter = io.StringIO()
     quiet = (contextlib.nullcontext() if args.verbose else

@@ -59,6 +59,12 @@ class NlpOptions:
     margin : float
         Depth margin (m) kept by the inside and cushion constraints, so that the
         certificate's grid agrees with the program's samples.
+    v_margin : float
+        Relative margin kept below ``V_T`` and ``V_M``. A sampled closed loop measures the
+        errors at the first step after a scheduled switch, up to one step late; inside ``F``
+        they have decayed a little by then, so a plan from that measurement is optimistic by
+        up to ``exp(2 (k2 - c) dt) - 1`` in ``V`` (0.5 % at ``dt = 1 ms`` on
+        ``paper-simulation``). The default covers steps up to 2 ms.
     solver_options : dict
         Passed to ``casadi.nlpsol`` (for example ``{"ipopt.tol": 1e-10}``).
     on_failure : {"error", "warn"}
@@ -78,6 +84,12 @@ class NlpOptions:
     aggregate : bool
         Gather the samples of each blend into one smooth constraint (Kreisselmeier-Steinhauser,
         conservative by at most ``ln(n)/rho``); otherwise one constraint per sample.
+    remeasure : float or None
+        Online, with free transitions: while the planned stable phase holds the reference at
+        rest inside ``F``, measure the errors again every ``remeasure`` seconds and plan the
+        rest of the phase anew (a checkpoint, see :class:`planner.policy.Policy`). The bound
+        assumes the worst disturbance; the measured errors usually fall faster, so the
+        stable phase ends sooner. ``None``: no checkpoints.
     entry_speed : bool
         With quintic transitions, let the reference also enter ``F`` moving (it then brakes
         in the stable phase). Off by default: in closed loop the stable phase after an
@@ -89,9 +101,11 @@ class NlpOptions:
     backoff: float = 5e-3
     min_partition: float = 0.05
     margin: float = 2e-3
+    v_margin: float = 1e-2
     solver_options: dict = field(default_factory=dict)
     on_failure: str = "error"
     transitions: str = "smootherstep"
+    remeasure: float | None = None
     entry_speed: bool = False
     aggregate: bool = True
     fast_path: bool = True
@@ -99,14 +113,25 @@ class NlpOptions:
     def __post_init__(self):
         for name, allowed in (("method", ("tight", "paper", "single-integrator")),
                               ("on_failure", ("error", "warn")),
-                              ("transitions", ("smootherstep", "quintic"))):
+                              ("transitions", ("smootherstep", "quintic", "free"))):
             if getattr(self, name) not in allowed:
                 raise ValueError(f"{name} = {getattr(self, name)!r}: allowed: "
                                  + ", ".join(repr(a) for a in allowed))
+        if not (isinstance(self.v_margin, (int, float)) and 0.0 <= self.v_margin < 0.5):
+            raise ValueError(f"v_margin = {self.v_margin!r}: allowed: 0 <= v_margin < 0.5")
+        if self.remeasure is not None:
+            if not (isinstance(self.remeasure, (int, float)) and 0.01 <= self.remeasure <= 10):
+                raise ValueError(f"remeasure = {self.remeasure!r}: allowed: a time from 0.01 "
+                                 f"to 10 s, or None (no checkpoints)")
+            if self.transitions != "free":
+                raise ValueError("remeasure needs transitions = 'free' (the stable phase must "
+                                 "hold the reference at rest to be cut at a checkpoint)")
 
     def key(self):
         return (self.method, self.samples, self.backoff, self.min_partition, self.margin,
+                self.v_margin,
                 self.transitions, self.entry_speed, self.aggregate, self.fast_path,
+                self.remeasure,
                 tuple(sorted(self.solver_options.items())))
 
 
@@ -210,6 +235,34 @@ class _Kinematics:
         pos, v, acc = blend(r, T, geo.anchor(tt, a), geo.anchor(tt, b), s0, s1)
         return geo.region.signed_distance(pos), ca.sumsqr(v), ca.sumsqr(acc)
 
+    def piece(self, t_start, T, a, b, ends, r):
+        """:meth:`blend` of a free piece whose end radial speeds are given physically:
+        ``ends = (v0, v1)`` (outward positive), zero accelerations at both ends.
+
+        The polar form is written without dividing by the radius change, so the program stays
+        smooth where a piece barely moves.
+        """
+        v0, v1 = ends
+        if not self.polar:
+            dr = self.radius(t_start + T, b) - self.radius(t_start, a)
+            return self.blend(t_start, T, a, b, v0 * T / dr, v1 * T / dr, r)
+        ra, rb = self.radius(None, a), self.radius(None, b)
+        S, dS, ddS = blend_shape(r)
+        h0, dh0, ddh0 = blend_shape(r, 1.0, 0.0)
+        h1, dh1, ddh1 = blend_shape(r, 0.0, 1.0)
+        # blend_shape(r, 1, 0) - S = h0 and blend_shape(r, 0, 1) - S = h1
+        h0, dh0, ddh0 = h0 - S, dh0 - dS, ddh0 - ddS
+        h1, dh1, ddh1 = h1 - S, dh1 - dS, ddh1 - ddS
+        dr = rb - ra
+        rr = ra + S * dr + T * (v0 * h0 + v1 * h1)
+        rd = dS * dr / T + v0 * dh0 + v1 * dh1
+        rdd = ddS * dr / (T * T) + (v0 * ddh0 + v1 * ddh1) / T
+        w = self.w
+        # |rr| - R: a piece may pass through the centre (a negative radius is a point on the
+        # far side of the ray); the speed and acceleration forms hold for either sign
+        return (ca.sqrt(rr * rr + 1e-12) - self.R, rd * rd + (rr * w) ** 2,
+                (rdd - rr * w * w) ** 2 + (2.0 * rd * w) ** 2)
+
     def path_sd(self, t):
         """Signed distance of ``g(t)`` to ``F``."""
         if self.polar:
@@ -238,8 +291,8 @@ class ExcursionProgram:
     """
 
     def __init__(self, scenario: Scenario, pattern: str, options: NlpOptions):
-        if not pattern or set(pattern) - {"S", "X"}:
-            raise ValueError(f"pattern = {pattern!r}: letters S and X only")
+        if not pattern or set(pattern) - {"S", "R", "X"}:
+            raise ValueError(f"pattern = {pattern!r}: letters S, R and X only")
         self.scenario, self.pattern, self.options = scenario, pattern, options
         self.geometry = Geometry.from_scenario(scenario)
         self.bm = BoundModel.from_scenario(scenario, method=options.method)
@@ -258,11 +311,12 @@ class ExcursionProgram:
         self.polar = kin.polar
         # the peaks of a smootherstep blend between anchors on a turning ray lie near those of
         # S' and S'' (clustered samples); otherwise sample uniformly and densely
-        clustered = kin.polar and not quintic
+        clustered = kin.polar and opt.transitions == "smootherstep"
         rs = _limit_samples(M) if clustered else np.linspace(0.0, 1.0, 4 * M + 1)
         rs_inside = np.linspace(0.0, 1.0, 2 * M + 1)
         t0, E1, E2, depth, vmax, amax, vr0 = (ca.SX.sym(n) for n in
                                               ("t0", "E1", "E2", "depth", "vmax", "amax", "vr0"))
+        free = opt.transitions == "free"
         w, lbw, ubw, names = [], [], [], []
         g, lbg, ubg, tags = [], [], [], []
         slopes = []
@@ -299,6 +353,7 @@ class ExcursionProgram:
         t, e1, e2, dep, vr = t0, E1, E2, depth, vr0
         on_path, total = 0, 0
         self._var_index = []
+        self._pieces = []   # free transitions: per phase, its pieces (label, a, b, expressions)
         self._lifted = []   # (index of t, index of E1, index of E2) after each phase
 
         def lift(k, t_new, e1_new, e2_new):
@@ -314,8 +369,124 @@ class ExcursionProgram:
             self._lifted.append((len(w) - 3, len(w) - 2, len(w) - 1))
             return tv, e1v, e2v
 
+        def centre(t_start, T, a, b, ends, tag):
+            # off the polar case, a piece between depths keeps off the region's centre (the
+            # anchors' radii are distances there); the polar pieces may pass through it
+            if not kin.polar:
+                deep = [-kin.piece(t_start, T, a, b, ends, r)[0] / Rmax for r in rs[1:-1]]
+                upper(deep, 0.95, 4000.0, f"not past the centre {tag}")
+
+        def piece_limits(t_start, T, a, b, ends, tag):
+            v2s, a2s = [], []
+            for r in rs:
+                _, v2, a2 = kin.piece(t_start, T, a, b, ends, r)
+                v2s.append(v2 / vmax ** 2)
+                a2s.append(a2 / amax ** 2)
+            upper(v2s, back ** 2, 400.0, f"speed {tag}")
+            upper(a2s, back ** 2, 400.0, f"accel {tag}")
+
         for k, kind in enumerate(self.pattern):
-            if kind == "S":
+            if free and kind in "SR":
+                # brake (to rest at depth q), hold at q, launch (to the exit depth, moving);
+                # "R", a stable phase from rest: hold and launch only
+                rest = kind == "R"
+                if rest:
+                    Tb, q = 0.0, dep
+                else:
+                    Tb = var(f"Tb{k}", opt.min_partition, 60.0)
+                    q = var(f"q{k}", 0.0, (1.9 if kin.polar else 0.98) * Rmax)
+                Th = var(f"Th{k}", 0.0, 60.0)
+                Tl = var(f"Tl{k}", opt.min_partition, 60.0)
+                eta = var(f"eta{k}", 0.0, 0.98 * Rmax)
+                vexit = var(f"vexit{k}", 0.0, 1e3)
+                n = 4 if rest else 6
+                self._var_index.append((kind, list(range(len(w) - n, len(w)))))
+                if not rest:
+                    con(q - dep, 0.01, ca.inf, f"brake inward S{k}")
+                con(q - eta, 0.02, ca.inf, f"launch outward S{k}")
+                sb = (vr, 0.0)
+                sl = (0.0, vexit)
+                tl = t + Tb + Th
+                brake = [] if rest else [("stable", dep, q, Tb, sb)]
+                self._pieces.append(brake + [("stable", q, q, Th, None),
+                                             ("stable", q, eta, Tl, sl)])
+                ins = []
+                blends = [(tl, Tl, q, eta, sl, Tb + Th)]
+                if not rest:
+                    blends.insert(0, (t, Tb, dep, q, sb, 0.0))
+                else:
+                    E1s, E2s = bm.decay(e1, e2, 0.0)
+                    ins.append((kin.depth_point_sd(t, dep) + bm.reach(E1s, E2s)) / Rmax)
+                for t_start, T, a, b, sl_, off in blends:
+                    for r in rs_inside[1:]:
+                        sd = kin.piece(t_start, T, a, b, sl_, r)[0]
+                        E1s, E2s = bm.decay(e1, e2, off + r * T)
+                        ins.append((sd + bm.reach(E1s, E2s)) / Rmax)
+                upper(ins, -opt.margin / Rmax, 4000.0, f"inside S{k}")
+                if not rest:
+                    centre(t, Tb, dep, q, sb, f"S{k}")
+                    piece_limits(t, Tb, dep, q, sb, f"S{k} brake")
+                piece_limits(tl, Tl, q, eta, sl, f"S{k} launch")
+                Ta = Tb + Th + Tl
+                con(Ta, d.alpha, ca.inf, f"alpha S{k}")
+                e1, e2 = bm.decay(e1, e2, Ta)
+                con(bm.V(e1, e2) / sc.bounds.V_T, -ca.inf, 1.0 - opt.v_margin, f"V_T S{k}")
+                t, e1, e2 = lift(k, t + Ta, e1, e2)
+                dep, vr = eta, vexit
+                total = total + Ta
+                continue
+            if free:
+                # exit (one blend from the moving exit point), path, return in two blends
+                # through a free via point, arriving at the cushion depth moving
+                T1 = var(f"T1_{k}", opt.min_partition, 60.0)
+                T2 = var(f"T2_{k}", 0.0, 60.0)
+                T3a = var(f"T3a_{k}", opt.min_partition, 60.0)
+                T3b = var(f"T3b_{k}", opt.min_partition, 60.0)
+                m = var(f"m{k}", -ca.inf, 0.98 * Rmax)
+                u = var(f"u{k}", -1e3, 1e3)
+                delta = var(f"delta{k}", 0.0, 0.98 * Rmax)
+                vin = var(f"ventry{k}", 0.0, 1e3)
+                self._var_index.append(("X", list(range(len(w) - 8, len(w)))))
+                t3 = t + T1 + T2
+                tm = t3 + T3a
+                tend = tm + T3b
+                con(kin.radius(tm, None) - kin.radius(tm, m), 0.01, ca.inf, f"via inside path X{k}")
+                con(delta - m, 0.01, ca.inf, f"via before cushion X{k}")
+                s1_ = (vr, 0.0)
+                s3a = (0.0, u)
+                s3b = (u, -vin)
+                self._pieces.append([("exit", dep, None, T1, s1_), ("path", None, None, T2, None),
+                                     ("return", None, m, T3a, s3a),
+                                     ("return", m, delta, T3b, s3b)])
+                piece_limits(t, T1, dep, None, s1_, f"X{k} exit")
+                piece_limits(t3, T3a, None, m, s3a, f"X{k} return")
+                piece_limits(tm, T3b, m, delta, s3b, f"X{k} entry")
+                centre(tm, T3b, m, delta, s3b, f"X{k}")
+                if d.v_cross is not None and d.v_cross > 0:
+                    # the crossings: in the exit blend and in the first return blend
+                    con(m, 0.0, ca.inf, f"via inside F X{k}")
+                    dr1 = kin.radius(t, None) - kin.radius(t, dep)
+                    self._crossing(var, con, t, T1, dep, None, vr * T1 / dr1, 0.0, +1,
+                                   f"X{k} exit")
+                    dr3 = kin.radius(tm, m) - kin.radius(t3, None)
+                    self._crossing(var, con, t3, T3a, None, m, 0.0, u * T3a / dr3, -1,
+                                   f"X{k} return")
+                outs = []
+                for r in (np.linspace(0.0, 1.0, 5) if not kin.polar else (1.0,)):
+                    E1p, E2p = bm.grow(e1, e2, T1 + r * T2)
+                    outs.append((bm.reach(E1p, E2p) - kin.path_sd(t + T1 + r * T2)) / Rmax)
+                upper(outs, -opt.margin / Rmax, 4000.0, f"outside X{k}")
+                Tx = T1 + T2 + T3a + T3b
+                e1, e2 = bm.grow(e1, e2, Tx)
+                con(bm.V(e1, e2) / sc.bounds.V_M, -ca.inf, 1.0 - opt.v_margin, f"V_M X{k}")
+                con(kin.depth_point_sd(tend, delta) + bm.reach(e1, e2), -ca.inf, -opt.margin,
+                    f"cushion X{k}")
+                t, e1, e2 = lift(k, tend, e1, e2)
+                dep, vr = delta, -vin
+                on_path = on_path + T2
+                total = total + Tx
+                continue
+            if kind in "SR":
                 Ta = var(f"Ta{k}", d.alpha, 60.0)
                 eta = var(f"eta{k}", 0.0, 0.98 * Rmax)
                 vexit = var(f"vexit{k}", 0.0, vfree)
@@ -340,7 +511,7 @@ class ExcursionProgram:
                     upper(centre, 0.98, 4000.0, f"not past the centre S{k}")
                 limits(t, Ta, dep, eta, s0, s1, f"S{k}")
                 e1, e2 = bm.decay(e1, e2, Ta)
-                con(bm.V(e1, e2) / sc.bounds.V_T, -ca.inf, 1.0 - 1e-6, f"V_T S{k}")
+                con(bm.V(e1, e2) / sc.bounds.V_T, -ca.inf, 1.0 - opt.v_margin, f"V_T S{k}")
                 t, e1, e2 = lift(k, t + Ta, e1, e2)
                 dep, vr = eta, vexit
                 total = total + Ta
@@ -376,7 +547,7 @@ class ExcursionProgram:
                 upper(outs, -opt.margin / Rmax, 4000.0, f"outside X{k}")
                 Tx = T1 + T2 + T3
                 e1, e2 = bm.grow(e1, e2, Tx)
-                con(bm.V(e1, e2) / sc.bounds.V_M, -ca.inf, 1.0 - 1e-6, f"V_M X{k}")
+                con(bm.V(e1, e2) / sc.bounds.V_M, -ca.inf, 1.0 - opt.v_margin, f"V_M X{k}")
                 con(kin.depth_point_sd(tend, delta) + bm.reach(e1, e2), -ca.inf, -opt.margin,
                     f"cushion X{k}")
                 t, e1, e2 = lift(k, tend, e1, e2)
@@ -393,12 +564,30 @@ class ExcursionProgram:
         p = ca.vertcat(t0, E1, E2, depth, vmax, amax, vr0)
         nlp = {"x": ca.vertcat(*w), "p": p, "f": -share, "g": ca.vertcat(*g)}
         base = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
-                "ipopt.tol": 1e-8, "ipopt.max_iter": 500, "ipopt.mu_strategy": "adaptive"}
+                "ipopt.tol": 1e-8, "ipopt.max_iter": 500,
+                # the free transitions' program is more nonlinear: the adaptive barrier update
+                # wanders there, the monotone one converges (about 10x fewer iterations)
+                "ipopt.mu_strategy": "monotone" if free else "adaptive"}
         base.update(self.options.solver_options)
         self._solver = ca.nlpsol("excursion_program", "ipopt", nlp, base)
+        self._warm_solver = self._solver
+        if free:
+            # warm solves start at the last optimum: a small barrier parameter keeps them there
+            warm = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-4,
+                    "ipopt.warm_start_bound_push": 1e-6, "ipopt.warm_start_mult_bound_push": 1e-6}
+            warm.update(self.options.solver_options)
+            self._warm_solver = ca.nlpsol("excursion_program_warm", "ipopt", nlp, {**base, **warm})
         self._share = ca.Function("share", [ca.vertcat(*w)], [share])
         flat = [v for pair in slopes for v in pair]
         self._slopes = ca.Function("slopes", [ca.vertcat(*w), p], [ca.vertcat(*flat)])
+        if free:
+            # per piece: duration, start and end depths (0 for the path), end radial speeds
+            pieces = []
+            for phase in self._pieces:
+                for _, a, b, T, sl in phase:
+                    pieces += [T, 0.0 if a is None else a, 0.0 if b is None else b]
+                    pieces += list(sl) if sl is not None else [0.0] * 2
+            self._piece_fun = ca.Function("pieces", [ca.vertcat(*w), p], [ca.vertcat(*pieces)])
         self._g_fun = ca.Function("g", [ca.vertcat(*w), p], [ca.vertcat(*g)])
         # the KKT system for the active-set fast path (Newton on the last active set)
         W, G = ca.vertcat(*w), ca.vertcat(*g)
@@ -426,6 +615,11 @@ class ExcursionProgram:
             f"v_cross {tag}")
 
     # -- solving ---------------------------------------------------------------------------
+    @property
+    def last_x(self):
+        """The last successful solution (switching times shifted to its start), or ``None``."""
+        return None if self._last is None else self._last[0].copy()
+
     def initial_guess(self, t0: float, E1: float, E2: float, depth: float):
         """A guess built like the paper's design: its dwell times and weights."""
         sc = self.scenario
@@ -433,8 +627,30 @@ class ExcursionProgram:
         d = sc.design
         x = np.array([0.7 if "return" in n else 0.3 for n in self.var_names])  # rc guesses
         e1, e2, t = E1, E2, t0
+        free = self.options.transitions == "free"
+        R = sc.region.radius
+        dep = depth
         for (kind, idx), lifted in zip(self._var_index, self._lifted):
-            if kind == "S":
+            if free and kind in "SR":
+                Ta = max(d.alpha, float(bm.min_dwell(e1, e2))) * 1.2 + 0.2
+                q = min(max(dep + 0.05, 0.85 * R), 0.97 * R)
+                eta = min(0.05 + 3 * math.sqrt(2 * sc.bounds.V_T), 0.5 * R)
+                x[idx] = ([0.1, q] if kind == "S" else []) + [max(0.0, Ta - 0.45), 0.35, eta,
+                                                                1.0]
+                Ta = 0.45 + max(0.0, Ta - 0.45)
+                e1, e2 = (float(v) for v in bm.decay(e1, e2, Ta))
+                t += Ta
+                dep = eta
+            elif free:
+                Tx = 0.8 * float(bm.max_dwell(e1, e2))
+                gap = abs(math.dist(sc.path.center, sc.region.center) - sc.path.radius) - R
+                delta = min(0.95 * R, 0.95 * d.cushion + 0.05)
+                x[idx] = [0.3 * Tx, 0.4 * Tx, 0.15 * Tx, 0.15 * Tx, 0.0, -gap / (0.15 * Tx),
+                          delta, 0.5]
+                e1, e2 = (float(v) for v in bm.grow(e1, e2, Tx))
+                t += Tx
+                dep = delta
+            elif kind in "SR":
                 Ta = max(d.alpha, float(bm.min_dwell(e1, e2))) * 1.5 + 0.2
                 eta = min(0.05 + 3 * math.sqrt(2 * sc.bounds.V_T), 0.5 * sc.region.radius)
                 x[idx] = [Ta, eta, 0.0]
@@ -479,9 +695,10 @@ class ExcursionProgram:
                 self.fast_solves += 1
                 return ProgramSolution(self._unpack(xv, p), float(self._share(xv)),
                                        "Active_Set_Newton", True, 0, ms)
-        sol = self._solver(**args)
+        solver = self._warm_solver if "lam_x0" in args else self._solver
+        sol = solver(**args)
         ms = (time.perf_counter() - tic) * 1e3
-        stats = self._solver.stats()
+        stats = solver.stats()
         status = stats.get("return_status", "unknown")
         success = bool(stats.get("success", False))
         xv = np.array(sol["x"]).ravel()
@@ -569,12 +786,14 @@ class ExcursionProgram:
 
     def _unpack(self, xv, p):
         phases = []
+        if self.options.transitions == "free":
+            return self._unpack_free(xv, p)
         sl = np.array(self._slopes(xv, p)).ravel()
         k = 0
         for kind, idx in self._var_index:
             # IPOPT may relax bounds by ~1e-8: clamp to them so segments never overlap
             vals = [float(min(max(xv[i], self.lbw[i]), self.ubw[i])) for i in idx]
-            if kind == "S":
+            if kind in "SR":
                 phases.append({"kind": "stable", "Ta": vals[0], "eta": vals[1],
                                "vexit": vals[2], "slopes": (float(sl[k]), float(sl[k + 1]))})
                 k += 2
@@ -584,6 +803,40 @@ class ExcursionProgram:
                                "slopes": (float(sl[k]), float(sl[k + 1]),
                                           float(sl[k + 2]), float(sl[k + 3]))})
                 k += 4
+        return phases
+
+    def _unpack_free(self, xv, p):
+        """Phases of the free transitions, each with its ``pieces``:
+        ``(phase, start, end, duration, s0, s1)`` (``None``: the path), the physical end
+        speeds turned into the blend's slopes."""
+        vals = np.array(self._piece_fun(xv, p)).ravel().reshape(-1, 5)
+        phases, row, t = [], 0, float(p[0])
+        R = self.scenario.region.radius
+
+        def radius(tt, a):
+            # signed along the ray: a depth past the centre gives a negative radius
+            return float(self.geometry.radius(np.array([tt]), a)[0]) if a is None else R - a
+        for (kind, idx), meta in zip(self._var_index, self._pieces):
+            v = [float(min(max(xv[i], self.lbw[i]), self.ubw[i])) for i in idx]
+            pieces = []
+            for label, a, b, _, _ in meta:
+                T, da, db, v0, v1 = (float(c) for c in vals[row])
+                row += 1
+                T = max(T, 0.0)
+                da = None if a is None else da
+                db = None if b is None else db
+                dr = radius(t + T, db) - radius(t, da)
+                sl = (0.0, 0.0) if label == "path" or dr == 0.0 else (v0 * T / dr, v1 * T / dr)
+                pieces.append((label, da, db, T) + sl)
+                t += T
+            if kind in "SR":
+                Tb, q, Th, Tl, eta, vexit = v if kind == "S" else [0.0, 0.0] + v
+                phases.append({"kind": "stable", "Ta": Tb + Th + Tl, "eta": eta, "vexit": vexit,
+                               "pieces": pieces})
+            else:
+                T1, T2, T3a, T3b, m, u, delta, vin = v
+                phases.append({"kind": "excursion", "T1": T1, "T2": T2, "T3": T3a + T3b,
+                               "delta": delta, "ventry": vin, "pieces": pieces})
         return phases
 
     def violation(self, t0, E1, E2, depth, xv, vmax=1e6, amax=1e6, radial_speed=0.0):
@@ -601,6 +854,13 @@ def phases_to_segments(t0: float, depth: float, phases, *, hold: float = 0.0):
         segs.append(Segment(t, t + hold, depth, depth, "hold"))
         t += hold
     for ph in phases:
+        if "pieces" in ph:
+            for label, a, b, T, s0, s1 in ph["pieces"]:
+                if T > 1e-9:
+                    segs.append(Segment(t, t + T, a, b, label, s0, s1))
+                    t += T
+            depth = ph["eta"] if ph["kind"] == "stable" else ph["delta"]
+            continue
         if ph["kind"] == "stable":
             s0, s1 = ph.get("slopes", (0.0, 0.0))
             segs.append(Segment(t, t + ph["Ta"], depth, ph["eta"], "stable", s0, s1))
@@ -737,12 +997,17 @@ class NlpPolicy(Policy):
         H = scenario.design.horizon
         self.programs = {"S": _Programs.get(scenario, "S" + "XS" * H, self.options),
                          "X": _Programs.get(scenario, "XS" * H, self.options)}
+        if self.options.transitions == "free":
+            # a stable phase that starts at rest (at t = 0 and at checkpoints) has no brake
+            self.programs["R"] = _Programs.get(scenario, "R" + "XS" * H, self.options)
         self.certificates = []
         self.radial_speed = 0.0   # of the reference at the end of the applied phases
         self.fallbacks = []       # (time, why) of the phases planned by the fallback
 
     def _plan(self, start, t, e1, e2):
         prog = self.programs[start]
+        if start == "S" and "R" in self.programs and self.radial_speed == 0.0:
+            prog = self.programs["R"]
         hold = 0.0
         E1, E2 = e1, e2
         if start == "S":
@@ -761,10 +1026,15 @@ class NlpPolicy(Policy):
         # retry policy: the warm start, then a cold start from the paper-like guess, then a
         # perturbed guess; a plan is only taken when it passes the certificate
         attempts = ["warm", "cold", "perturbed"]
+        if prog.last_x is not None:
+            # the last solution as a plain start point (no multipliers, the cold barrier)
+            attempts.insert(1, "last point")
         vm, am = self.vmax, self.amax
         while attempts:
             attempt = attempts.pop(0)
             guess = None
+            if attempt == "last point":
+                guess = prog.last_x
             if attempt == "perturbed":
                 rng = np.random.default_rng(len(self.schedule))
                 base = prog.initial_guess(t + hold, E1, E2, self.depth)
@@ -777,7 +1047,7 @@ class NlpPolicy(Policy):
                 continue
             segs = phases_to_segments(t, self.depth, sol.phases, hold=hold)
             cert = certify(Reference(self.geometry, list(segs)), self.scenario, e1, e2,
-                           limits=limits, first_stable_relaxed=(t == 0.0))
+                           limits=limits, first_stable_relaxed=self._before_first_exit())
             if cert.passed:
                 self.certificates.append(cert)
                 return sol, segs, hold
@@ -805,11 +1075,12 @@ class NlpPolicy(Policy):
             eta = max(d.exit_depth, 3 * math.sqrt(2 * sc.bounds.V_T) + 2 * self.options.margin)
             for factor in (1.0, 1.5, 2.0, 3.0):
                 Ta = max(d.alpha, float(bm.min_dwell(E1, E2))) * factor + 0.05
+                s0 = self._slope_from(t + hold, self.depth, eta, Ta)
                 ph = {"kind": "stable", "Ta": Ta, "eta": eta, "vexit": 0.0,
-                      "slopes": (self._slope_from(t + hold, self.depth, eta, Ta), 0.0)}
+                      "pieces": [("stable", self.depth, eta, Ta, s0, 0.0)]}
                 segs = phases_to_segments(t, self.depth, [ph], hold=hold)
                 cert = certify(Reference(self.geometry, list(segs)), sc, e1, e2, limits=limits,
-                               first_stable_relaxed=(t == 0.0))
+                               first_stable_relaxed=self._before_first_exit())
                 if cert.passed:
                     self.certificates.append(cert)
                     return _Fallback([ph]), segs, hold
@@ -820,7 +1091,10 @@ class NlpPolicy(Policy):
             dur = [p * T for p in d.partition]
             s0 = self._slope_from(t, self.depth, None, dur[0])
             ph = {"kind": "excursion", "T1": dur[0], "T2": dur[1], "T3": dur[2],
-                  "delta": d.cushion, "ventry": 0.0, "slopes": (s0, 0.0, 0.0, 0.0)}
+                  "delta": d.cushion, "ventry": 0.0,
+                  "pieces": [("exit", self.depth, None, dur[0], s0, 0.0),
+                             ("path", None, None, dur[1], 0.0, 0.0),
+                             ("return", None, d.cushion, dur[2], 0.0, 0.0)]}
             segs = phases_to_segments(t, self.depth, [ph])
             e1x, e2x = (float(v) for v in bm.grow(E1, E2, T))
             tail = max(d.alpha, float(bm.min_dwell(e1x, e2x))) + 0.1
@@ -831,6 +1105,10 @@ class NlpPolicy(Policy):
                 return _Fallback([ph]), segs, 0.0
         return None
 
+    def _before_first_exit(self):
+        """Still in the first stable phase (its start may exceed V_M)."""
+        return not any(r.kind == "excursion" for r in self.schedule)
+
     def _slope_from(self, t, depth_from, depth_to, T):
         """Start slope that keeps the reference's current radial speed."""
         if self.radial_speed == 0.0:
@@ -839,12 +1117,31 @@ class NlpPolicy(Policy):
                    - self.geometry.radius(np.array([t]), depth_from)[0])
         return self.radial_speed * T / dr
 
+    def _first_phase(self, t, segs, hold, ph):
+        """The segments of the hold and the first planned phase."""
+        end = t + hold + (ph["Ta"] if ph["kind"] == "stable" else ph["T1"] + ph["T2"] + ph["T3"])
+        return [s for s in segs if s.t1 <= end + 1e-9]
+
+    def _cut_at_checkpoint(self, first):
+        """The segments up to the next checkpoint, when the phase holds long enough."""
+        step = self.options.remeasure
+        if step is None:
+            return first
+        for i, seg in enumerate(first):
+            if seg.phase == "stable" and seg.start == seg.end and seg.duration > step + 0.02:
+                self.checkpoint = True
+                self.depth, self.radial_speed = seg.start, 0.0
+                return first[:i] + [Segment(seg.t0, seg.t0 + step, seg.start, seg.end,
+                                            "stable")]
+        return first
+
     def plan_stable(self, t, e1, e2):
         sol, segs, hold = self._plan("S", t, e1, e2)
         ph = sol.phases[0]
-        first = segs[:2] if hold > 0 else segs[:1]
+        first = self._first_phase(t, segs, hold, ph)
         self.depth = ph["eta"]
         self.radial_speed = ph["vexit"]
+        first = self._cut_at_checkpoint(first)
         dur = first[-1].t1 - t
         return first, PhaseRecord("stable", t, dur, e1, e2, float(self.cbm.min_dwell(e1, e2)),
                                   exit_depth=ph["eta"], solve_ms=sol.solve_ms,
@@ -853,9 +1150,8 @@ class NlpPolicy(Policy):
     def plan_excursion(self, t, e1, e2):
         sol, segs, _ = self._plan("X", t, e1, e2)
         ph = sol.phases[0]
-        n = 3 if ph["T2"] > 0 else 2
-        first = segs[:n]
-        Tx = ph["T1"] + ph["T2"] + ph["T3"]
+        first = self._first_phase(t, segs, 0.0, ph)
+        Tx = first[-1].t1 - t
         self.depth = ph["delta"]
         self.radial_speed = -ph["ventry"]
         return first, PhaseRecord("excursion", t, Tx, e1, e2, float(self.cbm.max_dwell(e1, e2)),
@@ -896,7 +1192,8 @@ def plan_offline(scenario: Scenario, *, cycles: int | None = None, options=None,
             raise PlanningError(f"the initial state cannot be certified inside F: ||e1(0)|| = "
                                 f"{E1:.4g}, ||e2(0)|| = {E2:.4g}, cushion depth {depth:g} m")
         e1, e2 = ((float(v) for v in cbm.grow(E1, E2, hold)) if hold > 0 else (E1, E2))
-        pattern = "S" + "XS" * N
+        # free transitions: the first stable phase starts at rest, no brake
+        pattern = ("R" if options.transitions == "free" else "S") + "XS" * N
     prog = _Programs.get(scenario, pattern, options)
     limits = scenario.limits.__class__(vmax, amax)
     failures = []
@@ -923,6 +1220,6 @@ def plan_offline(scenario: Scenario, *, cycles: int | None = None, options=None,
             # a peak between the samples: shrink the sampled limits by the excess, retry
             vm, am, tightened = tighter[0], tighter[1], True
             attempts.insert(0, attempt)
-    msg, definite = diagnose(scenario, cbm, e1, e2, pattern[0], vmax, amax)
+    msg, definite = diagnose(scenario, cbm, e1, e2, pattern[0].replace("R", "S"), vmax, amax)
     kind = "infeasible" if definite or any("Infeasible" in f for f in failures) else "solver"
     raise PlanningError(f"{msg} [{'; '.join(dict.fromkeys(failures))}]", kind)

@@ -109,7 +109,9 @@ def _cycles(reference: Reference) -> list:
             stable["exit_depth"] = segs[-1].end
             continue
         segs = [s for s in reference.segments if a - 1e-12 <= s.t0 < b - 1e-12]
-        dur = {s.phase: s.duration for s in segs}
+        dur = {}
+        for s in segs:          # a transition may be made of several blends
+            dur[s.phase] = dur.get(s.phase, 0.0) + s.duration
         T = b - a
         w = [dur.get("exit", 0.0) / T, dur.get("path", 0.0) / T, dur.get("return", 0.0) / T]
         times = [a, a + dur.get("exit", 0.0), a + dur.get("exit", 0.0) + dur.get("path", 0.0), b]

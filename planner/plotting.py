@@ -87,7 +87,8 @@ def plot_trajectory(log, scenario, ax=None, *, title=None):
 
 def _switch_lines(ax, log):
     for ts, kind in log.switches:
-        ax.axvline(ts, color="0.6", lw=0.5, ls="-." if kind == "stable" else ":")
+        if kind != "check":     # checkpoints within a stable phase are not phase switches
+            ax.axvline(ts, color="0.6", lw=0.5, ls="-." if kind == "stable" else ":")
 
 
 def plot_z(log, scenario, ax=None, *, title=None):

@@ -64,6 +64,11 @@ class PhaseRecord:
         Depth of the stable phase's end point (m).
     solve_ms : float
         Planning time.
+    iterations : int
+        Solver iterations.
+    replans : tuple of float
+        Planning times (ms) of the re-plans at checkpoints within the phase (see
+        :attr:`Policy.next_kind`).
     """
 
     kind: str
@@ -77,6 +82,7 @@ class PhaseRecord:
     exit_depth: float | None = None
     solve_ms: float = 0.0
     iterations: int = 0
+    replans: tuple = ()
 
 
 class Policy:
@@ -84,6 +90,11 @@ class Policy:
 
     Subclasses implement :meth:`plan_stable` and :meth:`plan_excursion`, each returning
     segments and a :class:`PhaseRecord`.
+
+    ``next_kind`` is the phase the next scheduled switch starts: ``"stable"``,
+    ``"excursion"``, or ``"check"``, a checkpoint within a stable phase, where the errors are
+    measured again and the rest of the phase is planned anew (:meth:`plan_stable` asks for
+    one by setting ``checkpoint``); the schedule keeps one record per stable phase.
     """
 
     name = "policy"
@@ -96,6 +107,7 @@ class Policy:
         self.schedule: list[PhaseRecord] = []
         self.depth = scenario.design.cushion  # depth of the reference's current end point
         self.next_kind = "stable"
+        self.checkpoint = False
 
     def start_point(self, t0: float) -> np.ndarray:
         """The reference's full state at ``t0``: the cushion point (paper: both start in F)."""
@@ -108,14 +120,24 @@ class Policy:
     def switch(self, t: float, e1: float, e2: float) -> float:
         """Plan the next phase from the measured errors; returns its end time."""
         tic = time.perf_counter()
-        if self.next_kind == "stable":
+        resumed = self.next_kind == "check"
+        self.checkpoint = False
+        if self.next_kind in ("stable", "check"):
             segments, rec = self.plan_stable(t, e1, e2)
-            self.next_kind = "excursion"
+            self.next_kind = "check" if self.checkpoint else "excursion"
         else:
             segments, rec = self.plan_excursion(t, e1, e2)
             self.next_kind = "stable"
         ms = (time.perf_counter() - tic) * 1e3
         rec = PhaseRecord(**{**rec.__dict__, "solve_ms": rec.solve_ms or ms})
+        if resumed:
+            # the same stable phase, planned anew from the errors measured at the checkpoint
+            old = self.schedule.pop()
+            rec = PhaseRecord(**{**rec.__dict__, "t0": old.t0,
+                                 "duration": segments[-1].t1 - old.t0, "e1": old.e1,
+                                 "e2": old.e2, "dwell_bound": old.dwell_bound,
+                                 "solve_ms": old.solve_ms, "iterations": old.iterations,
+                                 "replans": old.replans + (rec.solve_ms,)})
         self.reference.extend(segments)
         self.schedule.append(rec)
         return segments[-1].t1

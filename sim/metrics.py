@@ -286,7 +286,7 @@ def _plan_figures(policy, T: float) -> dict:
     sched = policy.schedule
     ex = [r.duration for r in sched if r.kind == "excursion" and r.t0 + r.duration <= T + 1e-9]
     st = [r.duration for r in sched if r.kind == "stable" and r.t0 + r.duration <= T + 1e-9]
-    solve = [r.solve_ms for r in sched]
+    solve = [r.solve_ms for r in sched] + [ms for r in sched for ms in r.replans]
     avg_max = float(np.mean(ex)) if ex else math.nan
     avg_min = float(np.mean(st)) if st else math.nan
     return {"on_path_share": policy.reference.on_path_time(0.0, T) / T,
