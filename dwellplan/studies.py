@@ -469,7 +469,8 @@ class Sweep:
 
 
 def speed_sweep(scenario: Scenario, vmaxs, *, amax: float, cycles: int = 3,
-                designs=DESIGNS, start: str = "exit", grid: dict | None = None) -> Sweep:
+                designs=DESIGNS, start: str = "exit", grid: dict | None = None,
+                nlp_options: dict | None = None) -> Sweep:
     """Plan each design offline at each speed limit (same acceleration limit).
 
     The NLP re-solves one cached program (the limits are its parameters) with
@@ -491,6 +492,9 @@ def speed_sweep(scenario: Scenario, vmaxs, *, amax: float, cycles: int = 3,
     grid : dict, optional
         ``p1``, ``p3``, ``cushions`` of :func:`planner.grid.best_smootherstep` (its default
         grid otherwise).
+    nlp_options : dict, optional
+        Further NLP curves: label -> :class:`~planner.nlp.NlpOptions` (for example
+        ``{"nlp free": NlpOptions(transitions="free")}``).
 
     Examples
     --------
@@ -502,14 +506,15 @@ def speed_sweep(scenario: Scenario, vmaxs, *, amax: float, cycles: int = 3,
     """
     v = np.asarray(list(vmaxs), float)
     sw = Sweep(v, float(amax), int(cycles), start)
-    for d in designs:
+    extra = dict(nlp_options or {})
+    for d in list(designs) + list(extra):
         shares, plans, wall = [], [], []
         for vk in v:
             tic = time.perf_counter()
             try:
-                if d == "nlp":
+                if d == "nlp" or d in extra:
                     p = plan(scenario, "nlp", cycles=cycles, vmax=float(vk), amax=float(amax),
-                             start=start)
+                             start=start, options=extra.get(d))
                 else:
                     from planner.grid import best_smootherstep
 

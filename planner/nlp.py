@@ -642,11 +642,14 @@ class ExcursionProgram:
                 t += Ta
                 dep = eta
             elif free:
-                Tx = 0.8 * float(bm.max_dwell(e1, e2))
+                Tx = 0.9 * float(bm.max_dwell(e1, e2))
                 gap = abs(math.dist(sc.path.center, sc.region.center) - sc.path.radius) - R
                 delta = min(0.95 * R, 0.95 * d.cushion + 0.05)
-                x[idx] = [0.3 * Tx, 0.4 * Tx, 0.15 * Tx, 0.15 * Tx, 0.0, -gap / (0.15 * Tx),
-                          delta, 0.5]
+                # a smootherstep-like excursion, its return split at its midpoint (where a
+                # smootherstep blend is at its top speed, 1.875 times the mean)
+                T3 = 0.22 * Tx
+                x[idx] = [0.18 * Tx, 0.6 * Tx, 0.5 * T3, 0.5 * T3, 0.5 * (delta - gap),
+                          -1.875 * (gap + delta) / T3, delta, 0.0]
                 e1, e2 = (float(v) for v in bm.grow(e1, e2, Tx))
                 t += Tx
                 dep = delta
