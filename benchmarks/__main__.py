@@ -18,6 +18,8 @@ from .harness import Row, format_table
 # (full, quick) sizes of each benchmark
 SIZES = {
     "replan": ({"solves": 200, "cold": 10}, {"solves": 40, "cold": 5}),
+    "replan_free": ({"solves": 50, "cold": 5, "transitions": "free"},
+                    {"solves": 15, "cold": 3, "transitions": "free"}),
     "floor": ({"calls": 2000}, {"calls": 300}),
     "slsqp": ({"solves": 30, "cold": 5}, {"solves": 8, "cold": 3}),
     "offline": ({"cycles": (1, 5, 20, 50), "repeats": 3}, {"cycles": (1, 5, 20), "repeats": 1}),
@@ -45,7 +47,7 @@ def run(quick: bool = False, only=None, workers: int = 2) -> dict:
     for name in todo:
         tic = time.perf_counter()
         _log(f"{name} ...")
-        if name == "replan":
+        if name in ("replan", "replan_free"):
             raw[name] = suite.replan_nlp(**pick(name))
         elif name == "floor":
             raw[name] = suite.replan_smootherstep(**pick(name))
@@ -89,6 +91,9 @@ def report(raw: dict, quick: bool) -> dict:
         "replan_ms_median": _get(raw, "replan", "warm", "median"),
         "replan_ms_p95": _get(raw, "replan", "warm", "p95"),
         "replan_cold_ms": _get(raw, "replan", "cold", "median"),
+        "replan_free_ms_median": _get(raw, "replan_free", "warm", "median"),
+        "replan_free_ms_p95": _get(raw, "replan_free", "warm", "p95"),
+        "replan_free_cold_ms": _get(raw, "replan_free", "cold", "median"),
         "offline20_ms": _get(off20, "solve", "median"),
         "growth_exponent": _get(raw, "offline", "growth_exponent"),
         "sim_steps_per_s_single": single,
@@ -173,6 +178,11 @@ def rows(rep: dict, raw: dict) -> list:
         Row("NLP replanning, cold", rep["replan_cold_ms"], "ms", "",
             None, f"first solve after build {rep['replan_first_solve_ms']:.3g} ms; build "
                   f"{rep['replan_build_ms']:.0f} ms"),
+        Row("NLP replanning, free transitions, warm, median", rep["replan_free_ms_median"],
+            "ms", "", None,
+            f"p95 {rep['replan_free_ms_p95']:.3g} ms, cold {rep['replan_free_cold_ms']:.3g} "
+            f"ms; pattern {_get(raw, 'replan_free', 'pattern', default='?')}; failures "
+            f"{_get(raw, 'replan_free', 'failures', default='?')}"),
         Row("smootherstep plan_excursion (floor)", ss_floor / 1e3, "ms", "", None,
             f"plan_stable {rep['smootherstep_plan_stable_us'] / 1e3:.3g} ms"),
         Row("SLSQP (numpy, FD gradients), warm, median", rep["slsqp_warm_ms_median"], "ms", "",

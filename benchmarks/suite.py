@@ -52,11 +52,12 @@ def exit_states(count: int, *, seed: int = 0, cycle: float = 2.9):
 
 
 def replan_nlp(*, solves: int = 200, cold: int = 10, pattern: str | None = None,
-               vmax: float = VMAX, amax: float = AMAX) -> dict:
+               vmax: float = VMAX, amax: float = AMAX, transitions: str = "smootherstep") -> dict:
     """Online replanning latency of the NLP design at an exit.
 
     A program over ``"XS" * horizon`` (built once), solved at ``solves`` successive exits
     warm-started from the last solve, and ``cold`` times from the initial guess.
+    ``transitions`` selects the NLP family (:class:`planner.nlp.NlpOptions`).
 
     Returns
     -------
@@ -68,7 +69,8 @@ def replan_nlp(*, solves: int = 200, cold: int = 10, pattern: str | None = None,
     """
     sc = _scenario()
     pattern = pattern or "XS" * sc.design.horizon
-    prog, build = timed(nlp.ExcursionProgram, sc, pattern, nlp.NlpOptions())
+    prog, build = timed(nlp.ExcursionProgram, sc, pattern,
+                        nlp.NlpOptions(transitions=transitions))
     states = exit_states(solves + cold)
     t0, E1, E2, depth = states[0]
     first, _ = timed(prog.solve, t0, E1, E2, depth, vmax=vmax, amax=amax, warm=False)

@@ -14,6 +14,12 @@ conditions of DESIGN section 4, with the bound state ``(E1, E2)`` chained phase 
 4. speed and acceleration limits at dense samples of every blend, backed off slightly so
    that the certificate's fine grid agrees.
 
+With ``transitions="free"`` (:class:`NlpOptions`) the blends are free-form quintic pieces
+with free end speeds: the exit is one piece from the moving exit point; the return runs in two
+pieces through a free via point and arrives at the cushion depth moving; a stable phase brakes
+(to rest at a free depth, through the region's centre if that pays), holds and launches.
+A stable phase that starts at rest (pattern letter ``"R"``) has no brake.
+
 The programs are built once per structure (phase pattern, scenario, options) and reused;
 each solve is warm-started from the last.
 """
@@ -70,12 +76,15 @@ class NlpOptions:
     on_failure : {"error", "warn"}
         What a failed solve does: raise :class:`PlanningError`, or warn and keep the last
         certified plan when one exists.
-    transitions : {"smootherstep", "quintic"}
+    transitions : {"smootherstep", "quintic", "free"}
         ``"smootherstep"``: the paper's blends, at rest relative to their anchors at every
         switch (like for like). ``"quintic"``: the same blends with free end slopes
         (:func:`planner.reference.blend_shape`), so the reference keeps its radial speed
         through the switches: it accelerates while the stable phase waits for ``V_T`` and
-        crosses the boundary moving.
+        crosses the boundary moving. ``"free"``: the return in two blends through a free via
+        point, entering ``F`` at speed; the stable phase brakes, holds and launches (see the
+        module's notes). Its program is larger and more nonlinear: tens of milliseconds a
+        solve, IPOPT with a monotone barrier.
     fast_path : bool
         Warm solves first try Newton's method on the last solve's active set (a few
         hundred microseconds); the result is taken only when it satisfies every constraint with
@@ -244,8 +253,11 @@ class _Kinematics:
         """
         v0, v1 = ends
         if not self.polar:
-            dr = self.radius(t_start + T, b) - self.radius(t_start, a)
-            return self.blend(t_start, T, a, b, v0 * T / dr, v1 * T / dr, r)
+            # each slope scales the anchors' radial gap at its own end (the path's radius moves)
+            t1 = t_start + T
+            dr0 = self.radius(t_start, b) - self.radius(t_start, a)
+            dr1 = self.radius(t1, b) - self.radius(t1, a)
+            return self.blend(t_start, T, a, b, v0 * T / dr0, v1 * T / dr1, r)
         ra, rb = self.radius(None, a), self.radius(None, b)
         S, dS, ddS = blend_shape(r)
         h0, dh0, ddh0 = blend_shape(r, 1.0, 0.0)
@@ -828,8 +840,10 @@ class ExcursionProgram:
                 T = max(T, 0.0)
                 da = None if a is None else da
                 db = None if b is None else db
-                dr = radius(t + T, db) - radius(t, da)
-                sl = (0.0, 0.0) if label == "path" or dr == 0.0 else (v0 * T / dr, v1 * T / dr)
+                dr0 = radius(t, db) - radius(t, da)
+                dr1 = radius(t + T, db) - radius(t + T, da)
+                sl = ((0.0, 0.0) if label == "path" or dr0 == 0.0 or dr1 == 0.0
+                      else (v0 * T / dr0, v1 * T / dr1))
                 pieces.append((label, da, db, T) + sl)
                 t += T
             if kind in "SR":

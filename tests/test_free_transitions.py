@@ -135,3 +135,7 @@ def test_free_transitions_off_centre_path(paper_sim):
     p = planner.plan(sc, "nlp", cycles=1, vmax=VMAX, amax=AMAX, start="exit", options=FREE)
     smooth = planner.plan(sc, "nlp", cycles=1, vmax=VMAX, amax=AMAX, start="exit")
     assert p.certificate.passed and p.on_path_share > smooth.on_path_share
+    knots = np.array([s.t0 for s in p.trajectory.segments[1:]])
+    _, v0, _, _ = p.reference(knots - 1e-8)
+    _, v1, _, _ = p.reference(knots + 1e-8)
+    assert np.abs(v1 - v0).max() < 1e-5     # each slope scaled at its own end of the blend
