@@ -99,7 +99,7 @@ class SlsqpExcursion:
         limits(t0 + T1 + T2, T3, None, delta)
         Tx = T1 + T2 + T3
         e1, e2 = bm.grow(E1, E2, Tx)
-        out.append([1.0 - 1e-6 - bm.V(e1, e2) / sc.bounds.V_M])
+        out.append([1.0 - opt.v_margin - bm.V(e1, e2) / sc.bounds.V_M])
         tend = t0 + Tx
         sd_end = geo.region.signed_distance(geo.anchor(tend, delta)[0])
         out.append([-opt.margin - (float(np.ravel(sd_end)[0]) + bm.reach(e1, e2))])
@@ -111,7 +111,7 @@ class SlsqpExcursion:
         out.append(-opt.margin - (sd + bm.reach(E1s, E2s)))
         limits(tend, Ta, delta, eta)
         e1, e2 = bm.decay(e1, e2, Ta)
-        out.append([1.0 - 1e-6 - bm.V(e1, e2) / sc.bounds.V_T])
+        out.append([1.0 - opt.v_margin - bm.V(e1, e2) / sc.bounds.V_T])
         return np.concatenate([np.ravel(np.asarray(c, float)) for c in out])
 
     # -- solving -----------------------------------------------------------------------------

@@ -589,7 +589,7 @@ class ExcursionProgram:
                     "ipopt.warm_start_bound_push": 1e-6, "ipopt.warm_start_mult_bound_push": 1e-6}
             warm.update(self.options.solver_options)
             self._warm_solver = ca.nlpsol("excursion_program_warm", "ipopt", nlp, {**base, **warm})
-        self._share = ca.Function("share", [ca.vertcat(*w)], [share])
+        self._iP, self._iD = len(w) - 2, len(w) - 1   # the share is P / D
         flat = [v for pair in slopes for v in pair]
         self._slopes = ca.Function("slopes", [ca.vertcat(*w), p], [ca.vertcat(*flat)])
         if free:
@@ -708,7 +708,7 @@ class ExcursionProgram:
                 ms = (time.perf_counter() - tic) * 1e3
                 self._last = (xv, lam_x, lam_g, t0)
                 self.fast_solves += 1
-                return ProgramSolution(self._unpack(xv, p), float(self._share(xv)),
+                return ProgramSolution(self._unpack(xv, p), self._share_of(xv),
                                        "Active_Set_Newton", True, 0, ms)
         solver = self._warm_solver if "lam_x0" in args else self._solver
         sol = solver(**args)
@@ -719,8 +719,11 @@ class ExcursionProgram:
         xv = np.array(sol["x"]).ravel()
         if success:
             self._last = (xv, np.array(sol["lam_x"]).ravel(), np.array(sol["lam_g"]).ravel(), t0)
-        return ProgramSolution(self._unpack(xv, p), float(self._share(xv)), status, success,
+        return ProgramSolution(self._unpack(xv, p), self._share_of(xv), status, success,
                                int(stats.get("iter_count", 0)), ms)
+
+    def _share_of(self, xv) -> float:
+        return float(xv[self._iP] / xv[self._iD])
 
     def _active_set_newton(self, x0, lam_x0, lam_g0, p, *, tol=1e-7, max_iter=8):
         """Re-solve the KKT conditions on the last solve's active set (Newton's method).
@@ -741,10 +744,11 @@ class ExcursionProgram:
             return None
         n, nA, nB = x0.size, A.size, B.size
         x, lamA, lamB = x0.copy(), lam_g0[A].copy(), lam_x0[B].copy()
+        p_dm = ca.DM(p)     # converted once: the parameters do not change in the loop
         for _ in range(max_iter):
             lam = np.zeros(self.lbg.size)
             lam[A] = lamA
-            out = self._kkt(x, lam, p).full().ravel()
+            out = self._kkt(x, lam, p_dm).full().ravel()
             m = self.lbg.size
             grad, gv = out[:n], out[n:n + m]
             J = out[n + m:n + m + m * n].reshape(m, n)
