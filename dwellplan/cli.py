@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import io
+import math
 import os
 import sys
 import traceback
@@ -48,13 +49,26 @@ def _parser() -> argparse.ArgumentParser:
                         "quintic blends with free end slopes (keep their speed through the "
                         "exit switch); or free: the return in two blends through a via point, "
                         "entering F at speed and braking inside")
-    p.add_argument("--remeasure", type=float, default=None, metavar="SECONDS",
+    p.add_argument("--remeasure", type=_seconds, default=None, metavar="SECONDS",
                    help="with --transitions free: while the reference holds inside F, measure "
-                        "the errors again every SECONDS and replan the rest of the stable phase")
+                        "the errors again every SECONDS (0.01 to 10) and replan the rest of the "
+                        "stable phase")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--verbose", action="store_true",
                    help="progress, IPOPT's output, and the traceback of an internal error")
     return p
+
+
+def _seconds(text: str) -> float:
+    """``--remeasure``: a time from 0.01 to 10 s."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not 0.01 <= value <= 10:
+        raise argparse.ArgumentTypeError(f"{text!r}: allowed: a time from 0.01 to 10 s (omit "
+                                         f"--remeasure for no checkpoints)")
+    return value
 
 
 def _one_line(text) -> str:
@@ -151,12 +165,12 @@ def _run(args) -> int:
             _writable_target(args.out, "--out", folder=True)
         if args.report is not None:
             _writable_target(args.report, "--report", folder=False)
-        try:
-            options = NlpOptions(transitions=args.transitions, remeasure=args.remeasure,
-                                 solver_options=({"ipopt.print_level": 5, "print_time": True}
-                                                 if args.verbose else {}))
-        except ValueError as exc:
-            raise _InputError(f"--{str(exc).replace('_', '-')}") from None
+        if args.remeasure is not None and args.transitions != "free":
+            raise _InputError("--remeasure needs --transitions free (checkpoints cut a stable "
+                              "phase where the reference holds at rest)")
+        options = NlpOptions(transitions=args.transitions, remeasure=args.remeasure,
+                             solver_options=({"ipopt.print_level": 5, "print_time": True}
+                                             if args.verbose else {}))
     except _InputError as exc:
         return _fail(EXIT_INPUT, str(exc))
 

@@ -548,7 +548,9 @@ def switch_margins(log, scenario: Scenario, *, dt: float = 2e-3,
     worst case that ``dbar`` allows breaks the guarantee.
 
     The first stable phase starts from the scenario's initial errors, where ``V`` may exceed
-    ``V_M``; it is left out unless ``first=True``.
+    ``V_M``; it is left out unless ``first=True``. A stable phase cut by checkpoints
+    (``NlpOptions.remeasure``) is checked piece by piece, each from the errors measured at its
+    start (``PhaseRecord.checks``); ``reaches_V_T`` is that of its last piece.
 
     Returns
     -------
@@ -578,23 +580,34 @@ def switch_margins(log, scenario: Scenario, *, dt: float = 2e-3,
             m = {"V_M": float(c.margins["V_M"]), "cushion": float(c.margins["cushion"])}
             ok = m["V_M"] >= 0 and m["cushion"] >= 0
         else:
-            c = certify(ref, scenario, r.e1, r.e2, t0=r.t0, t1=t1, dt=dt,
-                        first_stable_relaxed=r.t0 == 0.0)
-            reaches = not any("Vbar only falls" in f or "never certainly inside" in f
-                              for f in c.failures)
-            inside = c.margins["inside"]
-            if not reaches or inside is None or not math.isfinite(inside):
-                # the whole phase must stay inside: smallest depth of the reach from the
-                # first certain instant (or the start) to the end of the phase
-                geo = ref.geometry
-                x = ref.sample(c.t)[0][:, list(geo.position)]
-                depth = -(geo.region.signed_distance(x)[:, 0] + c.E1 + c.E2)
-                k0 = int(np.argmax(c.certain)) if np.any(c.certain) else 0
-                inside = float(depth[k0:].min())
+            # a phase cut by checkpoints: each piece from the errors measured at its start
+            starts = [(r.t0, r.e1, r.e2)] + [tuple(c) for c in r.checks]
+            ends = [c[0] for c in starts[1:]] + [t1]
+            pieces = [_stable_margin(ref, scenario, a, b, e1, e2, dt, a == 0.0)
+                      for (a, e1, e2), b in zip(starts, ends)]
+            inside = min(p[0] for p in pieces)
+            reaches, ok = pieces[-1][1], pieces[-1][2] and inside >= 0
             m = {"inside": float(inside), "reaches_V_T": reaches}
-            ok = c.passed
         out.append({"kind": r.kind, "t0": r.t0, "passed": bool(ok), **m})
     return out
+
+
+def _stable_margin(ref, scenario, t0, t1, e1, e2, dt, relaxed):
+    """``(inside, reaches_V_T, passed)`` of a stable phase (or a piece of one) from the errors
+    measured at ``t0``."""
+    c = certify(ref, scenario, e1, e2, t0=t0, t1=t1, dt=dt, first_stable_relaxed=relaxed)
+    reaches = not any("Vbar only falls" in f or "never certainly inside" in f
+                      for f in c.failures)
+    inside = c.margins["inside"]
+    if not reaches or inside is None or not math.isfinite(inside):
+        # the whole phase must stay inside: smallest depth of the reach from the first
+        # certain instant (or the start) to the end of the phase
+        geo = ref.geometry
+        x = ref.sample(c.t)[0][:, list(geo.position)]
+        depth = -(geo.region.signed_distance(x)[:, 0] + c.E1 + c.E2)
+        k0 = int(np.argmax(c.certain)) if np.any(c.certain) else 0
+        inside = float(depth[k0:].min())
+    return float(inside), reaches, c.passed
 
 
 @dataclass

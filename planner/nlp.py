@@ -29,6 +29,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from numbers import Real
 
 import casadi as ca
 import numpy as np
@@ -126,10 +127,12 @@ class NlpOptions:
             if getattr(self, name) not in allowed:
                 raise ValueError(f"{name} = {getattr(self, name)!r}: allowed: "
                                  + ", ".join(repr(a) for a in allowed))
-        if not (isinstance(self.v_margin, (int, float)) and 0.0 <= self.v_margin < 0.5):
+        if (isinstance(self.v_margin, bool) or not isinstance(self.v_margin, Real)
+                or not 0.0 <= self.v_margin < 0.5):
             raise ValueError(f"v_margin = {self.v_margin!r}: allowed: 0 <= v_margin < 0.5")
         if self.remeasure is not None:
-            if not (isinstance(self.remeasure, (int, float)) and 0.01 <= self.remeasure <= 10):
+            if (isinstance(self.remeasure, bool) or not isinstance(self.remeasure, Real)
+                    or not 0.01 <= self.remeasure <= 10):
                 raise ValueError(f"remeasure = {self.remeasure!r}: allowed: a time from 0.01 "
                                  f"to 10 s, or None (no checkpoints)")
             if self.transitions != "free":
@@ -140,7 +143,6 @@ class NlpOptions:
         return (self.method, self.samples, self.backoff, self.min_partition, self.margin,
                 self.v_margin,
                 self.transitions, self.entry_speed, self.aggregate, self.fast_path,
-                self.remeasure,
                 tuple(sorted(self.solver_options.items())))
 
 
@@ -187,7 +189,10 @@ class ProgramSolution:
     Attributes
     ----------
     phases : list of dict
-        Per phase: ``kind`` and its durations/depths (``Ta``, ``eta``; ``T1, T2, T3, delta``).
+        Per phase: ``kind`` and its durations/depths (``Ta``, ``eta``; ``T1, T2, T3, delta``),
+        the radial speeds at its end (``vexit`` outward; ``ventry`` inward), the blends' end
+        ``slopes``, and with free transitions its ``pieces``
+        (``(phase, start, end, duration, slope0, slope1)``, see :func:`phases_to_segments`).
     share : float
         On-path share over the horizon.
     status : str
@@ -282,9 +287,9 @@ class _Kinematics:
         return self.geo.region.signed_distance(self.geo.path.position(t)[0])
 
     def depth_point_sd(self, t, depth):
-        """Signed distance of the anchor at ``depth``."""
+        """Signed distance of the anchor at ``depth`` (past the centre: the far side)."""
         if self.polar:
-            return -depth
+            return ca.sqrt((self.R - depth) ** 2 + 1e-12) - self.R
         return self.geo.region.signed_distance(self.geo.anchor(t, depth)[0])
 
 
@@ -295,7 +300,8 @@ class ExcursionProgram:
     ----------
     scenario : Scenario
     pattern : str
-        Phases in order, ``"S"`` (stable) and ``"X"`` (excursion), for example ``"SXS"``.
+        Phases in order, ``"S"`` (stable) and ``"X"`` (excursion), for example ``"SXS"``;
+        with free transitions also ``"R"``, a stable phase that starts at rest (no brake).
     options : NlpOptions
 
     The parameters of each solve are the start time, the bound state ``(E1, E2)``, the
@@ -438,6 +444,7 @@ class ExcursionProgram:
                 if not rest:
                     centre(t, Tb, dep, q, sb, f"S{k}")
                     piece_limits(t, Tb, dep, q, sb, f"S{k} brake")
+                centre(tl, Tl, q, eta, sl, f"S{k} launch")
                 piece_limits(tl, Tl, q, eta, sl, f"S{k} launch")
                 Ta = Tb + Th + Tl
                 con(Ta, d.alpha, ca.inf, f"alpha S{k}")
@@ -480,7 +487,7 @@ class ExcursionProgram:
                     dr1 = kin.radius(t, None) - kin.radius(t, dep)
                     self._crossing(var, con, t, T1, dep, None, vr * T1 / dr1, 0.0, +1,
                                    f"X{k} exit")
-                    dr3 = kin.radius(tm, m) - kin.radius(t3, None)
+                    dr3 = kin.radius(tm, m) - kin.radius(tm, None)
                     self._crossing(var, con, t3, T3a, None, m, 0.0, u * T3a / dr3, -1,
                                    f"X{k} return")
                 outs = []
@@ -627,10 +634,15 @@ class ExcursionProgram:
             f"v_cross {tag}")
 
     # -- solving ---------------------------------------------------------------------------
-    @property
-    def last_x(self):
-        """The last successful solution (switching times shifted to its start), or ``None``."""
-        return None if self._last is None else self._last[0].copy()
+    def last_point(self, t0: float):
+        """The last successful solution with its switching times shifted to start at ``t0``,
+        or ``None``."""
+        if self._last is None:
+            return None
+        x, _, _, t_last = self._last
+        x = x.copy()
+        x[[i for i, _, _ in self._lifted]] += t0 - t_last
+        return x
 
     def initial_guess(self, t0: float, E1: float, E2: float, depth: float):
         """A guess built like the paper's design: its dwell times and weights."""
@@ -647,9 +659,10 @@ class ExcursionProgram:
                 Ta = max(d.alpha, float(bm.min_dwell(e1, e2))) * 1.2 + 0.2
                 q = min(max(dep + 0.05, 0.85 * R), 0.97 * R)
                 eta = min(0.05 + 3 * math.sqrt(2 * sc.bounds.V_T), 0.5 * R)
-                x[idx] = ([0.1, q] if kind == "S" else []) + [max(0.0, Ta - 0.45), 0.35, eta,
-                                                                1.0]
-                Ta = 0.45 + max(0.0, Ta - 0.45)
+                Tb = 0.1 if kind == "S" else 0.0
+                x[idx] = ([Tb, q] if kind == "S" else []) + [max(0.0, Ta - 0.45), 0.35, eta,
+                                                             1.0]
+                Ta = Tb + 0.35 + max(0.0, Ta - 0.45)
                 e1, e2 = (float(v) for v in bm.decay(e1, e2, Ta))
                 t += Ta
                 dep = eta
@@ -996,7 +1009,9 @@ class _Fallback:
 class NlpPolicy(Policy):
     """The NLP design as an online policy: at each scheduled switch, replan from the measured
     errors over ``design.horizon`` cycles (ending with a stable phase) and apply the first
-    phase; every planned horizon passes the certificate.
+    phase; every planned horizon passes the certificate. With ``options.remeasure`` a stable
+    phase that holds the reference at rest is applied only up to the next checkpoint, where
+    the rest of it is planned anew (from rest: the ``"R"`` program).
 
     Parameters
     ----------
@@ -1012,6 +1027,10 @@ class NlpPolicy(Policy):
                  amax=None):
         super().__init__(scenario)
         self.options = options or NlpOptions()
+        step = self.options.remeasure
+        if step is not None and step < scenario.simulation.dt:
+            raise ValueError(f"remeasure = {step:g} s is shorter than the simulation step "
+                             f"dt = {scenario.simulation.dt:g} s")
         self.vmax = vmax if vmax is not None else scenario.limits.speed
         self.amax = amax if amax is not None else scenario.limits.accel
         self.cbm = BoundModel.from_scenario(scenario, method=self.options.method)
@@ -1032,7 +1051,10 @@ class NlpPolicy(Policy):
         hold = 0.0
         E1, E2 = e1, e2
         if start == "S":
-            hold = hold_time(self.cbm, e1, e2, self.depth - 2 * self.options.margin)
+            # the reference's distance to the boundary (a depth past the centre: the far side)
+            R = self.scenario.region.radius
+            room = R - abs(R - self.depth)
+            hold = hold_time(self.cbm, e1, e2, room - self.options.margin)
             if not math.isfinite(hold):
                 raise PlanningError(f"the state cannot be certified inside F from ||e1|| = "
                                     f"{e1:.4g}, ||e2|| = {e2:.4g} at depth {self.depth:.3g} m")
@@ -1047,7 +1069,7 @@ class NlpPolicy(Policy):
         # retry policy: the warm start, then a cold start from the paper-like guess, then a
         # perturbed guess; a plan is only taken when it passes the certificate
         attempts = ["warm", "cold", "perturbed"]
-        if prog.last_x is not None:
+        if prog.last_point(t) is not None:
             # the last solution as a plain start point (no multipliers, the cold barrier)
             attempts.insert(1, "last point")
         vm, am = self.vmax, self.amax
@@ -1055,7 +1077,7 @@ class NlpPolicy(Policy):
             attempt = attempts.pop(0)
             guess = None
             if attempt == "last point":
-                guess = prog.last_x
+                guess = np.clip(prog.last_point(t + hold), prog.lbw, prog.ubw)
             if attempt == "perturbed":
                 rng = np.random.default_rng(len(self.schedule))
                 base = prog.initial_guess(t + hold, E1, E2, self.depth)

@@ -69,6 +69,9 @@ class PhaseRecord:
     replans : tuple of float
         Planning times (ms) of the re-plans at checkpoints within the phase (see
         :attr:`Policy.next_kind`).
+    checks : tuple of (float, float, float)
+        ``(t, ||e1||, ||e2||)`` measured at each checkpoint (``e1``, ``e2`` above are those of
+        the phase's first switch).
     """
 
     kind: str
@@ -83,6 +86,7 @@ class PhaseRecord:
     solve_ms: float = 0.0
     iterations: int = 0
     replans: tuple = ()
+    checks: tuple = ()
 
 
 class Policy:
@@ -137,7 +141,8 @@ class Policy:
                                  "duration": segments[-1].t1 - old.t0, "e1": old.e1,
                                  "e2": old.e2, "dwell_bound": old.dwell_bound,
                                  "solve_ms": old.solve_ms, "iterations": old.iterations,
-                                 "replans": old.replans + (rec.solve_ms,)})
+                                 "replans": old.replans + (rec.solve_ms,),
+                                 "checks": old.checks + ((t, e1, e2),)})
         self.reference.extend(segments)
         self.schedule.append(rec)
         return segments[-1].t1

@@ -64,7 +64,8 @@ class SimLog:
     crossings : list of (float, str)
         True-state boundary crossings ``(t, "out" | "in")``.
     switches : list of (float, str)
-        Scheduled switches ``(t, "stable" | "excursion")``: the phase that starts.
+        Scheduled switches ``(t, "stable" | "excursion" | "check")``: the phase that starts,
+        or a checkpoint within a stable phase (:class:`planner.policy.Policy`).
     policy : Policy
         The policy, with its reference and schedule.
     seed : int

@@ -73,3 +73,16 @@ def test_unknown_scenario_name_and_bad_flag():
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
     r = run("--duration", "-3")
     assert r.returncode == 2 and "simulation.duration" in r.stderr
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["--remeasure", "0"], "'0': allowed: a time from 0.01 to 10 s"),
+    (["--remeasure", "abc", "--transitions", "free"], "'abc': allowed: a time from 0.01"),
+    (["--remeasure", "0.1"], "--remeasure needs --transitions free"),
+])
+def test_bad_remeasure_exits_2_with_one_line(tmp_path, args, needle):
+    out = tmp_path / "out"
+    r = run(*args, "--out", str(out))
+    assert r.returncode == 2 and needle in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
+    assert not out.exists()

@@ -96,10 +96,15 @@ def test_checkpoints_replan_the_stable_phase_from_new_measurements(paper_sim):
     assert [r.kind for r in sched] == ["stable", "excursion"] * (len(sched) // 2) + (
         ["stable"] if len(sched) % 2 else [])
     phases = phase_intervals(pol.reference)
+    assert len(sched) == len(phases)
     for rec, (kind, a, b) in zip(sched, phases):
         assert rec.kind == kind and rec.t0 == pytest.approx(a) and rec.duration == pytest.approx(
             b - a)
     assert sum(len(r.replans) for r in sched) == kinds.count("check")
+    assert [c[0] for r in sched for c in r.checks] == [t for t, k in log.switches if k == "check"]
+    # the margins of each phase, a stable phase piece by piece from its checkpoints
+    from dwellplan.studies import switch_margins
+    assert all(m["passed"] for m in switch_margins(log, paper_sim))
     assert all(c.passed for c in pol.certificates) and not pol.fallbacks
     assert figures(log, paper_sim)["violations"] == 0
     # re-measuring ends the first stable phase sooner than planning once from t = 0
