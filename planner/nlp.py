@@ -387,6 +387,14 @@ class ExcursionProgram:
             self._lifted.append((len(w) - 3, len(w) - 2, len(w) - 1))
             return tv, e1v, e2v
 
+        def end_excursion(k, e1, e2, Tx, tend, delta):
+            # conditions 1 and 3 at the excursion's end: Vbar <= V_M, then certainly inside
+            e1, e2 = bm.grow(e1, e2, Tx)
+            con(bm.V(e1, e2) / sc.bounds.V_M, -ca.inf, 1.0 - opt.v_margin, f"V_M X{k}")
+            con(kin.depth_point_sd(tend, delta) + bm.reach(e1, e2), -ca.inf, -opt.margin,
+                f"cushion X{k}")
+            return lift(k, tend, e1, e2)
+
         def centre(t_start, T, a, b, ends, tag):
             # off the polar case, a piece between depths keeps off the region's centre (the
             # anchors' radii are distances there); the polar pieces may pass through it
@@ -496,11 +504,7 @@ class ExcursionProgram:
                     outs.append((bm.reach(E1p, E2p) - kin.path_sd(t + T1 + r * T2)) / Rmax)
                 upper(outs, -opt.margin / Rmax, 4000.0, f"outside X{k}")
                 Tx = T1 + T2 + T3a + T3b
-                e1, e2 = bm.grow(e1, e2, Tx)
-                con(bm.V(e1, e2) / sc.bounds.V_M, -ca.inf, 1.0 - opt.v_margin, f"V_M X{k}")
-                con(kin.depth_point_sd(tend, delta) + bm.reach(e1, e2), -ca.inf, -opt.margin,
-                    f"cushion X{k}")
-                t, e1, e2 = lift(k, tend, e1, e2)
+                t, e1, e2 = end_excursion(k, e1, e2, Tx, tend, delta)
                 dep, vr = delta, -vin
                 on_path = on_path + T2
                 total = total + Tx
@@ -565,11 +569,7 @@ class ExcursionProgram:
                     outs.append((bm.reach(E1p, E2p) - sd_g) / Rmax)
                 upper(outs, -opt.margin / Rmax, 4000.0, f"outside X{k}")
                 Tx = T1 + T2 + T3
-                e1, e2 = bm.grow(e1, e2, Tx)
-                con(bm.V(e1, e2) / sc.bounds.V_M, -ca.inf, 1.0 - opt.v_margin, f"V_M X{k}")
-                con(kin.depth_point_sd(tend, delta) + bm.reach(e1, e2), -ca.inf, -opt.margin,
-                    f"cushion X{k}")
-                t, e1, e2 = lift(k, tend, e1, e2)
+                t, e1, e2 = end_excursion(k, e1, e2, Tx, tend, delta)
                 dep, vr = delta, -ventry
                 on_path = on_path + T2
                 total = total + Tx

@@ -122,18 +122,6 @@ def test_free_options_are_validated():
         NlpOptions(v_margin=0.7)
 
 
-def test_free_transitions_keep_the_crossing_speed(paper_sim):
-    sc = paper_sim.replace(design__v_cross=1.0, design__exit_depth=0.05)
-    p = planner.plan(sc, "nlp", cycles=2, vmax=VMAX, amax=AMAX, start="exit", options=FREE)
-    assert p.certificate.passed
-    t = np.arange(0.0, p.duration, 1e-4)
-    x, xd, _, _ = p.reference(t)
-    r = np.linalg.norm(x[:, :2], axis=1)
-    k = np.flatnonzero(np.diff(np.sign(r - 1.0)) != 0)
-    radial = np.abs(np.sum(x[k, :2] * xd[k, :2], axis=1) / r[k])
-    assert k.size == 4 and radial.min() >= 1.0 * (1 - 1e-2)
-
-
 def test_free_transitions_off_centre_path(paper_sim):
     """A path not concentric with F: the general anchor algebra instead of the polar form."""
     sc = paper_sim.replace(path__center=[0.3, 0.0])

@@ -92,9 +92,11 @@ def test_bound_methods_selectable_and_ordered(paper_sim, method):
         assert tight.on_path_share > p.on_path_share
 
 
-def test_crossing_speed_option(paper_sim):
+@pytest.mark.parametrize("transitions", ["smootherstep", "free"])
+def test_crossing_speed_option(paper_sim, transitions):
     sc = paper_sim.replace(design__v_cross=1.0, design__exit_depth=0.05)
-    p = planner.plan(sc, "nlp", cycles=2, vmax=VMAX, amax=AMAX, start="exit")
+    p = planner.plan(sc, "nlp", cycles=2, vmax=VMAX, amax=AMAX, start="exit",
+                     options=NlpOptions(transitions=transitions))
     assert p.certificate.passed
     t = np.arange(0.0, p.duration, 1e-4)
     x, xd, _, _ = p.reference(t)
