@@ -327,6 +327,7 @@ class ExcursionProgram:
         quintic = opt.transitions == "quintic"
         kin = _Kinematics(geo)
         self.polar = kin.polar
+        self._kin = kin
         # the peaks of a smootherstep blend between anchors on a turning ray lie near those of
         # S' and S'' (clustered samples); otherwise sample uniformly and densely
         clustered = kin.polar and opt.transitions == "smootherstep"
@@ -843,11 +844,10 @@ class ExcursionProgram:
         speeds turned into the blend's slopes."""
         vals = np.array(self._piece_fun(xv, p)).ravel().reshape(-1, 5)
         phases, row, t = [], 0, float(p[0])
-        R = self.scenario.region.radius
 
         def radius(tt, a):
-            # signed along the ray: a depth past the centre gives a negative radius
-            return float(self.geometry.radius(np.array([tt]), a)[0]) if a is None else R - a
+            # the program's own radii (polar: signed, a depth past the centre is negative)
+            return float(np.ravel(self._kin.radius(np.array([tt]), a))[0])
         for (kind, idx), meta in zip(self._var_index, self._pieces):
             v = [float(min(max(xv[i], self.lbw[i]), self.ubw[i])) for i in idx]
             pieces = []

@@ -757,7 +757,7 @@ def simulate(scenario: Scenario, make_policy, *, seeds=(0,), disturbance: str | 
     make_policy : callable
         ``make_policy(scenario) -> Policy``, called once per run.
     seeds : sequence of int
-        One run per seed (the disturbance draws).
+        One run per seed (its disturbance and measurement-noise streams).
     disturbance : str, optional
         Override the scenario's disturbance kind (``"adversarial"``, ...).
     duration, dt : float, optional
