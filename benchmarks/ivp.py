@@ -14,12 +14,12 @@ import time
 
 import numpy as np
 
-from planner.scenario import Scenario
+from planner.problem import as_problem
 
 __all__ = ["simulate_ivp"]
 
 
-def simulate_ivp(scenario: Scenario, make_policy, *, seed: int = 0, duration: float = 3.0,
+def simulate_ivp(problem, make_policy, *, seed: int = 0, duration: float = 3.0,
                  dt: float | None = None, rtol: float = 1e-9, atol: float = 1e-12) -> dict:
     """Run the closed loop once with ``solve_ivp``.
 
@@ -31,7 +31,8 @@ def simulate_ivp(scenario: Scenario, make_policy, *, seed: int = 0, duration: fl
     """
     from scipy.integrate import solve_ivp
 
-    sc = scenario
+    pb = as_problem(problem)
+    sc = pb.scenario
     dt = sc.simulation.dt if dt is None else float(dt)
     n = sc.system.dim
     N = int(round(duration / dt)) + 1
@@ -44,7 +45,7 @@ def simulate_ivp(scenario: Scenario, make_policy, *, seed: int = 0, duration: fl
     rng = np.random.default_rng(seed)
     P = list(sc.system.position)
     tic = time.perf_counter()
-    pol = make_policy(sc)
+    pol = make_policy(pb)
     F = pol.geometry.region
     x, xh = np.array(sc.system.x0, float), np.array(sc.system.xhat0, float)
     start = pol.start_point(0.0)
@@ -56,7 +57,7 @@ def simulate_ivp(scenario: Scenario, make_policy, *, seed: int = 0, duration: fl
             xb = pol.reference.sample([t[k]])[0][0]
             t_next = pol.switch(t_next, float(np.linalg.norm(xh - xb)),
                                 float(np.linalg.norm(x - xh)))
-        inside = bool(F.signed_distance(x[P])[0] <= 0.0)
+        inside = bool(F.signed_distance(x[P]) <= 0.0)
         if was_inside is not None and inside != was_inside:
             crossings.append((float(t[k]), "in" if inside else "out"))
         was_inside = inside

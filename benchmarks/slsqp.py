@@ -2,11 +2,12 @@
 
 Written as a user without CasADi would: the decision variables of the design (excursion
 partitions ``T1, T2, T3``, cushion depth ``delta``, stable duration ``Ta`` and its end depth
-``eta``), numpy objective and constraints built from :func:`planner.reference.blend`, the
-region and path of :mod:`planner.geometry` and :class:`planner.bounds.BoundModel`, gradients
-by finite differences. The constraints are those of :class:`planner.nlp.ExcursionProgram`
+``eta``), numpy objective and constraints built from the reference's kinematics
+(:func:`planner.kinematics.blend_state`), the problem's geometry and bounds, gradients by finite
+differences. The constraints are those of :class:`planner.nlp.ExcursionProgram`
 with its default options (smootherstep transitions, no crossing-speed condition), at the same
-sample fractions:
+sample fractions, but for the single-crossing condition (the certificate's condition 6), which
+does not bind at the benchmark's exit states (the optima agree: ``tests/test_benchmarks.py``):
 
 1. ``Vbar <= V_M`` at the end of the excursion;
 2. the stable phase certainly inside at its samples, ending with ``Vbar <= V_T``;
@@ -24,10 +25,9 @@ import time
 
 import numpy as np
 
-from planner.bounds import BoundModel
-from planner.nlp import NlpOptions
-from planner.reference import Geometry, blend
-from planner.scenario import Scenario
+from planner.kinematics import blend_state, sigma
+from planner.nlp import NlpOptions, limit_samples
+from planner.problem import as_problem
 
 __all__ = ["SlsqpExcursion", "VARIABLES"]
 
@@ -37,13 +37,7 @@ VARIABLES = ("T1", "T2", "T3", "delta", "Ta", "eta")
 
 def _samples(M: int):
     """Blend fractions of the limits and of the inside condition, as the NLP samples them."""
-    try:
-        from planner.nlp import _limit_samples
-        rs = np.asarray(_limit_samples(M), float)
-    except ImportError:   # pragma: no cover - the NLP changed its sampling
-        rs = np.linspace(0.0, 1.0, M + 2)
-    rs_inside = np.linspace(0.0, 1.0, max(4, M // 2) + 1)[1:]
-    return rs, rs_inside
+    return np.asarray(limit_samples(M), float), np.linspace(0.0, 1.0, 2 * M + 1)[1:]
 
 
 class SlsqpExcursion:
@@ -51,19 +45,20 @@ class SlsqpExcursion:
 
     Parameters
     ----------
-    scenario : Scenario
+    problem : Problem
     options : NlpOptions, optional
         The NLP's options (bound method, samples, back-off, margins).
     """
 
-    def __init__(self, scenario: Scenario, options: NlpOptions | None = None):
-        self.scenario = scenario
+    def __init__(self, problem, options: NlpOptions | None = None):
+        self.problem = as_problem(problem)
+        self.scenario = self.problem.scenario
         self.options = options or NlpOptions()
-        self.geo = Geometry.from_scenario(scenario)
-        self.bm = BoundModel.from_scenario(scenario, method=self.options.method)
+        self.geo = self.problem.geometry
+        self.bm = self.problem.bound_model(self.options.method)
         self.rs, self.rs_inside = _samples(self.options.samples)
-        d, opt = scenario.design, self.options
-        R = self.geo.region.max_depth()
+        d, opt = self.scenario.design, self.options
+        R = self.problem.max_depth
         self.bounds = [(opt.min_partition, 60.0), (0.0, 60.0), (opt.min_partition, 60.0),
                        (0.0, R), (d.alpha, 60.0), (0.0, 0.98 * R)]
         self._last = None
@@ -72,8 +67,11 @@ class SlsqpExcursion:
     def _kinematics(self, t_start, T, a, b, r):
         """Position, squared speed and squared acceleration of a blend at fractions ``r``."""
         tt = t_start + r * T
-        A, B = self.geo.anchor(tt, a), self.geo.anchor(tt, b)
-        pos, v, acc = blend(r[:, None], T, A, B)
+        g = self.geo.path_state(tt)
+        frame = self.geo.frame(tt, g).as_tuple()
+        anchor = lambda d: (1.0, 0.0) if d is None else (0.0, d)  # noqa: E731
+        sig = tuple(v[:, None] for v in sigma(r))
+        pos, v, acc = blend_state(sig, T, frame, g, anchor(a), anchor(b))
         return pos, np.sum(v * v, axis=1), np.sum(acc * acc, axis=1)
 
     def share(self, z) -> float:
@@ -101,13 +99,13 @@ class SlsqpExcursion:
         e1, e2 = bm.grow(E1, E2, Tx)
         out.append([1.0 - opt.v_margin - bm.V(e1, e2) / sc.bounds.V_M])
         tend = t0 + Tx
-        sd_end = geo.region.signed_distance(geo.anchor(tend, delta)[0])
-        out.append([-opt.margin - (float(np.ravel(sd_end)[0]) + bm.reach(e1, e2))])
+        sd_end = geo.region.signed_distance(geo.anchor(np.array([tend]), delta)[0])
+        out.append([-opt.margin - (float(sd_end[0]) + bm.reach(e1, e2))])
         # the stable phase: certainly inside at its samples, then V_T
         r = self.rs_inside
         pos, _, _ = self._kinematics(tend, Ta, delta, eta, r)
         E1s, E2s = bm.decay(e1, e2, r * Ta)
-        sd = geo.region.signed_distance(pos)[:, 0]
+        sd = geo.region.signed_distance(pos)
         out.append(-opt.margin - (sd + bm.reach(E1s, E2s)))
         limits(tend, Ta, delta, eta)
         e1, e2 = bm.decay(e1, e2, Ta)
@@ -151,12 +149,13 @@ class SlsqpExcursion:
         Tx = 0.8 * float(bm.max_dwell(E1, E2))
         e1, e2 = (float(v) for v in bm.grow(E1, E2, Tx))
         Ta = max(d.alpha, float(bm.min_dwell(e1, e2))) * 1.5 + 0.2
-        eta = min(0.05 + 3 * math.sqrt(2 * sc.bounds.V_T), 0.5 * sc.region.radius)
-        return np.array([0.35 * Tx, 0.3 * Tx, 0.35 * Tx,
-                         min(0.95 * sc.region.radius, 0.95 * d.cushion + 0.05), Ta, eta])
+        R = self.problem.max_depth
+        eta = min(0.05 + 3 * math.sqrt(2 * sc.bounds.V_T), 0.5 * R)
+        return np.array([0.35 * Tx, 0.3 * Tx, 0.35 * Tx, min(0.95 * R, 0.95 * d.cushion + 0.05),
+                         Ta, eta])
 
 
 def phases_vector(phases) -> np.ndarray:
     """``(T1, T2, T3, delta, Ta, eta)`` of an NLP solution's first two phases (``XS``)."""
     x, s = phases[0], phases[1]
-    return np.array([x["T1"], x["T2"], x["T3"], x["delta"], s["Ta"], s["eta"]], float)
+    return np.array([x.T1, x.T2, x.T3, x.cushion, s.duration, s.exit_depth], float)

@@ -14,8 +14,9 @@ import time
 
 import numpy as np
 
-from planner import SmootherstepPolicy, load_scenario
+from planner import SmootherstepPolicy, as_problem
 from planner import nlp
+from planner.nlp import cache as program_cache
 from planner.plan import online_policy
 from sim import simulate
 from sim.montecarlo import montecarlo
@@ -37,18 +38,19 @@ SCENARIO = "paper-simulation"
 
 
 def _scenario():
-    return load_scenario(SCENARIO)
+    return as_problem(SCENARIO)
 
 
 def exit_states(count: int, *, seed: int = 0, cycle: float = 2.9):
     """Typical measured states at successive exits: ``(t0, E1, E2, depth)``.
 
-    ``E1 ~ 1e-3``, ``E2`` uniform on ``[0.01, 0.1]``, the reference ``0.02`` m deep, one
-    cycle apart.
+    As the closed loop meets them after a certified stable phase (``Vbar <= V_T``, the state
+    certainly inside): ``E1 ~ 1e-3``, ``E2`` uniform on ``[0.003, 0.014]``, the reference
+    ``0.03`` to ``0.06`` m deep, one cycle apart.
     """
     rng = np.random.default_rng(seed)
-    return [(cycle * (k + 1), 1e-3 * rng.uniform(0.5, 1.5), rng.uniform(0.01, 0.1), 0.02)
-            for k in range(count)]
+    return [(cycle * (k + 1), 1e-3 * rng.uniform(0.5, 1.5), rng.uniform(0.003, 0.014),
+             rng.uniform(0.03, 0.06)) for k in range(count)]
 
 
 def replan_nlp(*, solves: int = 200, cold: int = 10, pattern: str | None = None,
@@ -73,16 +75,17 @@ def replan_nlp(*, solves: int = 200, cold: int = 10, pattern: str | None = None,
                         nlp.NlpOptions(transitions=transitions))
     states = exit_states(solves + cold)
     t0, E1, E2, depth = states[0]
-    first, _ = timed(prog.solve, t0, E1, E2, depth, vmax=vmax, amax=amax, warm=False)
+    first, _ = timed(prog.solve, t0, E1, E2, depth, vmax=vmax, amax=amax)
     cold_ms, cold_wall = [], []
     for t0, E1, E2, depth in states[solves:]:
-        sol, w = timed(prog.solve, t0, E1, E2, depth, vmax=vmax, amax=amax, warm=False)
+        sol, w = timed(prog.solve, t0, E1, E2, depth, vmax=vmax, amax=amax)
         cold_ms.append(sol.solve_ms / 1e3)
         cold_wall.append(w)
     warm_ms, warm_wall, iters, fails, statuses = [], [], [], 0, {}
-    prog.solve(*states[0], vmax=vmax, amax=amax, warm=False)
+    last = prog.solve(*states[0], vmax=vmax, amax=amax).warm_start
     for t0, E1, E2, depth in states[:solves]:
-        sol, w = timed(prog.solve, t0, E1, E2, depth, vmax=vmax, amax=amax, warm=True)
+        sol, w = timed(prog.solve, t0, E1, E2, depth, vmax=vmax, amax=amax, warm=last)
+        last = sol.warm_start or last
         warm_ms.append(sol.solve_ms / 1e3)
         warm_wall.append(w)
         iters.append(sol.iterations)
@@ -146,16 +149,17 @@ def replan_slsqp(*, solves: int = 30, cold: int = 5, vmax: float = VMAX,
             var_diff.append(float(np.max(np.abs(za - zb) / np.maximum(1e-3, np.abs(za)))))
 
     for t0, E1, E2, depth in states[solves:]:
-        a = prog.solve(t0, E1, E2, depth, vmax=vmax, amax=amax, warm=False)
+        a = prog.solve(t0, E1, E2, depth, vmax=vmax, amax=amax)
         guess = base.guess(E1, E2)
         b = base.solve(t0, E1, E2, depth, vmax=vmax, amax=amax, guess=guess)
         out["nlp_cold"].append(a.solve_ms / 1e3)
         out["slsqp_cold"].append(b["solve_ms"] / 1e3)
         compare(a, b)
-    prog.solve(*states[0], vmax=vmax, amax=amax, warm=False)
+    last = prog.solve(*states[0], vmax=vmax, amax=amax).warm_start
     base.solve(*states[0], vmax=vmax, amax=amax, warm=False)
     for t0, E1, E2, depth in states[:solves]:
-        a = prog.solve(t0, E1, E2, depth, vmax=vmax, amax=amax, warm=True)
+        a = prog.solve(t0, E1, E2, depth, vmax=vmax, amax=amax, warm=last)
+        last = a.warm_start or last
         b = base.solve(t0, E1, E2, depth, vmax=vmax, amax=amax, warm=True)
         out["nlp_warm"].append(a.solve_ms / 1e3)
         out["slsqp_warm"].append(b["solve_ms"] / 1e3)
@@ -187,24 +191,22 @@ def offline_planning(*, cycles=(1, 5, 20, 50), repeats: int = 3, vmax: float = V
     ``solve_ms`` against the cycle count.
     """
     sc = _scenario()
-    cache = getattr(getattr(nlp, "_Programs", None), "cache", None)
     out = {}
     for N in cycles:
-        if cache is not None:
-            cache.clear()
+        program_cache.clear()
         _, w_first = timed(nlp.plan_offline, sc, cycles=N, vmax=vmax, amax=amax)
         sols, walls = [], []
         for _ in range(repeats):
             res, w = timed(nlp.plan_offline, sc, cycles=N, vmax=vmax, amax=amax)
-            sols.append(res[1])
+            sols.append(res.solution)
             walls.append(w)
         total = float(np.median(walls))
-        out[N] = {"build_ms": max(0.0, w_first - total) * 1e3 if cache is not None else None,
+        out[N] = {"build_ms": max(0.0, w_first - total) * 1e3,
                   "first_call_ms": w_first * 1e3,
                   "solve": Timing(tuple(s.solve_ms / 1e3 for s in sols)).summary(1e3),
                   "total": Timing(tuple(walls)).summary(1e3),
                   "iterations": int(np.median([s.iterations for s in sols])),
-                  "certified": bool(res[2].passed), "status": sols[-1].status}
+                  "certified": bool(res.certificate.passed), "status": sols[-1].status}
     Ns = [N for N in cycles if out[N]["solve"]["median"] > 0]
     sol = [out[N]["solve"]["median"] for N in Ns]
     return {"per_cycles": out,
@@ -249,8 +251,8 @@ def throughput_batched(*, runs: int = 1000, duration: float = 30.0, repeats: int
     return {"runs": runs, "duration_s": duration, "workers": workers, "wall": t.summary(),
             "cpu": Timing(tuple(cpu)).summary(), "steps_per_s": res.system_steps / t.median,
             "steps_per_cpu_s": res.system_steps / float(np.median(cpu)),
-            "violations": avg["violations"], "avg_max_dwell_s": avg["avg_max_dwell_s"],
-            "on_path_share": avg["on_path_share"]}
+            "violations": avg.violations, "avg_max_dwell_s": avg.avg_max_dwell_s,
+            "on_path_share": avg.on_path_share}
 
 
 def _cpu_s() -> float:
@@ -312,8 +314,8 @@ def montecarlo_nlp(*, runs: int = 10, duration: float = 30.0, vmax: float = VMAX
             "switch_share_of_wall": sum(switch_s) / wall,
             "solve_ms": Timing(tuple(np.asarray(solve) / 1e3)).summary(1e3),
             "solve_share_of_switch": (sum(solve) / 1e3) / max(1e-12, sum(switch_s)),
-            "switch_s_per_run": sum(switch_s) / runs, "violations": avg["violations"],
-            "on_path_share": avg["on_path_share"]}
+            "switch_s_per_run": sum(switch_s) / runs, "violations": avg.violations,
+            "on_path_share": avg.on_path_share}
 
 
 def montecarlo_both(*, runs: int = 1000, duration: float = 30.0, workers: int = 2) -> dict:
@@ -327,8 +329,8 @@ def montecarlo_both(*, runs: int = 1000, duration: float = 30.0, workers: int = 
     res_s, wall_s = timed(montecarlo, sc, online_policy("smootherstep"), range(runs),
                           duration=duration, workers=workers, progress=False)
     return {"runs": runs, "workers": workers, "nlp_s": wall_n, "smootherstep_s": wall_s,
-            "total_s": wall_n + wall_s, "nlp_violations": res_n.average()["violations"],
-            "nlp_on_path_share": res_n.average()["on_path_share"]}
+            "total_s": wall_n + wall_s, "nlp_violations": res_n.average().violations,
+            "nlp_on_path_share": res_n.average().on_path_share}
 
 
 def extrapolate_nlp(nlp: dict, smootherstep_1000_s: float, runs: int = 1000) -> float:

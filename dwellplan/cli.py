@@ -174,6 +174,9 @@ def _run(args) -> int:
     except _InputError as exc:
         return _fail(EXIT_INPUT, str(exc))
 
+    import matplotlib
+
+    matplotlib.use("Agg")    # the command draws only into files
     from sim.closed_loop import SimulationError
 
     from .report import compare, thin_margins, write_outputs

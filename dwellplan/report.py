@@ -18,10 +18,12 @@ import numpy as np
 from planner.certificate import phase_intervals
 from planner.nlp import NlpOptions
 from planner.plan import DESIGNS, Plan, PlaybackPolicy, online_policy, plan
+from planner.plotting import figure_png, new_figure
+from planner.problem import Problem, as_problem
 from planner.reference import PHASES
-from planner.scenario import Scenario, scenario_to_toml
+from planner.scenario import Limits, scenario_to_toml
 from sim.closed_loop import simulate
-from sim.metrics import average, average_figures, cycle_crossings, figures
+from sim.metrics import RunFigures, average, cycle_crossings, figures
 from sim.montecarlo import montecarlo
 
 LOGGED_RUNS = 20
@@ -29,7 +31,7 @@ LOGGED_RUNS = 20
 logs only the first ``LOGGED_RUNS`` runs."""
 
 __all__ = ["Comparison", "compare", "fair_limits", "write_outputs", "write_files", "reference_csv",
-           "plan_margins", "thin_margins", "THIN_DEPTH_M", "THIN_VM_SHARE"]
+           "PlanMargins", "plan_margins", "thin_margins", "THIN_DEPTH_M", "THIN_VM_SHARE"]
 
 THIN_DEPTH_M = 5e-3
 """A certificate depth margin (inside or cushion) below this many metres is thin: it is the
@@ -47,25 +49,25 @@ class Comparison:
 
     Attributes
     ----------
-    scenario : Scenario
-        The scenario as given.
-    limits : dict
-        ``{"speed": ..., "accel": ...}`` given to the NLP (the smootherstep design's own peaks
-        unless the scenario sets limits).
+    problem : Problem
+        The compiled scenario.
+    limits : Limits
+        The speed and acceleration limits given to the NLP (the smootherstep design's own
+        peaks unless the scenario sets limits).
     logs : dict
         Design name -> list of closed-loop ``SimLog`` (online policies).
     figures : dict
-        Design name -> averaged section 8 figures.
+        Design name -> averaged section 8 figures (:class:`~sim.metrics.RunFigures`).
     per_run : dict
-        Design name -> list of per-run figures.
+        Design name -> list of per-run :class:`~sim.metrics.RunFigures`.
     plans : dict
         Design name -> offline :class:`~planner.plan.Plan`.
     offline_logs : dict
         Design name -> closed-loop runs following the offline plan (adversarial disturbance).
     """
 
-    scenario: Scenario
-    limits: dict
+    problem: Problem
+    limits: Limits
     logs: dict = field(default_factory=dict)
     figures: dict = field(default_factory=dict)
     per_run: dict = field(default_factory=dict)
@@ -74,17 +76,21 @@ class Comparison:
     seeds: list = field(default_factory=list)
     disturbance: str = "uniform"
 
+    @property
+    def scenario(self):
+        return self.problem.scenario
+
     def report(self) -> dict:
         """Content of ``report.json``."""
-        sc = self.scenario
+        pb = self.problem
         out = {
             "schema": "dwellplan.report/1",
-            "scenario": tomllib.loads(scenario_to_toml(sc)),
+            "scenario": tomllib.loads(scenario_to_toml(pb.scenario)),
             "disturbance": self.disturbance,
             "seeds": list(self.seeds),
-            "nlp_limits": self.limits,
-            "designs": {name: self.figures[name] for name in self.figures},
-            "per_run": self.per_run,
+            "nlp_limits": {"speed": self.limits.speed, "accel": self.limits.accel},
+            "designs": {name: f.as_dict() for name, f in self.figures.items()},
+            "per_run": {name: [f.as_dict() for f in per] for name, per in self.per_run.items()},
             "cycle_crossings": {name: [cycle_crossings(lg) for lg in logs]
                                 for name, logs in self.logs.items()},
             "offline": {},
@@ -95,27 +101,26 @@ class Comparison:
                 "certified": p.certificate.passed,
                 "certificate": p.certificate.summary(),
                 "on_path_share_planned": p.on_path_share,
-                "closed_loop_adversarial": figures(logs[0], sc),
+                "closed_loop_adversarial": figures(logs[0], pb).as_dict(),
             }
         if "nlp" in self.figures and "smootherstep" in self.figures:
-            a = self.figures["smootherstep"]["on_path_share"]
-            out["nlp_over_smootherstep_on_path"] = (self.figures["nlp"]["on_path_share"] / a
+            a = self.figures["smootherstep"].on_path_share
+            out["nlp_over_smootherstep_on_path"] = (self.figures["nlp"].on_path_share / a
                                                    if a > 0 else None)
         return out
 
 
-def fair_limits(scenario: Scenario, smootherstep_figures: dict | None) -> dict:
+def fair_limits(problem, smootherstep_figures: RunFigures | None) -> Limits:
     """Limits for the NLP: the scenario's, else the smootherstep design's own peaks."""
-    lim = scenario.limits
-    speed = lim.speed
-    accel = lim.accel
+    lim = as_problem(problem).limits
+    speed, accel = lim.speed, lim.accel
     if smootherstep_figures is not None:
-        speed = speed if speed is not None else smootherstep_figures["peak_speed"]
-        accel = accel if accel is not None else smootherstep_figures["peak_accel"]
-    return {"speed": speed, "accel": accel}
+        speed = speed if speed is not None else smootherstep_figures.peak_speed
+        accel = accel if accel is not None else smootherstep_figures.peak_accel
+    return Limits(speed, accel)
 
 
-def compare(scenario: Scenario, designs=DESIGNS, *, seeds=None, disturbance=None,
+def compare(problem, designs=DESIGNS, *, seeds=None, disturbance=None,
             duration=None, offline: bool = True, progress=None,
             options: NlpOptions | None = None) -> Comparison:
     """Run the designs online in closed loop, plan them offline, and gather the figures.
@@ -127,17 +132,17 @@ def compare(scenario: Scenario, designs=DESIGNS, *, seeds=None, disturbance=None
 
     Examples
     --------
-    >>> from planner import load_scenario
-    >>> cmp = compare(load_scenario("paper-simulation"), ["smootherstep"], seeds=[0],
-    ...               duration=5.0, offline=False)
+    >>> cmp = compare("paper-simulation", ["smootherstep"], seeds=[0], duration=5.0,
+    ...               offline=False)
     >>> sorted(cmp.figures)
     ['smootherstep']
     """
-    sc = scenario
+    pb = as_problem(problem)
+    sc = pb.scenario
     seeds = list(seeds if seeds is not None else
                  range(sc.simulation.seed, sc.simulation.seed + sc.simulation.runs))
     kind = disturbance or sc.disturbance.kind
-    cmp = Comparison(sc, {}, seeds=seeds, disturbance=kind)
+    cmp = Comparison(pb, fair_limits(pb, None), seeds=seeds, disturbance=kind)
     order = [d for d in ("smootherstep", "nlp") if d in designs]
     ss_fig = None
     if "nlp" in order and (sc.limits.speed is None or sc.limits.accel is None):
@@ -148,24 +153,22 @@ def compare(scenario: Scenario, designs=DESIGNS, *, seeds=None, disturbance=None
         if progress:
             progress(f"closed loop: {name}, {len(seeds)} runs")
         if name == "nlp":
-            lim = fair_limits(sc, ss_fig)
+            lim = fair_limits(pb, ss_fig)
             cmp.limits = lim
-            factory = online_policy("nlp", options=options, vmax=lim["speed"],
-                                    amax=lim["accel"])
+            factory = online_policy("nlp", options=options, vmax=lim.speed, amax=lim.accel)
         else:
             factory = online_policy(name)
         if len(seeds) > LOGGED_RUNS:
             # many runs: figures streamed by the batched Monte Carlo; a log of the first
             # LOGGED_RUNS runs only, for the plots and the per-cycle crossings
-            mc = montecarlo(sc, factory, seeds, disturbance=kind, duration=duration)
+            mc = montecarlo(pb, factory, seeds, disturbance=kind, duration=duration)
             per = mc.figures
-            fig = average(per)
-            logs = simulate(sc, factory, seeds=seeds[:LOGGED_RUNS], disturbance=kind,
+            logs = simulate(pb, factory, seeds=seeds[:LOGGED_RUNS], disturbance=kind,
                             duration=duration)
         else:
-            logs = simulate(sc, factory, seeds=seeds, disturbance=kind, duration=duration)
-            per = [figures(lg, sc) for lg in logs]
-            fig = average_figures(logs, sc)
+            logs = simulate(pb, factory, seeds=seeds, disturbance=kind, duration=duration)
+            per = [figures(lg, pb) for lg in logs]
+        fig = average(per)
         if name == "smootherstep":
             ss_fig = fig
         if name in designs:
@@ -173,39 +176,60 @@ def compare(scenario: Scenario, designs=DESIGNS, *, seeds=None, disturbance=None
         if offline and name in designs:
             if progress:
                 progress(f"offline plan: {name}")
-            kw = {"vmax": cmp.limits.get("speed"), "amax": cmp.limits.get("accel"),
+            kw = {"vmax": cmp.limits.speed, "amax": cmp.limits.accel,
                   "options": options} if name == "nlp" else {}
-            p = plan(sc, name, **kw)
+            p = plan(pb, name, **kw)
             cmp.plans[name] = p
-            cmp.offline_logs[name] = simulate(sc, lambda s, p=p: PlaybackPolicy(s, p),
+            cmp.offline_logs[name] = simulate(pb, lambda s, p=p: PlaybackPolicy(s, p),
                                               seeds=[seeds[0]], disturbance="adversarial",
                                               duration=p.duration)
     return cmp
 
 
-def plan_margins(p: Plan) -> dict:
+@dataclass(frozen=True)
+class PlanMargins:
+    """The margins the thin-margin warning reads (:func:`plan_margins`); ``inf`` where the plan
+    has no such phase.
+
+    Attributes
+    ----------
+    V_M_share : float
+        ``(V_M - max Vbar) / V_M`` after the first stable phase.
+    inside : float
+        Smallest depth of the state's reach in the stable phases that start certainly inside
+        (m).
+    cushion : float
+        Smallest depth of the reach at the end of an excursion (m).
+    """
+
+    V_M_share: float
+    inside: float
+    cushion: float
+
+
+def plan_margins(p: Plan) -> PlanMargins:
     """The certificate's margins of a plan, as the thin-margin warning reads them.
 
     ``V_M_share``: ``(V_M - max Vbar) / V_M`` after the first stable phase; ``inside`` (m):
     the smallest depth of the state's reach in the stable phases that start certainly inside
     (a first stable phase that starts uncertain has a margin of 0 by construction, at the
     instant the state becomes certainly inside, and says nothing about robustness);
-    ``cushion`` (m): the smallest depth of the reach at the end of an excursion. ``None``
+    ``cushion`` (m): the smallest depth of the reach at the end of an excursion. ``inf``
     where the plan has no such phase.
 
     Examples
     --------
     >>> from planner import plan
     >>> m = plan_margins(plan("paper-experiment", design="smootherstep", cycles=1))
-    >>> sorted(m), m["inside"] > 0.5
-    (['V_M_share', 'cushion', 'inside'], True)
+    >>> m.inside > 0.5, m.cushion > 0
+    (True, True)
     """
     cert = p.certificate
-    sc = p.scenario
+    pb = p.problem
     t = cert.t
     x = p.reference(t)[0]
     geo = p.trajectory.geometry
-    sd = geo.region.signed_distance(x[:, list(geo.position)])[:, 0]
+    sd = geo.region.signed_distance(x[:, list(geo.position)])
     depth = -(sd + cert.E1 + cert.E2)
     inside = math.inf
     for kind, a, b in phase_intervals(p.trajectory):
@@ -214,13 +238,10 @@ def plan_margins(p: Plan) -> dict:
         idx = np.flatnonzero((t >= a - 1e-12) & (t <= b + 1e-12))
         if idx.size == 0 or not cert.certain[idx[0]]:
             continue
-        low = idx[cert.Vbar[idx] <= sc.bounds.V_T * (1 + 1e-9)]
+        low = idx[cert.Vbar[idx] <= pb.V_T * (1 + 1e-9)]
         end = low[0] if low.size else idx[-1]
         inside = min(inside, float(depth[idx[0]:end + 1].min()))
-    vm = cert.margins.get("V_M")
-    return {"V_M_share": None if vm is None else float(vm) / sc.bounds.V_M,
-            "inside": None if inside == math.inf else inside,
-            "cushion": cert.margins.get("cushion")}
+    return PlanMargins(cert.margins.V_M / pb.V_M, inside, cert.margins.cushion)
 
 
 def thin_margins(p: Plan, *, depth: float | None = None, vm_share: float | None = None):
@@ -235,7 +256,7 @@ def thin_margins(p: Plan, *, depth: float | None = None, vm_share: float | None 
     Examples
     --------
     >>> from planner import plan
-    >>> p = plan("paper-experiment", design="smootherstep", cycles=1)
+    >>> p = plan("paper-experiment", design="nlp", cycles=1)
     >>> thin_margins(p), len(thin_margins(p, depth=1.0))
     ([], 1)
     """
@@ -248,11 +269,11 @@ def thin_margins(p: Plan, *, depth: float | None = None, vm_share: float | None 
                 + (" (more in its plan file)" if len(cert.failures) > 1 else "")]
     m = plan_margins(p)
     thin = []
-    if m["V_M_share"] is not None and m["V_M_share"] < vm_share:
-        thin.append(f"V_M margin {m['V_M_share']:.1%} of V_M < {vm_share:.0%}")
+    if m.V_M_share < vm_share:
+        thin.append(f"V_M margin {m.V_M_share:.1%} of V_M < {vm_share:.0%}")
     for key in ("inside", "cushion"):
-        if m[key] is not None and m[key] < depth:
-            thin.append(f"{key} margin {m[key] * 1e3:.2f} mm < {depth * 1e3:g} mm")
+        if getattr(m, key) < depth:
+            thin.append(f"{key} margin {getattr(m, key) * 1e3:.2f} mm < {depth * 1e3:g} mm")
     if not thin:
         return []
     return [f"{name} has thin certificate margins ({'; '.join(thin)}): safe within the model, "
@@ -295,27 +316,23 @@ def _clean(o):
 
 
 def _figures_png(cmp: Comparison) -> dict:
-    """Rendered figures, name -> PNG bytes."""
+    """Rendered figures, name -> PNG bytes (made without pyplot: no backend is touched)."""
     from planner import plotting
 
-    plt = plotting._plt()
     out = {}
     names = list(cmp.logs)
-    sc = cmp.scenario
+    pb = cmp.problem
     drawers = {"trajectory": plotting.plot_trajectory, "z_norm": plotting.plot_z,
                "lyapunov": plotting.plot_lyapunov}
     for key, draw in drawers.items():
         shape = (1, len(names)) if key == "trajectory" else (len(names), 1)
         size = (5 * len(names), 5) if key == "trajectory" else (8, 2.8 * len(names))
-        fig, axes = plt.subplots(*shape, figsize=size, squeeze=False)
+        fig, axes = new_figure(*shape, figsize=size)
         for ax, name in zip(axes.ravel(), names):
-            draw(cmp.logs[name][0], sc, ax=ax, title=f"{sc.name}: {name} (seed "
-                                                     f"{cmp.logs[name][0].seed})")
+            draw(cmp.logs[name][0], pb, ax=ax, title=f"{pb.name}: {name} (seed "
+                                                    f"{cmp.logs[name][0].seed})")
         fig.tight_layout()
-        buf = io.BytesIO()
-        fig.savefig(buf, format="png", dpi=120)
-        plt.close(fig)
-        out[f"{key}.png"] = buf.getvalue()
+        out[f"{key}.png"] = figure_png(fig)
     return out
 
 
@@ -337,7 +354,7 @@ def write_outputs(cmp: Comparison, out_dir: Path | None, report_file: Path | Non
             files[out_dir / f"plan-{name}.json"] = json.dumps(
                 _clean(p.to_dict()), indent=2, default=_json_default).encode()
             files[out_dir / f"reference-{name}.csv"] = reference_csv(
-                p, cmp.scenario.simulation.dt).encode()
+                p, cmp.problem.scenario.simulation.dt).encode()
         files[out_dir / "report.json"] = report
         if figures_too:
             for name, data in _figures_png(cmp).items():

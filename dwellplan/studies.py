@@ -16,20 +16,22 @@ from pathlib import Path
 import numpy as np
 
 import planner
-from planner.bounds import BoundModel
-from planner.certificate import certify
+from planner.certificate import Cause, certify
 from planner.plan import DESIGNS, online_policy, plan
 from planner.policy import PlanningError
-from planner.scenario import Scenario
-from sim.closed_loop import simulate
-from sim.metrics import average_figures, cycle_crossings, figures, violations
+from planner.problem import as_problem
+from planner.records import ItemAccess
+from sim.metrics import (average, average_figures, crossings_per_cycle, cycle_crossings,
+                         violations, violations_of)
+from sim.montecarlo import montecarlo
 
 from .report import fair_limits
 
-__all__ = ["PAPER_RESULTS", "paper_results", "markdown_table", "comparison_rows", "dwell_times",
-           "stable_end_z", "reproduction_rows", "min_dwell_gap", "chatter_summary",
-           "appendix_cap", "experiment_rows", "transition_gap", "share_upper_bound", "Sweep",
-           "speed_sweep", "switch_margins", "MonteCarlo", "monte_carlo"]
+__all__ = ["PAPER_RESULTS", "paper_results", "markdown_table", "comparison_rows", "DwellTimes",
+           "dwell_times", "stable_end_z", "reproduction_rows", "MinDwellGap", "min_dwell_gap",
+           "ChatterSummary", "chatter_summary", "appendix_cap", "experiment_rows",
+           "transition_gap", "share_upper_bound", "Sweep", "speed_sweep", "PhaseMargins",
+           "switch_margins", "RunRecord", "MonteCarlo", "monte_carlo"]
 
 PAPER_RESULTS = (Path(planner.__file__).resolve().parents[2] / "shared" / "reference"
                  / "paper_results.json")
@@ -98,42 +100,50 @@ def markdown_table(rows: list[dict], columns: list[str] | None = None) -> str:
 
 
 def comparison_rows(figures_by_design: dict, keys=None) -> list[dict]:
-    """Section 8 figures as rows (one per figure), one column per design.
+    """Section 8 figures (:class:`~sim.metrics.RunFigures`) as rows, one per figure, one column
+    per design.
 
     Examples
     --------
-    >>> comparison_rows({"a": {"max_V": 0.1}, "b": {"max_V": 0.2}})
-    [{'figure': 'max_V', 'a': 0.1, 'b': 0.2}]
+    >>> from sim.metrics import FIGURES, RunFigures
+    >>> a = RunFigures(*range(len(FIGURES)))
+    >>> comparison_rows({"a": a, "b": a}, ["max_V"])
+    [{'figure': 'max_V', 'a': 8, 'b': 8}]
     """
     names = list(figures_by_design)
-    keys = keys or list(figures_by_design[names[0]])
-    return [{"figure": k, **{n: figures_by_design[n].get(k) for n in names}} for k in keys]
+    per = {n: figures_by_design[n].as_dict() for n in names}
+    keys = keys or list(per[names[0]])
+    return [{"figure": k, **{n: per[n].get(k) for n in names}} for k in keys]
 
 
 # -- Section VII: the reproduction -----------------------------------------------------------------
 
-def dwell_times(log) -> dict:
-    """Scheduled dwell times of the phases completed within a run.
+@dataclass(frozen=True)
+class DwellTimes(ItemAccess):
+    """Dwell times per cycle (s): ``max``, the excursions; ``min``, the stable phases."""
 
-    Returns
-    -------
-    dict
-        ``"max"``: excursion durations (the max dwells), ``"min"``: stable durations (the
-        min dwells, the first one included), in order (s).
+    max: list
+    min: list
+
+
+def dwell_times(log) -> DwellTimes:
+    """Scheduled dwell times of the phases completed within a run: excursion durations (the
+    max dwells) and stable durations (the min dwells, the first one included), in order (s).
 
     Examples
     --------
-    >>> from planner import load_scenario, SmootherstepPolicy
+    >>> from planner import SmootherstepPolicy
     >>> from sim import simulate
-    >>> log, = simulate(load_scenario("paper-simulation"), SmootherstepPolicy, duration=5.0)
+    >>> log, = simulate("paper-simulation", SmootherstepPolicy, duration=5.0)
     >>> dw = dwell_times(log)
-    >>> len(dw["max"]), len(dw["min"]), round(dw["max"][0], 1)
+    >>> len(dw.max), len(dw.min), round(dw.max[0], 1)
     (1, 2, 2.2)
     """
     T = log.t[-1] + 1e-9
     sched = log.policy.schedule
-    return {"max": [r.duration for r in sched if r.kind == "excursion" and r.t0 + r.duration <= T],
-            "min": [r.duration for r in sched if r.kind == "stable" and r.t0 + r.duration <= T]}
+    done = [r for r in sched if r.t0 + r.duration <= T]
+    return DwellTimes([r.duration for r in done if r.kind == "excursion"],
+                      [r.duration for r in done if r.kind == "stable"])
 
 
 def stable_end_z(log) -> np.ndarray:
@@ -141,9 +151,9 @@ def stable_end_z(log) -> np.ndarray:
 
     Examples
     --------
-    >>> from planner import load_scenario, SmootherstepPolicy
+    >>> from planner import SmootherstepPolicy
     >>> from sim import simulate
-    >>> log, = simulate(load_scenario("paper-simulation"), SmootherstepPolicy, duration=5.0)
+    >>> log, = simulate("paper-simulation", SmootherstepPolicy, duration=5.0)
     >>> bool(stable_end_z(log).max() <= 0.02)   # the paper's sqrt(2 V_T)
     True
     """
@@ -159,7 +169,7 @@ def _agree(ours: float, paper, rel: float) -> bool | None:
     return bool(abs(ours - paper) <= rel * abs(paper))
 
 
-def reproduction_rows(logs, scenario: Scenario, paper: dict | None = None, *,
+def reproduction_rows(logs, problem, paper: dict | None = None, *,
                       rel: float = 0.05) -> list[dict]:
     """The Section VII figures of closed-loop runs next to the paper's.
 
@@ -167,7 +177,7 @@ def reproduction_rows(logs, scenario: Scenario, paper: dict | None = None, *,
     ----------
     logs : list of SimLog
         Runs of the smootherstep design on ``paper-simulation``.
-    scenario : Scenario
+    problem : Problem
     paper : dict, optional
         Content of ``paper_results.json`` (``None``: the paper column says it is missing).
     rel : float
@@ -181,9 +191,9 @@ def reproduction_rows(logs, scenario: Scenario, paper: dict | None = None, *,
 
     Examples
     --------
-    >>> from planner import load_scenario, SmootherstepPolicy
+    >>> from planner import SmootherstepPolicy
     >>> from sim import simulate
-    >>> sc = load_scenario("paper-simulation")
+    >>> sc = planner.as_problem("paper-simulation")
     >>> logs = simulate(sc, SmootherstepPolicy, duration=8.0)
     >>> row = reproduction_rows(logs, sc, {"simulation": {"avg_max_dwell_s": 2.16}})[0]
     >>> row["figure"], row["paper"], row["agrees"]
@@ -196,14 +206,15 @@ def reproduction_rows(logs, scenario: Scenario, paper: dict | None = None, *,
     def get(key):
         return sim.get(key) if sim else None
 
-    f = average_figures(logs, scenario)
+    pb = as_problem(problem)
+    f = average_figures(logs, pb)
     miss = None if sim else _MISSING
     p2 = float(np.mean([r.weights[1] for lg in logs for r in lg.policy.schedule
                         if r.kind == "excursion"]))
-    mx, mn = f["avg_max_dwell_s"], f["avg_min_dwell_s"]
+    mx, mn = f.avg_max_dwell_s, f.avg_min_dwell_s
     cycle_share = p2 * mx / (mx + mn)
     z_end = max(float(stable_end_z(lg).max()) for lg in logs)
-    viol = sum(sum(violations(lg, scenario).values()) for lg in logs)
+    viol = sum(violations(lg, pb).total for lg in logs)
     rows = []
 
     def value(name, key, ours):
@@ -220,99 +231,127 @@ def reproduction_rows(logs, scenario: Scenario, paper: dict | None = None, *,
 
     value("average max dwell (s)", "avg_max_dwell_s", mx)
     value("average min dwell (s)", "avg_min_dwell_s", mn)
-    value("out/in ratio (max dwell / min dwell)", "out_in_ratio", f["out_in_ratio"])
+    value("out/in ratio (max dwell / min dwell)", "out_in_ratio", f.out_in_ratio)
     value("on-path share of the max dwell (p2)", "on_path_share_of_max_dwell", p2)
     value("on-path share of a cycle, p2 max/(max+min)", "on_path_share_of_cycle", cycle_share)
-    below("max ||z|| after the first exit (m)", "max_z_norm_below", f["max_z_norm"], False)
+    below("max ||z|| after the first exit (m)", "max_z_norm_below", f.max_z_norm, False)
     below("max ||z|| at the end of a stable phase (m)",
           "z_norm_at_end_of_stable_phase_at_most", z_end, True)
     rows.append({"figure": "true crossings per cycle", "paper": "not reported (2 intended)",
-                 "dwellplan": f["crossings_per_cycle"], "agrees": None})
+                 "dwellplan": f.crossings_per_cycle, "agrees": None})
     rows.append({"figure": "violations (V > V_M, early exit, late entry)",
                  "paper": "none" if sim else miss, "dwellplan": int(viol),
                  "agrees": (viol == 0) if sim else None})
     return rows
 
 
-def min_dwell_gap(logs, scenario: Scenario, paper_min_dwell: float = 0.26) -> dict:
+@dataclass(frozen=True)
+class MinDwellGap(ItemAccess):
+    """Why the min dwell differs from the paper's (:func:`min_dwell_gap`).
+
+    Attributes
+    ----------
+    disturbance_mean : float
+        Mean of the disturbance per component (m/s).
+    lam_s : float
+        The decay rate of eq. (21).
+    V_entry : float
+        Geometric mean of ``V(t_a)`` over the re-entries.
+    e2_entry : float
+        Mean ``||e2||`` there (m).
+    min_dwell_eq21 : float
+        Eq. (21) from ``V_entry`` (s).
+    min_dwell_reentries : float
+        Mean scheduled min dwell of the re-entries (s).
+    min_dwell_first : float
+        Mean first stable phase (s).
+    V_needed : float
+        The ``V(t_a)`` that gives ``paper_min_dwell``.
+    paper_min_dwell : float
+    """
+
+    disturbance_mean: float
+    lam_s: float
+    V_entry: float
+    e2_entry: float
+    min_dwell_eq21: float
+    min_dwell_reentries: float
+    min_dwell_first: float
+    V_needed: float
+    paper_min_dwell: float
+
+
+def min_dwell_gap(logs, problem, paper_min_dwell: float = 0.26) -> MinDwellGap:
     """Why the min dwell differs from the paper's: ``V`` at the scheduled re-entries.
 
     Eq. (21) gives ``dt_a = ln(V(t_a)/V_T)/lam_s``, linear in ``ln V(t_a)``: the geometric mean
     of the measured ``V(t_a)`` gives the mean min dwell of the re-entries. The first stable
     phase (from the initial errors) is left out.
 
-    Returns
-    -------
-    dict
-        ``disturbance_mean`` (m/s per component), ``lam_s``, ``V_entry`` (geometric mean of
-        ``V(t_a)`` over the re-entries), ``e2_entry`` (mean ``||e2||`` there, m),
-        ``min_dwell_eq21`` (s, from ``V_entry``), ``min_dwell_reentries`` (mean scheduled
-        min dwell of the re-entries, s), ``min_dwell_first`` (mean first stable phase, s),
-        ``V_needed`` (the ``V(t_a)`` that gives ``paper_min_dwell``), ``paper_min_dwell``.
-
     Examples
     --------
-    >>> from planner import load_scenario, SmootherstepPolicy
+    >>> from planner import SmootherstepPolicy
     >>> from sim import simulate
-    >>> sc = load_scenario("paper-simulation")
+    >>> sc = planner.as_problem("paper-simulation")
     >>> g = min_dwell_gap(simulate(sc, SmootherstepPolicy, duration=8.0), sc)
-    >>> g["disturbance_mean"], bool(g["V_entry"] > g["V_needed"])
+    >>> g.disturbance_mean, bool(g.V_entry > g.V_needed)
     (0.03, True)
     """
-    bm = BoundModel.from_scenario(scenario, method="paper")
+    pb = as_problem(problem)
+    bm = pb.bound_model("paper")
     recs = [r for lg in logs for r in lg.policy.schedule if r.kind == "stable" and r.t0 > 0
             and r.t0 + r.duration <= lg.t[-1] + 1e-9]
     first = [r.duration for lg in logs for r in lg.policy.schedule
              if r.kind == "stable" and r.t0 == 0]
     V = np.array([0.5 * (r.e1 ** 2 + r.e2 ** 2) for r in recs])
     Vg = float(np.exp(np.mean(np.log(V))))
-    d = scenario.disturbance
-    return {"disturbance_mean": 0.5 * (d.low + d.high), "lam_s": bm.lam_s,
-            "V_entry": Vg, "e2_entry": float(np.mean([r.e2 for r in recs])),
-            "min_dwell_eq21": float(bm.min_dwell(0.0, math.sqrt(2 * Vg))),
-            "min_dwell_reentries": float(np.mean([r.duration for r in recs])),
-            "min_dwell_first": float(np.mean(first)) if first else math.nan,
-            "V_needed": scenario.bounds.V_T * math.exp(bm.lam_s * paper_min_dwell),
-            "paper_min_dwell": paper_min_dwell}
+    d = pb.scenario.disturbance
+    return MinDwellGap(0.5 * (d.low + d.high), bm.lam_s, Vg, float(np.mean([r.e2 for r in recs])),
+                       float(bm.min_dwell(0.0, math.sqrt(2 * Vg))),
+                       float(np.mean([r.duration for r in recs])),
+                       float(np.mean(first)) if first else math.nan,
+                       pb.V_T * math.exp(bm.lam_s * paper_min_dwell), paper_min_dwell)
 
 
-def chatter_summary(logs, scenario: Scenario) -> dict:
+@dataclass(frozen=True)
+class ChatterSummary(ItemAccess):
+    """True-state crossings per completed cycle (:func:`chatter_summary`): their ``mean``, the
+    ``counts`` (crossings per cycle -> number of cycles) and the depth the stable phases end at
+    (``exit_depth``, m)."""
+
+    mean: float
+    counts: dict
+    exit_depth: float
+
+
+def chatter_summary(logs, problem) -> ChatterSummary:
     """True-state boundary crossings per completed cycle, and where stable phases end.
-
-    Returns
-    -------
-    dict
-        ``mean`` crossings per cycle, ``counts`` (crossings per cycle -> number of cycles),
-        ``exit_depth`` (m, depth of the reference at the end of each stable phase).
 
     Examples
     --------
-    >>> from planner import load_scenario, SmootherstepPolicy
+    >>> from planner import SmootherstepPolicy
     >>> from sim import simulate
-    >>> sc = load_scenario("paper-simulation")
+    >>> sc = planner.as_problem("paper-simulation")
     >>> ch = chatter_summary(simulate(sc, SmootherstepPolicy, duration=8.0), sc)
-    >>> ch["exit_depth"], bool(ch["mean"] >= 2)
+    >>> ch.exit_depth, bool(ch.mean >= 2)
     (0.0, True)
     """
     per = [c for lg in logs for c in cycle_crossings(lg)]
-    return {"mean": float(np.mean(per)) if per else math.nan,
-            "counts": dict(sorted(Counter(per).items())),
-            "exit_depth": scenario.design.exit_depth}
+    return ChatterSummary(float(np.mean(per)) if per else math.nan,
+                          dict(sorted(Counter(per).items())), as_problem(problem).design.exit_depth)
 
 
 # -- Section VIII: the experiment ------------------------------------------------------------------
 
-def appendix_cap(scenario: Scenario) -> float:
+def appendix_cap(problem) -> float:
     """Largest max dwell the Appendix bound allows: ``sqrt(2 V_M)/dbar`` (from zero error).
 
     Examples
     --------
-    >>> from planner import load_scenario
-    >>> round(appendix_cap(load_scenario("paper-experiment")), 2)
+    >>> round(appendix_cap("paper-experiment"), 2)
     18.18
     """
-    bm = BoundModel.from_scenario(scenario, method="single-integrator")
-    return float(bm.max_dwell(0.0, 0.0))
+    return float(as_problem(problem).bound_model("single-integrator").max_dwell(0.0, 0.0))
 
 
 def experiment_rows(log, paper: dict | None = None) -> list[dict]:
@@ -326,10 +365,9 @@ def experiment_rows(log, paper: dict | None = None) -> list[dict]:
 
     Examples
     --------
-    >>> from planner import load_scenario, SmootherstepPolicy
+    >>> from planner import SmootherstepPolicy
     >>> from sim import simulate
-    >>> log, = simulate(load_scenario("paper-experiment"), SmootherstepPolicy, duration=40.0,
-    ...                 dt=5e-3)
+    >>> log, = simulate("paper-experiment", SmootherstepPolicy, duration=40.0, dt=5e-3)
     >>> rows = experiment_rows(log, {"experiment": {"max_dwell_s": [19.12],
     ...                                             "avg_max_dwell_s": 19.12}})
     >>> rows[0]["paper max"], rows[-1]["cycle"], bool(rows[-1]["dwellplan max"] < 18.2)
@@ -344,32 +382,30 @@ def experiment_rows(log, paper: dict | None = None) -> list[dict]:
     ours = dwell_times(log)
     exp = (paper or {}).get("experiment") or {}
     pmax, pmin = exp.get("max_dwell_s", []), exp.get("min_dwell_s", [])
-    n = max(len(ours["max"]), len(ours["min"]), len(pmax), len(pmin))
-    rows = [{"cycle": k + 1, "paper max": at(pmax, k), "dwellplan max": at(ours["max"], k),
-             "paper min": at(pmin, k), "dwellplan min": at(ours["min"], k)} for k in range(n)]
+    n = max(len(ours.max), len(ours.min), len(pmax), len(pmin))
+    rows = [{"cycle": k + 1, "paper max": at(pmax, k), "dwellplan max": at(ours.max, k),
+             "paper min": at(pmin, k), "dwellplan min": at(ours.min, k)} for k in range(n)]
     rows.append({"cycle": "average",
                  "paper max": exp.get("avg_max_dwell_s", _MISSING if paper is None else None),
-                 "dwellplan max": mean(ours["max"]),
-                 "paper min": exp.get("avg_min_dwell_s"), "dwellplan min": mean(ours["min"])})
+                 "dwellplan max": mean(ours.max),
+                 "paper min": exp.get("avg_min_dwell_s"), "dwellplan min": mean(ours.min)})
     return rows
 
 
 # -- speed sweep and its upper bound ---------------------------------------------------------------
 
-def transition_gap(scenario: Scenario) -> float:
+def transition_gap(problem) -> float:
     """Distance from ``F`` to the path (m): the least distance of each transition.
 
     Examples
     --------
-    >>> from planner import load_scenario
-    >>> transition_gap(load_scenario("paper-simulation"))
+    >>> transition_gap("paper-simulation")
     1.0
     """
-    r, p = scenario.region, scenario.path
-    return abs(math.dist(p.center, r.center) - p.radius) - r.radius
+    return as_problem(problem).path_clearance
 
 
-def share_upper_bound(scenario: Scenario, vmax, *, decay: bool = True):
+def share_upper_bound(problem, vmax, *, decay: bool = True):
     """Upper bound on the on-path share of any certified plan under a speed limit.
 
     Per cycle (an excursion and the stable phase after it), let ``U`` be the time the state
@@ -387,7 +423,7 @@ def share_upper_bound(scenario: Scenario, vmax, *, decay: bool = True):
 
     Parameters
     ----------
-    scenario : Scenario
+    problem : Problem
     vmax : float or array
         Speed limit(s) (m/s).
     decay : bool
@@ -398,18 +434,18 @@ def share_upper_bound(scenario: Scenario, vmax, *, decay: bool = True):
 
     Examples
     --------
-    >>> from planner import load_scenario
-    >>> sc = load_scenario("paper-simulation")
-    >>> b = share_upper_bound(sc, [2.0, 5.5, 1e6])
+    >>> b = share_upper_bound("paper-simulation", [2.0, 5.5, 1e6])
     >>> bool(b[0] < b[1] < b[2] < 1.0)
     True
-    >>> bool(share_upper_bound(sc, 5.5, decay=False) > share_upper_bound(sc, 5.5))
+    >>> bool(share_upper_bound("paper-simulation", 5.5, decay=False)
+    ...      > share_upper_bound("paper-simulation", 5.5))
     True
     """
-    bm = BoundModel.from_scenario(scenario, method="tight")
+    pb = as_problem(problem)
+    bm = pb.tight
     T0 = float(bm.max_dwell(0.0, 0.0))
-    alpha = scenario.design.alpha
-    gap = transition_gap(scenario)
+    alpha = pb.design.alpha
+    gap = pb.path_clearance
     v = np.atleast_1d(np.asarray(vmax, float))[:, None]
     if decay:
         U = np.linspace(T0 * 1e-3, T0, 2000)
@@ -468,7 +504,7 @@ class Sweep:
         return out
 
 
-def speed_sweep(scenario: Scenario, vmaxs, *, amax: float, cycles: int = 3,
+def speed_sweep(problem, vmaxs, *, amax: float, cycles: int = 3,
                 designs=DESIGNS, start: str = "exit", grid: dict | None = None,
                 nlp_options: dict | None = None) -> Sweep:
     """Plan each design offline at each speed limit (same acceleration limit).
@@ -481,7 +517,7 @@ def speed_sweep(scenario: Scenario, vmaxs, *, amax: float, cycles: int = 3,
 
     Parameters
     ----------
-    scenario : Scenario
+    problem : Problem
     vmaxs : sequence of float
     amax : float
     cycles : int
@@ -498,12 +534,11 @@ def speed_sweep(scenario: Scenario, vmaxs, *, amax: float, cycles: int = 3,
 
     Examples
     --------
-    >>> from planner import load_scenario
-    >>> sw = speed_sweep(load_scenario("paper-simulation"), [5.5], amax=40.0, cycles=1,
-    ...                  designs=("nlp",))
+    >>> sw = speed_sweep("paper-simulation", [5.5], amax=40.0, cycles=1, designs=("nlp",))
     >>> bool(0 < sw.share["nlp"][0] < sw.bound[0] < sw.transit_bound[0])
     True
     """
+    scenario = as_problem(problem)
     v = np.asarray(list(vmaxs), float)
     sw = Sweep(v, float(amax), int(cycles), start)
     extra = dict(nlp_options or {})
@@ -534,17 +569,42 @@ def speed_sweep(scenario: Scenario, vmaxs, *, amax: float, cycles: int = 3,
 
 # -- Monte Carlo -----------------------------------------------------------------------------------
 
-def switch_margins(log, scenario: Scenario, *, dt: float = 2e-3,
-                   first: bool = False) -> list[dict]:
-    """Certificate margins of each phase the run followed, from the errors measured at its switch.
+@dataclass(frozen=True)
+class PhaseMargins:
+    """Certificate margins of one phase a run followed, from the errors measured at its start
+    (:func:`switch_margins`).
 
-    Each completed phase of the schedule is checked with :func:`planner.certificate.certify`
-    on the reference the run followed, from the ``||e1||, ||e2||`` measured when it started:
-    an excursion gives ``V_M`` (``V_M - max Vbar``) and ``cushion`` (depth of the state's
-    reach at its end, m); a stable phase gives ``inside`` (smallest depth of the reach while it
-    must stay inside, until ``Vbar <= V_T``, m) and ``reaches_V_T`` (``Vbar`` falls to ``V_T``
-    within the phase while certainly inside; when it does not, ``inside`` is the smallest depth
-    of the reach from the first certain instant to the phase's end). Negative margins: the
+    Attributes
+    ----------
+    kind : {"excursion", "stable"}
+    t0 : float
+    passed : bool
+    V_M, cushion : float
+        Of an excursion: ``V_M - max Vbar``; the depth of the state's reach at its end (m).
+        ``nan`` for a stable phase.
+    inside : float
+        Of a stable phase: the smallest depth of the reach while it must stay inside (m);
+        ``nan`` for an excursion.
+    reaches_V_T : bool or None
+        Of a stable phase: ``Vbar`` falls to ``V_T`` within it while certainly inside.
+    """
+
+    kind: str
+    t0: float
+    passed: bool
+    V_M: float = math.nan
+    cushion: float = math.nan
+    inside: float = math.nan
+    reaches_V_T: bool | None = None
+
+
+def switch_margins(policy, problem, t_end: float, *, dt: float = 2e-3,
+                   first: bool = False) -> list[PhaseMargins]:
+    """Certificate margins of each phase a run followed, from the errors measured at its switch.
+
+    Each completed phase of the policy's schedule (up to ``t_end``) is checked with
+    :func:`planner.certificate.certify` on the reference the run followed, from the
+    ``||e1||, ||e2||`` measured when it started (:class:`PhaseMargins`). Negative margins: the
     worst case that ``dbar`` allows breaks the guarantee.
 
     The first stable phase starts from the scenario's initial errors, where ``V`` may exceed
@@ -552,62 +612,89 @@ def switch_margins(log, scenario: Scenario, *, dt: float = 2e-3,
     (``NlpOptions.remeasure``) is checked piece by piece, each from the errors measured at its
     start (``PhaseRecord.checks``); ``reaches_V_T`` is that of its last piece.
 
-    Returns
-    -------
-    list of dict
-        ``kind``, ``t0``, ``passed`` and the margins above.
-
     Examples
     --------
-    >>> from planner import load_scenario, SmootherstepPolicy
+    >>> from planner import SmootherstepPolicy
     >>> from sim import simulate
-    >>> sc = load_scenario("paper-simulation")
+    >>> sc = planner.as_problem("paper-simulation")
     >>> log, = simulate(sc, SmootherstepPolicy, duration=8.0)
-    >>> [(m["kind"], m["passed"]) for m in switch_margins(log, sc)][:2]
+    >>> [(m.kind, m.passed) for m in switch_margins(log.policy, sc, log.t[-1])][:2]
     [('excursion', True), ('stable', False)]
     """
-    ref = log.policy.reference
-    T = log.t[-1]
+    pb = as_problem(problem)
+    ref = policy.reference
+    T = float(t_end)
     out = []
-    for r in log.policy.schedule:
+    for r in policy.schedule:
         t1 = r.t0 + r.duration
         if t1 > T or t1 >= ref.t_end or (r.t0 == 0.0 and not first):
             continue
         if r.kind == "excursion":
             # one grid step into the next stable phase, so that the cushion is checked
-            c = certify(ref, scenario, r.e1, r.e2, t0=r.t0, t1=min(t1 + dt, ref.t_end), dt=dt,
+            c = certify(ref, pb, r.e1, r.e2, t0=r.t0, t1=min(t1 + dt, ref.t_end), dt=dt,
                         first_stable_relaxed=False)
-            m = {"V_M": float(c.margins["V_M"]), "cushion": float(c.margins["cushion"])}
-            ok = m["V_M"] >= 0 and m["cushion"] >= 0
+            vm, cushion = float(c.margins.V_M), float(c.margins.cushion)
+            out.append(PhaseMargins("excursion", r.t0, vm >= 0 and cushion >= 0, V_M=vm,
+                                    cushion=cushion))
         else:
             # a phase cut by checkpoints: each piece from the errors measured at its start
             starts = [(r.t0, r.e1, r.e2)] + [tuple(c) for c in r.checks]
             ends = [c[0] for c in starts[1:]] + [t1]
-            pieces = [_stable_margin(ref, scenario, a, b, e1, e2, dt, a == 0.0)
+            pieces = [_stable_margin(ref, pb, a, b, e1, e2, dt, a == 0.0)
                       for (a, e1, e2), b in zip(starts, ends)]
             inside = min(p[0] for p in pieces)
             reaches, ok = pieces[-1][1], pieces[-1][2] and inside >= 0
-            m = {"inside": float(inside), "reaches_V_T": reaches}
-        out.append({"kind": r.kind, "t0": r.t0, "passed": bool(ok), **m})
+            out.append(PhaseMargins("stable", r.t0, bool(ok), inside=float(inside),
+                                    reaches_V_T=reaches))
     return out
 
 
-def _stable_margin(ref, scenario, t0, t1, e1, e2, dt, relaxed):
+def _stable_margin(ref, pb, t0, t1, e1, e2, dt, relaxed):
     """``(inside, reaches_V_T, passed)`` of a stable phase (or a piece of one) from the errors
     measured at ``t0``."""
-    c = certify(ref, scenario, e1, e2, t0=t0, t1=t1, dt=dt, first_stable_relaxed=relaxed)
-    reaches = not any("Vbar only falls" in f or "never certainly inside" in f
-                      for f in c.failures)
-    inside = c.margins["inside"]
-    if not reaches or inside is None or not math.isfinite(inside):
+    c = certify(ref, pb, e1, e2, t0=t0, t1=t1, dt=dt, first_stable_relaxed=relaxed)
+    reaches = not (c.failed(cause=Cause.V_T_NOT_REACHED) or c.failed(cause=Cause.NEVER_INSIDE))
+    inside = c.margins.inside
+    if not reaches or not math.isfinite(inside):
         # the whole phase must stay inside: smallest depth of the reach from the first
         # certain instant (or the start) to the end of the phase
         geo = ref.geometry
         x = ref.sample(c.t)[0][:, list(geo.position)]
-        depth = -(geo.region.signed_distance(x)[:, 0] + c.E1 + c.E2)
+        depth = -(geo.region.signed_distance(x) + c.E1 + c.E2)
         k0 = int(np.argmax(c.certain)) if np.any(c.certain) else 0
         inside = float(depth[k0:].min())
     return float(inside), reaches, c.passed
+
+
+@dataclass(frozen=True)
+class RunRecord:
+    """One closed-loop run of :func:`monte_carlo`.
+
+    Attributes
+    ----------
+    design, disturbance : str
+    seed : int
+    max_V_over_VM : float
+        After the first exit.
+    on_path_share : float
+    crossings : list of int
+        True crossings per completed cycle.
+    violations : Violations
+    margins : list of PhaseMargins
+        Of each phase the run followed (:func:`switch_margins`).
+    planner_margins : list of Margins
+        The NLP's own certificates of each planned horizon (empty for smootherstep).
+    """
+
+    design: str
+    disturbance: str
+    seed: int
+    max_V_over_VM: float
+    on_path_share: float
+    crossings: list
+    violations: object
+    margins: list
+    planner_margins: list
 
 
 @dataclass
@@ -616,25 +703,18 @@ class MonteCarlo:
 
     Attributes
     ----------
-    scenario : Scenario
-    limits : dict
+    problem : Problem
+    limits : Limits
         Speed and acceleration limits given to the NLP.
     designs, disturbances : tuple of str
-    runs : list of dict
-        One per run: ``design``, ``disturbance``, ``seed``, ``max_V_over_VM`` (after the first
-        exit), ``on_path_share``, ``crossings`` (per completed cycle), ``violations`` (dict),
-        ``margins`` (:func:`switch_margins`), ``planner_margins`` (the NLP's own certificates
-        of each planned horizon; empty for smootherstep).
-    logs : dict
-        ``(design, disturbance)`` -> list of SimLog.
+    runs : list of RunRecord
     """
 
-    scenario: Scenario
-    limits: dict
+    problem: object
+    limits: object
     designs: tuple
     disturbances: tuple
     runs: list = field(default_factory=list)
-    logs: dict = field(default_factory=dict)
 
     def values(self, key: str, design: str, disturbance: str) -> np.ndarray:
         """Pooled samples of one quantity for a design and a disturbance.
@@ -645,19 +725,19 @@ class MonteCarlo:
         """
         out = []
         for r in self.runs:
-            if r["design"] != design or r["disturbance"] != disturbance:
+            if r.design != design or r.disturbance != disturbance:
                 continue
             if key == "crossings":
-                out += r["crossings"]
+                out += r.crossings
             elif key == "violations":
-                out.append(sum(r["violations"].values()))
+                out.append(r.violations.total)
             elif key in ("max_V_over_VM", "on_path_share"):
-                out.append(r[key])
+                out.append(getattr(r, key))
             else:
-                src, name = (("planner_margins", key[8:]) if key.startswith("planner_")
-                             else ("margins", key))
-                out += [m[name] for m in r[src]
-                        if m.get(name) is not None and not math.isnan(m[name])]
+                src, name = ((r.planner_margins, key[8:]) if key.startswith("planner_")
+                             else (r.margins, key))
+                vals = [float(getattr(m, name)) for m in src]
+                out += [v for v in vals if math.isfinite(v)]
         return np.array(out, float)
 
     def rows(self) -> list[dict]:
@@ -666,7 +746,7 @@ class MonteCarlo:
         return [self._row(d, k) for d in self.designs for k in self.disturbances]
 
     def _row(self, design: str, disturbance: str) -> dict:
-        runs = [r for r in self.runs if r["design"] == design and r["disturbance"] == disturbance]
+        runs = [r for r in self.runs if r.design == design and r.disturbance == disturbance]
         cr = self.values("crossings", design, disturbance)
         peak = self.values("max_V_over_VM", design, disturbance)
         row = {"design": design, "disturbance": disturbance, "runs": len(runs),
@@ -677,71 +757,73 @@ class MonteCarlo:
                "crossings/cycle": float(np.mean(cr)) if cr.size else math.nan}
         for label, kind in (("V > V_M", "V_M"), ("early exits", "early_exit"),
                             ("late entries", "late_entry")):
-            row[label] = int(sum(r["violations"][kind] for r in runs))
+            row[label] = int(sum(getattr(r.violations, kind) for r in runs))
         for label, name in (("min V_M margin", "V_M"), ("min cushion margin (m)", "cushion"),
                             ("min inside margin (m)", "inside")):
             v = self.values(name, design, disturbance)
             row[label] = float(np.min(v)) if v.size else None
         for label, kind in (("excursions failing", "excursion"),
                             ("stable phases failing", "stable")):
-            row[label] = int(sum(not m["passed"] for r in runs for m in r["margins"]
-                                 if m["kind"] == kind))
+            row[label] = int(sum(not m.passed for r in runs for m in r.margins if m.kind == kind))
         return row
 
 
-def monte_carlo(scenario: Scenario, designs=DESIGNS, *, seeds=range(6),
+def monte_carlo(problem, designs=DESIGNS, *, seeds=range(6),
                 disturbances=("uniform", "adversarial"), duration: float = 15.0,
-                dt: float | None = None, limits: dict | None = None) -> MonteCarlo:
+                dt: float | None = None, limits=None) -> MonteCarlo:
     """Run the online designs in closed loop for every seed and disturbance kind.
+
+    The runs go through :func:`sim.montecarlo.montecarlo` (the one Monte Carlo); the margins
+    of each phase come from the policies it keeps.
 
     Parameters
     ----------
-    scenario : Scenario
+    problem : Problem
     designs : sequence of {"smootherstep", "nlp"}
     seeds : sequence of int
     disturbances : sequence of str
         Disturbance kinds of :class:`sim.Disturbance` (``"uniform"``: the scenario's random
         drift; ``"adversarial"``: ``dbar`` along ``e2``, the worst case of the bounds).
     duration, dt : float, optional
-    limits : dict, optional
-        ``{"speed", "accel"}`` for the NLP; default :func:`dwellplan.report.fair_limits` from
-        the smootherstep runs under the first disturbance.
+    limits : Limits, optional
+        Speed and acceleration limits for the NLP; default
+        :func:`dwellplan.report.fair_limits` from the smootherstep runs under the first
+        disturbance.
 
     Examples
     --------
-    >>> from planner import load_scenario
-    >>> mc = monte_carlo(load_scenario("paper-simulation"), ["smootherstep"], seeds=[0],
+    >>> mc = monte_carlo("paper-simulation", ["smootherstep"], seeds=[0],
     ...                  disturbances=["uniform"], duration=3.0)
     >>> mc.rows()[0]["early exits"], mc.rows()[0]["runs"]
     (0, 1)
     """
-    sc = scenario
+    pb = as_problem(problem)
     designs, disturbances, seeds = tuple(designs), tuple(disturbances), list(seeds)
-    mc = MonteCarlo(sc, dict(limits) if limits else {}, designs, disturbances)
+    mc = MonteCarlo(pb, limits, designs, disturbances)
     order = [d for d in ("smootherstep", "nlp") if d in designs]
-    if "nlp" in order and not limits and "smootherstep" not in order:
+    if "nlp" in order and limits is None and "smootherstep" not in order:
         order.insert(0, "smootherstep")
+    first = {}
     for name in order:
         for kind in disturbances:
             if name == "nlp":
-                if not mc.limits:
-                    mc.limits = fair_limits(sc, average_figures(
-                        mc.logs[("smootherstep", disturbances[0])], sc))
-                factory = online_policy("nlp", vmax=mc.limits["speed"],
-                                        amax=mc.limits["accel"])
+                if mc.limits is None:
+                    mc.limits = fair_limits(pb, average(first[("smootherstep",
+                                                               disturbances[0])].figures))
+                factory = online_policy("nlp", vmax=mc.limits.speed, amax=mc.limits.accel)
             else:
                 factory = online_policy(name)
-            logs = simulate(sc, factory, seeds=seeds, disturbance=kind, duration=duration, dt=dt)
-            mc.logs[(name, kind)] = logs
+            res = montecarlo(pb, factory, seeds, kind, duration=duration, dt=dt,
+                             progress=False, keep_policies=True)
+            first[(name, kind)] = res
             if name not in designs:
                 continue
-            for lg in logs:
-                f = figures(lg, sc)
-                pm = [dict(c.margins) for c in getattr(lg.policy, "certificates", [])]
-                mc.runs.append({
-                    "design": name, "disturbance": kind, "seed": lg.seed,
-                    "max_V_over_VM": f["max_V"] / sc.bounds.V_M,
-                    "on_path_share": f["on_path_share"],
-                    "crossings": cycle_crossings(lg), "violations": violations(lg, sc),
-                    "margins": switch_margins(lg, sc), "planner_margins": pm})
+            T = (res.steps - 1) * res.dt
+            for seed, f, pol, ta in zip(res.seeds, res.figures, res.policies, res.tallies):
+                mc.runs.append(RunRecord(
+                    name, kind, seed, f.max_V / pb.V_M, f.on_path_share,
+                    crossings_per_cycle(pol.schedule, ta.crossing_times, T),
+                    violations_of(ta, pb),
+                    switch_margins(pol, pb, T),
+                    [c.margins for c in getattr(pol, "certificates", [])]))
     return mc

@@ -1,13 +1,16 @@
-"""dwellplan's planner: scenarios, geometry, dwell-time bounds, the two designs and the certificate.
+"""dwellplan's planner: scenarios, geometry, dwell-time bounds, the designs and the certificate.
 
-Nothing here imports the simulator (``sim``); the closed loop sits on top of this package.
+A scenario is compiled once into a :class:`Problem` (:func:`as_problem`) that every part takes.
+Nothing here imports the simulator (``sim``) or the command (``dwellplan``); they sit on top.
 """
 
 from .bounds import METHODS, BoundModel
-from .certificate import Certificate, certify
-from .geometry import CirclePath, Disk
-from .policy import PhaseRecord, PlanningError, Policy
-from .reference import PATH, Geometry, Reference, Segment, smootherstep
+from .certificate import Certificate, Condition, certify
+from .geometry import CirclePath, Disk, Geometry
+from . import kinematics
+from .policy import PhaseRecord, PlanningError, PlanningWarning, Policy
+from .problem import Problem, as_problem, compile_scenario
+from .reference import PATH, Reference, Segment
 from .scenario import (BUILTIN_SCENARIOS, Scenario, ScenarioError, load_scenario,
                        scenario_from_dict, scenario_to_toml)
 from .smootherstep import SmootherstepPolicy
@@ -15,8 +18,9 @@ from .nlp import NlpOptions, NlpPolicy
 from .plan import DESIGNS, Plan, plan
 
 __all__ = [
-    "METHODS", "BoundModel", "Certificate", "certify", "CirclePath", "Disk", "PhaseRecord",
-    "PlanningError", "Policy", "PATH", "Geometry", "Reference", "Segment", "smootherstep",
+    "METHODS", "BoundModel", "Certificate", "Condition", "certify", "CirclePath", "Disk",
+    "Geometry", "kinematics", "PhaseRecord", "PlanningError", "PlanningWarning", "Policy",
+    "Problem", "as_problem", "compile_scenario", "PATH", "Reference", "Segment",
     "BUILTIN_SCENARIOS", "Scenario", "ScenarioError", "load_scenario", "scenario_from_dict",
     "scenario_to_toml", "SmootherstepPolicy", "NlpOptions", "NlpPolicy", "DESIGNS", "Plan",
     "plan",

@@ -1,7 +1,14 @@
-"""``python -m planner``: the ``optimize`` command (which sits on top of planner and sim)."""
+"""``python -m planner``: deprecated spelling of ``python -m dwellplan`` (the ``optimize`` command).
 
+The planner does not depend on the command; this alias only runs the ``dwellplan`` module, as
+``python -m dwellplan`` would, after a one-line deprecation notice on stderr. It goes in the
+next release.
+"""
+
+import runpy
 import sys
 
-from dwellplan.cli import main
-
-sys.exit(main())
+print("optimize: warning: 'python -m planner' is deprecated and goes in the next release: use "
+      "'python -m dwellplan' or the 'optimize' command", file=sys.stderr)
+sys.argv[0] = "dwellplan"
+runpy.run_module("dwellplan", run_name="__main__", alter_sys=True)

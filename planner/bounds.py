@@ -11,13 +11,12 @@ cushion rule ``||e|| <= 2 sqrt(V)``).
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import casadi as ca
 import numpy as np
 
-from .scenario import Scenario
+from .roots import bisect, bracket, first_crossing
 
 __all__ = ["BoundModel", "METHODS"]
 
@@ -45,7 +44,7 @@ def _expm1_over(c: float, s):
 
 @dataclass(frozen=True)
 class BoundModel:
-    """The constants of the error bounds, and the three methods of DESIGN section 3.
+    """The constants of the error bounds, and the three methods of docs/DESIGN.md, section 3.
 
     Parameters
     ----------
@@ -81,19 +80,13 @@ class BoundModel:
     observer: str = "sliding-mode"
     eps: float = 0.1
 
-    @classmethod
-    def from_scenario(cls, sc: Scenario, method: str | None = None) -> "BoundModel":
-        """The bound model of a scenario, with its own method unless ``method`` is given."""
-        method = method or sc.bounds.method
-        if method not in METHODS:
-            raise ValueError(f"method = {method!r}: allowed: {', '.join(METHODS)}")
-        return cls(sc.gains.k1, sc.gains.k2, sc.lipschitz, sc.dbar, sc.bounds.V_M,
-                   sc.bounds.V_T, method, sc.gains.observer, sc.gains.eps)
+    def __post_init__(self):
+        if self.method not in METHODS:
+            raise ValueError(f"method = {self.method!r}: allowed: {', '.join(METHODS)}")
 
     def with_method(self, method: str) -> "BoundModel":
         """The same constants with another method."""
-        return BoundModel(self.k1, self.k2, self.c, self.dbar, self.V_M, self.V_T, method,
-                          self.observer, self.eps)
+        return replace(self, method=method)
 
     # -- constants of Theorem 1 --------------------------------------------------------------
     @property
@@ -184,8 +177,8 @@ class BoundModel:
             elif self.method == "single-integrator":
                 out = (np.sqrt(np.maximum(E2 ** 2 - 2.0 * (V0 - self.V_M), 0.0)) - E2) / self.dbar
             else:
-                out = _first_crossing(lambda s: self.V(*self.grow(E1, E2, s)) - self.V_M,
-                                      E1, E2, above=True)
+                out = first_crossing(lambda s: self.V(*self.grow(E1, E2, s)) - self.V_M,
+                                     V0.shape)
         return np.where(V0 >= self.V_M, 0.0, out)
 
     def min_dwell(self, E1, E2):
@@ -201,26 +194,53 @@ class BoundModel:
             with np.errstate(divide="ignore", over="ignore"):
                 return -np.log(np.minimum(self.V_T / V0, 1.0)) / self.lam_s
         return np.where(V0 <= self.V_T, 0.0,
-                        _first_crossing(lambda s: self.V_T - self.V(*self.decay(E1, E2, s)),
-                                        E1, E2, above=False))
+                        first_crossing(lambda s: self.V_T - self.V(*self.decay(E1, E2, s)),
+                                       V0.shape))
 
+    def fit_time(self, E1, E2, depth):
+        """Longest time outside ``F`` over which the reach stays within ``depth``: the
+        longest excursion whose end fits a cushion ``depth`` deep.
 
-def _first_crossing(h, E1, E2, *, above: bool, iters: int = 200):
-    """Smallest ``s > 0`` where ``h(s)`` turns positive (vectorised bisection)."""
-    shape = np.broadcast(E1, E2).shape
-    lo = np.zeros(shape)
-    hi = np.ones(shape)
-    for _ in range(200):   # bracket
-        bad = h(hi) <= 0
-        if not np.any(bad):
-            break
-        hi = np.where(bad, hi * 2.0, hi)
-        if np.all(hi > 1e6):
-            return np.full(shape, math.inf)
-    for _ in range(iters):
-        mid = 0.5 * (lo + hi)
-        pos = h(mid) > 0
-        lo, hi = np.where(pos, lo, mid), np.where(pos, mid, hi)
-        if np.all(hi - lo < 1e-13 * np.maximum(1.0, hi)):
-            break
-    return hi
+        ``reach(grow(E1, E2, s))`` is convex in ``s``, so from ``reach <= depth`` at ``s = 0``
+        the set where it fits is an interval ``[0, s]``. Zero when it does not fit at once.
+
+        Examples
+        --------
+        >>> bm = BoundModel(3.0, 3.0, 0.5, 0.06 * 3 ** 0.5, 0.2025, 1e-4, "tight")
+        >>> round(float(bm.fit_time(0.0, 0.01, 0.64)), 3)
+        2.718
+        """
+        E1 = np.asarray(E1, float)
+        E2 = np.asarray(E2, float)
+        r0 = self.reach(E1, E2)
+        out = first_crossing(lambda s: self.reach(*self.grow(E1, E2, s)) - depth, r0.shape)
+        return np.where(r0 > depth, 0.0, out)
+
+    def hold_time(self, E1, E2, depth):
+        """Time the reference must hold at ``depth`` before the state is certainly inside.
+
+        The bound is not certainly inside, so it grows: the time is the first ``s`` where
+        ``reach(grow(E1, E2, s)) <= depth``. The reach is convex in ``s``: it falls (the
+        ``e1`` bound decays) to its least value at ``s*``, then rises, so the first crossing
+        lies in ``[0, s*]``, where the reach is decreasing. Zero when ``reach <= depth``
+        already; ``inf`` when even the least reach exceeds ``depth`` (growth wins).
+
+        Examples
+        --------
+        >>> bm = BoundModel(3.0, 3.0, 0.5, 0.06 * 3 ** 0.5, 0.2025, 1e-4, "tight")
+        >>> round(float(bm.hold_time(0.61, 0.54, 0.9)), 3)
+        0.333
+        """
+        E1 = np.asarray(E1, float)
+        E2 = np.asarray(E2, float)
+        reach = lambda s: self.reach(*self.grow(E1, E2, s))  # noqa: E731
+        r0 = reach(0.0)
+        step = 1e-7
+        # s*: where the reach stops falling (the sign of its slope; bisection on it)
+        slope = lambda s: reach(s + step) - reach(s)  # noqa: E731
+        top = bracket(slope, r0.shape, start=1.0, limit=1e3)
+        top = np.where(np.isfinite(top), top, 1e3)
+        lowest = bisect(slope, np.zeros(r0.shape), top)
+        fits = reach(lowest) <= depth
+        s = bisect(lambda s: depth - reach(s), np.zeros(r0.shape), np.where(fits, lowest, 1.0))
+        return np.where(r0 <= depth, 0.0, np.where(fits, s, np.inf))

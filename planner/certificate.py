@@ -1,4 +1,4 @@
-"""The certificate of DESIGN section 4: worst-case error bounds propagated along a reference.
+"""The certificate (docs/DESIGN.md, section 4): worst-case error bounds along a reference.
 
 It evaluates the reference itself on a fine grid and shares no code with the NLP's symbolic
 constraints. The tight norm bounds are used whatever method planned the reference, since they
@@ -9,18 +9,108 @@ are the sharpest valid ones: a plan certified here is safe for every disturbance
 from __future__ import annotations
 
 import math
-import re
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
+from enum import Enum, IntEnum
 
 import numpy as np
 
 from .bounds import BoundModel
+from .geometry import normal_speed_range
+from .problem import as_problem
 from .reference import PHASES, Reference
-from .scenario import Scenario
 
-__all__ = ["Certificate", "certify", "phase_intervals", "propagate_e2", "propagate_e2_loop"]
+__all__ = ["Certificate", "Condition", "Cause", "Failure", "Margins", "certify",
+           "crossing_rates", "phase_intervals", "propagate_e2", "propagate_e2_loop"]
 
-_STABLE = {PHASES.index("stable"), PHASES.index("hold")}
+class Condition(IntEnum):
+    """The five conditions of a certified plan (docs/DESIGN.md, section 4)."""
+
+    V_M = 1
+    """``Vbar <= V_M`` after the first stable phase."""
+    STABLE_INSIDE = 2
+    """Each stable phase certainly inside until ``Vbar <= V_T``."""
+    CUSHION = 3
+    """Each excursion ends certainly inside (the cushion constraint)."""
+    LIMITS = 4
+    """The reference's speed and acceleration limits."""
+    OUTSIDE_ON_PATH = 5
+    """On the path the state is certainly outside ``F``."""
+    SINGLE_CROSSING = 6
+    """Where the state may be on the boundary, it crosses it once: outward in an exit, inward
+    otherwise."""
+
+
+class Cause(str, Enum):
+    """How a condition failed."""
+
+    V_M_EXCEEDED = "V_M exceeded"
+    NEVER_INSIDE = "never certainly inside"
+    V_T_NOT_REACHED = "V_T not reached"
+    MAY_LEAVE = "may leave F before V_T"
+    CUSHION_SHORT = "ends not certainly inside"
+    SPEED = "speed"
+    ACCEL = "accel"
+    MAY_TOUCH = "may touch F on the path"
+    MAY_REENTER = "may re-enter F in an exit"
+    MAY_REEXIT = "may leave F again after entering"
+
+
+@dataclass(frozen=True)
+class Failure:
+    """One failed condition, at the first time it fails.
+
+    Attributes
+    ----------
+    condition : Condition
+    cause : Cause
+    t : float
+        The time it fails (s); for a whole phase, its start; ``inf`` for the limits.
+    message : str
+        One line with its numbers.
+    """
+
+    condition: Condition
+    cause: Cause
+    t: float
+    message: str
+
+    def __str__(self) -> str:
+        return self.message
+
+
+@dataclass(frozen=True)
+class Margins:
+    """The certificate's margins, all ``>= 0`` when it passes; ``inf`` where the plan has no
+    such phase or no such limit.
+
+    Attributes
+    ----------
+    V_M : float
+        ``V_M - max Vbar`` after the first stable phase.
+    inside : float
+        Smallest depth of the state's reach while a stable phase must stay inside (m).
+    cushion : float
+        Smallest depth of the reach at the end of an excursion (m).
+    outside : float
+        Smallest distance to ``F`` of the reach while on the path (m).
+    crossing : float
+        Smallest speed (m/s) at which a state on the boundary crosses it the planned way
+        (condition 6).
+    speed, accel : float
+        Limit minus peak.
+    """
+
+    V_M: float = math.inf
+    inside: float = math.inf
+    cushion: float = math.inf
+    outside: float = math.inf
+    crossing: float = math.inf
+    speed: float = math.inf
+    accel: float = math.inf
+
+    def as_dict(self) -> dict:
+        """JSON-ready: ``None`` where there is no such margin."""
+        return {k: None if v == math.inf else float(v) for k, v in asdict(self).items()}
 
 
 @dataclass(frozen=True)
@@ -30,15 +120,12 @@ class Certificate:
     Attributes
     ----------
     passed : bool
-        All four conditions hold.
-    margins : dict
-        ``V_M`` (``V_M - max Vbar``), ``inside`` (smallest depth of the state's reach while a
-        stable phase must stay inside, m), ``cushion`` (smallest depth of the reach at the end
-        of an excursion, m), ``outside`` (smallest distance to ``F`` of the reach while on the
-        path, m), ``speed`` and ``accel`` (limit minus peak, or ``None``), all ``>= 0`` when
-        passed.
-    failures : tuple of str
-        One line per failed condition, with its numbers.
+        All five conditions hold.
+    margins : Margins
+    failures : tuple of Failure
+        The first failures, in time order (the cause before its consequences).
+    more_failures : int
+        Failures after those listed.
     t, E1, E2, Vbar, certain : numpy arrays
         The grid and the propagated bounds (``certain``: the state is certainly inside).
     peak_speed, peak_accel : float
@@ -46,7 +133,7 @@ class Certificate:
     """
 
     passed: bool
-    margins: dict
+    margins: Margins
     failures: tuple
     t: np.ndarray = field(repr=False)
     E1: np.ndarray = field(repr=False)
@@ -55,12 +142,20 @@ class Certificate:
     certain: np.ndarray = field(repr=False)
     peak_speed: float = 0.0
     peak_accel: float = 0.0
+    more_failures: int = 0
+
+    def failed(self, *, condition: Condition | None = None, cause: Cause | None = None) -> bool:
+        """Whether a listed failure has this condition (and cause)."""
+        return any((condition is None or f.condition == condition)
+                   and (cause is None or f.cause == cause) for f in self.failures)
 
     def summary(self) -> dict:
         """JSON-ready summary: passed, margins, failures, peaks."""
-        return {"passed": bool(self.passed),
-                "margins": {k: (None if v is None else float(v)) for k, v in self.margins.items()},
-                "failures": list(self.failures), "peak_speed": float(self.peak_speed),
+        lines = [f.message for f in self.failures]
+        if self.more_failures:
+            lines.append(f"... and {self.more_failures} more failures after these")
+        return {"passed": bool(self.passed), "margins": self.margins.as_dict(),
+                "failures": lines, "peak_speed": float(self.peak_speed),
                 "peak_accel": float(self.peak_accel)}
 
 
@@ -112,10 +207,42 @@ def propagate_e2(bm: BoundModel, grid, sd, E1, E2_0, max_runs: int = 200):
     return E2, certain
 
 
-def _failure_time(message: str) -> float:
-    """The first time a failure line names (``t = ...`` or a phase ``[a, b]``), else inf."""
-    m = re.search(r"t = (-?[\d.]+)|\[(-?[\d.]+),", message)
-    return float(m.group(1) or m.group(2)) if m else math.inf
+def crossing_rates(bm: BoundModel, region, pos, vel, sd, E1, E2, phase):
+    """The speed at which a state that may be on the boundary crosses it the planned way, at
+    each sample where it may be there (``|sd| <= E1 + E2``, off the path); ``nan`` elsewhere.
+
+    On the boundary at a point ``b`` with outward normal ``nu``, the state moves across at
+    ``nu . x'`` with ``x' = xbar' + (f(x) - f(xhat)) - k1 e1 + d`` outside ``F`` and, inside,
+    ``- v_r`` besides (docs/DESIGN.md, section 2). With ``b`` within the reach of the
+    reference, the support inequality ``nu . (y - b) <= sd(y)`` and the bounds:
+
+    - in an exit (predictor), outward at least
+      ``min_b nu . xbar' - c E2 - k1 E1 - dbar``;
+    - elsewhere (observer), inward at least
+      ``-(max_b nu . xbar' + c E2 + k2' sd(xbar) + k E1 + dbar (1 + s sqrt 2))``, with
+      ``k2' = k2`` and ``s = 1`` for the sliding-mode observer (``k2 + dbar^2/eps`` and
+      ``s = 0`` for the high-gain one), ``k = k2' - k1`` when ``k2' >= k1``, else ``k1 + k2'``.
+
+    A positive rate everywhere means one crossing per transition. Returns the least rate over
+    the samples and its index, or ``None`` when the state is never possibly on the boundary.
+    """
+    band = (np.abs(sd) <= E1 + E2) & (phase != PHASES.index("path"))
+    if not np.any(band):
+        return None
+    idx = np.flatnonzero(band)
+    lo, hi = normal_speed_range(region, pos[idx], vel[idx], (E1 + E2)[idx])
+    e1, e2 = E1[idx], E2[idx]
+    out = phase[idx] == PHASES.index("exit")
+    if bm.observer == "high-gain":
+        k2, sign = bm.k2 + bm.dbar ** 2 / bm.eps, 0.0
+    else:
+        k2, sign = bm.k2, math.sqrt(2.0)
+    kE1 = k2 - bm.k1 if k2 >= bm.k1 else bm.k1 + k2
+    outward = lo - bm.c * e2 - bm.k1 * e1 - bm.dbar
+    inward = -(hi + bm.c * e2 + k2 * sd[idx] + kE1 * e1 + bm.dbar * (1.0 + sign))
+    rate = np.where(out, outward, inward)
+    k = int(np.argmin(rate))
+    return float(rate[k]), int(idx[k])
 
 
 def phase_intervals(reference: Reference):
@@ -130,17 +257,22 @@ def phase_intervals(reference: Reference):
     return out
 
 
-def certify(reference: Reference, scenario: Scenario, E1_0: float, E2_0: float, *,
+def certify(reference: Reference, problem, E1_0: float, E2_0: float, *,
             t0: float | None = None, t1: float | None = None, limits=None, dt: float = 1e-3,
             first_stable_relaxed: bool | None = None) -> Certificate:
-    """Check conditions 1-4 of DESIGN section 4 on ``reference`` from the bounds at ``t0``,
-    and a fifth: while on the path the state is certainly outside ``F`` (it cannot touch ``F``
-    and leave again before ``V`` has fallen to ``V_T``).
+    """Check the six conditions of docs/DESIGN.md, section 4, on ``reference`` from the
+    bounds at ``t0``.
+
+    Conditions 1-4 are the paper's; the fifth and sixth are ours: while on the path the state is
+    certainly outside ``F``, and where it may be on the boundary it crosses it once (a state
+    that touches ``F`` and leaves again before ``V`` has fallen to ``V_T`` breaks the min
+    dwell).
 
     Parameters
     ----------
     reference : Reference
-    scenario : Scenario
+    problem : Problem
+        The compiled scenario (a Scenario is compiled).
     E1_0, E2_0 : float
         Bounds on ``||e1(t0)||`` and ``||e2(t0)||``.
     t0, t1 : float, optional
@@ -150,20 +282,23 @@ def certify(reference: Reference, scenario: Scenario, E1_0: float, E2_0: float, 
     dt : float
         Grid step (s); the grid also contains every segment end.
     first_stable_relaxed : bool, optional
-        Condition 1 starts after the first stable phase (the initial ``V`` may exceed ``V_M``).
-        Default: when the check starts at the reference's start.
+        Conditions 1 and 6 start after the first stable phase (the initial ``V`` may exceed
+        ``V_M``, and the agent starts in ``F``: Assumption 1). Default: when the check starts at
+        the reference's start.
 
     Examples
     --------
-    >>> from planner.scenario import BUILTIN_SCENARIOS
-    >>> from planner.reference import Geometry, Segment
-    >>> sc = BUILTIN_SCENARIOS["paper-simulation"]()
-    >>> ref = Reference(Geometry.from_scenario(sc), [Segment(0.0, 1.0, 0.9, 0.5, "stable")])
-    >>> certify(ref, sc, 0.01, 0.01).passed
+    >>> from planner.problem import as_problem
+    >>> from planner.reference import Segment
+    >>> pb = as_problem("paper-simulation")
+    >>> ref = Reference(pb.geometry, [Segment(0.0, 1.0, 0.9, 0.5, "stable")])
+    >>> certify(ref, pb, 0.01, 0.01).passed
     True
     """
-    bm = BoundModel.from_scenario(scenario, method="tight")
-    limits = scenario.limits if limits is None else limits
+    pb = as_problem(problem)
+    bm = pb.tight
+    V_M, V_T = pb.V_M, pb.V_T
+    limits = pb.limits if limits is None else limits
     t0 = reference.t_start if t0 is None else t0
     t1 = reference.t_end if t1 is None else t1
     if first_stable_relaxed is None:
@@ -175,16 +310,15 @@ def certify(reference: Reference, scenario: Scenario, E1_0: float, E2_0: float, 
     x, xd, xdd, ph = reference.sample(grid)
     i, j = reference.geometry.position
     pos = x[:, [i, j]]
-    sd = reference.geometry.region.signed_distance(pos)[:, 0]
+    sd = reference.geometry.region.signed_distance(pos)
     E1 = bm.tight_e1(E1_0, grid - t0)
     E2, certain = propagate_e2(bm, grid, sd, E1, E2_0)
     Vbar = bm.V(E1, E2)
     depth_margin = -(sd + E1 + E2)
 
     failures = []
-    margins: dict = {"V_M": math.inf, "inside": math.inf, "cushion": math.inf,
-                     "outside": None,
-                     "speed": None, "accel": None}
+    m = {"V_M": math.inf, "inside": math.inf, "cushion": math.inf, "outside": math.inf,
+         "crossing": math.inf, "speed": math.inf, "accel": math.inf}
     tol = 1e-9
     intervals = [(k, max(a, t0), min(b, t1)) for k, a, b in phase_intervals(reference)
                  if b > t0 and a < t1]
@@ -195,10 +329,11 @@ def certify(reference: Reference, scenario: Scenario, E1_0: float, E2_0: float, 
     m1 = grid >= start1 - 1e-12
     if np.any(m1):
         k = int(np.argmax(np.where(m1, Vbar, -np.inf)))
-        margins["V_M"] = scenario.bounds.V_M - Vbar[k]
-        if margins["V_M"] < -tol:
-            failures.append(f"condition 1: Vbar reaches {Vbar[k]:.4g} > V_M = "
-                            f"{scenario.bounds.V_M:g} at t = {grid[k]:.3f} s")
+        m["V_M"] = V_M - Vbar[k]
+        if m["V_M"] < -tol:
+            failures.append(Failure(Condition.V_M, Cause.V_M_EXCEEDED, float(grid[k]),
+                                    f"condition 1: Vbar reaches {Vbar[k]:.4g} > V_M = {V_M:g} "
+                                    f"at t = {grid[k]:.3f} s"))
     for n_ph, (kind, a, b) in enumerate(intervals):
         mask = (grid >= a - 1e-12) & (grid <= b + 1e-12)
         idx = np.flatnonzero(mask)
@@ -206,61 +341,87 @@ def certify(reference: Reference, scenario: Scenario, E1_0: float, E2_0: float, 
             # condition 2: certainly inside until Vbar <= V_T, reached within the phase
             cert_idx = idx[certain[idx]]
             if cert_idx.size == 0:
-                failures.append(f"condition 2: the state is never certainly inside during the "
-                                f"stable phase [{a:.3f}, {b:.3f}] s")
-                margins["inside"] = min(margins["inside"], float(np.max(depth_margin[idx])))
+                failures.append(Failure(
+                    Condition.STABLE_INSIDE, Cause.NEVER_INSIDE, float(a),
+                    f"condition 2: the state is never certainly inside during the stable phase "
+                    f"[{a:.3f}, {b:.3f}] s"))
+                m["inside"] = min(m["inside"], float(np.max(depth_margin[idx])))
                 continue
             kc = cert_idx[0]
             after = idx[idx >= kc]
-            low = after[Vbar[after] <= scenario.bounds.V_T * (1 + 1e-9)]
+            low = after[Vbar[after] <= V_T * (1 + 1e-9)]
             if low.size == 0:
-                failures.append(f"condition 2: Vbar only falls to {Vbar[after].min():.4g} "
-                                f"> V_T = {scenario.bounds.V_T:g} in the stable phase "
-                                f"[{a:.3f}, {b:.3f}] s")
-                margins["inside"] = min(margins["inside"], -math.inf)
+                failures.append(Failure(
+                    Condition.STABLE_INSIDE, Cause.V_T_NOT_REACHED, float(a),
+                    f"condition 2: Vbar only falls to {Vbar[after].min():.4g} > V_T = {V_T:g} "
+                    f"in the stable phase [{a:.3f}, {b:.3f}] s"))
+                m["inside"] = -math.inf
                 continue
             ks = low[0]
             window = np.arange(kc, ks + 1)
-            mwin = float(np.min(depth_margin[window]))
-            margins["inside"] = min(margins["inside"], mwin)
+            m["inside"] = min(m["inside"], float(np.min(depth_margin[window])))
             if not np.all(certain[window[:-1]]):
                 kbad = window[:-1][~certain[window[:-1]]][0]
-                failures.append(f"condition 2: the state may leave F at t = {grid[kbad]:.3f} s "
-                                f"before Vbar <= V_T (reach {E1[kbad] + E2[kbad]:.4f} m, depth "
-                                f"{-sd[kbad]:.4f} m)")
-        else:
+                failures.append(Failure(
+                    Condition.STABLE_INSIDE, Cause.MAY_LEAVE, float(grid[kbad]),
+                    f"condition 2: the state may leave F at t = {grid[kbad]:.3f} s before "
+                    f"Vbar <= V_T (reach {E1[kbad] + E2[kbad]:.4f} m, depth "
+                    f"{-sd[kbad]:.4f} m)"))
+        elif n_ph + 1 < len(intervals):
             # condition 3: the excursion ends certainly inside (the cushion constraint)
-            if n_ph + 1 < len(intervals):
-                kend = idx[-1]
-                margins["cushion"] = min(margins["cushion"], float(depth_margin[kend]))
-                if depth_margin[kend] < -tol:
-                    failures.append(f"condition 3: the excursion ending at t = {grid[kend]:.3f} s "
-                                    f"leaves a reach of {E1[kend] + E2[kend]:.4f} m at depth "
-                                    f"{-sd[kend]:.4f} m")
+            kend = idx[-1]
+            m["cushion"] = min(m["cushion"], float(depth_margin[kend]))
+            if depth_margin[kend] < -tol:
+                failures.append(Failure(
+                    Condition.CUSHION, Cause.CUSHION_SHORT, float(grid[kend]),
+                    f"condition 3: the excursion ending at t = {grid[kend]:.3f} s leaves a "
+                    f"reach of {E1[kend] + E2[kend]:.4f} m at depth {-sd[kend]:.4f} m"))
     # condition 5 (ours): on the path the state is certainly outside F, so it cannot touch F
     # and leave it again before V has fallen to V_T (an unplanned, too short stay)
     on_path = ph == PHASES.index("path")
     if np.any(on_path):
         out_margin = sd - (E1 + E2)
         k = int(np.argmin(np.where(on_path, out_margin, np.inf)))
-        margins["outside"] = float(out_margin[k])
+        m["outside"] = float(out_margin[k])
         if out_margin[k] < -tol:
-            failures.append(f"condition 5: on the path at t = {grid[k]:.3f} s the reach "
-                            f"{E1[k] + E2[k]:.4f} m exceeds the distance to F {sd[k]:.4f} m: "
-                            f"the state may touch F")
+            failures.append(Failure(
+                Condition.OUTSIDE_ON_PATH, Cause.MAY_TOUCH, float(grid[k]),
+                f"condition 5: on the path at t = {grid[k]:.3f} s the reach "
+                f"{E1[k] + E2[k]:.4f} m exceeds the distance to F {sd[k]:.4f} m: the state may "
+                f"touch F"))
+    # condition 6 (ours), like condition 1, from the first stable phase's end when it starts
+    # from the initial errors (Assumption 1: the agent starts in F)
+    later = grid >= start1 - 1e-12
+    crossing = crossing_rates(bm, reference.geometry.region, pos[later], xd[later][:, [i, j]],
+                              sd[later], E1[later], E2[later], ph[later])
+    if crossing is not None:
+        crossing = (crossing[0], int(np.flatnonzero(later)[crossing[1]]))
+    if crossing is not None:
+        rate, k = crossing
+        m["crossing"] = float(rate)
+        if rate < -tol:
+            out = ph[k] == PHASES.index("exit")
+            failures.append(Failure(
+                Condition.SINGLE_CROSSING, Cause.MAY_REENTER if out else Cause.MAY_REEXIT,
+                float(grid[k]),
+                f"condition 6: at t = {grid[k]:.3f} s a state on the boundary may move "
+                f"{'back into' if out else 'out of'} F at {-rate:.3g} m/s (reach "
+                f"{E1[k] + E2[k]:.4f} m, the reference {abs(sd[k]):.4f} m "
+                f"{'outside' if sd[k] > 0 else 'inside'} F): it may cross the boundary again"))
     speed = np.linalg.norm(xd[:, [i, j]], axis=1)
     accel = np.linalg.norm(xdd[:, [i, j]], axis=1)
     peak_v, peak_a = float(speed.max()), float(accel.max())
-    for name, peak, lim in (("speed", peak_v, limits.speed), ("accel", peak_a, limits.accel)):
+    for name, cause, peak, lim in (("speed", Cause.SPEED, peak_v, limits.speed),
+                                   ("accel", Cause.ACCEL, peak_a, limits.accel)):
         if lim is not None:
-            margins[name] = lim - peak
+            m[name] = lim - peak
             if peak > lim * (1 + 1e-6):
-                failures.append(f"condition 4: peak {name} {peak:.4g} exceeds the limit {lim:g}")
-    for key in ("V_M", "inside", "cushion"):
-        if margins[key] == math.inf:
-            margins[key] = None
-    failures.sort(key=_failure_time)   # earliest first: the cause before its consequences
+                failures.append(Failure(Condition.LIMITS, cause, math.inf,
+                                        f"condition 4: peak {name} {peak:.4g} exceeds the limit "
+                                        f"{lim:g}"))
+    failures.sort(key=lambda f: f.t)   # earliest first: the cause before its consequences
+    more = 0
     if len(failures) > 6:   # a failure early in a plan cascades through the later phases
-        failures = failures[:5] + [f"... and {len(failures) - 5} more failures after these"]
-    return Certificate(not failures, margins, tuple(failures), grid, E1, E2, Vbar, certain,
-                       peak_v, peak_a)
+        failures, more = failures[:5], len(failures) - 5
+    return Certificate(not failures, Margins(**m), tuple(failures), grid, E1, E2, Vbar,
+                       certain, peak_v, peak_a, more)

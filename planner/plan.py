@@ -3,20 +3,32 @@
 from __future__ import annotations
 
 import math
+import time
+import tomllib
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 
 from .certificate import Certificate, certify, phase_intervals
 from .nlp import NlpOptions, NlpPolicy, plan_offline
-from .policy import PhaseRecord, PlanningError, Policy, initial_errors
+from .policy import PhaseRecord, PlanningError, PlanningWarning, Policy
+from .problem import Problem, as_problem
+from .records import SolverStats, cycles_of
 from .reference import Reference, Segment
-from .scenario import Scenario, load_scenario
-from .smootherstep import SmootherstepPolicy
+from .scenario import Limits, Scenario, scenario_to_toml
+from .smootherstep import SmootherstepPolicy, steady_cycles, worst_case_plan
 
-__all__ = ["Plan", "plan", "DESIGNS", "PlaybackPolicy", "online_policy", "initial_errors"]
+__all__ = ["Plan", "plan", "DESIGNS", "GridChoice", "PlaybackPolicy", "online_policy"]
 
 DESIGNS = ("nlp", "smootherstep")
 """Design names, in the order the comparison reports them."""
+
+
+@dataclass(frozen=True)
+class GridChoice:
+    """The grid point a best smootherstep design took (:func:`planner.grid.best_smootherstep`)."""
+
+    partition: tuple
+    cushion: float
 
 
 @dataclass(frozen=True)
@@ -25,31 +37,37 @@ class Plan:
 
     Attributes
     ----------
-    scenario : Scenario
+    problem : Problem
     design : {"nlp", "smootherstep"}
     method : str
         Bound method that planned it.
     trajectory : Reference
         The reference's segments; :meth:`reference` evaluates it.
-    cycles : list of dict
+    cycles : list of Cycle
         Per cycle: the stable phase and the excursion, with switching times, durations,
-        partition weights and cushion depth.
+        partition weights and cushion depth (:mod:`planner.records`).
     certificate : Certificate
-        DESIGN section 4, from the initial errors, tight bounds.
-    solver : dict
-        ``status``, ``success``, ``iterations``, ``solve_ms`` (empty for smootherstep).
+        docs/DESIGN.md, section 4, from the initial errors, tight bounds.
+    solver : SolverStats
     initial_errors : tuple of float
         ``(||e1(0)||, ||e2(0)||)``.
+    grid : GridChoice or None
+        The grid point, for a best smootherstep design.
     """
 
-    scenario: Scenario
+    problem: Problem = field(repr=False)
     design: str
     method: str
     trajectory: Reference = field(repr=False)
     cycles: list = field(repr=False)
     certificate: Certificate = field(repr=False)
-    solver: dict
+    solver: SolverStats
     initial_errors: tuple
+    grid: GridChoice | None = None
+
+    @property
+    def scenario(self) -> Scenario:
+        return self.problem.scenario
 
     @property
     def duration(self) -> float:
@@ -75,10 +93,7 @@ class Plan:
 
     def to_dict(self) -> dict:
         """JSON-ready content of ``plan-<design>.json`` (schema ``dwellplan.plan/1``)."""
-        from .scenario import scenario_to_toml
-        import tomllib
-
-        return {
+        out = {
             "schema": "dwellplan.plan/1",
             "scenario": tomllib.loads(scenario_to_toml(self.scenario)),
             "design": self.design,
@@ -86,10 +101,13 @@ class Plan:
             "duration_s": self.duration,
             "on_path_share": self.on_path_share,
             "initial_errors": {"e1": self.initial_errors[0], "e2": self.initial_errors[1]},
-            "cycles": self.cycles,
+            "cycles": [asdict(c) for c in self.cycles],
             "certificate": self.certificate.summary(),
-            "solver": self.solver,
+            "solver": asdict(self.solver),
         }
+        if self.grid is not None:
+            out["grid"] = asdict(self.grid)
+        return out
 
     def plot(self, ax=None):
         """Plan view: ``F`` shaded, the path, the reference. Returns the axes."""
@@ -98,58 +116,21 @@ class Plan:
         return plot_plan(self, ax=ax)
 
 
-def _cycles(reference: Reference) -> list:
-    """Per-cycle switching times, durations, weights and cushion depth of a reference."""
-    out = []
-    stable = None
-    for kind, a, b in phase_intervals(reference):
-        if kind == "stable":
-            stable = {"t0": a, "duration": b - a}
-            segs = [s for s in reference.segments if a - 1e-12 <= s.t0 < b - 1e-12]
-            stable["exit_depth"] = segs[-1].end
-            continue
-        segs = [s for s in reference.segments if a - 1e-12 <= s.t0 < b - 1e-12]
-        dur = {}
-        for s in segs:          # a transition may be made of several blends
-            dur[s.phase] = dur.get(s.phase, 0.0) + s.duration
-        T = b - a
-        w = [dur.get("exit", 0.0) / T, dur.get("path", 0.0) / T, dur.get("return", 0.0) / T]
-        times = [a, a + dur.get("exit", 0.0), a + dur.get("exit", 0.0) + dur.get("path", 0.0), b]
-        out.append({"stable": stable,
-                    "excursion": {"t0": a, "duration": T, "weights": w,
-                                  "switching_times": times, "cushion": segs[-1].end}})
-        stable = None
-    if stable is not None:
-        out.append({"stable": stable, "excursion": None})
-    return out
+def _limits(pb: Problem, vmax, amax) -> Limits:
+    return Limits(vmax if vmax is not None else pb.limits.speed,
+                  amax if amax is not None else pb.limits.accel)
 
 
-def _smootherstep_offline(scenario: Scenario, cycles: int) -> tuple[Reference, tuple]:
-    """The paper's design with the errors replaced by their worst-case bounds, chained."""
-    pol = SmootherstepPolicy(scenario)
-    E = initial_errors(scenario, pol.start_point(0.0))
-    bm = pol.bounds
-    e1, e2 = E
-    t = pol.begin(0.0, e1, e2)
-    e1, e2 = (float(v) for v in bm.decay(e1, e2, t))
-    for _ in range(cycles):
-        t_next = pol.switch(t, e1, e2)
-        e1, e2 = (float(v) for v in bm.grow(e1, e2, t_next - t))
-        t, t_next = t_next, pol.switch(t_next, e1, e2)
-        e1, e2 = (float(v) for v in bm.decay(e1, e2, t_next - t))
-        t = t_next
-    return pol.reference, E
-
-
-def plan(scenario: Scenario | str, design: str = "nlp", *, cycles: int | None = None,
+def plan(scenario, design: str = "nlp", *, cycles: int | None = None,
          options: NlpOptions | None = None, vmax: float | None = None,
-         amax: float | None = None, on_failure: str = "error", start: str = "initial") -> Plan:
+         amax: float | None = None, on_failure: str | None = None,
+         start: str = "initial") -> Plan:
     """Plan ``cycles`` excursions from the scenario's initial errors and certify the plan.
 
     Parameters
     ----------
-    scenario : Scenario or str
-        A scenario, a built-in name or a TOML path.
+    scenario : Problem, Scenario or str
+        A compiled problem, a scenario, a built-in name or a TOML path.
     design : {"nlp", "smootherstep"}
     cycles : int, optional
         Number of excursions (default ``scenario.design.cycles``).
@@ -157,10 +138,10 @@ def plan(scenario: Scenario | str, design: str = "nlp", *, cycles: int | None = 
         Bound method, sampling, solver options of the NLP.
     vmax, amax : float, optional
         Speed and acceleration limits (default: the scenario's).
-    on_failure : {"error", "warn"}
+    on_failure : {"error", "warn"}, optional
         ``"error"`` raises :class:`PlanningError` when the NLP finds no certified plan;
         ``"warn"`` warns and returns the smootherstep plan instead, when that one passes the
-        certificate (else it raises too).
+        certificate (else it raises too). Default: ``options.on_failure``.
     start : {"initial", "exit"}
         Plan from the scenario's initial errors, or steady cycles from the exit state
         (``Vbar = V_T`` at the exit depth), the fair ground for comparing designs.
@@ -168,54 +149,58 @@ def plan(scenario: Scenario | str, design: str = "nlp", *, cycles: int | None = 
     Examples
     --------
     >>> p = plan("paper-simulation", design="nlp", cycles=2, vmax=5.5, amax=38.0)
-    >>> p.certificate.passed, p.solver["success"]
-    (True, True)
+    >>> p.certificate.passed, p.solver.success, len(p.cycles)
+    (True, True, 3)
     """
-    sc = load_scenario(scenario) if isinstance(scenario, str) else scenario
+    pb = as_problem(scenario)
     if design not in DESIGNS:
         raise ValueError(f"design = {design!r}: allowed: {', '.join(DESIGNS)}")
+    options = options or NlpOptions()
+    on_failure = options.on_failure if on_failure is None else on_failure
     if on_failure not in ("error", "warn"):
         raise ValueError(f"on_failure = {on_failure!r}: allowed: 'error', 'warn'")
-    N = cycles or sc.design.cycles
+    N = cycles or pb.design.cycles
+    method = pb.scenario.bounds.method
     if design == "smootherstep":
-        lim = sc.limits.__class__(vmax if vmax is not None else sc.limits.speed,
-                                  amax if amax is not None else sc.limits.accel)
+        lim = _limits(pb, vmax, amax)
+        tic = time.perf_counter()
         if start == "exit":
-            from .grid import exit_state, smootherstep_cycles
-
-            out = smootherstep_cycles(sc, sc.design.partition, sc.design.cushion, cycles=N,
-                                      method=sc.bounds.method, limits=lim, stable_factors=(1.0,))
+            out = steady_cycles(pb, pb.design.partition, pb.design.cushion, cycles=N,
+                                method=method, limits=lim, stable_factors=(1.0,))
             if out is None:
                 raise PlanningError("the smootherstep design fails the certificate from the "
                                     "exit state with these limits")
-            return Plan(sc, design, sc.bounds.method, out[0], _cycles(out[0]), out[1], {},
-                        exit_state(sc))
-        ref, E = _smootherstep_offline(sc, N)
-        cert = certify(ref, sc, *E, limits=lim)
-        return Plan(sc, design, sc.bounds.method, ref, _cycles(ref), cert, {}, E)
-    options = options or NlpOptions()
+            ref, cert = out
+            E = pb.exit_state()
+        else:
+            ref, E = worst_case_plan(pb, N)
+            cert = certify(ref, pb, *E, limits=lim)
+        stats = SolverStats("closed form", True, 0, (time.perf_counter() - tic) * 1e3)
+        return Plan(pb, design, method, ref, cycles_of(ref), cert, stats, E)
     try:
-        ref, sol, cert, E, _ = plan_offline(sc, cycles=N, options=options, vmax=vmax,
-                                            amax=amax, start=start)
+        off = plan_offline(pb, cycles=N, options=options, vmax=vmax, amax=amax, start=start)
     except PlanningError as exc:
         if on_failure == "error":
             raise
-        fallback = plan(sc, "smootherstep", cycles=N, vmax=vmax, amax=amax, start=start)
+        fallback = plan(pb, "smootherstep", cycles=N, vmax=vmax, amax=amax, start=start)
         if not fallback.certificate.passed:
             raise PlanningError(f"{exc}; the smootherstep fallback fails the certificate too: "
                                 f"{fallback.certificate.failures[0]}", exc.kind) from None
-        warnings.warn(f"NLP failed ({exc}); returning the smootherstep plan", stacklevel=2)
+        warnings.warn(f"NLP failed ({exc}); returning the smootherstep plan", PlanningWarning,
+                      stacklevel=2)
         return fallback
-    solver = {"status": sol.status, "success": sol.success, "iterations": sol.iterations,
-              "solve_ms": sol.solve_ms}
-    return Plan(sc, design, options.method, ref, _cycles(ref), cert, solver, E)
+    sol = off.solution
+    stats = SolverStats(sol.status, sol.success, sol.iterations, sol.solve_ms,
+                        tuple(str(a) for a in off.attempts))
+    return Plan(pb, design, options.method, off.reference, cycles_of(off.reference),
+                off.certificate, stats, off.initial_errors)
 
 
 class PlaybackPolicy(Policy):
     """Follows a fixed plan: each scheduled switch hands over the plan's next phase."""
 
-    def __init__(self, scenario: Scenario, fixed: Plan):
-        super().__init__(scenario)
+    def __init__(self, problem, fixed: Plan):
+        super().__init__(problem)
         self.fixed = fixed
         self.name = fixed.design + "-offline"
         self.depth = fixed.trajectory.segments[0].start
@@ -242,9 +227,15 @@ class PlaybackPolicy(Policy):
 
 
 def online_policy(design: str, **kw):
-    """A factory ``scenario -> Policy`` for the simulator, by design name."""
+    """A factory ``problem -> Policy`` for the simulator, by design name.
+
+    Examples
+    --------
+    >>> online_policy("nlp", vmax=5.5, amax=38.0)("paper-simulation").name
+    'nlp'
+    """
     if design == "smootherstep":
         return SmootherstepPolicy
     if design == "nlp":
-        return lambda sc: NlpPolicy(sc, **kw)
+        return lambda pb: NlpPolicy(pb, **kw)
     raise ValueError(f"design = {design!r}: allowed: {', '.join(DESIGNS)}")

@@ -1,53 +1,61 @@
 """Figures a reader of the paper expects; used by ``optimize``, ``Plan.plot()`` and the notebooks.
 
-Matplotlib is imported here only. Closed-loop functions take any object with the fields of
-``sim.SimLog`` (``t``, ``x``, ``xbar``, ``V``, ``e1``, ``e2``, ``switches``, ``crossings``), so
-this module does not import the simulator.
+Matplotlib is imported here only, and the backend is never changed: with ``ax=None`` a figure
+comes from ``matplotlib.pyplot`` (the user's backend); :func:`new_figure` and
+:func:`figure_png` make and render figures without pyplot (the command's files). Closed-loop
+functions take any object with the fields of ``sim.SimLog`` (``t``, ``x``, ``xbar``, ``V``,
+``e1``, ``e2``, ``switches``, ``crossings``), so this module does not import the simulator.
 """
 
 from __future__ import annotations
 
+import io
+
 import numpy as np
+
+from .problem import as_problem
 
 __all__ = ["plot_plan", "plot_trajectory", "plot_z", "plot_lyapunov", "plot_errors",
            "plot_timeline", "draw_region", "plot_share_sweep", "plot_samples",
-           "plot_monte_carlo", "plot_dwell_times"]
+           "plot_monte_carlo", "plot_dwell_times", "new_figure", "figure_png"]
 
 COLORS = {"smootherstep": "tab:orange", "nlp": "tab:blue", "nlp-offline": "tab:blue",
           "smootherstep-offline": "tab:orange"}
 
 
-def _plt():
-    import matplotlib
+def new_figure(rows: int = 1, cols: int = 1, *, figsize=(6, 4)):
+    """A figure and its axes (an array ``rows x cols``) made without pyplot: rendering it
+    (:func:`figure_png`) touches no backend and no global state."""
+    from matplotlib.figure import Figure
 
-    if matplotlib.get_backend().lower() not in ("agg",) and not _interactive():
-        matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+    fig = Figure(figsize=figsize)
+    return fig, fig.subplots(rows, cols, squeeze=False)
 
 
-def _interactive() -> bool:
-    try:
-        from IPython import get_ipython
+def figure_png(fig, dpi: int = 120) -> bytes:
+    """A figure rendered to PNG bytes with the Agg canvas (no backend switch)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-        return get_ipython() is not None
-    except ImportError:
-        return False
+    FigureCanvasAgg(fig)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    return buf.getvalue()
 
 
 def _axes(ax, **kw):
     if ax is not None:
         return ax.figure, ax
-    plt = _plt()
+    import matplotlib.pyplot as plt
+
     return plt.subplots(**kw)
 
 
-def draw_region(ax, scenario):
+def draw_region(ax, problem):
     """Shade ``F`` and draw the desired path ``x_d``."""
     from matplotlib.patches import Circle
 
-    r, p = scenario.region, scenario.path
+    sc = as_problem(problem).scenario
+    r, p = sc.region, sc.path
     ax.add_patch(Circle(r.center, r.radius, color="0.85", zorder=0, label="feedback region F"))
     th = np.linspace(0, 2 * np.pi, 400)
     ax.plot(p.center[0] + p.radius * np.cos(th), p.center[1] + p.radius * np.sin(th), "k--",
@@ -60,7 +68,7 @@ def draw_region(ax, scenario):
 def plot_plan(plan, ax=None):
     """A plan's reference over ``F`` and the path."""
     fig, ax = _axes(ax, figsize=(5, 5))
-    draw_region(ax, plan.scenario)
+    draw_region(ax, plan.problem)
     t = np.linspace(0.0, plan.duration, 4000)
     pos = plan.trajectory.position(t)
     ax.plot(pos[:, 0], pos[:, 1], color=COLORS.get(plan.design, "C0"), lw=1.2,
@@ -71,16 +79,17 @@ def plot_plan(plan, ax=None):
     return ax
 
 
-def plot_trajectory(log, scenario, ax=None, *, title=None):
+def plot_trajectory(log, problem, ax=None, *, title=None):
     """Planar path: ``F`` shaded, the reference and the true state."""
+    pb = as_problem(problem)
     fig, ax = _axes(ax, figsize=(5, 5))
-    draw_region(ax, scenario)
-    i, j = scenario.system.position
+    draw_region(ax, pb)
+    i, j = pb.geometry.position
     name = getattr(log.policy, "name", "")
     ax.plot(log.xbar[:, i], log.xbar[:, j], color=COLORS.get(name, "C0"), lw=1.0,
             label=r"reference $\bar x_d$")
     ax.plot(log.x[:, i], log.x[:, j], color="k", lw=0.6, alpha=0.8, label="true state $x$")
-    ax.set_title(title or f"{scenario.name}: {name}")
+    ax.set_title(title or f"{pb.name}: {name}")
     ax.legend(loc="upper right", fontsize=7)
     return ax
 
@@ -91,13 +100,14 @@ def _switch_lines(ax, log):
             ax.axvline(ts, color="0.6", lw=0.5, ls="-." if kind == "stable" else ":")
 
 
-def plot_z(log, scenario, ax=None, *, title=None):
+def plot_z(log, problem, ax=None, *, title=None):
     """``||z(t)||`` with ``sqrt(2 V_M)`` and ``sqrt(2 V_T)`` dashed and the switches marked."""
+    pb = as_problem(problem)
     fig, ax = _axes(ax, figsize=(7, 3))
     ax.semilogy(log.t, np.maximum(log.z, 1e-8), color="k", lw=0.8, label=r"$\|z(t)\|$")
-    ax.axhline(np.sqrt(2 * scenario.bounds.V_M), color="r", ls="--", lw=1,
+    ax.axhline(np.sqrt(2 * pb.V_M), color="r", ls="--", lw=1,
                label=r"$\sqrt{2V_M}$")
-    ax.axhline(np.sqrt(2 * scenario.bounds.V_T), color="g", ls="--", lw=1,
+    ax.axhline(np.sqrt(2 * pb.V_T), color="g", ls="--", lw=1,
                label=r"$\sqrt{2V_T}$")
     _switch_lines(ax, log)
     ax.set_xlabel("t (s)")
@@ -107,15 +117,16 @@ def plot_z(log, scenario, ax=None, *, title=None):
     return ax
 
 
-def plot_lyapunov(log, scenario, ax=None, *, title=None):
+def plot_lyapunov(log, problem, ax=None, *, title=None):
     """``V(t)`` with ``V_M`` and ``V_T`` dashed, switches and true crossings marked."""
+    pb = as_problem(problem)
     fig, ax = _axes(ax, figsize=(7, 3))
     ax.semilogy(log.t, np.maximum(log.V, 1e-12), color="k", lw=0.8, label=r"$V_\sigma(t)$")
-    ax.axhline(scenario.bounds.V_M, color="r", ls="--", lw=1, label="$V_M$")
-    ax.axhline(scenario.bounds.V_T, color="g", ls="--", lw=1, label="$V_T$")
+    ax.axhline(pb.V_M, color="r", ls="--", lw=1, label="$V_M$")
+    ax.axhline(pb.V_T, color="g", ls="--", lw=1, label="$V_T$")
     _switch_lines(ax, log)
     for tc, _ in log.crossings:
-        ax.plot([tc], [scenario.bounds.V_M * 2], "|", color="tab:purple", ms=6)
+        ax.plot([tc], [pb.V_M * 2], "|", color="tab:purple", ms=6)
     ax.set_xlabel("t (s)")
     ax.set_ylabel(r"$V$ (m$^2$)")
     ax.set_title(title or "Lyapunov-like function (ticks at top: true crossings)")
@@ -123,7 +134,7 @@ def plot_lyapunov(log, scenario, ax=None, *, title=None):
     return ax
 
 
-def plot_errors(log, scenario, ax=None, *, title=None):
+def plot_errors(log, problem=None, ax=None, *, title=None):
     """``||e1(t)||`` and ``||e2(t)||``, with ``F``'s occupancy shaded."""
     fig, ax = _axes(ax, figsize=(7, 3))
     ax.semilogy(log.t, np.maximum(log.e1, 1e-9), label=r"$\|e_1\|$ (tracking of $\hat x$)")
@@ -231,7 +242,8 @@ def plot_monte_carlo(mc, key, *, xlabel, ref=None, ref_label=None, axes=None, bi
     """
     kinds = list(mc.disturbances)
     if axes is None:
-        plt = _plt()
+        import matplotlib.pyplot as plt
+
         _, axes = plt.subplots(1, len(kinds), figsize=(5 * len(kinds), 3.2), squeeze=False)
         axes = axes.ravel()
     samples = {k: {d: mc.values(key, d, k) for d in mc.designs} for k in kinds}
@@ -245,13 +257,14 @@ def plot_monte_carlo(mc, key, *, xlabel, ref=None, ref_label=None, axes=None, bi
 def plot_dwell_times(series, ax=None, *, cap=None, cap_label=None, title=None):
     """Max and min dwell time of each cycle for several sources (designs, the paper's table).
 
-    ``series``: label -> ``{"max": [...], "min": [...]}`` (s). Max dwells are filled markers,
-    min dwells open ones; ``cap`` draws a dashed line (a bound on the max dwell).
+    ``series``: label -> an object with ``max`` and ``min`` lists of dwell times (s), such as
+    ``dwellplan.studies.DwellTimes``. Max dwells are filled markers, min dwells open ones;
+    ``cap`` draws a dashed line (a bound on the max dwell).
     """
     _, ax = _axes(ax, figsize=(7, 3.5))
     for n, (label, dw) in enumerate(series.items()):
         color = "k" if label == "paper" else COLORS.get(label, f"C{n}")
-        mx, mn = np.asarray(dw.get("max", []), float), np.asarray(dw.get("min", []), float)
+        mx, mn = np.asarray(dw.max, float), np.asarray(dw.min, float)
         ax.plot(np.arange(1, mx.size + 1), mx, "o-", color=color, ms=5,
                 label=f"{label}: max dwell (mean {np.mean(mx):.3g} s)" if mx.size else None)
         ax.plot(np.arange(1, mn.size + 1), mn, "s--", color=color, ms=5, mfc="none",

@@ -3,44 +3,43 @@
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from enum import Enum
 
 import numpy as np
 
-from .bounds import BoundModel
-from .reference import Geometry, Reference
-from .scenario import Scenario
+from .problem import as_problem
+from .reference import Reference
 
-__all__ = ["PhaseRecord", "Policy", "PlanningError", "point_at_depth", "initial_errors",
-           "exit_state"]
+__all__ = ["PhaseRecord", "Policy", "PlanningError", "PlanningWarning", "FailureKind"]
 
 
-def point_at_depth(geometry: Geometry, depth: float, t0: float = 0.0) -> np.ndarray:
-    """Full state of the anchor at ``depth`` inside ``F`` at time ``t0``."""
-    from .reference import Segment
+class FailureKind(str, Enum):
+    """Why no certified plan came out: none exists, or the solver did not find one."""
 
-    probe = Reference(geometry, [Segment(t0, t0 + 1.0, depth, depth, "hold")])
-    return probe.sample([t0])[0][0]
-
-
-def initial_errors(scenario: Scenario, start: np.ndarray) -> tuple[float, float]:
-    """``(||e1(0)||, ||e2(0)||)`` for a reference starting at ``start``."""
-    x0 = np.asarray(scenario.system.x0, float)
-    xh = np.asarray(scenario.system.xhat0, float)
-    return float(np.linalg.norm(xh - start)), float(np.linalg.norm(x0 - xh))
-
-
-def exit_state(scenario: Scenario) -> tuple[float, float]:
-    """The bound state at the end of a completed stable phase: ``Vbar = V_T``, all in ``e2``."""
-    return 0.0, float(np.sqrt(2.0 * scenario.bounds.V_T))
+    INFEASIBLE = "infeasible"
+    SOLVER = "solver"
 
 
 class PlanningError(RuntimeError):
-    """No certified phase exists (``infeasible``) or the solver failed (``solver``)."""
+    """No certified phase exists (``kind = "infeasible"``) or the solver failed (``"solver"``).
 
-    def __init__(self, message: str, kind: str = "infeasible"):
+    Attributes
+    ----------
+    kind : FailureKind
+    attempts : tuple
+        The solver attempts that were made (:class:`planner.nlp.Attempt`), when any.
+    """
+
+    def __init__(self, message: str, kind: FailureKind | str = FailureKind.INFEASIBLE,
+                 attempts: tuple = ()):
         super().__init__(message)
-        self.kind = kind
+        self.kind = FailureKind(kind)
+        self.attempts = tuple(attempts)
+
+
+class PlanningWarning(UserWarning):
+    """A planner went on after a failure (``on_failure="warn"``)."""
 
 
 @dataclass(frozen=True)
@@ -99,23 +98,30 @@ class Policy:
     ``"excursion"``, or ``"check"``, a checkpoint within a stable phase, where the errors are
     measured again and the rest of the phase is planned anew (:meth:`plan_stable` asks for
     one by setting ``checkpoint``); the schedule keeps one record per stable phase.
+
+    Parameters
+    ----------
+    problem : Problem
+        The compiled scenario (a Scenario, a built-in name or a TOML path is compiled).
     """
 
     name = "policy"
 
-    def __init__(self, scenario: Scenario):
-        self.scenario = scenario
-        self.geometry = Geometry.from_scenario(scenario)
-        self.bounds = BoundModel.from_scenario(scenario)
+    def __init__(self, problem):
+        pb = as_problem(problem)
+        self.problem = pb
+        self.scenario = pb.scenario
+        self.geometry = pb.geometry
+        self.bounds = pb.bounds
         self.reference = Reference(self.geometry, [])
         self.schedule: list[PhaseRecord] = []
-        self.depth = scenario.design.cushion  # depth of the reference's current end point
+        self.depth = pb.design.cushion  # depth of the reference's current end point
         self.next_kind = "stable"
         self.checkpoint = False
 
     def start_point(self, t0: float) -> np.ndarray:
         """The reference's full state at ``t0``: the cushion point (paper: both start in F)."""
-        return point_at_depth(self.geometry, self.depth, t0)
+        return self.problem.point_at_depth(self.depth, t0)
 
     def begin(self, t0: float, e1: float, e2: float) -> float:
         """Plan the first stable phase; returns the time of the next scheduled switch."""
@@ -133,16 +139,14 @@ class Policy:
             segments, rec = self.plan_excursion(t, e1, e2)
             self.next_kind = "stable"
         ms = (time.perf_counter() - tic) * 1e3
-        rec = PhaseRecord(**{**rec.__dict__, "solve_ms": rec.solve_ms or ms})
+        rec = replace(rec, solve_ms=rec.solve_ms or ms)
         if resumed:
             # the same stable phase, planned anew from the errors measured at the checkpoint
             old = self.schedule.pop()
-            rec = PhaseRecord(**{**rec.__dict__, "t0": old.t0,
-                                 "duration": segments[-1].t1 - old.t0, "e1": old.e1,
-                                 "e2": old.e2, "dwell_bound": old.dwell_bound,
-                                 "solve_ms": old.solve_ms, "iterations": old.iterations,
-                                 "replans": old.replans + (rec.solve_ms,),
-                                 "checks": old.checks + ((t, e1, e2),)})
+            rec = replace(rec, t0=old.t0, duration=segments[-1].t1 - old.t0, e1=old.e1,
+                          e2=old.e2, dwell_bound=old.dwell_bound, solve_ms=old.solve_ms,
+                          iterations=old.iterations, replans=old.replans + (rec.solve_ms,),
+                          checks=old.checks + ((t, e1, e2),))
         self.reference.extend(segments)
         self.schedule.append(rec)
         return segments[-1].t1

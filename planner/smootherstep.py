@@ -1,13 +1,15 @@
-"""The paper's design (eq. 25-26): smootherstep blends, fixed weights, online dwell times."""
+"""The paper's design (eq. 25-26): smootherstep blends, fixed weights, dwell times from bounds."""
 
 from __future__ import annotations
 
 import math
 
+from .certificate import certify
 from .policy import PhaseRecord, PlanningError, Policy
-from .reference import PATH, Segment
+from .problem import as_problem
+from .reference import PATH, Reference, Segment
 
-__all__ = ["SmootherstepPolicy", "excursion_segments"]
+__all__ = ["SmootherstepPolicy", "excursion_segments", "worst_case_plan", "steady_cycles"]
 
 
 def excursion_segments(t: float, durations, exit_depth: float, cushion: float,
@@ -39,8 +41,7 @@ class SmootherstepPolicy(Policy):
 
     Examples
     --------
-    >>> from planner.scenario import BUILTIN_SCENARIOS
-    >>> pol = SmootherstepPolicy(BUILTIN_SCENARIOS["paper-simulation"]())
+    >>> pol = SmootherstepPolicy("paper-simulation")
     >>> round(pol.begin(0.0, 0.0, 2e-4 ** 0.5), 3)  # V(0) = V_T: only alpha
     0.1
     >>> round(pol.switch(0.1, 0.0, 2e-4 ** 0.5) - 0.1, 3)  # the max dwell of eq. (22)
@@ -50,24 +51,88 @@ class SmootherstepPolicy(Policy):
     name = "smootherstep"
 
     def plan_stable(self, t, e1, e2):
-        d = self.scenario.design
+        d = self.problem.design
         bound = float(self.bounds.min_dwell(e1, e2))
         if not math.isfinite(bound):
             raise PlanningError(f"min dwell: V = {0.5 * (e1 * e1 + e2 * e2):.4g} never falls to "
-                                f"V_T = {self.scenario.bounds.V_T:g}")
+                                f"V_T = {self.problem.V_T:g}")
         dt_a = max(d.alpha, bound)
         seg = Segment(t, t + dt_a, self.depth, d.exit_depth, "stable")
         self.depth = d.exit_depth
         return [seg], PhaseRecord("stable", t, dt_a, e1, e2, bound, exit_depth=d.exit_depth)
 
     def plan_excursion(self, t, e1, e2):
-        d = self.scenario.design
+        d = self.problem.design
         dt_u = float(self.bounds.max_dwell(e1, e2))
         if not dt_u > 1e-6:
             raise PlanningError(f"max dwell: V = {0.5 * (e1 * e1 + e2 * e2):.4g} at the exit "
-                                f"leaves no time outside (V_M = {self.scenario.bounds.V_M:g})")
+                                f"leaves no time outside (V_M = {self.problem.V_M:g})")
         durations = tuple(p * dt_u for p in d.partition)
         segs = excursion_segments(t, durations, self.depth, d.cushion)
         self.depth = d.cushion
         return segs, PhaseRecord("excursion", t, dt_u, e1, e2, dt_u, weights=d.partition,
                                  cushion=d.cushion)
+
+
+def worst_case_plan(problem, cycles: int) -> tuple[Reference, tuple]:
+    """The paper's design from the initial errors, the measured errors at each switch replaced
+    by their worst-case bounds, chained over ``cycles`` excursions.
+
+    Returns the reference and the initial errors ``(||e1(0)||, ||e2(0)||)``.
+    """
+    pb = as_problem(problem)
+    pol = SmootherstepPolicy(pb)
+    E = pb.initial_errors(pol.start_point(0.0))
+    bm = pol.bounds
+    e1, e2 = E
+    t = pol.begin(0.0, e1, e2)
+    e1, e2 = (float(v) for v in bm.decay(e1, e2, t))
+    for _ in range(cycles):
+        t_next = pol.switch(t, e1, e2)
+        e1, e2 = (float(v) for v in bm.grow(e1, e2, t_next - t))
+        t, t_next = t_next, pol.switch(t_next, e1, e2)
+        e1, e2 = (float(v) for v in bm.decay(e1, e2, t_next - t))
+        t = t_next
+    return pol.reference, E
+
+
+def steady_cycles(problem, partition, cushion: float, *, cycles: int = 2,
+                  method: str = "tight", stable_factors=(1.0, 1.25, 1.5, 2.0, 3.0),
+                  limits=None, margin: float = 2e-3, exit_depth: float | None = None):
+    """A certified steady run of the paper's design from the exit state, or ``None``.
+
+    Each excursion leaves from ``exit_depth`` (default :meth:`Problem.exit_depth`) and lasts
+    the max dwell of ``method`` from the bound state, shortened so that the reach at its end
+    fits the cushion (less ``margin``); each stable phase lasts the min dwell times the
+    smallest factor of ``stable_factors`` that passes the certificate.
+
+    Returns ``(reference, certificate)`` or ``None``.
+    """
+    pb = as_problem(problem)
+    bm = pb.bound_model(method)
+    exit_depth = pb.exit_depth() if exit_depth is None else exit_depth
+    for factor in stable_factors:
+        e1, e2 = pb.exit_state()
+        segs, t, ok = [], 0.0, True
+        for _ in range(cycles):
+            T = min(float(bm.max_dwell(e1, e2)), float(bm.fit_time(e1, e2, cushion - margin)))
+            if T <= 0.05:
+                ok = False
+                break
+            segs += excursion_segments(t, tuple(p * T for p in partition), exit_depth, cushion)
+            e1, e2 = (float(v) for v in bm.grow(e1, e2, T))
+            t += T
+            Ta = max(pb.design.alpha, float(bm.min_dwell(e1, e2))) * factor
+            if not math.isfinite(Ta):
+                ok = False
+                break
+            segs.append(Segment(t, t + Ta, cushion, exit_depth, "stable"))
+            e1, e2 = (float(v) for v in bm.decay(e1, e2, Ta))
+            t += Ta
+        if not ok:
+            return None
+        ref = Reference(pb.geometry, segs)
+        cert = certify(ref, pb, *pb.exit_state(), limits=limits, first_stable_relaxed=False)
+        if cert.passed:
+            return ref, cert
+    return None

@@ -1,4 +1,4 @@
-"""The closed loop of DESIGN section 2: plant, observer/predictor, controller, many runs at once.
+"""The closed loop (docs/DESIGN.md, section 2): plant, observer, controller, many runs at once.
 
 Runs advance together as arrays (one column per run, one row per state component); each run
 keeps its own policy, switching state, reference and random stream. Which law runs (observer
@@ -23,8 +23,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from planner.geometry import Disk
-from planner.reference import Geometry
-from planner.scenario import Scenario
+from planner.kinematics import blend_position, sigma_value
+from planner.problem import as_problem
 
 __all__ = ["SimLog", "simulate", "Disturbance", "SimulationError", "MAX_SAMPLES", "Batch",
            "sqrt_threshold"]
@@ -221,9 +221,10 @@ class Batch:
 
     Parameters
     ----------
-    scenario : Scenario
+    problem : Problem
+        The compiled scenario (a Scenario is compiled).
     make_policy : callable
-        ``make_policy(scenario) -> Policy``, called once per run.
+        ``make_policy(problem) -> Policy``, called once per run.
     seeds : sequence of int
         One run per seed (its disturbance and measurement-noise streams).
     disturbance : str, optional
@@ -235,18 +236,20 @@ class Batch:
 
     Notes
     -----
-    The reference of each run is a blend ``S(r)`` between two anchors, each the path ``g(t)``
-    or the point at a depth inside ``F`` closest to it. Anchors are affine in the depth
-    (``x_b(t) + depth * n(t)``, the contract of the region's ``offset_point``), so per step
-    the engine evaluates ``g``, ``x_b`` and ``n`` once for all runs and combines them with
-    per-run weights: ``xbar = x_b + d(s) n + w(s) (g - x_b)``.
+    The reference of each run is a blend between two anchors, each the path ``g(t)`` or the
+    point at a depth along the inward normal at ``x_b(t)``, the boundary point closest to
+    ``g(t)``: ``xbar = x_b + d n + w (g - x_b)`` (:mod:`planner.kinematics`). Per step the
+    engine evaluates ``g``, ``x_b`` and ``n`` once for all runs and combines them with per-run
+    weights and depths.
     """
 
-    def __init__(self, scenario: Scenario, make_policy, seeds, *, disturbance=None,
+    def __init__(self, problem, make_policy, seeds, *, disturbance=None,
                  duration=None, dt=None, disturbance_scale: float = 1.0,
                  actuator_lag: float = 0.0, measurement_noise: float = 0.0):
-        sc = scenario
+        pb = as_problem(problem)
+        sc = pb.scenario
         _check_options(disturbance_scale, actuator_lag, measurement_noise)
+        self.problem = pb
         self.scenario = sc
         self.duration = sc.simulation.duration if duration is None else float(duration)
         self.dt = sc.simulation.dt if dt is None else float(dt)
@@ -258,7 +261,7 @@ class Batch:
                                 sc.disturbance.high)
         self.scale, self.noise = float(disturbance_scale), float(measurement_noise)
         self.lag = math.exp(-self.dt / actuator_lag) if actuator_lag > 0 else 0.0
-        self.geo = Geometry.from_scenario(sc)
+        self.geo = pb.geometry
         self.P = list(sc.system.position)
         self.others = [i for i in range(self.n) if i not in self.P]
         A = sc.system.matrix
@@ -280,28 +283,16 @@ class Batch:
             self.center = tuple(float(c) for c in region.center)
             self._center2 = np.array(self.center, float)[:, None]
             self.q_in = sqrt_threshold(float(region.radius))
-        self._check_affine()
-        self._pols = [make_policy(sc) for _ in self.seeds]
+        self._pols = [make_policy(pb) for _ in self.seeds]
 
     # -- shared geometry ---------------------------------------------------------------------
-    def _check_affine(self):
-        """The engine's anchor formula needs anchors affine in the depth; check it once."""
-        t = np.array([0.0, 0.37, 1.9])
-        g = self.geo.path.position(t)
-        p0 = self.geo.region.offset_point(*g, 0.0)[0]
-        p1 = self.geo.region.offset_point(*g, 1.0)[0]
-        pd = self.geo.region.offset_point(*g, 0.3)[0]
-        if not np.allclose(pd, p0 + 0.3 * (p1 - p0), rtol=1e-9, atol=1e-9):
-            raise SimulationError("the region's offset points are not affine in the depth; "
-                                  "the batched simulator needs x_b + depth * normal")
-
     def _geometry(self, k0: int):
         """Shared geometry at steps ``k0 .. k0 + chunk`` as Python lists."""
         k1 = min(self.N, k0 + _GEOMETRY_CHUNK + 1)
         t = np.arange(k0, k1) * self.dt
-        g = self.geo.path.position(t)
-        xb = self.geo.region.offset_point(*g, 0.0)[0]
-        nin = self.geo.region.offset_point(*g, 1.0)[0] - xb
+        g = self.geo.path_state(t)
+        frame = self.geo.frame(t, g)
+        xb, nin = frame.point, frame.normal
         p = g[0]
         oth = self.geo.others_at(t)[0] if self.others else np.zeros((t.size, 0))
         self._g0 = k0
@@ -313,7 +304,6 @@ class Batch:
         self._G2 = p[:, :, None].copy()
         self._B2 = xb[:, :, None].copy()
         self._N2 = nin[:, :, None].copy()
-        self._GB2 = (p - xb)[:, :, None]
 
     def shared(self, k: int):
         """``(gx, gy, bx, by, nx, ny), others`` at step ``k``: path point, boundary point,
@@ -381,46 +371,16 @@ class Batch:
         if not (self._g0 <= k < self._g1):
             self._geometry(k)
         jg = k - self._g0
-        rb, sb, r2, w, cd = self._rbuf
+        rb = self._rbuf[0]
         np.subtract(tau, self.T0, out=rb)
         np.divide(rb, self.TT, out=rb)
         np.maximum(rb, 0.0, out=rb)
         np.minimum(rb, 1.0, out=rb)
-        # S(r) = r^3 (10 + r (-15 + 6 r)), as planner.reference.smootherstep
-        np.multiply(rb, 6.0, out=sb)
-        sb -= 15.0
-        sb *= rb
-        sb += 10.0
-        np.multiply(rb, rb, out=r2)
-        r2 *= rb
-        sb *= r2
-        if self._nslope:
-            # end slopes (planner.reference.blend_shape): + s0 h0(r) + s1 h1(r),
-            # h0 = r + r^3 (-6 + r (8 - 3 r)), h1 = r^3 (-4 + r (7 - 3 r))
-            for c0, c1, S in ((8.0, 6.0, self.S0), (7.0, 4.0, self.S1)):
-                np.multiply(rb, -3.0, out=w)
-                w += c0
-                w *= rb
-                w -= c1
-                w *= r2
-                if S is self.S0:
-                    w += rb
-                w *= S
-                sb += w
-        np.multiply(sb, self.DW, out=w)
-        w += self.WA
-        np.multiply(sb, self.DD, out=cd)
-        cd += self.DA
-        # position rows: x_b + cd n + w (g - x_b)
-        pos, tmp = self._pbuf
+        s = sigma_value(rb, self.S0, self.S1) if self._nslope else sigma_value(rb)
+        pos = blend_position(s, self._B2[jg], self._N2[jg], self._G2[jg], self.WA, self.DA,
+                             self.DW, self.DD)
         i, j = self.P
-        dst = out[i:i + 2] if j == i + 1 else pos
-        np.multiply(cd, self._N2[jg], out=dst)
-        dst += self._B2[jg]
-        np.multiply(w, self._GB2[jg], out=tmp)
-        dst += tmp
-        if dst is pos:
-            out[i], out[j] = pos
+        out[i], out[j] = pos
         for o, val in zip(self.others, self._O):
             out[o] = val[jg]
 
@@ -433,17 +393,10 @@ class Batch:
         t0, T, wA, dA, dw, dd, s0, s1 = self._rows[r]
         rr = (tau - t0) / T
         rr = min(max(rr, 0.0), 1.0)
-        s = (rr * 6.0 - 15.0) * rr + 10.0
-        r3 = rr * rr * rr
-        s *= r3
-        if s0 != 0.0 or s1 != 0.0:
-            s += (((rr * -3.0 + 8.0) * rr - 6.0) * r3 + rr) * s0
-            s += (((rr * -3.0 + 7.0) * rr - 4.0) * r3) * s1
-        w = s * dw + wA
-        cd = s * dd + dA
+        s = sigma_value(rr, s0, s1)
         i, j = self.P
-        out[i, r] = cd * nx + bx + w * (gx - bx)
-        out[j, r] = cd * ny + by + w * (gy - by)
+        out[i, r] = blend_position(s, bx, nx, gx, wA, dA, dw, dd)
+        out[j, r] = blend_position(s, by, ny, gy, wA, dA, dw, dd)
         for o, val in zip(self.others, oth):
             out[o, r] = val
 
@@ -516,7 +469,7 @@ class Batch:
             d *= d
             np.add(d[0], d[1], out=q)
             return np.less_equal(q, self.q_in, out=out)
-        return np.less_equal(self.geo.region.signed_distance(p.T)[:, 0], 0.0, out=out)
+        return np.less_equal(self.geo.region.signed_distance(p.T), 0.0, out=out)
 
     # -- the loop ------------------------------------------------------------------------------
     def run(self, sink, progress=None):
@@ -524,7 +477,7 @@ class Batch:
 
         The state of each run is its estimate ``xhat`` and its estimation error
         ``e2 = x - xhat`` (the true state is ``x = xhat + e2``): with the control law of
-        DESIGN section 2, the observer correction cancels in ``xhat``, and
+        docs/DESIGN.md, section 2, the observer correction cancels in ``xhat``, and
         ``e2' = f(x) - f(xhat) + d - v_r`` is integrated directly.
         ``progress(steps)`` is called now and then with the number of steps done.
         """
@@ -541,8 +494,7 @@ class Batch:
         self.T0, self.TT, self.WA, self.DA, self.DW, self.DD, self.S0, self.S1, self.NXT = (
             np.zeros(R) for _ in range(9))
         self._nslope = 0
-        self._rbuf = [np.empty(R) for _ in range(5)]
-        self._pbuf = [np.empty((2, R)) for _ in range(2)]
+        self._rbuf = [np.empty(R)]
         self._ibuf = [np.empty((2, R)), np.empty(R)]
         self._g0 = self._g1 = -1
         self.next_switch = np.zeros(R)
@@ -745,7 +697,7 @@ class _LogSink:
         return logs
 
 
-def simulate(scenario: Scenario, make_policy, *, seeds=(0,), disturbance: str | None = None,
+def simulate(problem, make_policy, *, seeds=(0,), disturbance: str | None = None,
              duration: float | None = None, dt: float | None = None,
              disturbance_scale: float = 1.0, actuator_lag: float = 0.0,
              measurement_noise: float = 0.0):
@@ -753,9 +705,10 @@ def simulate(scenario: Scenario, make_policy, *, seeds=(0,), disturbance: str | 
 
     Parameters
     ----------
-    scenario : Scenario
+    problem : Problem
+        The compiled scenario (a Scenario, a built-in name or a TOML path is compiled).
     make_policy : callable
-        ``make_policy(scenario) -> Policy``, called once per run.
+        ``make_policy(problem) -> Policy``, called once per run.
     seeds : sequence of int
         One run per seed (its disturbance and measurement-noise streams).
     disturbance : str, optional
@@ -782,12 +735,13 @@ def simulate(scenario: Scenario, make_policy, *, seeds=(0,), disturbance: str | 
 
     Examples
     --------
-    >>> from planner import load_scenario, SmootherstepPolicy
-    >>> log, = simulate(load_scenario("paper-simulation"), SmootherstepPolicy, duration=3.0)
+    >>> from planner import SmootherstepPolicy
+    >>> log, = simulate("paper-simulation", SmootherstepPolicy, duration=3.0)
     >>> bool(log.V[-1] < log.V[0])
     True
     """
-    sc = scenario
+    pb = as_problem(problem)
+    sc = pb.scenario
     _check_options(disturbance_scale, actuator_lag, measurement_noise)
     duration = sc.simulation.duration if duration is None else float(duration)
     dt = sc.simulation.dt if dt is None else float(dt)
@@ -800,7 +754,7 @@ def simulate(scenario: Scenario, make_policy, *, seeds=(0,), disturbance: str | 
                               f"enlarge dt, use fewer runs or sim.montecarlo (no logs)")
     if R == 0:
         return []
-    b = Batch(sc, make_policy, seeds, disturbance=disturbance, duration=duration, dt=dt,
-                     disturbance_scale=disturbance_scale, actuator_lag=actuator_lag,
-                     measurement_noise=measurement_noise)
+    b = Batch(pb, make_policy, seeds, disturbance=disturbance, duration=duration, dt=dt,
+              disturbance_scale=disturbance_scale, actuator_lag=actuator_lag,
+              measurement_noise=measurement_noise)
     return b.run(_LogSink())

@@ -1,26 +1,99 @@
-"""The figures of DESIGN section 8, from closed-loop runs (stored logs or online tallies)."""
+"""The figures of docs/DESIGN.md, section 8, from closed-loop runs (logs or online tallies)."""
 
 from __future__ import annotations
 
 import bisect
 import math
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 
 import numpy as np
 
-from planner.bounds import BoundModel
-from planner.reference import blend
+from planner.kinematics import blend_state, sigma
+from planner.problem import as_problem
+from planner.records import ItemAccess
 
-__all__ = ["FIGURES", "figures", "average", "average_figures", "cycle_crossings", "violations",
-           "reference_peaks", "max_dwell_tight", "Tally", "figures_from_tally"]
+__all__ = ["FIGURES", "RunFigures", "Violations", "figures", "average", "average_figures",
+           "cycle_crossings", "crossings_per_cycle", "violations", "violations_of",
+           "reference_peaks", "Tally", "figures_from_tally"]
 
-FIGURES = ("on_path_share", "tracked_share", "out_in_ratio", "avg_max_dwell_s",
-           "avg_min_dwell_s", "time_out_per_cycle_s", "time_in_per_cycle_s", "max_z_norm",
-           "max_V", "crossings_per_cycle", "violations", "peak_speed", "peak_accel",
-           "solve_ms_median")
+
+@dataclass(frozen=True)
+class RunFigures(ItemAccess):
+    """The figures of docs/DESIGN.md, section 8, of one closed-loop run (or averaged).
+
+    Attributes
+    ----------
+    on_path_share : float
+        Time the reference is on ``g`` over the mission time.
+    tracked_share : float
+        Share of the samples with the true position within ``tol`` of ``g(t)``.
+    out_in_ratio : float
+        Average max dwell over average min dwell (scheduled).
+    avg_max_dwell_s, avg_min_dwell_s : float
+        Scheduled excursion and stable durations completed in the run (s).
+    time_out_per_cycle_s, time_in_per_cycle_s : float
+        Time of the true state outside and inside ``F`` per cycle (s).
+    max_z_norm, max_V : float
+        Largest ``||z||`` and ``V`` from the first true exit on.
+    crossings_per_cycle : float
+        True-state boundary crossings per cycle.
+    violations : int
+        ``V > V_M`` intervals, early exits and late entries (:class:`Violations`).
+    peak_speed, peak_accel : float
+        Continuous peaks of the reference's position part.
+    solve_ms_median : float
+        Median planning time of the run's switches (ms).
+    """
+
+    on_path_share: float
+    tracked_share: float
+    out_in_ratio: float
+    avg_max_dwell_s: float
+    avg_min_dwell_s: float
+    time_out_per_cycle_s: float
+    time_in_per_cycle_s: float
+    max_z_norm: float
+    max_V: float
+    crossings_per_cycle: float
+    violations: int
+    peak_speed: float
+    peak_accel: float
+    solve_ms_median: float
+
+    def as_dict(self) -> dict:
+        """The figures by name, in report order (JSON-ready)."""
+        return asdict(self)
+
+
+FIGURES = tuple(f.name for f in fields(RunFigures))
 """Names of the figures, in report order."""
 
 _MAXIMA = ("max_z_norm", "max_V", "peak_speed", "peak_accel")
+_SUMS = ("violations",)
+
+
+@dataclass(frozen=True)
+class Violations(ItemAccess):
+    """Violations of the guarantees in one run, by kind.
+
+    Attributes
+    ----------
+    V_M : int
+        Intervals after the first exit where ``V > V_M``.
+    early_exit : int
+        True exits from a stay in ``F`` during which ``V`` never fell to ``V_T``.
+    late_entry : int
+        True excursions longer than the max dwell of the tight bound from the errors at the
+        true exit (the most permissive valid bound).
+    """
+
+    V_M: int = 0
+    early_exit: int = 0
+    late_entry: int = 0
+
+    @property
+    def total(self) -> int:
+        return self.V_M + self.early_exit + self.late_entry
 
 
 def _excursions(schedule, T):
@@ -28,47 +101,17 @@ def _excursions(schedule, T):
     return [(r.t0, r.t0 + r.duration) for r in schedule if r.kind == "excursion" and r.t0 < T]
 
 
+def crossings_per_cycle(schedule, crossing_times, t_end: float) -> list[int]:
+    """True-state crossings in each cycle (an excursion and the stable phase that follows),
+    from the schedule and the times of the crossings; only cycles completed by ``t_end``."""
+    starts = [a for a, _ in _excursions(schedule, t_end)]
+    return [sum(1 for tc in crossing_times if a <= tc < b) for a, b in zip(starts, starts[1:])]
+
+
 def cycle_crossings(log) -> list[int]:
-    """True-state crossings in each cycle (an excursion and the stable phase that follows).
-
-    Only cycles completed within the run count.
-    """
-    starts = [a for a, _ in _excursions(log.policy.schedule, log.t[-1])]
-    out = []
-    for a, b in zip(starts, starts[1:]):
-        out.append(sum(1 for tc, _ in log.crossings if a <= tc < b))
-    return out
-
-
-# -- bounds ---------------------------------------------------------------------------------------
-def max_dwell_tight(bm: BoundModel, E1, E2, *, iters: int = 80) -> np.ndarray:
-    """Max dwell of the tight bound from ``(E1, E2)``, element by element.
-
-    The same quantity as ``bm.with_method("tight").max_dwell``, by a bisection whose steps do
-    not depend on the other elements (a fixed number of halvings), so that many runs' exits
-    evaluated at once give each run's own result.
-    """
-    tb = bm.with_method("tight")
-    E1 = np.atleast_1d(np.asarray(E1, float))
-    E2 = np.atleast_1d(np.asarray(E2, float))
-    V0 = tb.V(E1, E2)
-
-    def h(s):
-        return tb.V(*tb.grow(E1, E2, s)) - tb.V_M
-
-    lo, hi = np.zeros(E1.shape), np.ones(E1.shape)
-    with np.errstate(over="ignore", invalid="ignore"):
-        for _ in range(80):
-            low = h(hi) <= 0
-            if not np.any(low & (hi < 1e6)):
-                break
-            hi = np.where(low & (hi < 1e6), 2.0 * hi, hi)
-        never = h(hi) <= 0
-        for _ in range(iters):
-            mid = 0.5 * (lo + hi)
-            pos = h(mid) > 0
-            lo, hi = np.where(pos, lo, mid), np.where(pos, mid, hi)
-    return np.where(V0 >= tb.V_M, 0.0, np.where(never, math.inf, hi))
+    """True-state crossings in each completed cycle of a logged run."""
+    return crossings_per_cycle(log.policy.schedule, [tc for tc, _ in log.crossings],
+                               float(log.t[-1]))
 
 
 def _late_entries(exits, allowed, entries, t_end: float, dt: float) -> int:
@@ -109,15 +152,13 @@ def _speed_accel(geo, seg, r):
     """Speed and acceleration norms of the position part of blends at fractions ``r``."""
     _, t0, T, _, a_path, a_depth, b_path, b_depth, s0, s1 = seg
     t = t0 + r * T
-    g = geo.path.position(t)
-    A = geo.region.offset_point(*g, a_depth[:, None])
-    B = geo.region.offset_point(*g, b_depth[:, None])
-    A = tuple(np.where(a_path[:, None], gi, ai) for gi, ai in zip(g, A))
-    B = tuple(np.where(b_path[:, None], gi, bi) for gi, bi in zip(g, B))
-    if np.any(s0 != 0.0) or np.any(s1 != 0.0):   # free end slopes (planner.reference)
-        _, vel, acc = blend(r[:, None], T[:, None], A, B, s0[:, None], s1[:, None])
-    else:
-        _, vel, acc = blend(r[:, None], T[:, None], A, B)
+    g = geo.path_state(t)
+    frame = geo.frame(t, g).as_tuple()
+    c = lambda a: a[:, None]  # noqa: E731
+    A = (c(np.where(a_path, 1.0, 0.0)), c(a_depth))
+    B = (c(np.where(b_path, 1.0, 0.0)), c(b_depth))
+    sig = tuple(c(v) for v in sigma(r, s0, s1))
+    _, vel, acc = blend_state(sig, c(T), frame, g, A, B)
     return (np.sqrt(vel[:, 0] * vel[:, 0] + vel[:, 1] * vel[:, 1]),
             np.sqrt(acc[:, 0] * acc[:, 0] + acc[:, 1] * acc[:, 1]))
 
@@ -229,6 +270,8 @@ class Tally:
         for a run that left ``F``).
     tracked_steps, in_steps, out_steps : int
         Samples within ``tol`` of ``g(t)``; steps (all but the last sample) inside/outside.
+    crossing_times : list of float
+        Times of all true crossings.
     """
 
     steps: int
@@ -245,10 +288,12 @@ class Tally:
     tracked_steps: int = 0
     in_steps: int = 0
     out_steps: int = 0
+    crossing_times: list = field(default_factory=list)
 
     @classmethod
-    def from_log(cls, log, scenario, *, tol: float = 0.1) -> "Tally":
+    def from_log(cls, log, problem, *, tol: float = 0.1) -> "Tally":
         """The tally of a stored run."""
+        pb = as_problem(problem)
         t, V = log.t, log.V
         tally = cls(len(t), float(t[1] - t[0]))
         tally.crossings = len(log.crossings)
@@ -261,19 +306,20 @@ class Tally:
                 tally.exits.append(tc)
                 tally.exit_e1.append(float(log.e1[k]))
                 tally.exit_e2.append(float(log.e2[k]))
-                if V[k_in:k + 1].min() > scenario.bounds.V_T:   # V never fell to V_T in F
+                if V[k_in:k + 1].min() > pb.V_T:   # V never fell to V_T in F
                     tally.early_exits += 1
             else:
                 tally.entries.append(tc)
                 k_in = k_of(tc)
+        tally.crossing_times = [tc for tc, _ in log.crossings]
         if tally.exits:
             after = t >= tally.exits[0]
-            above = after & (V > scenario.bounds.V_M)
+            above = after & (V > pb.V_M)
             tally.vm_violations = int(np.sum(above[1:] & ~above[:-1]) + (1 if above[0] else 0))
             tally.max_V_after = float(V[after].max())
         tally.max_V_all = float(V.max())
-        P = list(scenario.system.position)
-        g = log.policy.reference.geometry.path.position(t)[0]
+        P = list(pb.geometry.position)
+        g = pb.geometry.path_state(t)[0]
         d = log.x[:, P] - g
         tally.tracked_steps = int(np.sum(np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1]) <= tol))
         tally.in_steps = int(np.sum(log.inside[:-1]))
@@ -296,70 +342,74 @@ def _plan_figures(policy, T: float) -> dict:
             "solve_ms_median": float(np.median(solve)) if solve else 0.0}
 
 
-def figures_from_tally(tally: Tally, policy, scenario, *, allowed=None, peaks=None) -> dict:
+def _allowed(pb, tally):
+    """Max dwell of the tight bound at each true exit (the most permissive valid bound)."""
+    if not tally.exits:
+        return np.zeros(0)
+    return pb.tight.max_dwell(np.asarray(tally.exit_e1, float), np.asarray(tally.exit_e2, float))
+
+
+def figures_from_tally(tally: Tally, policy, problem, *, allowed=None,
+                       peaks=None) -> RunFigures:
     """The section 8 figures of one run from its tally and its policy.
 
     Parameters
     ----------
     tally : Tally
     policy : Policy
-    scenario : Scenario
+    problem : Problem
     allowed : sequence of float, optional
-        Max dwell at each exit (default: :func:`max_dwell_tight` of the exit errors).
+        Max dwell at each exit (default: the tight bound's from the exit errors).
     peaks : (float, float), optional
         Peak speed and acceleration of the reference (default: :func:`reference_peaks`).
     """
+    pb = as_problem(problem)
     T = (tally.steps - 1) * tally.dt
     plan = _plan_figures(policy, T)
-    if allowed is None:
-        bm = BoundModel.from_scenario(scenario, method="tight")
-        allowed = max_dwell_tight(bm, tally.exit_e1, tally.exit_e2) if tally.exits else []
+    allowed = _allowed(pb, tally) if allowed is None else allowed
     late = _late_entries(tally.exits, allowed, tally.entries, T, tally.dt)
     vs, va = peaks if peaks is not None else reference_peaks(policy.reference, T)
     cycles = plan["cycles"]
     maxV = tally.max_V_after if tally.exits else tally.max_V_all
-    return {
-        "on_path_share": plan["on_path_share"],
-        "tracked_share": tally.tracked_steps / tally.steps,
-        "out_in_ratio": plan["out_in_ratio"],
-        "avg_max_dwell_s": plan["avg_max_dwell_s"],
-        "avg_min_dwell_s": plan["avg_min_dwell_s"],
-        "time_out_per_cycle_s": float(tally.out_steps * tally.dt / cycles),
-        "time_in_per_cycle_s": float(tally.in_steps * tally.dt / cycles),
-        "max_z_norm": float(np.sqrt(2.0 * maxV)),
-        "max_V": float(maxV),
-        "crossings_per_cycle": tally.crossings / cycles,
-        "violations": int(tally.vm_violations + tally.early_exits + late),
-        "peak_speed": float(vs),
-        "peak_accel": float(va),
-        "solve_ms_median": plan["solve_ms_median"],
-    }
+    return RunFigures(
+        on_path_share=plan["on_path_share"],
+        tracked_share=tally.tracked_steps / tally.steps,
+        out_in_ratio=plan["out_in_ratio"],
+        avg_max_dwell_s=plan["avg_max_dwell_s"],
+        avg_min_dwell_s=plan["avg_min_dwell_s"],
+        time_out_per_cycle_s=float(tally.out_steps * tally.dt / cycles),
+        time_in_per_cycle_s=float(tally.in_steps * tally.dt / cycles),
+        max_z_norm=float(np.sqrt(2.0 * maxV)),
+        max_V=float(maxV),
+        crossings_per_cycle=tally.crossings / cycles,
+        violations=int(tally.vm_violations + tally.early_exits + late),
+        peak_speed=float(vs),
+        peak_accel=float(va),
+        solve_ms_median=plan["solve_ms_median"])
 
 
 # -- the public figures -------------------------------------------------------------------------
-def violations(log, scenario) -> dict:
-    """Count the violations of the guarantees in one run.
-
-    ``V_M``: intervals after the first exit where ``V > V_M``; ``early_exit``: true exits
-    from a stay in ``F`` during which ``V`` never fell to ``V_T`` (the min dwell not completed
-    by the true state); ``late_entry``: true
-    excursions longer than the max dwell of the tight bound from the errors at the true exit
-    (the most permissive valid bound).
-    """
-    tally = Tally.from_log(log, scenario)
-    bm = BoundModel.from_scenario(scenario, method="tight")
-    allowed = max_dwell_tight(bm, tally.exit_e1, tally.exit_e2) if tally.exits else []
-    late = _late_entries(tally.exits, allowed, tally.entries, float(log.t[-1]), tally.dt)
-    return {"V_M": tally.vm_violations, "early_exit": tally.early_exits, "late_entry": late}
+def violations_of(tally: Tally, problem) -> Violations:
+    """The violations of one run by kind, from its tally (a log's or the Monte Carlo's)."""
+    pb = as_problem(problem)
+    late = _late_entries(tally.exits, _allowed(pb, tally), tally.entries,
+                         (tally.steps - 1) * tally.dt, tally.dt)
+    return Violations(tally.vm_violations, tally.early_exits, late)
 
 
-def figures(log, scenario, *, tol: float = 0.1) -> dict:
+def violations(log, problem) -> Violations:
+    """Count the violations of the guarantees in one run, by kind (:class:`Violations`)."""
+    pb = as_problem(problem)
+    return violations_of(Tally.from_log(log, pb), pb)
+
+
+def figures(log, problem, *, tol: float = 0.1) -> RunFigures:
     """The section 8 figures of one run.
 
     Parameters
     ----------
     log : SimLog
-    scenario : Scenario
+    problem : Problem
     tol : float
         Distance to ``g(t)`` that counts as tracking it (m), for ``tracked_share``.
 
@@ -370,25 +420,28 @@ def figures(log, scenario, *, tol: float = 0.1) -> dict:
     peaks of the reference over the mission (:func:`reference_peaks`).
     :func:`sim.montecarlo.montecarlo` gives the same figures without the log.
     """
-    return figures_from_tally(Tally.from_log(log, scenario, tol=tol), log.policy, scenario)
+    pb = as_problem(problem)
+    return figures_from_tally(Tally.from_log(log, pb, tol=tol), log.policy, pb)
 
 
-def average(per_run) -> dict:
-    """Figures averaged over runs (``violations`` summed, maxima taken as maxima)."""
+def average(per_run) -> RunFigures:
+    """Figures averaged over runs (``violations`` summed, maxima taken as maxima, the rest
+    averaged over the runs where they are defined)."""
     per = list(per_run)
     out = {}
     for key in FIGURES:
-        vals = [p[key] for p in per]
-        if key == "violations":
+        vals = [getattr(p, key) for p in per]
+        if key in _SUMS:
             out[key] = int(sum(vals))
         elif key in _MAXIMA:
             out[key] = float(max(vals))
         else:
             vals = np.asarray(vals, float)
             out[key] = float(np.nanmean(vals)) if np.any(~np.isnan(vals)) else math.nan
-    return out
+    return RunFigures(**out)
 
 
-def average_figures(logs, scenario, **kw) -> dict:
+def average_figures(logs, problem, **kw) -> RunFigures:
     """Figures of stored runs averaged over runs (see :func:`average`)."""
-    return average(figures(log, scenario, **kw) for log in logs)
+    pb = as_problem(problem)
+    return average(figures(log, pb, **kw) for log in logs)

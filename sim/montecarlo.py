@@ -10,11 +10,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from planner.bounds import BoundModel
-from planner.scenario import Scenario
+from planner.problem import as_problem
 
 from .closed_loop import Batch, SimulationError, sqrt_threshold
-from .metrics import Tally, average, figures_from_tally, max_dwell_tight, reference_peaks
+from .metrics import RunFigures, Tally, average, figures_from_tally, reference_peaks
 
 __all__ = ["MonteCarloResult", "montecarlo"]
 
@@ -29,9 +28,9 @@ class MonteCarloResult:
     Attributes
     ----------
     seeds : list of int
-    figures : list of dict
-        Per run, in seed order: the section 8 figures (keys :data:`sim.metrics.FIGURES`),
-        equal to ``sim.metrics.figures(log)`` of the same run simulated with a log.
+    figures : list of RunFigures
+        Per run, in seed order: the section 8 figures, equal to ``sim.metrics.figures(log)``
+        of the same run simulated with a log.
     steps : int
         Samples per run (``duration / dt + 1``).
     dt : float
@@ -39,6 +38,8 @@ class MonteCarloResult:
         Wall time of the Monte Carlo (s).
     policies : list or None
         The runs' policies (schedules, references), when kept.
+    tallies : list of Tally or None
+        What the runs' states gave (crossing times, exit errors, ...), with the policies.
     """
 
     seeds: list
@@ -47,6 +48,7 @@ class MonteCarloResult:
     dt: float
     wall_s: float = 0.0
     policies: list | None = field(default=None, repr=False)
+    tallies: list | None = field(default=None, repr=False)
 
     @property
     def system_steps(self) -> int:
@@ -58,7 +60,7 @@ class MonteCarloResult:
         """Throughput in system-steps per second of wall time."""
         return self.system_steps / self.wall_s if self.wall_s > 0 else math.nan
 
-    def average(self) -> dict:
+    def average(self) -> RunFigures:
         """Figures averaged over runs, as :func:`sim.metrics.average`."""
         return average(self.figures)
 
@@ -66,11 +68,10 @@ class MonteCarloResult:
 class _FigureSink:
     """Accumulates, per run and step, what the section 8 figures need (no per-step storage)."""
 
-    def __init__(self, scenario: Scenario, tol: float):
-        self.scenario = scenario
+    def __init__(self, problem, tol: float):
         self.q_tol = sqrt_threshold(float(tol))
         # U = 2 V = ||e1||^2 + ||e2||^2; scaling by 2 is exact, so U > 2 V_M decides V > V_M
-        self.U_M, self.U_T = 2.0 * scenario.bounds.V_M, 2.0 * scenario.bounds.V_T
+        self.U_M, self.U_T = 2.0 * problem.V_M, 2.0 * problem.V_T
 
     def start(self, b: Batch) -> None:
         R, n = b.R, b.n
@@ -89,6 +90,7 @@ class _FigureSink:
         self.tmp, self.d2 = z(), np.empty((2, R))
         self.cur = 0
         self.crossings = [0] * R
+        self.crossing_times = [[] for _ in range(R)]
         self.exits = [[] for _ in range(R)]
         self.exit_e1 = [[] for _ in range(R)]
         self.exit_e2 = [[] for _ in range(R)]
@@ -102,6 +104,7 @@ class _FigureSink:
         t = float(k * self.dt)
         for r in runs.tolist():
             self.crossings[r] += 1
+            self.crossing_times[r].append(t)
             if inside[r]:
                 self.entries[r].append(t)
                 self.min_in[r] = np.inf
@@ -172,17 +175,18 @@ class _FigureSink:
                        max_V_all=0.5 * float(self.max_all[r]) if not self.after[r]
                        else math.nan, tracked_steps=int(self.tracked[r]),
                        in_steps=int(self.inside_steps[r]),
-                       out_steps=int(self.N - 1 - self.inside_steps[r]))
+                       out_steps=int(self.N - 1 - self.inside_steps[r]),
+                       crossing_times=self.crossing_times[r])
             tallies.append(ta)
         return tallies
 
 
-def _figures(scenario: Scenario, tallies, policies) -> list:
-    """Figures of a batch from its tallies: the bound and peak evaluations done in arrays."""
-    bm = BoundModel.from_scenario(scenario, method="tight")
+def _figures(problem, tallies, policies) -> list:
+    """Figures of a batch from its tallies: the bound and peak evaluations done in arrays
+    (elementwise: each run's numbers are its own)."""
     e1 = np.concatenate([np.asarray(t.exit_e1, float) for t in tallies] + [np.zeros(0)])
     e2 = np.concatenate([np.asarray(t.exit_e2, float) for t in tallies] + [np.zeros(0)])
-    allowed = max_dwell_tight(bm, e1, e2) if e1.size else np.zeros(0)
+    allowed = problem.tight.max_dwell(e1, e2) if e1.size else np.zeros(0)
     T = (tallies[0].steps - 1) * tallies[0].dt if tallies else 0.0
     vs, va = np.zeros(len(policies)), np.zeros(len(policies))
     a = 0
@@ -197,25 +201,25 @@ def _figures(scenario: Scenario, tallies, policies) -> list:
     out, m = [], 0
     for r, (ta, pol) in enumerate(zip(tallies, policies)):
         n_ex = len(ta.exits)
-        out.append(figures_from_tally(ta, pol, scenario, allowed=allowed[m:m + n_ex],
+        out.append(figures_from_tally(ta, pol, problem, allowed=allowed[m:m + n_ex],
                                       peaks=(vs[r], va[r])))
         m += n_ex
     return out
 
 
-def _run(scenario, make_policy, seeds, tol, kw, progress=None):
-    """One batch: its per-run figures and policies."""
-    b = Batch(scenario, make_policy, seeds, **kw)
-    tallies = b.run(_FigureSink(scenario, tol), progress=progress)
-    return _figures(scenario, tallies, b.policies), b.policies
+def _run(problem, make_policy, seeds, tol, kw, progress=None):
+    """One batch: its per-run figures, policies and tallies."""
+    b = Batch(problem, make_policy, seeds, **kw)
+    tallies = b.run(_FigureSink(problem, tol), progress=progress)
+    return _figures(problem, tallies, b.policies), b.policies, tallies
 
 
 _JOB = None   # (scenario, make_policy, tol, kw) for forked workers
 
 
 def _worker(seeds):
-    scenario, make_policy, tol, kw = _JOB
-    figs, _ = _run(scenario, make_policy, seeds, tol, kw)
+    problem, make_policy, tol, kw = _JOB
+    figs, _, _ = _run(problem, make_policy, seeds, tol, kw)
     return figs
 
 
@@ -233,7 +237,7 @@ def _progress_bar(total: int, progress):
                 file=sys.stderr)
 
 
-def montecarlo(scenario: Scenario, make_policy, seeds, disturbance: str | None = None, *,
+def montecarlo(problem, make_policy, seeds, disturbance: str | None = None, *,
                duration: float | None = None, dt: float | None = None,
                disturbance_scale: float = 1.0, actuator_lag: float = 0.0,
                measurement_noise: float = 0.0, tol: float = 0.1, batch: int = 1000,
@@ -247,9 +251,10 @@ def montecarlo(scenario: Scenario, make_policy, seeds, disturbance: str | None =
 
     Parameters
     ----------
-    scenario : Scenario
+    problem : Problem
+        The compiled scenario (a Scenario, a built-in name or a TOML path is compiled).
     make_policy : callable
-        ``make_policy(scenario) -> Policy``, called once per run; each policy plans its own
+        ``make_policy(problem) -> Policy``, called once per run; each policy plans its own
         run at its scheduled switches.
     seeds : sequence of int
         One run per seed.
@@ -267,7 +272,7 @@ def montecarlo(scenario: Scenario, make_policy, seeds, disturbance: str | None =
     progress : bool, optional
         A progress bar on stderr; default: only when stderr is a terminal.
     keep_policies : bool
-        Keep the runs' policies in the result (one process only).
+        Keep the runs' policies and tallies in the result (one process only).
 
     Returns
     -------
@@ -275,14 +280,15 @@ def montecarlo(scenario: Scenario, make_policy, seeds, disturbance: str | None =
 
     Examples
     --------
-    >>> from planner import load_scenario, SmootherstepPolicy
-    >>> mc = montecarlo(load_scenario("paper-simulation"), SmootherstepPolicy, [0, 1],
-    ...                 duration=3.0, progress=False)
-    >>> len(mc.figures), mc.figures[0]["violations"]
+    >>> from planner import SmootherstepPolicy
+    >>> mc = montecarlo("paper-simulation", SmootherstepPolicy, [0, 1], duration=3.0,
+    ...                 progress=False)
+    >>> len(mc.figures), mc.figures[0].violations
     (2, 0)
     """
     global _JOB
-    sc = scenario
+    pb = as_problem(problem)
+    sc = pb.scenario
     seeds = [int(s) for s in seeds]
     if batch < 1 or workers < 1:
         raise ValueError(f"batch = {batch}, workers = {workers}: must be >= 1")
@@ -298,20 +304,21 @@ def montecarlo(scenario: Scenario, make_policy, seeds, disturbance: str | None =
     size = max(1, min(batch, math.ceil(len(seeds) / workers)))
     chunks = [seeds[a:a + size] for a in range(0, len(seeds), size)]
     bar = _progress_bar(len(seeds) * (N - 1), progress)
-    figs, pols = [], []
+    figs, pols, tallies = [], [], []
     try:
         if workers == 1 or len(chunks) == 1 or "fork" not in _start_methods():
             for ch in chunks:
-                f, p = _run(sc, make_policy, ch, tol, kw,
-                            progress=(lambda m, n=len(ch): bar.update(m * n)) if bar else None)
+                f, p, ta = _run(pb, make_policy, ch, tol, kw,
+                                progress=(lambda m, n=len(ch): bar.update(m * n)) if bar else None)
                 figs += f
                 if keep_policies:
                     pols += p
+                    tallies += ta
         else:
             import multiprocessing as mp
             from concurrent.futures import ProcessPoolExecutor
 
-            _JOB = (sc, make_policy, tol, kw)
+            _JOB = (pb, make_policy, tol, kw)
             try:
                 ctx = mp.get_context("fork")   # the workers inherit the job (closures too)
                 with ProcessPoolExecutor(max_workers=min(workers, len(chunks)),
@@ -326,7 +333,8 @@ def montecarlo(scenario: Scenario, make_policy, seeds, disturbance: str | None =
         if bar:
             bar.close()
     return MonteCarloResult(seeds, figs, N, step, time.perf_counter() - tic,
-                            pols if keep_policies else None)
+                            pols if keep_policies else None,
+                            tallies if keep_policies else None)
 
 
 def _start_methods() -> list:

@@ -19,7 +19,7 @@ import numpy as np
 
 from planner.nlp import NlpOptions, NlpPolicy
 from planner.policy import PlanningError
-from planner.scenario import Scenario
+from planner.problem import as_problem
 from planner.smootherstep import SmootherstepPolicy
 
 from .closed_loop import simulate
@@ -88,7 +88,7 @@ class RobustnessRow:
 def _factory(design: str, limits: dict, options):
     if design == "smootherstep":
         return SmootherstepPolicy
-    return lambda sc: NlpPolicy(sc, options, vmax=limits["speed"], amax=limits["accel"])
+    return lambda pb: NlpPolicy(pb, options, vmax=limits["speed"], amax=limits["accel"])
 
 
 def _run(sc, design, limits, options, seeds, kw):
@@ -107,7 +107,7 @@ def _run(sc, design, limits, options, seeds, kw):
     return logs, refused
 
 
-def robustness(scenario: Scenario, *, effects: dict | None = None, designs=("smootherstep", "nlp"),
+def robustness(problem, *, effects: dict | None = None, designs=("smootherstep", "nlp"),
                seeds=(0, 1, 2), disturbance: str | None = "adversarial",
                duration: float | None = None, limits: dict | None = None,
                options: NlpOptions | None = None) -> list[RobustnessRow]:
@@ -115,7 +115,8 @@ def robustness(scenario: Scenario, *, effects: dict | None = None, designs=("smo
 
     Parameters
     ----------
-    scenario : Scenario
+    problem : Problem
+        The compiled scenario (a Scenario or a built-in name is compiled).
     effects : dict, optional
         Effect name -> levels (default :data:`EFFECTS`).
     designs : sequence of {"smootherstep", "nlp"}
@@ -138,8 +139,7 @@ def robustness(scenario: Scenario, *, effects: dict | None = None, designs=("smo
 
     Examples
     --------
-    >>> from planner import load_scenario
-    >>> rows = robustness(load_scenario("paper-simulation"), designs=["smootherstep"],
+    >>> rows = robustness("paper-simulation", designs=["smootherstep"],
     ...                   effects={"actuator_lag": [0.0]}, seeds=[0], duration=4.0)
     >>> rows[0].violations, rows[0].refused
     (0, 0)
@@ -152,15 +152,15 @@ def robustness(scenario: Scenario, *, effects: dict | None = None, designs=("smo
         if d not in ("smootherstep", "nlp"):
             raise ValueError(f"design = {d!r}: allowed: 'smootherstep', 'nlp'")
     seeds = list(seeds)
-    sc = scenario
+    sc = as_problem(problem)
     base = {"disturbance": disturbance, "duration": duration}
     if "nlp" in designs and limits is None:
         lim = sc.limits
         if lim.speed is None or lim.accel is None:
             nominal = simulate(sc, SmootherstepPolicy, seeds=seeds[:1], **base)[0]
             f = figures(nominal, sc)
-            limits = {"speed": lim.speed if lim.speed is not None else f["peak_speed"],
-                      "accel": lim.accel if lim.accel is not None else f["peak_accel"]}
+            limits = {"speed": lim.speed if lim.speed is not None else f.peak_speed,
+                      "accel": lim.accel if lim.accel is not None else f.peak_accel}
         else:
             limits = {"speed": lim.speed, "accel": lim.accel}
     rows = []
@@ -173,12 +173,12 @@ def robustness(scenario: Scenario, *, effects: dict | None = None, designs=("smo
                 figs = [figures(lg, sc) for lg in logs]
                 rows.append(RobustnessRow(
                     design, effect, float(level), len(seeds), len(refused),
-                    int(sum(sum(v.values()) for v in viol)),
-                    int(sum(v["V_M"] for v in viol)),
-                    int(sum(v["early_exit"] for v in viol)),
-                    int(sum(v["late_entry"] for v in viol)),
-                    max((f["max_V"] / sc.bounds.V_M for f in figs), default=math.nan),
-                    float(np.mean([f["on_path_share"] for f in figs])) if figs else math.nan,
+                    int(sum(v.total for v in viol)),
+                    int(sum(v.V_M for v in viol)),
+                    int(sum(v.early_exit for v in viol)),
+                    int(sum(v.late_entry for v in viol)),
+                    max((f.max_V / sc.V_M for f in figs), default=math.nan),
+                    float(np.mean([f.on_path_share for f in figs])) if figs else math.nan,
                     refused[0] if refused else ""))
     return rows
 

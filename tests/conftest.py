@@ -19,6 +19,13 @@ def paper_exp():
     return load_scenario("paper-experiment")
 
 
+def pytest_collection_modifyitems(config, items):
+    """The notebooks run in the full tier only (``-m "not slow"`` is the quick tier)."""
+    for item in items:
+        if str(item.fspath).endswith(".ipynb"):
+            item.add_marker(pytest.mark.slow)
+
+
 @pytest.fixture(autouse=True)
 def _fixed_seed():
     np.random.seed(12345)

@@ -41,7 +41,7 @@ def test_appendix_bound_is_the_positive_root():
     e1 = math.sqrt(2 * V0 - e2 ** 2)
     T = float(b.max_dwell(e1, e2))
     assert 0.5 * b.dbar ** 2 * T ** 2 + b.dbar * e2 * T + V0 == pytest.approx(b.V_M)
-    # the experiment's values: at most 18.2 s (DESIGN section 6)
+    # the experiment's values: at most 18.2 s (docs/DESIGN.md, section 6)
     assert float(b.max_dwell(0.0, 0.0)) == pytest.approx(math.sqrt(2 * 0.2025) / 0.035)
 
 

@@ -12,7 +12,7 @@ from sim.metrics import FIGURES
 
 
 def run(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "planner", *args], capture_output=True,
+    return subprocess.run([sys.executable, "-m", "dwellplan", *args], capture_output=True,
                           text=True, cwd=cwd)
 
 
@@ -86,3 +86,12 @@ def test_bad_remeasure_exits_2_with_one_line(tmp_path, args, needle):
     assert r.returncode == 2 and needle in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
     assert not out.exists()
+
+
+def test_python_m_planner_still_runs_the_command_with_a_deprecation_notice():
+    r = subprocess.run([sys.executable, "-m", "planner", "--list-scenarios"],
+                       capture_output=True, text=True)
+    assert r.returncode == 0 and "paper-simulation" in r.stdout
+    assert r.stderr.splitlines() == ["optimize: warning: 'python -m planner' is deprecated and "
+                                     "goes in the next release: use 'python -m dwellplan' or "
+                                     "the 'optimize' command"]

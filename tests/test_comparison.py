@@ -16,6 +16,8 @@ from planner.nlp import NlpOptions
 from sim.metrics import cycle_crossings
 from dwellplan.report import compare
 
+pytestmark = pytest.mark.slow   # the full tier only
+
 FAMILIES = {"like-for-like": (NlpOptions(), 1.5),
             "free+remeasure": (NlpOptions(transitions="free", remeasure=0.1), 1.7)}
 
@@ -34,22 +36,22 @@ def comparison(request):
 def test_nlp_gets_the_smootherstep_peaks_as_limits(comparison):
     cmp, _ = comparison
     ss = cmp.figures["smootherstep"]
-    assert cmp.limits == {"speed": ss["peak_speed"], "accel": ss["peak_accel"]}
-    assert cmp.figures["nlp"]["peak_speed"] <= ss["peak_speed"] * (1 + 1e-6)
-    assert cmp.figures["nlp"]["peak_accel"] <= ss["peak_accel"] * (1 + 1e-6)
+    assert (cmp.limits.speed, cmp.limits.accel) == (ss.peak_speed, ss.peak_accel)
+    assert cmp.figures["nlp"].peak_speed <= ss.peak_speed * (1 + 1e-6)
+    assert cmp.figures["nlp"].peak_accel <= ss.peak_accel * (1 + 1e-6)
 
 
 def test_nlp_on_path_share_gain(comparison):
     # the issue asks for 1.8x; measured: 1.55x / 1.57x (like for like), 1.77x / 1.73x (free
     # transitions with checkpoints), uniform / adversarial (see README)
     cmp, floor = comparison
-    ratio = cmp.figures["nlp"]["on_path_share"] / cmp.figures["smootherstep"]["on_path_share"]
+    ratio = cmp.figures["nlp"].on_path_share / cmp.figures["smootherstep"].on_path_share
     assert ratio >= floor
 
 
 def test_nlp_zero_violations_and_two_crossings_per_cycle(comparison):
     cmp, _ = comparison
-    assert cmp.figures["nlp"]["violations"] == 0
+    assert cmp.figures["nlp"].violations == 0
     counts = np.concatenate([cycle_crossings(lg) for lg in cmp.logs["nlp"]])
     assert counts.size >= 100
     assert np.mean(counts == 2) >= 0.95

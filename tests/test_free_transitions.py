@@ -5,12 +5,14 @@ import numpy as np
 import pytest
 
 import planner
+from planner.problem import as_problem
 from planner.certificate import phase_intervals
-from planner.nlp import NlpOptions, NlpPolicy, _Kinematics
+from planner.nlp import NlpOptions, NlpPolicy
+from planner.nlp.program import ProgramKinematics
 from planner.plan import PlaybackPolicy
-from planner.reference import Geometry, Reference, Segment
+from planner.reference import Reference, Segment
 from sim import simulate
-from sim.metrics import figures, violations
+from sim.metrics import Violations, figures, violations
 
 VMAX, AMAX = 5.54, 37.6   # the smootherstep design's own peaks on paper-simulation
 FREE = NlpOptions(transitions="free")
@@ -23,15 +25,15 @@ FREE = NlpOptions(transitions="free")
 def test_polar_piece_equals_the_reference_anchor_algebra(paper_sim, a, b, v0, v1):
     """The program's division-free polar piece against the Reference's general blend of the
     same segment (end slopes ``v T / dr``): signed distance, squared speed and acceleration."""
-    geo = Geometry.from_scenario(paper_sim)
-    kin = _Kinematics(geo)
+    geo = as_problem(paper_sim).geometry
+    kin = ProgramKinematics(geo)
     assert kin.polar
     t0, T = 1.3, 0.37
     rad = lambda d: paper_sim.path.radius if d is None else paper_sim.region.radius - d  # noqa
     dr = rad(b) - rad(a)
     ref = Reference(geo, [Segment(t0, t0 + T, a, b, "stable", v0 * T / dr, v1 * T / dr)])
     r = np.linspace(0.0, 1.0, 41)
-    x, xd, xdd, _ = ref.sample(t0 + r * T, general=True)
+    x, xd, xdd, _ = ref.sample(t0 + r * T)
     sd_ref = np.linalg.norm(x[:, :2], axis=1) - paper_sim.region.radius
     rs = ca.SX.sym("r")
     f = ca.Function("piece", [rs], list(kin.piece(t0, T, a, b, (v0, v1), rs)))
@@ -72,18 +74,20 @@ def test_free_reference_is_continuous_and_within_limits(free_plan):
     assert np.linalg.norm(xd[:, :2], axis=1).max() <= VMAX * (1 + 1e-6)
     assert np.linalg.norm(xdd[:, :2], axis=1).max() <= AMAX * (1 + 1e-6)
     # the cycles count the two return blends as one return partition
-    w = free_plan.cycles[0]["excursion"]["weights"]
+    w = free_plan.cycles[0].excursion.weights
     assert sum(w) == pytest.approx(1.0) and w[2] > 0.1
 
 
+@pytest.mark.slow
 def test_free_offline_plan_followed_under_adversarial_disturbance(paper_sim):
     p = planner.plan(paper_sim, "nlp", cycles=3, vmax=VMAX, amax=AMAX, options=FREE)
     assert p.certificate.passed
     log, = simulate(paper_sim, lambda s: PlaybackPolicy(s, p), disturbance="adversarial",
                     duration=p.duration)
-    assert violations(log, paper_sim) == {"V_M": 0, "early_exit": 0, "late_entry": 0}
+    assert violations(log, paper_sim) == Violations(0, 0, 0)
 
 
+@pytest.mark.slow
 def test_checkpoints_replan_the_stable_phase_from_new_measurements(paper_sim):
     opts = NlpOptions(transitions="free", remeasure=0.1)
     log, = simulate(paper_sim, lambda s: NlpPolicy(s, opts, vmax=VMAX, amax=AMAX),
@@ -104,9 +108,9 @@ def test_checkpoints_replan_the_stable_phase_from_new_measurements(paper_sim):
     assert [c[0] for r in sched for c in r.checks] == [t for t, k in log.switches if k == "check"]
     # the margins of each phase, a stable phase piece by piece from its checkpoints
     from dwellplan.studies import switch_margins
-    assert all(m["passed"] for m in switch_margins(log, paper_sim))
+    assert all(m.passed for m in switch_margins(log.policy, paper_sim, log.t[-1]))
     assert all(c.passed for c in pol.certificates) and not pol.fallbacks
-    assert figures(log, paper_sim)["violations"] == 0
+    assert figures(log, paper_sim).violations == 0
     # re-measuring ends the first stable phase sooner than planning once from t = 0
     once, = simulate(paper_sim, lambda s: NlpPolicy(s, FREE, vmax=VMAX, amax=AMAX),
                      duration=4.0, disturbance="uniform")
@@ -122,6 +126,7 @@ def test_free_options_are_validated():
         NlpOptions(v_margin=0.7)
 
 
+@pytest.mark.slow
 def test_free_transitions_off_centre_path(paper_sim):
     """A path not concentric with F: the general anchor algebra instead of the polar form."""
     sc = paper_sim.replace(path__center=[0.3, 0.0])

@@ -4,7 +4,8 @@ import math
 import os
 
 import numpy as np
-from hypothesis import HealthCheck, Phase, event, example, given, settings
+import pytest
+from hypothesis import HealthCheck, Phase, event, given, settings
 from hypothesis import strategies as st
 
 import planner
@@ -80,12 +81,13 @@ NEAR_PATH = {"name": "fuzz-near-path",
              "design": {"cushion": 0.7906706612060481, "exit_depth": 0.0}}
 
 
-@FUZZ
-@given(scenarios())
-@example(PAPER_LIKE)      # certified: the closed-loop branch always runs
-@example(TIGHT_LIMITS)    # infeasible: the typed-error branch always runs
-@example(NEAR_PATH)       # a path nearer F than e_max: once certified with 316 early exits
-def test_random_scenario_gives_certified_plan_or_typed_error(data):
+CERTIFY_FLOOR = 0.6
+"""Least share of the fuzzed scenarios that must give a certified plan (measured: 15 of 18;
+the other 3 are infeasible for their limits, each with a typed error naming the limits)."""
+
+
+def outcome(data) -> str:
+    """``"certified"`` (and its closed loop checked), or the kind of the typed PlanningError."""
     try:
         sc = scenario_from_dict(data)
     except ScenarioError as exc:  # the strategy builds valid scenarios only
@@ -94,22 +96,44 @@ def test_random_scenario_gives_certified_plan_or_typed_error(data):
         p = planner.plan(sc, "nlp", cycles=2)
     except PlanningError as exc:
         assert exc.kind in ("infeasible", "solver")
-        event(f"PlanningError {exc.kind}: {str(exc)[:40]}")
         msg = str(exc)
         assert msg and "\n" not in msg and len(msg) < 2000
-        if data.get("name") == "fuzz-infeasible":
-            assert exc.kind == "infeasible"
-        return
-    event("certified plan")
+        return exc.kind.value
     assert p.certificate.passed, p.certificate.failures
-    assert p.solver["success"]
+    assert p.solver.success
     assert np.isfinite(p.duration) and p.duration > 0
     log, = simulate(sc, lambda s: PlaybackPolicy(s, p), disturbance="adversarial",
                     duration=p.duration)
     fig = figures(log, sc)
-    assert fig["violations"] == 0, (violations(log, sc), data)
+    assert fig.violations == 0, (violations(log, sc), data)
     if data.get("name") == "fuzz-paper":
-        assert fig["max_V"] <= sc.bounds.V_M
+        assert fig.max_V <= sc.bounds.V_M
+    return "certified"
+
+
+def test_known_examples_give_their_outcome():
+    assert outcome(PAPER_LIKE) == "certified"      # feasible: it must certify
+    assert outcome(TIGHT_LIMITS) == "infeasible"   # limits too low: named as infeasible
+    # a path nearer F than e_max: once certified with 316 early exits
+    assert outcome(NEAR_PATH) in ("certified", "infeasible")
+
+
+@pytest.mark.slow
+def test_random_scenarios_give_certified_plans_or_typed_errors():
+    """Each fuzzed scenario gives a certified plan whose closed loop holds, or a typed error;
+    and enough of them certify that the test says something about the planner."""
+    seen = []
+
+    @FUZZ
+    @given(scenarios())
+    def check(data):
+        seen.append(outcome(data))
+        event(seen[-1])
+
+    check()
+    assert len(seen) >= MAX_EXAMPLES
+    certified = seen.count("certified")
+    assert certified >= CERTIFY_FLOOR * len(seen), seen
 
 
 # -- the validator itself: any TOML-shaped input gives a scenario or one ScenarioError line ---

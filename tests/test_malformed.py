@@ -3,7 +3,7 @@
 Each file in ``tests/malformed/`` states on its first line what ``optimize FILE`` must do:
 ``# exit N: message``, where ``{path}`` stands for the file's path as given and ``*`` for any
 text (used where the planner's own numbers appear). Every file runs in-process; a few also
-run as ``python -m planner FILE --out DIR`` subprocesses, the way users run it.
+run as ``python -m dwellplan FILE --out DIR`` subprocesses, the way users run it.
 """
 
 import fnmatch
@@ -69,7 +69,7 @@ def test_malformed_file_subprocess(name, tmp_path):
     path = CORPUS / name
     code, message = expectation(path)
     out = tmp_path / "out"
-    r = subprocess.run([sys.executable, "-m", "planner", str(path), "--design", "nlp",
+    r = subprocess.run([sys.executable, "-m", "dwellplan", str(path), "--design", "nlp",
                         "--out", str(out)], capture_output=True, text=True)
     assert r.returncode == code
     assert "Traceback" not in r.stderr

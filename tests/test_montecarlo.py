@@ -17,8 +17,9 @@ from sim.montecarlo import montecarlo
 TIMED = {"solve_ms_median"}   # wall-clock figures: not reproducible
 
 
-def same(a: dict, b: dict) -> bool:
+def same(a, b) -> bool:
     """Figures equal exactly (nan equal to nan), timing figures aside."""
+    a, b = a.as_dict(), b.as_dict()
     return all(a[k] == b[k] or (math.isnan(a[k]) and math.isnan(b[k]))
                for k in FIGURES if k not in TIMED)
 
@@ -37,8 +38,8 @@ def test_montecarlo_figures_equal_figures_of_logged_runs(paper_sim, kind, extra)
         log, = simulate(sc, SmootherstepPolicy, seeds=[seed], disturbance=kind, duration=7.0,
                         **extra)
         want = figures(log, sc)
-        assert list(got) == list(FIGURES)
-        assert same(got, want), {k: (got[k], want[k]) for k in FIGURES if got[k] != want[k]}
+        assert list(got.as_dict()) == list(FIGURES)
+        assert same(got, want), (got, want)
 
 
 def test_figures_equal_when_no_run_leaves_f(paper_sim):
@@ -46,7 +47,7 @@ def test_figures_equal_when_no_run_leaves_f(paper_sim):
     for seed, got in zip([0, 1, 2], mc.figures):
         log, = simulate(paper_sim, SmootherstepPolicy, seeds=[seed], duration=0.5)
         assert not log.crossings and same(got, figures(log, paper_sim))
-        assert got["max_V"] == pytest.approx(float(log.V.max()))
+        assert got.max_V == pytest.approx(float(log.V.max()))
 
 
 def test_each_run_depends_only_on_its_seed(paper_sim):
@@ -65,8 +66,9 @@ def test_each_run_depends_only_on_its_seed(paper_sim):
 
 
 def test_engine_equals_a_plain_per_step_loop(paper_sim):
-    """The batched engine against the closed loop of DESIGN section 2 written step by step,
-    with the planner's own reference and one uniform draw per step from the run's generator."""
+    """The batched engine against the closed loop of docs/DESIGN.md, section 2, written step by
+    step, with the planner's own reference and one uniform draw per step from the run's
+    generator."""
     sc, seed, T = paper_sim, 4, 3.0
     log, = simulate(sc, SmootherstepPolicy, seeds=[seed], duration=T)
     pol = SmootherstepPolicy(sc)
@@ -91,7 +93,7 @@ def test_engine_equals_a_plain_per_step_loop(paper_sim):
             break
         xb0, xb1 = pol.reference.sample([t[k], t[k + 1]])[0]
         e1, e2 = xh - xb0, x - xh
-        inside = F.signed_distance(x[:2])[0] <= 0
+        inside = F.signed_distance(x[:2]) <= 0
         vr = (k2 * e2 + dbar * np.sign(e2)) if inside else 0.0 * e2
         v = (xb1 - xb0) / dt - A @ xh - k1 * e1 - vr
         d = rng.uniform(sc.disturbance.low, sc.disturbance.high, size=n)

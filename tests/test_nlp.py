@@ -16,6 +16,7 @@ from sim.metrics import figures
 VMAX, AMAX = 5.54, 37.6   # the smootherstep design's own peaks on paper-simulation
 
 
+@pytest.mark.slow
 def test_nlp_never_worse_than_best_smootherstep_grid(paper_sim):
     grid = best_smootherstep(paper_sim, cycles=2, vmax=VMAX, amax=AMAX)
     assert grid is not None and grid.certificate.passed
@@ -47,17 +48,17 @@ def test_offline_reference_in_closed_loop_adversarial_has_no_violation(paper_sim
     log, = simulate(paper_sim, lambda s: PlaybackPolicy(s, p), disturbance="adversarial",
                     duration=p.duration)
     f = figures(log, paper_sim)
-    assert f["violations"] == 0
-    assert f["max_V"] <= paper_sim.bounds.V_M
-    assert f["on_path_share"] == pytest.approx(p.on_path_share, rel=1e-3)
+    assert f.violations == 0
+    assert f.max_V <= paper_sim.bounds.V_M
+    assert f.on_path_share == pytest.approx(p.on_path_share, rel=1e-3)
 
 
 def test_plan_api_fields_and_solver_statistics(paper_sim):
     p = planner.plan(paper_sim, "nlp", cycles=2, vmax=VMAX, amax=AMAX)
-    assert set(p.solver) == {"status", "success", "iterations", "solve_ms"}
-    assert p.solver["success"] and p.solver["iterations"] > 0
-    assert len(p.cycles) == 3 and p.cycles[0]["excursion"]["weights"][1] > 0.4
-    assert sum(p.cycles[0]["excursion"]["weights"]) == pytest.approx(1.0)
+    assert p.solver.status == "Solve_Succeeded" and p.solver.attempts == ("cold: certified",)
+    assert p.solver.success and p.solver.iterations > 0
+    assert len(p.cycles) == 3 and p.cycles[0].excursion.weights[1] > 0.4
+    assert sum(p.cycles[0].excursion.weights) == pytest.approx(1.0)
     d = p.to_dict()
     assert d["schema"] == "dwellplan.plan/1" and d["certificate"]["passed"]
     ax = p.plot()
@@ -133,9 +134,9 @@ def test_failed_solves_fall_back_to_a_certified_paper_phase(paper_sim):
                     duration=10.0, disturbance="adversarial")
     pol = log.policy
     assert len(pol.fallbacks) == len(pol.schedule) >= 4
-    assert "IPOPT Maximum_Iterations_Exceeded" in pol.fallbacks[0][1]
+    assert "cold: IPOPT Maximum_Iterations_Exceeded" in map(str, pol.fallbacks[0][1])
     assert all(c.passed for c in pol.certificates)
-    assert figures(log, paper_sim)["violations"] == 0
+    assert figures(log, paper_sim).violations == 0
 
 
 def test_active_set_fast_path_finds_the_ipopt_optimum(paper_sim):
@@ -144,15 +145,21 @@ def test_active_set_fast_path_finds_the_ipopt_optimum(paper_sim):
     sc = paper_sim.replace(limits__speed=VMAX, limits__accel=AMAX)
     fast = ExcursionProgram(sc, "XS", NlpOptions(fast_path=True))
     slow = ExcursionProgram(sc, "XS", NlpOptions(fast_path=False))
-    for prog in (fast, slow):
-        prog.solve(0.0, 0.0, 0.0141, 0.0, warm=False)
+    wa = fast.solve(0.0, 0.0, 0.0141, 0.03).warm_start
+    wb = slow.solve(0.0, 0.0, 0.0141, 0.03).warm_start
+    statuses = []
     for k in range(6):
-        args = (0.3 * k, 1e-4 * k, 0.0141 * (1 + 0.03 * k), 0.0)
-        a, b = fast.solve(*args), slow.solve(*args)
+        args = (0.3 * k, 1e-4 * k, 0.0141 * (1 - 0.03 * k), 0.03)
+        a, b = fast.solve(*args, warm=wa), slow.solve(*args, warm=wb)
+        wa, wb = a.warm_start, b.warm_start
         assert a.success and b.success
+        statuses.append((a.status, b.status))
         assert a.share == pytest.approx(b.share, rel=1e-6)
-        for pa, pb in zip(a.phases, b.phases):
-            for key in ("T1", "T2", "T3", "delta", "Ta"):   # a terminal eta is free
-                if key in pa:
-                    assert pa[key] == pytest.approx(pb[key], rel=1e-5, abs=1e-7), key
-    assert fast.fast_solves >= 5 and slow.fast_solves == 0
+        x, s = a.phases
+        y, u = b.phases
+        for key in ("T1", "T2", "T3", "cushion"):
+            assert getattr(x, key) == pytest.approx(getattr(y, key), rel=1e-5, abs=1e-7), key
+        # a terminal exit depth is free
+        assert s.duration == pytest.approx(u.duration, rel=1e-5, abs=1e-7)
+    assert sum(a == "Active_Set_Newton" for a, _ in statuses) >= 5
+    assert not any(b == "Active_Set_Newton" for _, b in statuses)

@@ -3,7 +3,9 @@
 import numpy as np
 import pytest
 
-from planner.reference import PATH, Geometry, Reference, Segment, smootherstep
+from planner.kinematics import sigma, smootherstep
+from planner.problem import as_problem
+from planner.reference import PATH, Reference, Segment
 from planner.smootherstep import excursion_segments
 
 
@@ -16,7 +18,7 @@ def test_smootherstep_closed_form():
 
 
 def _reference(sc):
-    geo = Geometry.from_scenario(sc)
+    geo = as_problem(sc).geometry
     segs = [Segment(0.0, 0.8, 0.9, 0.0, "stable")] + excursion_segments(0.8, (0.6, 0.9, 0.6),
                                                                          0.0, 0.9)
     return Reference(geo, segs)
@@ -57,33 +59,23 @@ def test_segment_rejects_bad_input():
         Segment(0.0, 1.0, 0.0, PATH, "cruise")
 
 
-def test_blend_shape_end_conditions_and_derivatives():
-    from planner.reference import blend_shape
-
+def test_blend_weight_end_conditions_and_derivatives():
     s0, s1 = 0.7, -1.3
     r = np.linspace(0.0, 1.0, 201)
-    s, ds, dds = blend_shape(r, s0, s1)
+    s, ds, dds = sigma(r, s0, s1)
     assert (s[0], s[-1], ds[0], ds[-1]) == pytest.approx((0.0, 1.0, s0, s1))
     assert (dds[0], dds[-1]) == pytest.approx((0.0, 0.0), abs=1e-12)
     h = 1e-6
-    sp, dsp, _ = blend_shape(r + h, s0, s1)
-    sm, dsm, _ = blend_shape(r - h, s0, s1)
+    sp, dsp, _ = sigma(r + h, s0, s1)
+    sm, dsm, _ = sigma(r - h, s0, s1)
     assert np.allclose(ds, (sp - sm) / (2 * h), atol=1e-6)
     assert np.allclose(dds, (dsp - dsm) / (2 * h), atol=1e-5)
 
 
-def test_polar_sampling_equals_the_general_anchor_algebra(paper_sim):
-    from planner.reference import PATH, Segment
-
-    geo = Geometry.from_scenario(paper_sim)
-    assert geo.concentric
-    segs = [Segment(0.0, 0.8, 0.9, 0.05, "stable", 0.0, 2.0),
-            Segment(0.8, 1.3, 0.05, PATH, "exit", 0.7, 0.0),
-            Segment(1.3, 2.0, PATH, PATH, "path"),
-            Segment(2.0, 2.6, PATH, 0.6, "return", 0.0, 0.4)]
-    ref = Reference(geo, segs)
-    t = np.linspace(-0.1, 3.0, 777)
-    fast, slow = ref.sample(t), ref.sample(t, general=True)
-    for a, b in zip(fast[:3], slow[:3]):
-        assert np.allclose(a, b, rtol=1e-10, atol=1e-10)
-    assert np.array_equal(fast[3], slow[3])
+def test_holds_before_the_first_and_after_the_last_segment(paper_sim):
+    ref = _reference(paper_sim)
+    x, xd, _, ph = ref.sample([-0.5, ref.t_end + 0.5])
+    start = ref.sample([0.0])[0][0]
+    assert np.allclose(x[0, :2], ref.geometry.anchor(np.array(-0.5), 0.9)[0])
+    assert np.allclose(x[1, :2], ref.geometry.anchor(np.array(ref.t_end + 0.5), 0.9)[0])
+    assert np.linalg.norm(start[:2]) == pytest.approx(0.1)

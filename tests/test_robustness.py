@@ -98,10 +98,10 @@ def test_plan_margins_skip_the_approach_of_the_first_stable_phase():
     m = plan_margins(p)
     # the certificate's inside margin includes the instant the state first becomes certainly
     # inside (about 0 by construction); the stable phases that start inside keep more
-    assert m["inside"] >= cert["inside"] - 1e-12
-    assert m["inside"] > 2e-3
-    assert m["cushion"] == pytest.approx(cert["cushion"])
-    assert m["V_M_share"] == pytest.approx(cert["V_M"] / p.scenario.bounds.V_M)
+    assert m.inside >= cert.inside - 1e-12
+    assert m.inside > 2e-3
+    assert m.cushion == pytest.approx(cert.cushion)
+    assert m.V_M_share == pytest.approx(cert.V_M / p.scenario.bounds.V_M)
     assert thin_margins(p) == []
     warn, = thin_margins(p, depth=1.0, vm_share=0.5)
     assert warn.startswith("nlp offline plan has thin certificate margins (V_M margin ")
@@ -119,8 +119,12 @@ def test_robustness_study_finds_where_the_bound_breaks(paper_sim):
     nominal, beyond = rows
     assert (nominal.design, nominal.effect, nominal.level) == ("nlp", "disturbance_scale", 1.0)
     assert nominal.holds and nominal.max_V_over_V_M < 1.0
-    # 1.5 dbar against a plan sized to dbar: V exceeds V_M, and the study says so
-    assert beyond.V_M_violations >= 1 and beyond.max_V_over_V_M > 1.0 and not beyond.holds
+    # 1.5 dbar against a plan sized to dbar: the errors outgrow the bounds, so V exceeds V_M or
+    # the planner finds no certified phase from the measured errors (it refuses), and the
+    # study says so
+    assert not beyond.holds
+    assert (beyond.V_M_violations >= 1 and beyond.max_V_over_V_M > 1.0) or (
+        beyond.refused == 1 and "no certified plan" in beyond.reason)
     assert carry(rows) == {("nlp", "disturbance_scale"): 1.0}
     table = format_table(rows).splitlines()
     assert len(table) == 4 and table[2].startswith("| nlp | disturbance_scale | 1 | 0 (0/0/0)")

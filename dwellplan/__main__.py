@@ -1,0 +1,7 @@
+"""``python -m dwellplan``: the ``optimize`` command."""
+
+import sys
+
+from .cli import main
+
+sys.exit(main())

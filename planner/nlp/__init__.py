@@ -1,0 +1,30 @@
+"""The NLP design: a CasADi program that chooses stable durations, partition durations and depths.
+
+The reference is the paper's family (smootherstep blends between the path and points inside
+``F``), so the comparison with the paper's design is like for like; other families shape the
+transitions more freely (:mod:`planner.nlp.families`). The program maximises the share of time
+on ``x_d`` subject to the conditions of docs/DESIGN.md, section 4. One job per module:
+
+- :mod:`~planner.nlp.options`: :class:`NlpOptions`;
+- :mod:`~planner.nlp.families`: the program families;
+- :mod:`~planner.nlp.program`: one program, its variables, constraints and solve;
+- :mod:`~planner.nlp.newton`: the warm solve's active-set Newton fast path;
+- :mod:`~planner.nlp.unpack`: the solution as typed phases and segments;
+- :mod:`~planner.nlp.ladder`: the retry ladder, for the online policy and the offline planner;
+- :mod:`~planner.nlp.diagnose`: the binding condition of an infeasible scenario;
+- :mod:`~planner.nlp.cache`: built programs, shared;
+- :mod:`~planner.nlp.online` and :mod:`~planner.nlp.offline`: the two modes.
+"""
+
+from .diagnose import Diagnosis, diagnose
+from .ladder import Attempt, Outcome
+from .offline import OfflinePlan, plan_offline
+from .online import NlpPolicy
+from .options import TRANSITIONS, NlpOptions
+from .program import ExcursionProgram, ProgramSolution, WarmStart, limit_samples
+from .unpack import Piece, PlannedExcursion, PlannedStable, phases_to_segments
+
+__all__ = ["NlpOptions", "TRANSITIONS", "ExcursionProgram", "ProgramSolution", "WarmStart",
+           "limit_samples", "NlpPolicy", "plan_offline", "OfflinePlan", "Attempt", "Outcome",
+           "Diagnosis", "diagnose", "Piece", "PlannedStable", "PlannedExcursion",
+           "phases_to_segments"]

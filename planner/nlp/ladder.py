@@ -1,0 +1,157 @@
+"""The retry ladder, written once: solve, certify, and on failure try the next start point.
+
+Both the online policy and the offline planner climb it. Each rung solves the program from
+another start (the last solution with its multipliers, the last solution alone, the paper-like
+guess, a perturbed guess) and keeps the first solution that passes the certificate. A solution
+that fails the certificate only on the limits, between the program's samples, is solved once
+more with the sampled limits shrunk by the excess.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import Enum
+
+import numpy as np
+
+from ..certificate import Condition
+
+__all__ = ["Attempt", "Outcome", "LadderResult", "climb", "tightened"]
+
+
+class Outcome(str, Enum):
+    """How one attempt ended."""
+
+    CERTIFIED = "certified"
+    NOT_CERTIFIED = "not certified"
+    SOLVER_FAILED = "solver failed"
+
+
+@dataclass(frozen=True)
+class Attempt:
+    """One rung of the ladder.
+
+    Attributes
+    ----------
+    name : str
+        ``"warm"``, ``"last point"``, ``"cold"``, ``"perturbed"`` or ``"tightened"``.
+    status : str
+        IPOPT's return status (``"Active_Set_Newton"``: the fast path).
+    outcome : Outcome
+    failure : Failure or None
+        The certificate's first failure, when not certified.
+    solve_ms : float
+    infeasible : bool
+        IPOPT found the program locally infeasible.
+    """
+
+    name: str
+    status: str
+    outcome: Outcome
+    failure: object = None
+    solve_ms: float = 0.0
+    infeasible: bool = False
+
+    def __str__(self) -> str:
+        if self.outcome is Outcome.SOLVER_FAILED:
+            return f"{self.name}: IPOPT {self.status}"
+        if self.outcome is Outcome.NOT_CERTIFIED:
+            return f"{self.name}: certificate: {self.failure}"
+        return f"{self.name}: certified"
+
+
+@dataclass(frozen=True)
+class LadderResult:
+    """What the ladder found.
+
+    Attributes
+    ----------
+    solution : ProgramSolution or None
+        The certified solution, or ``None``.
+    segments : list of Segment
+    certificate : Certificate or None
+    attempts : tuple of Attempt
+    warm_start : WarmStart or None
+        The last successful solve's warm start (certified or not), for the next solve.
+    """
+
+    solution: object
+    segments: list
+    certificate: object
+    attempts: tuple
+    warm_start: object
+
+    @property
+    def found(self) -> bool:
+        return self.solution is not None
+
+
+def tightened(cert, vmax, amax):
+    """Limits shrunk by the excess the certificate found between the program's samples, or
+    ``None`` when the certificate failed for another reason too."""
+    if cert.more_failures or any(f.condition != Condition.LIMITS for f in cert.failures):
+        return None
+    v = vmax if vmax is None or cert.peak_speed <= vmax else vmax * vmax / cert.peak_speed * 0.999
+    a = amax if amax is None or cert.peak_accel <= amax else amax * amax / cert.peak_accel * 0.999
+    return v, a
+
+
+def climb(program, rungs, *, t0, E1, E2, depth, radial_speed=0.0, vmax=None, amax=None,
+          warm=None, rng=None, segments_of, certify) -> LadderResult:
+    """Solve ``program`` from each rung in turn until a solution passes the certificate.
+
+    Parameters
+    ----------
+    program : ExcursionProgram
+    rungs : list of str
+        ``"warm"`` (from ``warm``, with multipliers), ``"last point"`` (``warm``'s solution
+        alone), ``"cold"`` (the paper-like guess), ``"perturbed"`` (that guess times uniform
+        factors in ``[0.8, 1.2]`` from ``rng``).
+    t0, E1, E2, depth, radial_speed
+        The start of the program: time, bound state, the reference's depth and radial speed.
+    vmax, amax : float, optional
+        Limits.
+    warm : WarmStart, optional
+    rng : numpy.random.Generator, optional
+        For the perturbed rungs.
+    segments_of : callable
+        ``segments_of(solution) -> segments`` to certify.
+    certify : callable
+        ``certify(segments, limits) -> Certificate``.
+    """
+    rungs = list(rungs)
+    attempts = []
+    vm, am, was_tightened = vmax, amax, False
+    latest = warm
+    while rungs:
+        name = rungs.pop(0)
+        kw = {}
+        if name in ("warm", "tightened"):
+            kw["warm"] = latest
+        elif name == "last point":
+            kw["guess"] = np.clip(program.shifted(latest, t0), program.lbw, program.ubw)
+        elif name == "perturbed":
+            base = program.initial_guess(t0, E1, E2, depth)
+            kw["guess"] = np.clip(base * rng.uniform(0.8, 1.2, base.size), program.lbw,
+                                  program.ubw)
+        sol = program.solve(t0, E1, E2, depth, vmax=vm, amax=am, radial_speed=radial_speed,
+                            **kw)
+        if not sol.success:
+            attempts.append(Attempt(name, sol.status, Outcome.SOLVER_FAILED,
+                                    solve_ms=sol.solve_ms, infeasible=sol.infeasible))
+            continue
+        latest = sol.warm_start
+        segs = segments_of(sol)
+        cert = certify(segs, type(program.problem.limits)(vmax, amax))
+        if cert.passed:
+            attempts.append(Attempt(name, sol.status, Outcome.CERTIFIED, solve_ms=sol.solve_ms))
+            return LadderResult(sol, segs, cert, tuple(attempts), latest)
+        attempts.append(Attempt(name, sol.status, Outcome.NOT_CERTIFIED, cert.failures[0],
+                                sol.solve_ms))
+        shrunk = tightened(cert, vm, am)
+        if shrunk is not None and not was_tightened:
+            # a peak between the samples: shrink the sampled limits by the excess, retry
+            vm, am = shrunk
+            was_tightened = True
+            rungs.insert(0, "tightened")
+    return LadderResult(None, [], None, tuple(attempts), latest)

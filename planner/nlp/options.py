@@ -1,0 +1,116 @@
+"""Options of the NLP design: bound method, sampling, margins, the program family, solver."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from numbers import Real
+
+__all__ = ["NlpOptions", "TRANSITIONS"]
+
+TRANSITIONS = ("smootherstep", "quintic", "free")
+"""The program families (``NlpOptions.transitions``)."""
+
+
+@dataclass(frozen=True)
+class NlpOptions:
+    """Options of the NLP design.
+
+    Attributes
+    ----------
+    method : {"tight", "paper", "single-integrator"}
+        Bound method of the constraints.
+    samples : int
+        Samples per blend for the limits and the inside condition.
+    backoff : float
+        Relative back-off of the sampled limits (the certificate checks the exact ones).
+    min_partition : float
+        Smallest ``T1``, ``T3`` (s).
+    margin : float
+        Depth margin (m) kept by the inside and cushion constraints, so that the
+        certificate's grid agrees with the program's samples.
+    v_margin : float
+        Relative margin kept below ``V_T`` and ``V_M``. A sampled closed loop measures the
+        errors at the first step after a scheduled switch, up to one step late; inside ``F``
+        they have decayed a little by then, so a plan from that measurement is optimistic by
+        up to ``exp(2 (k2 - c) dt) - 1`` in ``V`` (0.5 % at ``dt = 1 ms`` on
+        ``paper-simulation``). The default covers steps up to 2 ms.
+    solver_options : dict
+        Passed to ``casadi.nlpsol`` (for example ``{"ipopt.tol": 1e-10}``).
+    on_failure : {"error", "warn"}
+        When no certified plan comes out of the retry ladder (the paper's design as a
+        fallback included): ``"error"`` raises :class:`~planner.policy.PlanningError`;
+        ``"warn"`` warns (:class:`~planner.policy.PlanningWarning`) and goes on with the
+        last certified plan: online, the rest of the horizon certified at the previous
+        switch (its bounds still hold the measured errors); offline
+        (:func:`planner.plan`), the paper's design when it passes the certificate.
+    transitions : {"smootherstep", "quintic", "free"}
+        ``"smootherstep"``: the paper's blends, at rest relative to their anchors at every
+        switch (like for like). ``"quintic"``: the same blends with free end slopes
+        (:func:`planner.reference.blend_shape`), so the reference keeps its radial speed
+        through the switches: it accelerates while the stable phase waits for ``V_T`` and
+        crosses the boundary moving. ``"free"``: the return in two blends through a free via
+        point, entering ``F`` at speed; the stable phase brakes, holds and launches (see the
+        module's notes). Its program is larger and more nonlinear: tens of milliseconds a
+        solve, IPOPT with a monotone barrier.
+    fast_path : bool
+        Warm solves first try Newton's method on the last solve's active set (a few
+        hundred microseconds); the result is taken only when it satisfies every constraint with
+        multipliers of the right signs, that is when it is the optimum IPOPT would return.
+        Otherwise IPOPT runs.
+    aggregate : bool
+        Gather the samples of each blend into one smooth constraint (Kreisselmeier-Steinhauser,
+        conservative by at most ``ln(n)/rho``); otherwise one constraint per sample.
+    remeasure : float or None
+        Online, with free transitions: while the planned stable phase holds the reference at
+        rest inside ``F``, measure the errors again every ``remeasure`` seconds and plan the
+        rest of the phase anew (a checkpoint, see :class:`planner.policy.Policy`). The bound
+        assumes the worst disturbance; the measured errors usually fall faster, so the
+        stable phase ends sooner. ``None``: no checkpoints.
+    entry_speed : bool
+        With quintic transitions, let the reference also enter ``F`` moving (it then brakes
+        in the stable phase). Off by default: in closed loop the stable phase after an
+        excursion is short, and braking there costs more than the return saves.
+    """
+
+    method: str = "tight"
+    samples: int = 9
+    backoff: float = 5e-3
+    min_partition: float = 0.05
+    margin: float = 2e-3
+    v_margin: float = 1e-2
+    solver_options: dict = field(default_factory=dict)
+    on_failure: str = "error"
+    transitions: str = "smootherstep"
+    remeasure: float | None = None
+    entry_speed: bool = False
+    aggregate: bool = True
+    fast_path: bool = True
+
+    def __post_init__(self):
+        for name, allowed in (("method", ("tight", "paper", "single-integrator")),
+                              ("on_failure", ("error", "warn")),
+                              ("transitions", TRANSITIONS)):
+            if getattr(self, name) not in allowed:
+                raise ValueError(f"{name} = {getattr(self, name)!r}: allowed: "
+                                 + ", ".join(repr(a) for a in allowed))
+        if (isinstance(self.v_margin, bool) or not isinstance(self.v_margin, Real)
+                or not 0.0 <= self.v_margin < 0.5):
+            raise ValueError(f"v_margin = {self.v_margin!r}: allowed: 0 <= v_margin < 0.5")
+        if self.remeasure is not None:
+            if (isinstance(self.remeasure, bool) or not isinstance(self.remeasure, Real)
+                    or not 0.01 <= self.remeasure <= 10):
+                raise ValueError(f"remeasure = {self.remeasure!r}: allowed: a time from 0.01 "
+                                 f"to 10 s, or None (no checkpoints)")
+            if self.transitions != "free":
+                raise ValueError("remeasure needs transitions = 'free' (the stable phase must "
+                                 "hold the reference at rest to be cut at a checkpoint)")
+
+    def key(self) -> tuple:
+        """What the built program depends on (the cache key; not ``remeasure`` nor
+        ``on_failure``, which only the policies read)."""
+        return (self.method, self.samples, self.backoff, self.min_partition, self.margin,
+                self.v_margin,
+                self.transitions, self.entry_speed, self.aggregate, self.fast_path,
+                tuple(sorted(self.solver_options.items())))
+
+

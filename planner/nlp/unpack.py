@@ -1,0 +1,132 @@
+"""The program's solution as typed phases, and the reference segments they make."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..reference import Segment
+
+__all__ = ["Piece", "PlannedStable", "PlannedExcursion", "unpack", "phases_to_segments"]
+
+_MIN_PIECE = 1e-9
+"""Pieces shorter than this (s) are left out of the reference."""
+
+
+@dataclass(frozen=True)
+class Piece:
+    """One blend of a planned phase: ``start -> end`` over ``duration`` with end slopes
+    (``None`` anchors: the path)."""
+
+    phase: str
+    start: float | None
+    end: float | None
+    duration: float
+    slope0: float = 0.0
+    slope1: float = 0.0
+
+
+@dataclass(frozen=True)
+class PlannedStable:
+    """A planned stable phase.
+
+    Attributes
+    ----------
+    duration : float
+        ``Ta`` (s).
+    exit_depth : float
+        ``eta``, the depth it ends at (m).
+    exit_speed : float
+        Radial speed at its end, outward (m/s; zero for the smootherstep blends).
+    pieces : tuple of Piece
+    """
+
+    duration: float
+    exit_depth: float
+    exit_speed: float
+    pieces: tuple
+
+    kind = "stable"
+
+    @property
+    def end_depth(self) -> float:
+        return self.exit_depth
+
+
+@dataclass(frozen=True)
+class PlannedExcursion:
+    """A planned excursion.
+
+    Attributes
+    ----------
+    T1, T2, T3 : float
+        Exit, on-path and return durations (s): the partition weights are ``T_i / sum T``.
+    cushion : float
+        ``delta``, the depth it ends at (m).
+    entry_speed : float
+        Radial speed at its end, inward (m/s).
+    pieces : tuple of Piece
+    """
+
+    T1: float
+    T2: float
+    T3: float
+    cushion: float
+    entry_speed: float
+    pieces: tuple
+
+    kind = "excursion"
+
+    @property
+    def duration(self) -> float:
+        return self.T1 + self.T2 + self.T3
+
+    @property
+    def weights(self) -> tuple:
+        T = self.duration
+        return (self.T1 / T, self.T2 / T, self.T3 / T)
+
+    @property
+    def end_depth(self) -> float:
+        return self.cushion
+
+
+def unpack(layout, values) -> tuple:
+    """Typed phases from the flat values of the program's solution function.
+
+    ``layout``: per phase ``(kind, summary names, ((label, start is path, end is path), ...))``;
+    ``values``: per phase its summary values, then per piece ``(duration, start, end, slope0,
+    slope1)``.
+    """
+    out, k = [], 0
+    for kind, names, pieces in layout:
+        summary = dict(zip(names, (float(v) for v in values[k:k + len(names)])))
+        k += len(names)
+        ps = []
+        for label, a_path, b_path in pieces:
+            T, a, b, s0, s1 = (float(v) for v in values[k:k + 5])
+            k += 5
+            ps.append(Piece(label, None if a_path else a, None if b_path else b, max(T, 0.0),
+                            s0, s1))
+        if kind == "stable":
+            out.append(PlannedStable(summary["Ta"], summary["eta"], summary["vexit"], tuple(ps)))
+        else:
+            out.append(PlannedExcursion(summary["T1"], summary["T2"], summary["T3"],
+                                        summary["delta"], summary["ventry"], tuple(ps)))
+    return tuple(out)
+
+
+def phases_to_segments(t0: float, depth: float, phases, *, hold: float = 0.0) -> list:
+    """Segments of planned phases from ``t0``, the reference at ``depth``; an optional hold at
+    that depth first (``hold`` seconds)."""
+    segs = []
+    t = t0
+    if hold > 0:
+        segs.append(Segment(t, t + hold, depth, depth, "hold"))
+        t += hold
+    for ph in phases:
+        for p in ph.pieces:
+            if p.duration > _MIN_PIECE:
+                segs.append(Segment(t, t + p.duration, p.start, p.end, p.phase, p.slope0,
+                                    p.slope1))
+                t += p.duration
+    return segs

@@ -1,0 +1,184 @@
+"""A scenario compiled once into the problem every part takes: geometry, bounds, limits, design.
+
+A :class:`~planner.scenario.Scenario` is settings, validated. :func:`compile_scenario` turns it
+into a :class:`Problem` once: the region and path objects, the layout of the state, the bound
+models of each method, the initial errors. The designs, the certificate, the simulator, the
+metrics and the reports take the problem and never rebuild any of it. Entry points that accept
+a scenario (or a built-in name, or a TOML path) compile it with :func:`as_problem`, which
+returns the same problem for equal scenarios.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .bounds import METHODS, BoundModel
+from .geometry import CirclePath, Disk, Geometry
+from .scenario import DesignSettings, Limits, Scenario, load_scenario
+
+__all__ = ["Problem", "compile_scenario", "as_problem"]
+
+
+def _region(sc: Scenario):
+    r = sc.region
+    return Disk(tuple(r.center), r.radius)
+
+
+def _path(sc: Scenario):
+    p = sc.path
+    return CirclePath(tuple(p.center), p.radius, p.rate, p.phase)
+
+
+@dataclass(frozen=True, eq=False)
+class Problem:
+    """One planning problem, compiled from a scenario.
+
+    Two problems are equal when their scenarios are (the rest derives from it), so problems
+    key caches of built programs.
+
+    Attributes
+    ----------
+    scenario : Scenario
+    geometry : Geometry
+        Region, path and the layout of the state.
+    bounds : BoundModel
+        The scenario's own bound method (the paper's design's dwell times).
+    tight : BoundModel
+        The tight bounds (the certificate, the NLP's default).
+
+    Examples
+    --------
+    >>> pb = as_problem("paper-simulation")
+    >>> pb.bounds.method, pb.tight.method, pb.geometry.concentric
+    ('paper', 'tight', True)
+    >>> pb is as_problem("paper-simulation")
+    True
+    """
+
+    scenario: Scenario
+    geometry: Geometry = field(repr=False)
+    bounds: BoundModel = field(repr=False)
+    tight: BoundModel = field(repr=False)
+    _models: dict = field(default_factory=dict, repr=False)
+
+    def __eq__(self, other):
+        return isinstance(other, Problem) and other.scenario == self.scenario
+
+    def __hash__(self):
+        return hash(self.scenario)
+
+    @classmethod
+    def from_scenario(cls, sc: Scenario) -> "Problem":
+        """Compile a scenario (prefer :func:`compile_scenario`, which caches)."""
+        if not isinstance(sc, Scenario):
+            raise TypeError(f"expected a Scenario, got {type(sc).__name__}")
+        geo = Geometry(_region(sc), _path(sc), sc.system.dim, tuple(sc.system.position),
+                       sc.path.others)
+        g = sc.gains
+        models = {m: BoundModel(g.k1, g.k2, sc.lipschitz, sc.dbar, sc.bounds.V_M, sc.bounds.V_T,
+                                m, g.observer, g.eps) for m in METHODS}
+        return cls(sc, geo, models[sc.bounds.method], models["tight"], models)
+
+    # -- the parts ---------------------------------------------------------------------------
+    def bound_model(self, method: str | None = None) -> BoundModel:
+        """The bound model of ``method`` (default: the scenario's)."""
+        if method is None:
+            return self.bounds
+        if method not in self._models:
+            raise ValueError(f"method = {method!r}: allowed: {', '.join(METHODS)}")
+        return self._models[method]
+
+    @property
+    def name(self) -> str:
+        return self.scenario.name
+
+    @property
+    def design(self) -> DesignSettings:
+        return self.scenario.design
+
+    @property
+    def limits(self) -> Limits:
+        return self.scenario.limits
+
+    @property
+    def V_M(self) -> float:
+        return self.scenario.bounds.V_M
+
+    @property
+    def V_T(self) -> float:
+        return self.scenario.bounds.V_T
+
+    @property
+    def max_depth(self) -> float:
+        """Depth of the deepest point of ``F`` (m)."""
+        return float(self.geometry.region.max_depth())
+
+    @property
+    def path_clearance(self) -> float:
+        """Least distance from the path to ``F`` (m): the least length of each transition.
+
+        Examples
+        --------
+        >>> as_problem("paper-simulation").path_clearance
+        1.0
+        """
+        r, p = self.scenario.region, self.scenario.path
+        return abs(float(np.hypot(p.center[0] - r.center[0], p.center[1] - r.center[1]))
+                   - p.radius) - r.radius
+
+    # -- states the designs start from -------------------------------------------------------
+    def point_at_depth(self, depth: float, t0: float = 0.0) -> np.ndarray:
+        """Full state of the anchor at ``depth`` inside ``F`` at time ``t0`` (the reference's
+        start point for ``depth = design.cushion``)."""
+        from .reference import Reference, Segment
+
+        probe = Reference(self.geometry, [Segment(t0, t0 + 1.0, depth, depth, "hold")])
+        return probe.sample([t0])[0][0]
+
+    def initial_errors(self, start: np.ndarray) -> tuple[float, float]:
+        """``(||e1(0)||, ||e2(0)||)`` for a reference starting at ``start``."""
+        x0 = np.asarray(self.scenario.system.x0, float)
+        xh = np.asarray(self.scenario.system.xhat0, float)
+        return float(np.linalg.norm(xh - start)), float(np.linalg.norm(x0 - xh))
+
+    def exit_state(self) -> tuple[float, float]:
+        """The bound state at the end of a completed stable phase: ``Vbar = V_T``, all in
+        ``e2``."""
+        return 0.0, float(np.sqrt(2.0 * self.V_T))
+
+    def exit_depth(self, margin: float = 1e-2, method: str = "tight") -> float:
+        """The depth steady cycles leave from: the design's exit depth, but at least ``margin``
+        deeper than the reach of the exit state, so that the state is certainly inside when the
+        exit starts and the exit has room to gain speed before the state may touch the
+        boundary (certificate condition 6; the NLP's stable phases end as deep). The reach is
+        that of the bound ``method``.
+
+        Examples
+        --------
+        >>> round(as_problem("paper-simulation").exit_depth(), 4)
+        0.0241
+        """
+        reach = float(self.bound_model(method).reach(*self.exit_state()))
+        return max(self.design.exit_depth, reach + margin)
+
+
+@functools.lru_cache(maxsize=64)
+def compile_scenario(sc: Scenario) -> Problem:
+    """The problem of a scenario, compiled once per distinct scenario."""
+    return Problem.from_scenario(sc)
+
+
+def as_problem(source) -> Problem:
+    """A :class:`Problem` from a problem, a scenario, a built-in name or a TOML path."""
+    if isinstance(source, Problem):
+        return source
+    if isinstance(source, (str, Path)):
+        source = load_scenario(source)
+    if isinstance(source, Scenario):
+        return compile_scenario(source)
+    raise TypeError(f"expected a Problem, a Scenario, a built-in name or a TOML path; got "
+                    f"{type(source).__name__}")

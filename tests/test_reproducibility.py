@@ -1,0 +1,42 @@
+"""Each run depends only on its scenario, its design options and its seed: never on its batch."""
+
+import math
+
+import pytest
+
+from planner.nlp import NlpOptions
+from planner.plan import online_policy
+from sim.montecarlo import montecarlo
+
+TIMED = {"solve_ms_median"}   # wall-clock figures: not reproducible
+LIMITS = dict(vmax=5.54, amax=39.3)
+
+
+def _same(a, b):
+    a, b = a.as_dict(), b.as_dict()
+    return all(a[k] == b[k] or (math.isnan(a[k]) and math.isnan(b[k])) for k in a
+               if k not in TIMED)
+
+
+@pytest.mark.parametrize("options", [NlpOptions(), NlpOptions(transitions="quintic")],
+                         ids=["smootherstep", "quintic"])
+def test_an_nlp_run_alone_equals_the_same_seed_in_any_batch(options):
+    """The issue's measurement: the seed run alone, and fourth in a batch, gave 0.48138 and
+    0.48234. Programs are shared, warm starts are not."""
+    factory = online_policy("nlp", options=options, **LIMITS)
+    kw = dict(duration=8.0, progress=False)
+    alone = montecarlo("paper-simulation", factory, [3], **kw).figures[0]
+    ahead = montecarlo("paper-simulation", factory, [0, 1, 2, 3, 4], **kw).figures[3]
+    behind = montecarlo("paper-simulation", factory, [5, 3], batch=1, **kw).figures[1]
+    assert _same(alone, ahead), (alone, ahead)
+    assert _same(alone, behind), (alone, behind)
+
+
+@pytest.mark.slow
+def test_the_free_family_is_reproducible_too():
+    factory = online_policy("nlp", options=NlpOptions(transitions="free", remeasure=0.1),
+                            **LIMITS)
+    kw = dict(duration=6.0, progress=False)
+    alone = montecarlo("paper-simulation", factory, [2], **kw).figures[0]
+    inside = montecarlo("paper-simulation", factory, [7, 2, 1], **kw).figures[1]
+    assert _same(alone, inside), (alone, inside)
