@@ -219,3 +219,31 @@ def format_table(rows) -> str:
 def as_dicts(rows) -> list[dict]:
     """The rows as JSON-ready dicts."""
     return [asdict(r) for r in rows]
+
+
+def main(argv=None) -> int:
+    """``python -m sim.robustness``: the README's table of effects beyond the model.
+
+    Runs :func:`robustness` on ``paper-simulation`` (3 seeds, the scenario's 30 s) for the NLP
+    under the adversarial and the uniform disturbance and the paper's design under the uniform
+    one, and prints each as a Markdown table with the level each effect carries to.
+    """
+    import argparse
+
+    from planner.problem import as_problem
+
+    ap = argparse.ArgumentParser(prog="python -m sim.robustness", description=main.__doc__)
+    ap.add_argument("scenario", nargs="?", default="paper-simulation")
+    ap.add_argument("--seeds", type=int, default=3, help="runs per level (seeds 0..N-1)")
+    args = ap.parse_args(argv)
+    pb = as_problem(args.scenario)
+    for designs, kind in ((["nlp"], "adversarial"), (["nlp", "smootherstep"], "uniform")):
+        rows = robustness(pb, designs=designs, disturbance=kind, seeds=range(args.seeds))
+        print(f"## {', '.join(designs)}, {kind} disturbance\n")
+        print(format_table(rows))
+        print("\ncarries to:", {f"{d}/{e}": v for (d, e), v in carry(rows).items()}, "\n")
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())
