@@ -181,7 +181,18 @@ def _run(args) -> int:
 
     from .report import compare, thin_margins, write_outputs
 
+    from planner.problem import as_problem
+
     designs = ("nlp", "smootherstep") if args.design == "both" else (args.design,)
+    skipped = []
+    pb = as_problem(sc)
+    if "nlp" in designs and not pb.nlp_geometry:
+        why = (f"the NLP design handles a disk region and a circle path for now; this scenario "
+               f"has {_geometry_words(sc)}")
+        if designs == ("nlp",):
+            return _fail(EXIT_INPUT, f"--design nlp: {why}; run --design smootherstep")
+        designs = tuple(d for d in designs if d != "nlp")
+        skipped.append(f"skipped the NLP design: {why}")
     progress = (lambda m: print(f"optimize: {m}", file=sys.stderr)) if args.verbose else None
     # the solver's own messages (CasADi warnings, IPOPT) only with --verbose
     chatter = io.StringIO()
@@ -202,7 +213,7 @@ def _run(args) -> int:
         except ScenarioError as exc:
             return _fail(EXIT_INPUT, f"{exc}; nothing written")
         # everything printed after the writing is made before it: a bug here writes nothing
-        notes = [f"{w.category.__name__}: {w.message}" for w in caught]
+        notes = skipped + [f"{w.category.__name__}: {w.message}" for w in caught]
         said = chatter.getvalue().splitlines()
         if said:
             notes.append(f"the solver printed {len(said)} line(s) of messages (for example "
@@ -221,6 +232,13 @@ def _run(args) -> int:
         print(f"wrote {path}")
     return EXIT_OK
 
+
+
+def _geometry_words(sc) -> str:
+    """``"a rectangle region and a waypoints path"``, ``"2 regions and ..."``."""
+    regs = sc.regions
+    region = f"{len(regs)} regions" if len(regs) > 1 else f"a {regs[0].kind} region"
+    return f"{region} and a {sc.path.kind} path"
 
 
 def _table(sc, cmp) -> str:

@@ -22,7 +22,7 @@ from planner.policy import PlanningError
 from planner.problem import as_problem
 from planner.records import ItemAccess
 from sim.metrics import (average, average_figures, crossings_per_cycle, cycle_crossings,
-                         violations, violations_of)
+                         figures, violations, violations_of)
 from sim.montecarlo import montecarlo
 
 from .report import fair_limits
@@ -31,7 +31,8 @@ __all__ = ["PAPER_RESULTS", "paper_results", "markdown_table", "comparison_rows"
            "dwell_times", "stable_end_z", "reproduction_rows", "MinDwellGap", "min_dwell_gap",
            "ChatterSummary", "chatter_summary", "appendix_cap", "experiment_rows",
            "transition_gap", "share_upper_bound", "Sweep", "speed_sweep", "PhaseMargins",
-           "switch_margins", "RunRecord", "MonteCarlo", "monte_carlo"]
+           "switch_margins", "RunRecord", "MonteCarlo", "monte_carlo", "geometry_rows",
+           "smoothing_peaks"]
 
 PAPER_RESULTS = (Path(planner.__file__).resolve().parents[2] / "shared" / "reference"
                  / "paper_results.json")
@@ -827,3 +828,83 @@ def monte_carlo(problem, designs=DESIGNS, *, seeds=range(6),
                     switch_margins(pol, pb, T),
                     [c.margins for c in getattr(pol, "certificates", [])]))
     return mc
+
+
+# -- geometries ------------------------------------------------------------------------------------
+
+def geometry_rows(names, *, seeds=range(3), duration: float | None = None) -> list[dict]:
+    """The paper's design on each scenario: its geometry, closed-loop figures (averaged over
+    ``seeds``) and its steady offline plan's certificate.
+
+    Returns
+    -------
+    list of dict
+        One row per scenario: ``scenario``, ``F`` (its regions), ``path``, ``clearance (m)``,
+        the closed-loop ``on-path share``, ``tracked share``, ``max dwell (s)``,
+        ``min dwell (s)``, ``crossings/cycle``, ``violations``, ``peak speed`` and
+        ``peak accel`` of the reference, and whether the steady plan is ``certified``.
+
+    Examples
+    --------
+    >>> rows = geometry_rows(["two-zones"], seeds=[0], duration=6.0)
+    >>> rows[0]["F"], rows[0]["path"]
+    ('disk + ellipse', 'lemniscate')
+    """
+    from planner.smootherstep import SmootherstepPolicy
+
+    rows = []
+    for name in names:
+        pb = as_problem(name)
+        sc = pb.scenario
+        res = montecarlo(pb, SmootherstepPolicy, list(seeds), duration=duration, progress=False)
+        f = res.average()
+        try:
+            steady = plan(pb, "smootherstep", start="exit", cycles=3)
+            certified = steady.certificate.passed
+        except PlanningError:
+            certified = False
+        rows.append({"scenario": name, "F": " + ".join(r.kind for r in sc.regions),
+                     "path": sc.path.kind, "clearance (m)": pb.path_clearance,
+                     "on-path share": f.on_path_share, "tracked share": f.tracked_share,
+                     "max dwell (s)": f.avg_max_dwell_s, "min dwell (s)": f.avg_min_dwell_s,
+                     "crossings/cycle": f.crossings_per_cycle, "violations": f.violations,
+                     "peak speed": f.peak_speed, "peak accel": f.peak_accel,
+                     "certified": certified})
+    return rows
+
+
+def smoothing_peaks(name: str, windows=(0.0, 0.25, 0.5, 1.0), *, duration: float = 20.0,
+                    seed: int = 0, step: float = 1e-4) -> list[dict]:
+    """The paper's reference against the anchors' smoothing window (``design.anchor_smoothing``):
+    its peak speed and acceleration, and the largest jump of its velocity between samples
+    ``step`` apart, closed loop, one run.
+
+    A window of 0 follows the exact closest point, whose velocity jumps where the boundary's
+    curvature does: the acceleration within each blend stays finite, but the velocity jumps,
+    so the true acceleration is unbounded there (``jump / step`` grows as the step shrinks).
+    Smoothed, the velocity is continuous.
+
+    Examples
+    --------
+    >>> rows = smoothing_peaks("mocap-rectangle", (0.0, 0.5), duration=6.0)
+    >>> rows[0]["velocity jump (m/s)"] > 100 * rows[1]["velocity jump (m/s)"]
+    True
+    """
+    from planner.smootherstep import SmootherstepPolicy
+    from sim.closed_loop import simulate
+
+    base = as_problem(name).scenario
+    out = []
+    for w in windows:
+        sc = base.replace(design__anchor_smoothing=float(w))
+        log, = simulate(sc, SmootherstepPolicy, seeds=[seed], duration=duration)
+        f = figures(log, sc)
+        t = np.arange(0.0, duration, step)
+        _, xd, _, _ = log.policy.reference.sample(t)
+        jump = np.linalg.norm(np.diff(xd[:, list(sc.system.position)], axis=0), axis=1)
+        out.append({"window (s)": float(w), "peak speed (m/s)": f.peak_speed,
+                    "peak accel (m/s^2)": f.peak_accel,
+                    "velocity jump (m/s)": float(jump.max()),
+                    "jump / step (m/s^2)": float(jump.max() / step),
+                    "on-path share": f.on_path_share, "violations": f.violations})
+    return out

@@ -1,11 +1,14 @@
-"""Regions and paths in the position plane, evaluated on numpy arrays and CasADi symbols alike.
+"""The geometry the designs see: the region F, the path, the state's layout, anchors and frames.
 
-Points are numpy arrays whose last axis holds the two position coordinates (shape ``(..., 2)``),
-or CasADi column vectors of shape ``(2, 1)``; a scalar per point has shape ``(...)`` (a 1x1
-CasADi expression). Times are numpy arrays of any shape or a CasADi scalar. A region gives its
-signed distance and, for a moving query point, the closest boundary point ``x_b(t)`` and the
-inward normal ``n(t)`` with their derivatives (a :class:`BoundaryFrame`); a path gives its
-state ``(g, g', g'')``. These are all the designs, the certificate and the simulator see.
+The shapes are :mod:`planner.regions` (a disk, ellipse, rectangle, polygon, or a disjoint union)
+and :mod:`planner.paths` (a circle, lemniscate or waypoint route). :class:`Geometry` gives, at
+times ``t``, the path's state ``(g, g', g'')`` and the *boundary frame* of a region member: the
+boundary point ``x_b(t)`` closest to ``g(t)`` and the inward normal ``n(t)`` there, with their
+derivatives (the paper's ``x_b`` and cushion point ``x_b + depth n``). Where the closest-point
+map has kinks (a polygon's corners; a curvature jump between an edge and a corner arc) the
+frame is averaged over a short time window with a smooth kernel, so that the anchors stay
+smooth. Points are ``(..., 2)`` numpy arrays or, for a disk and a circle (the NLP's), CasADi
+``(2, 1)`` columns.
 """
 
 from __future__ import annotations
@@ -13,168 +16,79 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import casadi as ca
 import numpy as np
 
-__all__ = ["Disk", "CirclePath", "BoundaryFrame", "Geometry", "is_symbolic", "normal_speed_range"]
+from .paths import CirclePath
+from .regions import BoundaryFrame, Disk, is_symbolic
+
+__all__ = ["Geometry", "BoundaryFrame", "Disk", "CirclePath", "is_symbolic",
+           "normal_speed_range", "smoothed_frame"]
+
+_NODES = 8
+"""Kernel nodes per half window of the smoothed frame."""
 
 
-def is_symbolic(x) -> bool:
-    """True for CasADi symbols and expressions."""
-    return isinstance(x, (ca.SX, ca.MX, ca.DM))
+def _kernel(s, tau):
+    """``K(s) = (1 - (s/tau)^2)^4`` on ``|s| < tau`` (C3) and its first two derivatives."""
+    x = s / tau
+    inside = np.abs(x) < 1.0
+    u = np.where(inside, 1.0 - x * x, 0.0)
+    k = u ** 4
+    k1 = -8.0 * x * u ** 3 / tau
+    k2 = (-8.0 * u ** 3 + 48.0 * x * x * u ** 2) / (tau * tau)
+    return k, np.where(inside, k1, 0.0), np.where(inside, k2, 0.0)
 
 
-def _dot(a, b):
-    if is_symbolic(a) or is_symbolic(b):
-        return ca.dot(a, b)
-    return np.sum(a * b, axis=-1, keepdims=True)
+def smoothed_frame(frame_at, t, tau: float) -> BoundaryFrame:
+    """A boundary frame averaged over ``[t - tau, t + tau]``: the kernel-weighted mean of the
+    exact frame at the fixed nodes ``j h`` (``h = tau / 8``), with exact derivatives of that
+    mean (the quotient rule on the kernel's derivatives).
 
+    The mean of points at a depth of a convex region is at least that deep, so the smoothed
+    anchors stay inside ``F``; the nodes do not move with ``t``, so the value at a time does not
+    depend on the other times evaluated with it.
 
-def _sqrt(x):
-    return ca.sqrt(x) if is_symbolic(x) else np.sqrt(x)
-
-
-def _vec(x, y):
-    """Stack two coordinates into a point (numpy ``(..., 2)`` or CasADi ``(2, 1)``)."""
-    if is_symbolic(x) or is_symbolic(y):
-        return ca.vertcat(x, y)
-    x, y = np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float))
-    return np.stack([x, y], axis=-1)
-
-
-def _const(p, like):
-    if is_symbolic(like):
-        return ca.DM(list(p))
-    return np.asarray(p, dtype=float)
-
-
-def _scalar(x):
-    """A per-point scalar: drop the kept last axis of numpy reductions."""
-    return x if is_symbolic(x) else x[..., 0]
-
-
-@dataclass(frozen=True)
-class BoundaryFrame:
-    """The closest boundary point ``x_b`` to a moving point and the inward unit normal ``n``
-    there, each with its first two time derivatives.
-
-    The anchor at depth ``d`` is ``x_b + d n``: affine in the depth, the paper's cushion
-    point for ``d = `` the cushion depth and ``x_b`` itself for ``d = 0``.
-    """
-
-    point: object
-    velocity: object
-    acceleration: object
-    normal: object
-    normal_rate: object
-    normal_accel: object
-
-    def as_tuple(self):
-        """``(x_b, x_b', x_b'', n, n', n'')`` as :func:`planner.kinematics.blend_state` takes it."""
-        return (self.point, self.velocity, self.acceleration, self.normal, self.normal_rate,
-                self.normal_accel)
-
-    def offset(self, depth):
-        """Position, velocity and acceleration of the anchor ``x_b + depth n``."""
-        return (self.point + depth * self.normal, self.velocity + depth * self.normal_rate,
-                self.acceleration + depth * self.normal_accel)
-
-
-@dataclass(frozen=True)
-class Disk:
-    """A closed disk ``F = {p : ||p - center|| <= radius}``.
+    Parameters
+    ----------
+    frame_at : callable
+        ``frame_at(times) -> BoundaryFrame`` of the exact frame, fields ``(N, 2)``.
+    t : array of times
+    tau : float
+        The half window (s).
 
     Examples
     --------
     >>> F = Disk((0.0, 0.0), 1.0)
-    >>> float(F.signed_distance(np.array([2.0, 0.0])))
-    1.0
+    >>> g = CirclePath((0.0, 0.0), 2.0, 0.5)
+    >>> fr = smoothed_frame(lambda u: F.boundary_frame(*g.state(u)), np.array([0.0]), 0.2)
+    >>> bool(np.hypot(*fr.point[0]) < 1.0), bool(np.hypot(*fr.point[0]) > 0.999)
+    (True, True)
     """
+    t = np.asarray(t, float)
+    shape = t.shape
+    t = t.ravel()
+    h = tau / _NODES
+    j0 = np.rint(t / h).astype(np.int64)
+    lo, hi = int(j0.min()) - _NODES, int(j0.max()) + _NODES
+    nodes = np.arange(lo, hi + 1) * h
+    fr = frame_at(nodes)
+    idx = j0[:, None] + np.arange(-_NODES, _NODES + 1)[None, :] - lo     # (N, 2*8+1)
+    k, k1, k2 = _kernel(t[:, None] - nodes[idx], tau)
+    W, W1, W2 = k.sum(1), k1.sum(1), k2.sum(1)
 
-    center: tuple[float, float]
-    radius: float
+    def mean(F):
+        A = np.einsum("nk,nkd->nd", k, F[idx])
+        A1 = np.einsum("nk,nkd->nd", k1, F[idx])
+        A2 = np.einsum("nk,nkd->nd", k2, F[idx])
+        v = A / W[:, None]
+        d1 = (A1 - v * W1[:, None]) / W[:, None]
+        d2 = (A2 - 2.0 * d1 * W1[:, None] - v * W2[:, None]) / W[:, None]
+        return v, d1, d2
 
-    def signed_distance(self, p):
-        """Signed distance to the boundary, negative inside (shape ``(...)`` or 1x1)."""
-        w = p - _const(self.center, p)
-        return _scalar(_sqrt(_dot(w, w))) - self.radius
-
-    def gradient(self, p):
-        """Unit outward normal, the gradient of the signed distance."""
-        w = p - _const(self.center, p)
-        return w / _sqrt(_dot(w, w))
-
-    def boundary_frame(self, q, qd, qdd) -> BoundaryFrame:
-        """Closest boundary point and inward normal for the moving point ``q(t)``, exact.
-
-        Examples
-        --------
-        >>> F = Disk((0.0, 0.0), 1.0)
-        >>> q, qd, qdd = np.array([2.0, 0.0]), np.array([0.0, 2.0]), np.array([-2.0, 0.0])
-        >>> fr = F.boundary_frame(q, qd, qdd)
-        >>> [np.round(v, 6).tolist() for v in fr.offset(0.5)]
-        [[0.5, 0.0], [0.0, 0.5], [-0.5, 0.0]]
-        """
-        c = _const(self.center, q)
-        w, wd, wdd = q - c, qd, qdd
-        r = _sqrt(_dot(w, w))
-        u = w / r
-        a = _dot(u, wd)                                  # radial rate r'
-        ud = (wd - u * a) / r
-        udd = (wdd - 2 * ud * a - u * (_dot(ud, wd) + _dot(u, wdd))) / r
-        R = self.radius
-        return BoundaryFrame(c + R * u, R * ud, R * udd, -u, -ud, -udd)
-
-    def max_depth(self) -> float:
-        """The deepest point inside (the centre)."""
-        return self.radius
-
-
-@dataclass(frozen=True)
-class CirclePath:
-    """A circle followed at constant angular rate: ``g(t) = c + R (cos phi, sin phi)``.
-
-    Examples
-    --------
-    >>> g = CirclePath((0.0, 0.0), 2.0, math.pi / 5, 0.0)
-    >>> g.speed, round(g.accel, 4)
-    (1.2566370614359172, 0.7896)
-    """
-
-    center: tuple[float, float]
-    radius: float
-    rate: float
-    phase: float
-
-    def angle(self, t):
-        """Polar angle ``phi(t)`` (unwrapped)."""
-        return self.phase + self.rate * t
-
-    def position(self, t):
-        """Position, velocity and acceleration of ``g(t)``."""
-        cos, sin = (ca.cos, ca.sin) if is_symbolic(t) else (np.cos, np.sin)
-        phi = self.angle(t)
-        R, w = self.radius, self.rate
-        c = _vec(*self.center) if not is_symbolic(t) else ca.DM(list(self.center))
-        p = c + R * _vec(cos(phi), sin(phi))
-        v = R * w * _vec(-sin(phi), cos(phi))
-        a = -R * w * w * _vec(cos(phi), sin(phi))
-        return p, v, a
-
-    @property
-    def speed(self) -> float:
-        """Speed along the path (m/s)."""
-        return abs(self.rate) * self.radius
-
-    @property
-    def accel(self) -> float:
-        """Centripetal acceleration along the path (m/s^2)."""
-        return self.rate ** 2 * self.radius
-
-    @property
-    def period(self) -> float:
-        """Time for one lap (s)."""
-        return 2 * math.pi / abs(self.rate)
+    p, pd, pdd = mean(fr.point)
+    n, nd, ndd = mean(fr.normal)
+    out = BoundaryFrame(p, pd, pdd, n, nd, ndd)
+    return out._reshape(shape)
 
 
 @dataclass(frozen=True)
@@ -183,14 +97,18 @@ class Geometry:
 
     Attributes
     ----------
-    region, path
-        The feedback region ``F`` and the desired path ``g(t)``.
+    region
+        The feedback region ``F`` (:mod:`planner.regions`; a ``Union`` for several).
+    path
+        The desired path ``g(t)`` (:mod:`planner.paths`).
     dim : int
         State dimension.
     position : (int, int)
         The state components that the region and the path constrain (``P``).
-    others : "polar-angle" or tuple of float
+    others : "polar-angle", "heading" or tuple of float
         The non-position components of the reference.
+    smoothing : float
+        The half window (s) of the frame of a member whose boundary is not smooth (0: none).
     """
 
     region: object
@@ -198,23 +116,64 @@ class Geometry:
     dim: int
     position: tuple[int, int]
     others: object
+    smoothing: float = 0.0
+
+    @property
+    def members(self) -> tuple:
+        """The convex regions whose union is ``F``."""
+        return self.region.members
 
     def path_state(self, t):
         """``(g, g', g'')`` at time(s) ``t``."""
-        return self.path.position(t)
+        return self.path.state(t)
 
-    def frame(self, t, path_state=None) -> BoundaryFrame:
-        """The boundary frame at the path point ``g(t)``."""
+    def nearest(self, t) -> np.ndarray:
+        """The index of the member nearest to ``g(t)``."""
+        return self.region.nearest(self.path.position(t))
+
+    def smoothed(self, member: int) -> bool:
+        """The frame of ``member`` is smoothed (its boundary has kinks)."""
+        return self.smoothing > 0 and not self.members[member].smooth_boundary
+
+    def frame(self, t, path_state=None, member: int | None = None) -> BoundaryFrame:
+        """The boundary frame of ``member`` (default: the single region, or the member nearest
+        to ``g(t)``) at the path point ``g(t)``."""
+        if member is None and len(self.members) > 1:
+            m = self.nearest(t)
+            frames = [self.frame(t, path_state, member=k) for k in range(len(self.members))]
+            pick = lambda f: np.choose(m[..., None], [getattr(fr, f) for fr in frames])  # noqa
+            return BoundaryFrame(*(pick(f) for f in ("point", "velocity", "acceleration",
+                                                      "normal", "normal_rate", "normal_accel")))
+        member = 0 if member is None else member
+        shape = self.members[member]
+        if self.smoothed(member) and not is_symbolic(t):
+            return smoothed_frame(lambda u: shape.boundary_frame(*self.path_state(u)), t,
+                                  self.smoothing)
         g = self.path_state(t) if path_state is None else path_state
-        return self.region.boundary_frame(*g)
+        return shape.boundary_frame(*g)
 
-    def anchor(self, t, depth):
+    def frames(self, t, members, path_state=None) -> BoundaryFrame:
+        """The frame at each time ``t[k]`` of its own member ``members[k]`` (arrays ``(N,)``)."""
+        t = np.asarray(t, float)
+        g = self.path_state(t) if path_state is None else path_state
+        members = np.broadcast_to(np.asarray(members, int), t.shape)
+        if len(self.members) == 1:
+            return self.frame(t, g, 0)
+        out = [np.zeros(t.shape + (2,)) for _ in range(6)]
+        for m in np.unique(members):
+            sel = members == m
+            fr = self.frame(t[sel], tuple(v[sel] for v in g), int(m))
+            for o, v in zip(out, fr.as_tuple()):
+                o[sel] = v
+        return BoundaryFrame(*out)
+
+    def anchor(self, t, depth, member: int | None = None):
         """Position, velocity, acceleration of the path (``depth is None``) or of the point
-        ``depth`` inside ``F`` closest to ``g(t)``."""
+        ``depth`` inside ``F`` along the inward normal at ``x_b(t)``."""
         g = self.path_state(t)
         if depth is None:
             return g
-        return self.frame(t, g).offset(depth)
+        return self.frame(t, g, member).offset(depth)
 
     @property
     def concentric(self) -> bool:
@@ -223,7 +182,9 @@ class Geometry:
                 and np.allclose(self.path.center, self.region.center, rtol=0, atol=1e-12))
 
     def radius(self, t, depth):
-        """Distance of an anchor from the region's centre (a disk: all anchors lie on one ray)."""
+        """Distance of an anchor from a disk region's centre (all anchors lie on one ray)."""
+        import casadi as ca
+
         p = self.anchor(t, depth)[0]
         c = self.region.center
         if is_symbolic(p):
@@ -233,9 +194,12 @@ class Geometry:
     def others_at(self, t):
         """Non-position components of the reference and their derivatives, shape ``(N, n-2)``."""
         t = np.atleast_1d(np.asarray(t, float))
-        if isinstance(self.others, str):
+        if self.others == "polar-angle":
             val = self.path.angle(t)[:, None]
             return val, np.full_like(val, self.path.rate), np.zeros_like(val)
+        if self.others == "heading":
+            return (self.path.heading(t)[:, None], self.path.heading_rate(t)[:, None],
+                    self.path.heading_accel(t)[:, None])
         val = np.broadcast_to(np.asarray(self.others, float), (t.size, len(self.others)))
         return val.copy(), np.zeros_like(val), np.zeros_like(val)
 
@@ -252,7 +216,7 @@ def normal_speed_range(region, p, v, radius):
 
     Parameters
     ----------
-    region : Disk or a region with ``boundary_points`` and ``inward_normal``
+    region : a region of :mod:`planner.regions`
     p, v : (N, 2) arrays
     radius : (N,) array
 
@@ -277,18 +241,24 @@ def normal_speed_range(region, p, v, radius):
         alpha = np.where(D > 0, np.arccos(np.clip(cos_a, -1.0, 1.0)), np.pi)
         speed = np.hypot(v[:, 0], v[:, 1])
         psi = np.arctan2(v[:, 1], v[:, 0])
-        off = np.angle(np.exp(1j * (psi - phi)))          # the direction of v from the arc's middle
+        off = np.angle(np.exp(1j * (psi - phi)))      # the direction of v from the arc's middle
         # nu(theta) . v = |v| cos(theta - psi) over theta in [phi - alpha, phi + alpha]
-        ends = speed * np.cos(np.abs(off) - alpha)         # at the arc's end nearer to psi
-        far = speed * np.cos(np.abs(off) + alpha)          # at the other end
+        ends = speed * np.cos(np.abs(off) - alpha)     # at the arc's end nearer to psi
+        far = speed * np.cos(np.abs(off) + alpha)      # at the other end
         hi = np.where(np.abs(off) <= alpha, speed, np.maximum(ends, far))
-        anti = np.pi - np.abs(off)                         # the angle from the arc to -v
+        anti = math.pi - np.abs(off)                   # the angle from the arc to -v
         lo = np.where(anti <= alpha, -speed, np.minimum(ends, far))
         return np.where(near, lo, np.inf), np.where(near, hi, -np.inf)
-    members = getattr(region, "members", (region,))
-    bpts = np.concatenate([np.asarray(m.boundary_points(2000), float)[:-1] for m in members])
+    bpts = np.concatenate([np.asarray(m.boundary_points(2000), float)[:-1]
+                           for m in region.members])
     nu = -np.asarray(region.inward_normal(bpts), float)
-    dist = np.hypot(p[:, None, 0] - bpts[None, :, 0], p[:, None, 1] - bpts[None, :, 1])
-    proj = v @ nu.T
-    inside = dist <= radius[:, None]
-    return (np.where(inside, proj, np.inf).min(axis=1), np.where(inside, proj, -np.inf).max(axis=1))
+    lo = np.full(p.shape[0], np.inf)
+    hi = np.full(p.shape[0], -np.inf)
+    for a in range(0, p.shape[0], 256):          # in blocks: memory ~ 256 x boundary samples
+        pb, vb, rb = p[a:a + 256], v[a:a + 256], radius[a:a + 256]
+        dist = np.hypot(pb[:, None, 0] - bpts[None, :, 0], pb[:, None, 1] - bpts[None, :, 1])
+        proj = vb @ nu.T
+        inside = dist <= rb[:, None]
+        lo[a:a + 256] = np.where(inside, proj, np.inf).min(axis=1)
+        hi[a:a + 256] = np.where(inside, proj, -np.inf).max(axis=1)
+    return lo, hi

@@ -204,6 +204,7 @@ class PlaybackPolicy(Policy):
         self.fixed = fixed
         self.name = fixed.design + "-offline"
         self.depth = fixed.trajectory.segments[0].start
+        self.member = fixed.trajectory.segments[0].member
         self._phases = phase_intervals(fixed.trajectory)
         self._k = 0
 
@@ -212,7 +213,8 @@ class PlaybackPolicy(Policy):
             # the plan is over: hold the last point
             last = self.reference.segments[-1] if self.reference.segments else None
             depth = last.end if last else self.depth
-            seg = Segment(t, t + 1e3, depth, depth, "hold")
+            seg = Segment(t, t + 1e3, depth, depth, "hold",
+                          member=last.member if last else self.member)
             return [seg], PhaseRecord("stable", t, 1e3, e1, e2, math.nan)
         k_kind, a, b = self._phases[self._k]
         self._k += 1

@@ -51,15 +51,16 @@ def _axes(ax, **kw):
 
 
 def draw_region(ax, problem):
-    """Shade ``F`` and draw the desired path ``x_d``."""
-    from matplotlib.patches import Circle
+    """Shade ``F`` (every region of it) and draw the desired path ``x_d``."""
+    from matplotlib.patches import Polygon as Patch
 
-    sc = as_problem(problem).scenario
-    r, p = sc.region, sc.path
-    ax.add_patch(Circle(r.center, r.radius, color="0.85", zorder=0, label="feedback region F"))
-    th = np.linspace(0, 2 * np.pi, 400)
-    ax.plot(p.center[0] + p.radius * np.cos(th), p.center[1] + p.radius * np.sin(th), "k--",
-            lw=0.8, label="desired path $x_d$")
+    pb = as_problem(problem)
+    geo = pb.geometry
+    for k, m in enumerate(geo.members):
+        ax.add_patch(Patch(m.boundary_points(400), closed=True, color="0.85", zorder=0,
+                           label="feedback region F" if k == 0 else None))
+    pts = geo.path.sample(2000)
+    ax.plot(pts[:, 0], pts[:, 1], "k--", lw=0.8, label="desired path $x_d$")
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")

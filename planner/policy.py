@@ -116,12 +116,13 @@ class Policy:
         self.reference = Reference(self.geometry, [])
         self.schedule: list[PhaseRecord] = []
         self.depth = pb.design.cushion  # depth of the reference's current end point
+        self.member = pb.start_member   # the region of F that depth refers to
         self.next_kind = "stable"
         self.checkpoint = False
 
     def start_point(self, t0: float) -> np.ndarray:
         """The reference's full state at ``t0``: the cushion point (paper: both start in F)."""
-        return self.problem.point_at_depth(self.depth, t0)
+        return self.problem.point_at_depth(self.depth, t0, self.member)
 
     def begin(self, t0: float, e1: float, e2: float) -> float:
         """Plan the first stable phase; returns the time of the next scheduled switch."""

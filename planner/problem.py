@@ -17,20 +17,10 @@ from pathlib import Path
 import numpy as np
 
 from .bounds import METHODS, BoundModel
-from .geometry import CirclePath, Disk, Geometry
+from .geometry import Geometry
 from .scenario import DesignSettings, Limits, Scenario, load_scenario
 
 __all__ = ["Problem", "compile_scenario", "as_problem"]
-
-
-def _region(sc: Scenario):
-    r = sc.region
-    return Disk(tuple(r.center), r.radius)
-
-
-def _path(sc: Scenario):
-    p = sc.path
-    return CirclePath(tuple(p.center), p.radius, p.rate, p.phase)
 
 
 @dataclass(frozen=True, eq=False)
@@ -76,8 +66,9 @@ class Problem:
         """Compile a scenario (prefer :func:`compile_scenario`, which caches)."""
         if not isinstance(sc, Scenario):
             raise TypeError(f"expected a Scenario, got {type(sc).__name__}")
-        geo = Geometry(_region(sc), _path(sc), sc.system.dim, tuple(sc.system.position),
-                       sc.path.others)
+        shapes = sc.shapes      # built once, when the scenario was checked
+        geo = Geometry(shapes.region, shapes.path, sc.system.dim, tuple(sc.system.position),
+                       sc.path.others, sc.design.anchor_smoothing)
         g = sc.gains
         models = {m: BoundModel(g.k1, g.k2, sc.lipschitz, sc.dbar, sc.bounds.V_M, sc.bounds.V_T,
                                 m, g.observer, g.eps) for m in METHODS}
@@ -115,7 +106,7 @@ class Problem:
     @property
     def max_depth(self) -> float:
         """Depth of the deepest point of ``F`` (m)."""
-        return float(self.geometry.region.max_depth())
+        return float(self.geometry.region.max_depth)
 
     @property
     def path_clearance(self) -> float:
@@ -126,18 +117,33 @@ class Problem:
         >>> as_problem("paper-simulation").path_clearance
         1.0
         """
-        r, p = self.scenario.region, self.scenario.path
-        return abs(float(np.hypot(p.center[0] - r.center[0], p.center[1] - r.center[1]))
-                   - p.radius) - r.radius
+        return self.scenario.shapes.clearance
+
+    @property
+    def nlp_geometry(self) -> bool:
+        """The NLP's families apply: a disk and a circle (concentric: the polar program)."""
+        return self.scenario.path.kind == "circle" and not isinstance(self.scenario.region,
+                                                                       tuple) and \
+            self.scenario.region.kind == "disk"
 
     # -- states the designs start from -------------------------------------------------------
-    def point_at_depth(self, depth: float, t0: float = 0.0) -> np.ndarray:
-        """Full state of the anchor at ``depth`` inside ``F`` at time ``t0`` (the reference's
-        start point for ``depth = design.cushion``)."""
+    def point_at_depth(self, depth: float, t0: float = 0.0, member: int | None = None
+                       ) -> np.ndarray:
+        """Full state of the anchor at ``depth`` inside region ``member`` of ``F`` at time
+        ``t0`` (default :attr:`start_member`; the reference's start point for ``depth =
+        design.cushion``)."""
         from .reference import Reference, Segment
 
-        probe = Reference(self.geometry, [Segment(t0, t0 + 1.0, depth, depth, "hold")])
+        member = self.start_member if member is None else member
+        probe = Reference(self.geometry, [Segment(t0, t0 + 1.0, depth, depth, "hold",
+                                                  member=member)])
         return probe.sample([t0])[0][0]
+
+    @property
+    def start_member(self) -> int:
+        """The region of ``F`` the initial state is in (Assumption 1: it is in ``F``)."""
+        x0 = np.asarray(self.scenario.system.x0, float)[list(self.geometry.position)]
+        return int(self.geometry.region.nearest(x0))
 
     def initial_errors(self, start: np.ndarray) -> tuple[float, float]:
         """``(||e1(0)||, ||e2(0)||)`` for a reference starting at ``start``."""

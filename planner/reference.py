@@ -31,6 +31,8 @@ class Segment:
     """A blend from anchor ``start`` to anchor ``end`` over ``[t0, t1)``.
 
     ``start``/``end`` are depths inside ``F`` (m) or :data:`PATH`. Equal anchors hold.
+    ``member`` is the region of ``F`` (an index into its members) whose boundary the depth
+    anchors refer to.
     ``slope0``/``slope1`` are the blend's end slopes (:func:`planner.kinematics.sigma`; zero
     for the paper's smootherstep, which starts and ends at rest relative to its anchors).
     """
@@ -42,6 +44,7 @@ class Segment:
     phase: str
     slope0: float = 0.0
     slope1: float = 0.0
+    member: int = 0
 
     def __post_init__(self):
         if not (self.t1 > self.t0):
@@ -102,6 +105,7 @@ class Reference:
                "wB": col(lambda s: 1.0 if s.end is PATH else 0.0),
                "dB": col(lambda s: 0.0 if s.end is PATH else s.end),
                "s0": col(lambda s: s.slope0), "s1": col(lambda s: s.slope1),
+               "member": np.array([s.member for s in segs], int),
                "phase": np.array([PHASES.index(s.phase) for s in segs])}
         self._tab = (n, tab)
         return tab
@@ -124,7 +128,7 @@ class Reference:
         ds = np.where(past | before, 0.0, ds)
         dds = np.where(past | before, 0.0, dds)
         g = geo.path_state(t)
-        frame = geo.frame(t, g).as_tuple()
+        frame = geo.frames(t, tab["member"][idx], g).as_tuple()
         c = lambda a: a[:, None]  # noqa: E731
         pos, vel, acc = blend_state((c(s), c(ds), c(dds)), c(T), frame, g,
                                     (c(tab["wA"][idx]), c(tab["dA"][idx])),

@@ -319,19 +319,134 @@ class Bounds:
         _choice("bounds.method", self.method, ("paper", "single-integrator", "tight"))
 
 
+REGION_KEYS = {"disk": ("center", "radius"),
+               "ellipse": ("center", "semi_axes", "angle"),
+               "rectangle": ("center", "size", "angle", "corner_radius"),
+               "polygon": ("vertices", "corner_radius")}
+"""The keys of each region kind (besides ``kind``)."""
+
+PATH_KEYS = {"circle": ("center", "radius", "rate", "phase", "others"),
+             "lemniscate": ("center", "half_width", "rate", "phase", "angle", "others"),
+             "waypoints": ("points", "speed", "closed", "others")}
+"""The keys of each path kind (besides ``kind``)."""
+
+
+def _kind_keys(section: str, kinds: dict, kind: str, given) -> None:
+    """Refuse a key given for a kind that does not take it, naming the kinds that do."""
+    for key in given:
+        if key == "kind" or key in kinds[kind]:
+            continue
+        owners = [k for k, keys in kinds.items() if key in keys]
+        if owners:
+            _fail(f"{section}.{key}", given[key],
+                  f"is a key of kind {' or '.join(map(repr, owners))}, not of {kind!r} "
+                  f"(its keys: {', '.join(kinds[kind])})")
+
+
+def _pairs(field_name: str, value: Any, least: int) -> tuple:
+    """A list of at least ``least`` ``[x, y]`` pairs of finite numbers."""
+    if not isinstance(value, (list, tuple)) or len(value) < least:
+        _fail(field_name, value, f"must be a list of at least {least} [x, y] pairs")
+    return tuple(_vector(f"{field_name}[{i}]", v, 2) for i, v in enumerate(value))
+
+
+def _shape(section: str, build):
+    """Build a region or path object; its one-line ValueError names the field of ``section``."""
+    try:
+        return build()
+    except ValueError as exc:
+        msg = str(exc)
+        raise ScenarioError(msg if msg.startswith(section) else f"{section}.{msg}") from None
+
+
 @dataclass(frozen=True)
 class Region:
-    """The feedback region ``F``: a disk in the position plane."""
+    """One feedback region: a disk, an ellipse, a (rounded) rectangle or a convex polygon.
+
+    ``F`` is this region, or the union of the scenario's ``[[regions]]`` (disjoint).
+
+    Attributes
+    ----------
+    kind : {"disk", "ellipse", "rectangle", "polygon"}
+    center : (x, y)
+        Disk, ellipse, rectangle.
+    radius : float
+        Disk.
+    semi_axes : (a, b)
+        Ellipse.
+    size : (width, height)
+        Rectangle: of the whole (rounded) shape.
+    angle : float
+        Ellipse, rectangle: rotation, rad, counter-clockwise.
+    vertices : list of (x, y)
+        Polygon: convex, either orientation, at least 3.
+    corner_radius : float
+        Rectangle, polygon: each corner replaced by an arc of this radius tangent to both edges.
+
+    Keys of another kind are refused when given (:data:`REGION_KEYS`); the object keeps its
+    kind's keys only (the others at their defaults).
+    """
 
     kind: str = "disk"
     center: tuple[float, float] = (0.0, 0.0)
     radius: float = 1.0
+    semi_axes: tuple[float, float] = (1.0, 1.0)
+    size: tuple[float, float] = (2.0, 2.0)
+    angle: float = 0.0
+    vertices: tuple = ()
+    corner_radius: float = 0.0
 
     def __post_init__(self):
-        _choice("region.kind", self.kind, ("disk",))
-        object.__setattr__(self, "center", _vector("region.center", self.center, 2))
-        object.__setattr__(self, "radius", _finite("region.radius", self.radius, low=0.0,
-                                                   low_open=True))
+        kind = _choice("region.kind", self.kind, tuple(REGION_KEYS))
+        keys = REGION_KEYS[kind]
+        for f in fields(self):          # the other kinds' keys at their defaults
+            if f.name != "kind" and f.name not in keys:
+                object.__setattr__(self, f.name, f.default)
+        if "center" in keys:
+            object.__setattr__(self, "center", _vector("region.center", self.center, 2))
+        if kind == "disk":
+            object.__setattr__(self, "radius", _finite("region.radius", self.radius, low=0.0,
+                                                       low_open=True))
+        if kind == "ellipse":
+            axes = _vector("region.semi_axes", self.semi_axes, 2)
+            for i, v in enumerate(axes):
+                if v <= 0:
+                    _fail(f"region.semi_axes[{i}]", v, "must be > 0")
+            object.__setattr__(self, "semi_axes", axes)
+        if kind == "rectangle":
+            size = _vector("region.size", self.size, 2)
+            for i, v in enumerate(size):
+                if v <= 0:
+                    _fail(f"region.size[{i}]", v, "must be > 0")
+            object.__setattr__(self, "size", size)
+        if "angle" in keys:
+            object.__setattr__(self, "angle", _finite("region.angle", self.angle))
+        if kind == "polygon":
+            object.__setattr__(self, "vertices", _pairs("region.vertices", self.vertices, 3))
+        if "corner_radius" in keys:
+            object.__setattr__(self, "corner_radius", _finite("region.corner_radius",
+                                                              self.corner_radius, low=0.0))
+        self.shape()    # convexity, corner radius, ...: one line naming the field
+
+    def shape(self):
+        """The region object (:mod:`planner.regions`)."""
+        from . import regions
+
+        k = self.kind
+        if k == "disk":
+            build = lambda: regions.Disk(self.center, self.radius)  # noqa: E731
+        elif k == "ellipse":
+            build = lambda: regions.Ellipse(self.center, self.semi_axes, self.angle)  # noqa
+        elif k == "rectangle":
+            build = lambda: regions.Rectangle(self.center, self.size, self.angle,  # noqa
+                                              self.corner_radius)
+        else:
+            build = lambda: regions.Polygon(self.vertices, self.corner_radius)  # noqa: E731
+        return _shape("region", build)
+
+    def as_dict(self) -> dict:
+        """The keys of its kind, as the TOML writes them."""
+        return {"kind": self.kind, **{k: _plain(getattr(self, k)) for k in REGION_KEYS[self.kind]}}
 
 
 @dataclass(frozen=True)
@@ -340,16 +455,35 @@ class PathSpec:
 
     Attributes
     ----------
-    kind : {"circle"}
-        A circle followed at constant angular rate.
-    center, radius : position of the centre, radius (m).
+    kind : {"circle", "lemniscate", "waypoints"}
+        A circle at a constant angular rate; a lemniscate of Bernoulli,
+        ``s = phase + rate t``, ``g = center + Rot(angle) [a cos s, a sin s cos s]/(1 + sin^2 s)``;
+        a C2 cubic spline through waypoints (chord-length parametrised, periodic when closed,
+        not-a-knot ends when open) followed at constant speed from the first point.
+    center : (x, y)
+        Circle, lemniscate.
+    radius : float
+        Circle (m).
     rate : float
-        Angular rate (rad/s), sign gives the direction.
+        Circle: angular rate (rad/s); lemniscate: rate of its parameter (rad/s). The sign gives
+        the direction.
     phase : float
-        Polar angle of ``g(0)`` about the centre (rad).
-    others : "polar-angle" or list of float
-        The non-position components of ``g(t)``: the polar angle of ``g(t)`` (one component,
-        the heading of the paper's simulation), or constants.
+        Circle: polar angle of ``g(0)``; lemniscate: its parameter at ``t = 0`` (rad).
+    half_width : float
+        Lemniscate: ``a``, half its width (m).
+    angle : float
+        Lemniscate: rotation (rad, counter-clockwise).
+    points : list of (x, y)
+        Waypoints, at least 3, no two consecutive ones equal.
+    speed : float
+        Waypoints: the constant speed (m/s).
+    closed : bool
+        Waypoints: a closed route (followed lap after lap) or an open one (followed once: the
+        mission may not be longer).
+    others : "polar-angle", "heading" or list of float
+        The non-position components of ``g(t)``: the polar angle of ``g(t)`` about the circle's
+        centre (circle only, one component; the heading of the paper's simulation), the path's
+        tangent angle (``heading``, continuous; one component), or constants.
     """
 
     kind: str = "circle"
@@ -357,21 +491,75 @@ class PathSpec:
     radius: float = 2.0
     rate: float = math.pi / 5
     phase: float = 0.0
+    half_width: float = 2.0
+    angle: float = 0.0
+    points: tuple = ()
+    speed: float = 1.0
+    closed: bool = True
     others: Any = "polar-angle"
 
     def __post_init__(self):
-        _choice("path.kind", self.kind, ("circle",))
-        object.__setattr__(self, "center", _vector("path.center", self.center, 2))
-        object.__setattr__(self, "radius", _finite("path.radius", self.radius, low=0.0,
-                                                   low_open=True))
-        object.__setattr__(self, "rate", _finite("path.rate", self.rate))
-        if self.rate == 0.0:
-            _fail("path.rate", self.rate, "must be non-zero")
-        object.__setattr__(self, "phase", _finite("path.phase", self.phase))
+        kind = _choice("path.kind", self.kind, tuple(PATH_KEYS))
+        keys = PATH_KEYS[kind]
+        for f in fields(self):
+            if f.name != "kind" and f.name not in keys:
+                object.__setattr__(self, f.name, f.default)
+        if "center" in keys:
+            object.__setattr__(self, "center", _vector("path.center", self.center, 2))
+        if kind == "circle":
+            object.__setattr__(self, "radius", _finite("path.radius", self.radius, low=0.0,
+                                                       low_open=True))
+        if "rate" in keys:
+            object.__setattr__(self, "rate", _finite("path.rate", self.rate))
+            if self.rate == 0.0:
+                _fail("path.rate", self.rate, "must be non-zero")
+            object.__setattr__(self, "phase", _finite("path.phase", self.phase))
+        if kind == "lemniscate":
+            object.__setattr__(self, "half_width", _finite("path.half_width", self.half_width,
+                                                           low=0.0, low_open=True))
+            object.__setattr__(self, "angle", _finite("path.angle", self.angle))
+        if kind == "waypoints":
+            object.__setattr__(self, "points", _pairs("path.points", self.points, 3))
+            object.__setattr__(self, "speed", _finite("path.speed", self.speed, low=0.0,
+                                                      low_open=True))
+            if not isinstance(self.closed, bool):
+                _fail("path.closed", self.closed, f"must be true or false (got "
+                                                  f"{_kind(self.closed)})")
         if isinstance(self.others, str):
-            _choice("path.others", self.others, ("polar-angle",))
+            _choice("path.others", self.others, ("polar-angle", "heading"))
+            if self.others == "polar-angle" and kind != "circle":
+                _fail("path.others", self.others, f"'polar-angle' is the polar angle about a "
+                                                  f"circle's centre: for a {kind} path use "
+                                                  f"'heading' or constants")
         else:
             object.__setattr__(self, "others", _vector("path.others", self.others))
+        self.shape()
+
+    def shape(self):
+        """The path object (:mod:`planner.paths`)."""
+        from . import paths
+
+        k = self.kind
+        if k == "circle":
+            build = lambda: paths.CirclePath(self.center, self.radius, self.rate,  # noqa: E731
+                                             self.phase)
+        elif k == "lemniscate":
+            build = lambda: paths.Lemniscate(self.center, self.half_width, self.rate,  # noqa
+                                             self.phase, self.angle)
+        else:
+            build = lambda: paths.WaypointRoute(self.points, self.speed, self.closed)  # noqa
+        return _shape("path", build)
+
+    def as_dict(self) -> dict:
+        """The keys of its kind, as the TOML writes them."""
+        return {"kind": self.kind, **{k: _plain(getattr(self, k)) for k in PATH_KEYS[self.kind]}}
+
+
+def _plain(v):
+    """Tuples as lists (TOML arrays)."""
+    if isinstance(v, tuple):
+        return [_plain(x) for x in v]
+    return v
 
 
 @dataclass(frozen=True)
@@ -410,6 +598,12 @@ class DesignSettings:
         NLP offline plan: number of excursions.
     horizon : int
         NLP online policy: cycles planned ahead at each switch.
+    anchor_smoothing : float
+        Where the closest-point map of ``F`` has kinks (rectangles, polygons: corners, and the
+        curvature jump between an edge and a corner arc), the paper's anchors ``x_b(t)`` and the
+        cushion point are averaged over this time window (s, a smooth kernel), so that the
+        reference's speed and acceleration stay finite; 0: no smoothing (the reference's
+        velocity then jumps at the kinks). Disks and ellipses need none.
     """
 
     partition: tuple[float, float, float] = (0.3, 0.4, 0.3)
@@ -419,6 +613,7 @@ class DesignSettings:
     v_cross: float | None = None
     cycles: int = 10
     horizon: int = 1
+    anchor_smoothing: float = 0.25
 
     def __post_init__(self):
         p = _vector("design.partition", self.partition, 3)
@@ -440,6 +635,8 @@ class DesignSettings:
             object.__setattr__(self, "v_cross", _finite("design.v_cross", self.v_cross, low=0.0))
         for name, hi in (("cycles", 200), ("horizon", 5)):
             _integer(f"design.{name}", getattr(self, name), 1, hi)
+        object.__setattr__(self, "anchor_smoothing", _finite(
+            "design.anchor_smoothing", self.anchor_smoothing, low=0.0, high=10.0))
 
 
 @dataclass(frozen=True)
@@ -522,7 +719,7 @@ class Scenario:
     disturbance: Disturbance = field(default_factory=Disturbance)
     gains: Gains = field(default_factory=Gains)
     bounds: Bounds = field(default_factory=Bounds)
-    region: Region = field(default_factory=Region)
+    region: Region | tuple = field(default_factory=Region)
     path: PathSpec = field(default_factory=PathSpec)
     limits: Limits = field(default_factory=Limits)
     design: DesignSettings = field(default_factory=DesignSettings)
@@ -534,10 +731,25 @@ class Scenario:
             _fail("name", self.name, "must be a non-empty one-line string of at most 100 "
                                      "printable characters")
         for name, cls in _SECTIONS.items():
-            if not isinstance(getattr(self, name), cls):
-                _fail(name, getattr(self, name), f"must be a {cls.__name__} (build scenarios "
-                                                 f"from dicts with scenario_from_dict)")
+            value = getattr(self, name)
+            if name == "region" and isinstance(value, tuple) and value and all(
+                    isinstance(r, Region) for r in value):
+                continue   # [[regions]]: F is their union
+            if not isinstance(value, cls):
+                _fail(name, value, f"must be a {cls.__name__} (build scenarios from dicts with "
+                                   f"scenario_from_dict)")
+        object.__setattr__(self, "_shapes", _geometry(self))
         self._check_cross_fields()
+
+    @property
+    def regions(self) -> tuple:
+        """The regions whose union is ``F`` (one for a ``[region]`` section)."""
+        return self.region if isinstance(self.region, tuple) else (self.region,)
+
+    @property
+    def shapes(self) -> Shapes:
+        """The region and path objects, built once when the scenario was checked."""
+        return self._shapes
 
     @property
     def dbar(self) -> float:
@@ -576,8 +788,7 @@ class Scenario:
         return dataclasses.replace(self, **direct)
 
     def _check_cross_fields(self):
-        sy, g, b, r, p, d = (self.system, self.gains, self.bounds, self.region, self.path,
-                             self.design)
+        sy, g, b, p, d = self.system, self.gains, self.bounds, self.path, self.design
         c = sy.lipschitz
         if g.k2 <= c:
             _fail("gains.k2", g.k2, f"must exceed the Lipschitz constant c = {c:g}")
@@ -592,9 +803,18 @@ class Scenario:
                       f"{what} x simulation.dt = {rate:g} x {h:g} s = {rate * h:.3g}; at most "
                       f"{MAX_GAIN_STEP:g} is allowed (the fixed-step loop diverges from 2): "
                       f"lower the gain or simulation.dt")
-        if abs(p.rate) * h > MAX_PATH_STEP:
-            _fail("path.rate", p.rate, f"turns {abs(p.rate) * h:.3g} rad per simulation step "
-                                       f"(dt = {h:g} s); at most {MAX_PATH_STEP:g} rad is allowed")
+        turn = self._shapes.max_turn_rate * h
+        if turn > MAX_PATH_STEP:
+            if p.kind == "circle":
+                _fail("path.rate", p.rate, f"turns {turn:.3g} rad per simulation step (dt = "
+                                           f"{h:g} s); at most {MAX_PATH_STEP:g} rad is allowed")
+            raise ScenarioError(f"path: turns up to {turn:.3g} rad per simulation step (dt = "
+                                f"{h:g} s); at most {MAX_PATH_STEP:g} rad is allowed: a slower "
+                                f"path or a smaller simulation.dt")
+        if not self._shapes.path.closed and self.simulation.duration > self._shapes.path.duration:
+            _fail("simulation.duration", self.simulation.duration,
+                  f"the open route is followed once and takes {self._shapes.path.duration:.6g} "
+                  f"s: at most that (or close the route: path.closed = true)")
         if d.alpha >= self.simulation.duration:
             _fail("design.alpha", d.alpha, f"must be < simulation.duration = "
                                            f"{self.simulation.duration:g} s")
@@ -604,35 +824,50 @@ class Scenario:
         if isinstance(p.others, str):
             if n_other != 1:
                 _fail("path.others", p.others,
-                      f"'polar-angle' fills one component, and system.dim = {sy.dim} leaves "
+                      f"{p.others!r} fills one component, and system.dim = {sy.dim} leaves "
                       f"{n_other} besides the position: give a list of {n_other} constants")
         elif len(p.others) != n_other:
             _fail("path.others", list(p.others), f"must have {n_other} entries (dim - 2)")
-        gap = math.dist(p.center, r.center)
-        closest = abs(gap - p.radius)  # nearest path point to the region centre
-        if closest <= r.radius:
-            _fail("path.radius", p.radius,
-                  f"the path must lie entirely outside region F: it comes within {closest:g} of "
-                  f"the region centre, and region.radius = {r.radius:g}")
-        if d.cushion > r.radius:
+        clear = self._shapes.clearance
+        if clear <= 0:
+            k = int(np.argmax(self._shapes.distances <= 0))
+            tk, gk = self._shapes.samples[0][k], self._shapes.samples[1][k]
+            raise ScenarioError(f"path: enters F at t = {tk:.3f} s, at ({gk[0]:.3f}, "
+                                f"{gk[1]:.3f}), and goes {-clear:.3g} m deep: the path must lie "
+                                f"entirely outside F")
+        region, path = self._shapes.region, self._shapes.path
+        reach = min(m.max_depth for m in region.members)
+        if d.cushion > reach:
             _fail("design.cushion", d.cushion,
-                  f"the cushion point must lie inside F: at most region.radius = {r.radius:g}")
-        if d.exit_depth >= r.radius:
-            _fail("design.exit_depth", d.exit_depth, f"must be < region.radius = {r.radius:g}")
-        path_speed = abs(p.rate) * p.radius
-        if self.limits.speed is not None and self.limits.speed <= path_speed:
+                  f"the cushion point must lie inside F: at most {reach:g} m, the depth of "
+                  f"{'the shallowest region' if len(region.members) > 1 else 'F'}'s deepest "
+                  f"point")
+        if d.exit_depth >= reach:
+            _fail("design.exit_depth", d.exit_depth, f"must be < {reach:g} m, the depth of "
+                                                     f"F's deepest point")
+        ts, gp, gv, ga = self._shapes.samples
+        frame = region.boundary_frame(gp, gv, ga)
+        for name, depth in (("design.cushion", d.cushion), ("design.exit_depth", d.exit_depth)):
+            pts = frame.point + depth * frame.normal
+            out = region.signed_distance(pts) > 1e-9
+            if np.any(out):
+                k = int(np.argmax(out))
+                _fail(name, depth, f"the point {depth:g} m deep along the inward normal leaves "
+                                   f"F at t = {ts[k]:.3f} s (at ({pts[k, 0]:.3f}, "
+                                   f"{pts[k, 1]:.3f})): lower it")
+        if self.limits.speed is not None and self.limits.speed <= path.peak_speed:
             _fail("limits.speed", self.limits.speed,
-                  f"the path itself moves at {path_speed:g} m/s: the limit must exceed it")
+                  f"the path itself moves at {path.peak_speed:g} m/s: the limit must exceed it")
         if (d.v_cross is not None and self.limits.speed is not None
                 and d.v_cross >= self.limits.speed):
             _fail("design.v_cross", d.v_cross,
                   f"must be < limits.speed = {self.limits.speed:g} (a normal speed within it)")
-        path_accel = p.rate ** 2 * p.radius
-        if self.limits.accel is not None and self.limits.accel <= path_accel:
+        if self.limits.accel is not None and self.limits.accel <= path.peak_accel:
             _fail("limits.accel", self.limits.accel,
-                  f"the path itself accelerates at {path_accel:g} m/s^2: the limit must exceed it")
-        pos0 = [sy.x0[i] for i in sy.position]
-        if math.dist(pos0, r.center) >= r.radius:
+                  f"the path itself accelerates at {path.peak_accel:g} m/s^2: the limit must "
+                  f"exceed it")
+        pos0 = np.array([sy.x0[i] for i in sy.position])
+        if float(region.signed_distance(pos0)) >= 0:
             _fail("system.x0", list(sy.x0), "the initial state must lie inside F (Assumption 1)")
         if g.observer == "high-gain" and b.method == "tight":
             lam = g.k2 - c + self.dbar ** 2 / g.eps
@@ -641,6 +876,61 @@ class Scenario:
                 _fail("bounds.V_T", b.V_T,
                       f"the high-gain observer only guarantees ||e2|| -> {floor:.4g}: "
                       f"V_T must exceed {floor ** 2 / 2:.4g}")
+
+
+@dataclass(frozen=True)
+class Shapes:
+    """A scenario's region and path objects, built once when it is checked.
+
+    Attributes
+    ----------
+    region : a region of :mod:`planner.regions` (a ``Union`` for several)
+    path : a path of :mod:`planner.paths`
+    samples : (t, g, g', g'')
+        The path sampled over one lap (or the whole open route).
+    distances : array
+        The signed distance of each sample to ``F``.
+    clearance : float
+        The least distance from the path to ``F`` (m): exact for a circle and a disk, else the
+        least over the samples.
+    max_turn_rate : float
+        The largest rate at which the path's direction turns (rad/s).
+    """
+
+    region: object
+    path: object
+    samples: tuple
+    distances: np.ndarray
+    clearance: float
+    max_turn_rate: float
+
+
+PATH_SAMPLES = 4000
+"""Samples of the path (one lap or the whole route) behind the geometric checks."""
+
+
+def _geometry(sc) -> Shapes:
+    """Build and sample the scenario's region and path."""
+    from . import regions
+
+    specs = sc.regions
+    members = [r.shape() for r in specs]
+    if len(members) == 1:
+        region = members[0]
+    else:
+        region = _shape("regions", lambda: regions.Union(tuple(members)))
+    path = sc.path.shape()
+    lap = path.period if path.closed else path.duration
+    t = np.linspace(0.0, lap, PATH_SAMPLES + 1)
+    g, gd, gdd = path.state(t)
+    dist = region.signed_distance(g)
+    clear = float(dist.min())
+    if isinstance(region, regions.Disk) and sc.path.kind == "circle" and clear > 0:
+        gap = math.dist(sc.path.center, region.center)
+        clear = abs(gap - sc.path.radius) - region.radius
+    turn = (abs(sc.path.rate) if sc.path.kind == "circle"
+            else float(np.max(np.abs(path.heading_rate(t)))))
+    return Shapes(region, path, (t, g, gd, gdd), dist, clear, turn)
 
 
 # -- TOML ------------------------------------------------------------------------------------
@@ -701,7 +991,12 @@ def _section(name: str, cls, raw: Any, given: dict | None = None):
                 if msg.startswith(f"bounds.{target} "):
                     msg += f" (bounds.{target} is given as {given_as})"
             raise ScenarioError(msg) from None
-    for key in ("position", "center", "x0", "xhat0", "partition"):
+    kinds = {"region": REGION_KEYS, "path": PATH_KEYS}.get(name.split("[")[0].replace(
+        "regions", "region"))
+    if kinds is not None and isinstance(raw.get("kind"), str) and raw["kind"] in kinds:
+        _kind_keys(name, kinds, raw["kind"], {k: raw[k] for k in (given if given is not None
+                                                                  else raw)})
+    for key in ("position", "center", "x0", "xhat0", "partition", "semi_axes", "size"):
         if key in raw and isinstance(raw[key], list):
             raw[key] = tuple(raw[key])
     if name == "system" and isinstance(raw.get("A"), list):
@@ -710,6 +1005,21 @@ def _section(name: str, cls, raw: Any, given: dict | None = None):
         return cls(**raw)
     except TypeError as exc:  # wrong nesting that dataclasses reject
         raise ScenarioError(f"{name}: {exc}") from None
+    except ScenarioError as exc:  # a member of [[regions]]: name its index
+        if name.startswith("regions["):
+            raise ScenarioError(str(exc).replace("region.", f"{name}.", 1)) from None
+        raise
+
+
+def _regions(raw: Any) -> tuple:
+    """The ``[[regions]]`` tables: at least two, each a region."""
+    if not isinstance(raw, list) or not all(isinstance(r, dict) for r in raw):
+        _fail("regions", raw, "must be an array of tables ([[regions]], one per region)")
+    if len(raw) < 2:
+        _fail("regions", raw, "give at least two [[regions]] (one region is a [region] table)")
+    defaults = {f.name: f.default for f in fields(Region)}
+    return tuple(_section(f"regions[{i}]", Region, {**defaults, **r}, r)
+                 for i, r in enumerate(raw))
 
 
 def scenario_from_dict(data: dict, *, base: Scenario | None = None) -> Scenario:
@@ -726,13 +1036,22 @@ def scenario_from_dict(data: dict, *, base: Scenario | None = None) -> Scenario:
     if not isinstance(data, dict):
         _fail("scenario", data, "must be a table of sections")
     kwargs: dict[str, Any] = {}
-    top = ["name"] + list(_SECTIONS)
+    top = ["name"] + list(_SECTIONS) + ["regions"]
+    if "region" in data and "regions" in data:
+        raise ScenarioError("regions: give one [region] table or [[regions]] tables, not both")
     for key, raw in data.items():
         if key == "name":
             kwargs["name"] = raw
+        elif key == "regions":
+            kwargs["region"] = _regions(raw)
         elif key in _SECTIONS:
-            merged = {f.name: getattr(getattr(base, key), f.name)
-                      for f in fields(_SECTIONS[key])}
+            own = getattr(base, key)
+            if key == "region" and isinstance(own, tuple):
+                own = Region()
+            merged = {f.name: getattr(own, f.name) for f in fields(_SECTIONS[key])}
+            if (key == "path" and isinstance(raw, dict) and raw.get("kind", own.kind) != own.kind
+                    and "others" not in raw and own.others == "polar-angle"):
+                merged["others"] = "heading"   # the polar angle is the circle's alone
             if isinstance(raw, dict):
                 if key == "bounds" and any(k in raw for k in _CONVERSIONS):
                     for k, (target, _) in _CONVERSIONS.items():
@@ -797,11 +1116,12 @@ def load_scenario(source: str | FilePath) -> Scenario:
 
 
 def _toml_value(v: Any) -> str:
+    """One TOML value on one line (arrays inline, nested too)."""
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(v, (int,)):
+        return json.dumps(v)
+    if isinstance(v, int):
         return str(v)
     if isinstance(v, float):
         return repr(v)
@@ -810,8 +1130,18 @@ def _toml_value(v: Any) -> str:
     raise TypeError(f"cannot write {v!r} as TOML")
 
 
+def _toml_table(header: str, table: dict) -> list:
+    lines = ["", header]
+    for key, v in table.items():
+        lines.append(f"# {key} is not set" if v is None else f"{key} = {_toml_value(v)}")
+    return lines
+
+
 def scenario_to_toml(sc: Scenario) -> str:
     """The scenario as TOML that :func:`load_scenario` reads back to an equal scenario.
+
+    A region or a path writes the keys of its kind; several regions are ``[[regions]]``
+    tables; a key that is not set is a comment.
 
     Examples
     --------
@@ -822,14 +1152,17 @@ def scenario_to_toml(sc: Scenario) -> str:
     """
     lines = [f"name = {_toml_value(sc.name)}"]
     for name in _SECTIONS:
-        lines.append("")
-        lines.append(f"[{name}]")
-        for f in fields(_SECTIONS[name]):
-            v = getattr(getattr(sc, name), f.name)
-            if v is None:
-                lines.append(f"# {f.name} is not set")
-                continue
-            lines.append(f"{f.name} = {_toml_value(v)}")
+        if name == "region":
+            if isinstance(sc.region, tuple):
+                for r in sc.region:
+                    lines += _toml_table("[[regions]]", r.as_dict())
+            else:
+                lines += _toml_table("[region]", sc.region.as_dict())
+        elif name == "path":
+            lines += _toml_table("[path]", sc.path.as_dict())
+        else:
+            sec = getattr(sc, name)
+            lines += _toml_table(f"[{name}]", {f.name: getattr(sec, f.name) for f in fields(sec)})
     return "\n".join(lines) + "\n"
 
 
@@ -865,4 +1198,42 @@ def paper_experiment() -> Scenario:
     )
 
 
-BUILTIN_SCENARIOS = {"paper-simulation": paper_simulation, "paper-experiment": paper_experiment}
+def mocap_rectangle() -> Scenario:
+    """A rounded-rectangle motion-capture volume (3 x 2 m, corners of 0.3 m) and a closed
+    waypoint route around it at 1.2 m/s; the simulation's vehicle, gains and bounds.
+    """
+    return Scenario(
+        name="mocap-rectangle",
+        system=System(x0=(0.1, 0.2, 0.0), xhat0=(0.2, 0.3, 0.3)),
+        region=Region(kind="rectangle", center=(0.0, 0.0), size=(3.0, 2.0),
+                      corner_radius=0.3),
+        path=PathSpec(kind="waypoints", points=((-2.6, -2.0), (2.6, -2.0), (2.6, 2.0),
+                                                (-2.6, 2.0)), speed=1.2, closed=True,
+                      others="heading"),
+        design=DesignSettings(partition=(0.3, 0.4, 0.3), cushion=0.9, alpha=0.1,
+                              exit_depth=0.0, cycles=6),
+        simulation=Simulation(duration=30.0, dt=1e-3, seed=0, runs=5),
+    )
+
+
+def two_zones() -> Scenario:
+    """Two disjoint feedback zones (a disk and a rotated ellipse) inside the lobes of a
+    lemniscate of Bernoulli that passes around both; the simulation's vehicle and bounds.
+    """
+    return Scenario(
+        name="two-zones",
+        system=System(x0=(-2.0, 0.1, 0.0), xhat0=(-1.9, 0.2, 0.3)),
+        region=(Region(kind="disk", center=(-2.1, 0.0), radius=0.55),
+                Region(kind="ellipse", center=(2.1, 0.0), semi_axes=(0.6, 0.45),
+                       angle=0.3)),
+        path=PathSpec(kind="lemniscate", center=(0.0, 0.0), half_width=3.4, rate=0.25,
+                      phase=0.0, angle=0.0, others="heading"),
+        bounds=Bounds(V_M=0.045, V_T=1e-4, method="paper"),
+        design=DesignSettings(partition=(0.3, 0.4, 0.3), cushion=0.42, alpha=0.1,
+                              exit_depth=0.0, cycles=6),
+        simulation=Simulation(duration=30.0, dt=1e-3, seed=0, runs=5),
+    )
+
+
+BUILTIN_SCENARIOS = {"paper-simulation": paper_simulation, "paper-experiment": paper_experiment,
+                     "mocap-rectangle": mocap_rectangle, "two-zones": two_zones}

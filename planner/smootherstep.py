@@ -13,10 +13,11 @@ __all__ = ["SmootherstepPolicy", "excursion_segments", "worst_case_plan", "stead
 
 
 def excursion_segments(t: float, durations, exit_depth: float, cushion: float,
-                       slopes=(0.0, 0.0, 0.0, 0.0)):
+                       slopes=(0.0, 0.0, 0.0, 0.0), members=(0, 0)):
     """The excursion's segments: exit point -> ``g``, on ``g``, ``g`` -> cushion point.
 
-    ``slopes`` are the end slopes of the exit and return blends (zero: the paper's).
+    ``slopes`` are the end slopes of the exit and return blends (zero: the paper's);
+    ``members`` the regions of ``F`` it leaves and returns to.
 
     Examples
     --------
@@ -24,11 +25,12 @@ def excursion_segments(t: float, durations, exit_depth: float, cushion: float,
     ['exit', 'path', 'return']
     """
     T1, T2, T3 = durations
-    segs = [Segment(t, t + T1, exit_depth, PATH, "exit", slopes[0], slopes[1])]
+    out, back = members
+    segs = [Segment(t, t + T1, exit_depth, PATH, "exit", slopes[0], slopes[1], out)]
     if T2 > 0:
-        segs.append(Segment(t + T1, t + T1 + T2, PATH, PATH, "path"))
+        segs.append(Segment(t + T1, t + T1 + T2, PATH, PATH, "path", member=back))
     segs.append(Segment(t + T1 + T2, t + T1 + T2 + T3, PATH, cushion, "return", slopes[2],
-                        slopes[3]))
+                        slopes[3], back))
     return segs
 
 
@@ -37,7 +39,9 @@ class SmootherstepPolicy(Policy):
 
     At the end of each excursion the min dwell is computed from the measured ``V`` (eq. 21,
     at least ``alpha``); at the end of each stable phase the max dwell (eq. 22, or the
-    Appendix's or the tight bound, as the scenario says) and split by ``p1, p2, p3``.
+    Appendix's or the tight bound, as the scenario says) and split by ``p1, p2, p3``. With
+    several regions, an excursion leaves the region the reference is in and returns to the one
+    nearest to ``g`` at its scheduled end.
 
     Examples
     --------
@@ -57,7 +61,7 @@ class SmootherstepPolicy(Policy):
             raise PlanningError(f"min dwell: V = {0.5 * (e1 * e1 + e2 * e2):.4g} never falls to "
                                 f"V_T = {self.problem.V_T:g}")
         dt_a = max(d.alpha, bound)
-        seg = Segment(t, t + dt_a, self.depth, d.exit_depth, "stable")
+        seg = Segment(t, t + dt_a, self.depth, d.exit_depth, "stable", member=self.member)
         self.depth = d.exit_depth
         return [seg], PhaseRecord("stable", t, dt_a, e1, e2, bound, exit_depth=d.exit_depth)
 
@@ -68,8 +72,10 @@ class SmootherstepPolicy(Policy):
             raise PlanningError(f"max dwell: V = {0.5 * (e1 * e1 + e2 * e2):.4g} at the exit "
                                 f"leaves no time outside (V_M = {self.problem.V_M:g})")
         durations = tuple(p * dt_u for p in d.partition)
-        segs = excursion_segments(t, durations, self.depth, d.cushion)
-        self.depth = d.cushion
+        back = int(self.geometry.nearest(t + dt_u))
+        segs = excursion_segments(t, durations, self.depth, d.cushion,
+                                  members=(self.member, back))
+        self.depth, self.member = d.cushion, back
         return segs, PhaseRecord("excursion", t, dt_u, e1, e2, dt_u, weights=d.partition,
                                  cushion=d.cushion)
 
@@ -114,19 +120,23 @@ def steady_cycles(problem, partition, cushion: float, *, cycles: int = 2,
     for factor in stable_factors:
         e1, e2 = pb.exit_state()
         segs, t, ok = [], 0.0, True
+        member = int(pb.geometry.nearest(0.0))
         for _ in range(cycles):
             T = min(float(bm.max_dwell(e1, e2)), float(bm.fit_time(e1, e2, cushion - margin)))
             if T <= 0.05:
                 ok = False
                 break
-            segs += excursion_segments(t, tuple(p * T for p in partition), exit_depth, cushion)
+            back = int(pb.geometry.nearest(t + T))
+            segs += excursion_segments(t, tuple(p * T for p in partition), exit_depth, cushion,
+                                       members=(member, back))
+            member = back
             e1, e2 = (float(v) for v in bm.grow(e1, e2, T))
             t += T
             Ta = max(pb.design.alpha, float(bm.min_dwell(e1, e2))) * factor
             if not math.isfinite(Ta):
                 ok = False
                 break
-            segs.append(Segment(t, t + Ta, cushion, exit_depth, "stable"))
+            segs.append(Segment(t, t + Ta, cushion, exit_depth, "stable", member=member))
             e1, e2 = (float(v) for v in bm.decay(e1, e2, Ta))
             t += Ta
         if not ok:

@@ -291,27 +291,28 @@ class Batch:
         k1 = min(self.N, k0 + _GEOMETRY_CHUNK + 1)
         t = np.arange(k0, k1) * self.dt
         g = self.geo.path_state(t)
-        frame = self.geo.frame(t, g)
-        xb, nin = frame.point, frame.normal
+        frames = [self.geo.frame(t, g, m) for m in range(len(self.geo.members))]
         p = g[0]
         oth = self.geo.others_at(t)[0] if self.others else np.zeros((t.size, 0))
         self._g0 = k0
         self._g1 = k1
-        self._G = [p[:, 0].tolist(), p[:, 1].tolist(), xb[:, 0].tolist(), xb[:, 1].tolist(),
-                   nin[:, 0].tolist(), nin[:, 1].tolist()]
+        # per region member: path point, boundary point and inward normal, as Python lists
+        self._G = [[p[:, 0].tolist(), p[:, 1].tolist(), f.point[:, 0].tolist(),
+                    f.point[:, 1].tolist(), f.normal[:, 0].tolist(), f.normal[:, 1].tolist()]
+                   for f in frames]
         self._O = [oth[:, j].tolist() for j in range(oth.shape[1])]
         # the same numbers as columns, for operations on the two position rows at once
         self._G2 = p[:, :, None].copy()
-        self._B2 = xb[:, :, None].copy()
-        self._N2 = nin[:, :, None].copy()
+        self._B2 = np.stack([f.point for f in frames])[..., None]     # (members, steps, 2, 1)
+        self._N2 = np.stack([f.normal for f in frames])[..., None]
 
-    def shared(self, k: int):
-        """``(gx, gy, bx, by, nx, ny), others`` at step ``k``: path point, boundary point,
-        inward normal, non-position components of the reference."""
+    def shared(self, k: int, member: int = 0):
+        """``(gx, gy, bx, by, nx, ny), others`` at step ``k``: path point, boundary point of
+        region ``member``, inward normal, non-position components of the reference."""
         if not (self._g0 <= k < self._g1):
             self._geometry(k)
         j = k - self._g0
-        G = self._G
+        G = self._G[member]
         return (G[0][j], G[1][j], G[2][j], G[3][j], G[4][j], G[5][j]), [o[j] for o in self._O]
 
     def path_point(self, k: int) -> np.ndarray:
@@ -331,14 +332,15 @@ class Batch:
         dB = 0.0 if seg.end is None else float(seg.end)
         s0 = float(getattr(seg, "slope0", 0.0))
         s1 = float(getattr(seg, "slope1", 0.0))
-        row = (float(seg.t0), float(seg.duration), wA, dA, wB - wA, dB - dA, s0, s1)
+        row = (float(seg.t0), float(seg.duration), wA, dA, wB - wA, dB - dA, s0, s1,
+               int(getattr(seg, "member", 0)))
         old = self._rows[r]
         self._nslope += (s0 != 0.0 or s1 != 0.0) - (old is not None and (old[6] != 0.0
                                                                           or old[7] != 0.0))
         self._rows[r] = row
         self._ptr[r] = i
         (self.T0[r], self.TT[r], self.WA[r], self.DA[r], self.DW[r], self.DD[r], self.S0[r],
-         self.S1[r]) = row
+         self.S1[r], self.MEM[r]) = row
         self.NXT[r] = float(segs[i + 1].t0) if i + 1 < len(segs) else math.inf
 
     def _new_phase(self, r: int) -> None:
@@ -377,7 +379,11 @@ class Batch:
         np.maximum(rb, 0.0, out=rb)
         np.minimum(rb, 1.0, out=rb)
         s = sigma_value(rb, self.S0, self.S1) if self._nslope else sigma_value(rb)
-        pos = blend_position(s, self._B2[jg], self._N2[jg], self._G2[jg], self.WA, self.DA,
+        if self._B2.shape[0] == 1:
+            xb, nin = self._B2[0, jg], self._N2[0, jg]
+        else:       # each run's own region: (2, R) columns
+            xb, nin = self._B2[self.MEM, jg, :, 0].T, self._N2[self.MEM, jg, :, 0].T
+        pos = blend_position(s, xb, nin, self._G2[jg], self.WA, self.DA,
                              self.DW, self.DD)
         i, j = self.P
         out[i], out[j] = pos
@@ -389,8 +395,8 @@ class Batch:
         as :meth:`_ref_all`, in Python floats)."""
         tau = k * self.dt
         self._seek(r, tau)
-        (gx, gy, bx, by, nx, ny), oth = self.shared(k)
-        t0, T, wA, dA, dw, dd, s0, s1 = self._rows[r]
+        t0, T, wA, dA, dw, dd, s0, s1, member = self._rows[r]
+        (gx, gy, bx, by, nx, ny), oth = self.shared(k, member)
         rr = (tau - t0) / T
         rr = min(max(rr, 0.0), 1.0)
         s = sigma_value(rr, s0, s1)
@@ -493,6 +499,7 @@ class Batch:
         self._ptr, self._seen = [0] * R, [0] * R
         self.T0, self.TT, self.WA, self.DA, self.DW, self.DD, self.S0, self.S1, self.NXT = (
             np.zeros(R) for _ in range(9))
+        self.MEM = np.zeros(R, dtype=np.int64)
         self._nslope = 0
         self._rbuf = [np.empty(R)]
         self._ibuf = [np.empty((2, R)), np.empty(R)]

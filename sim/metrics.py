@@ -129,7 +129,7 @@ def _late_entries(exits, allowed, entries, t_end: float, dt: float) -> int:
 def _segment_table(references, t_end: float):
     """Segments of the references starting by ``t_end``, as arrays (one entry per segment):
     owner, start time, duration, last fraction within ``[0, t_end]``, start anchor (path?,
-    depth), end anchor (path?, depth), end slopes."""
+    depth), end anchor (path?, depth), end slopes, region member."""
     segs, owner = [], []
     for i, ref in enumerate(references):
         kept = [s for s in ref.segments if s.t0 <= t_end]
@@ -143,17 +143,19 @@ def _segment_table(references, t_end: float):
     end = np.array([s.end for s in segs], float)
     s0 = np.array([getattr(s, "slope0", 0.0) for s in segs], float)
     s1 = np.array([getattr(s, "slope1", 0.0) for s in segs], float)
+    member = np.array([getattr(s, "member", 0) for s in segs], int)
     a_path, b_path = np.isnan(start), np.isnan(end)
     return (np.array(owner, int), t0, T, np.minimum(1.0, (t_end - t0) / T),
-            a_path, np.where(a_path, 0.0, start), b_path, np.where(b_path, 0.0, end), s0, s1)
+            a_path, np.where(a_path, 0.0, start), b_path, np.where(b_path, 0.0, end), s0, s1,
+            member)
 
 
 def _speed_accel(geo, seg, r):
     """Speed and acceleration norms of the position part of blends at fractions ``r``."""
-    _, t0, T, _, a_path, a_depth, b_path, b_depth, s0, s1 = seg
+    _, t0, T, _, a_path, a_depth, b_path, b_depth, s0, s1, member = seg
     t = t0 + r * T
     g = geo.path_state(t)
-    frame = geo.frame(t, g).as_tuple()
+    frame = geo.frames(t, member, g).as_tuple()
     c = lambda a: a[:, None]  # noqa: E731
     A = (c(np.where(a_path, 1.0, 0.0)), c(a_depth))
     B = (c(np.where(b_path, 1.0, 0.0)), c(b_depth))

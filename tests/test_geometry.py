@@ -20,13 +20,13 @@ def test_boundary_frame_derivatives_match_finite_differences(center):
     t = np.linspace(0.0, 5.0, 11)
     h = 1e-5
     depth = 0.4
-    p, v, a = F.boundary_frame(*g.position(t)).offset(depth)
-    pp = F.boundary_frame(*g.position(t + h)).offset(depth)[0]
-    pm = F.boundary_frame(*g.position(t - h)).offset(depth)[0]
+    p, v, a = F.boundary_frame(*g.state(t)).offset(depth)
+    pp = F.boundary_frame(*g.state(t + h)).offset(depth)[0]
+    pm = F.boundary_frame(*g.state(t - h)).offset(depth)[0]
     assert np.allclose(v, (pp - pm) / (2 * h), atol=1e-7)
     assert np.allclose(a, (pp - 2 * p + pm) / h ** 2, atol=1e-4)
     # the offset point lies at the given depth, along the inward normal
-    fr = F.boundary_frame(*g.position(t))
+    fr = F.boundary_frame(*g.state(t))
     assert F.signed_distance(p) == pytest.approx(-depth)
     assert F.signed_distance(fr.point) == pytest.approx(0.0, abs=1e-12)
     assert np.linalg.norm(fr.normal, axis=1) == pytest.approx(1.0)
@@ -37,9 +37,9 @@ def test_numpy_and_casadi_agree():
     g = CirclePath((0.0, 0.0), 2.0, 0.6, 0.0)
     ts = ca.SX.sym("t")
     dep = ca.SX.sym("d")
-    fun = ca.Function("f", [ts, dep], list(F.boundary_frame(*g.position(ts)).offset(dep)))
+    fun = ca.Function("f", [ts, dep], list(F.boundary_frame(*g.state(ts)).offset(dep)))
     for t in (0.0, 1.3, 4.0):
-        num = F.boundary_frame(*g.position(np.array(t))).offset(0.3)
+        num = F.boundary_frame(*g.state(np.array(t))).offset(0.3)
         sym = fun(t, 0.3)
         for a, b in zip(num, sym):
             assert np.allclose(np.ravel(a), b.full().ravel())

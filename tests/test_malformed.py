@@ -141,7 +141,8 @@ def test_missing_file_and_folder_as_scenario(tmp_path, capsys):
     ({"limits": {"V_M": 0.1}}, "limits.V_M = 0.1: unknown key; 'V_M' belongs in [bounds]"),
     ({"bounds": {"Method": "tight"}}, "bounds.Method = \"tight\": unknown key; did you mean "
                                       "'method'?"),
-    ({"path": {"kind": "circel"}}, "allowed: 'circle'; did you mean 'circle'?"),
+    ({"path": {"kind": "circel"}}, "allowed: 'circle', 'lemniscate', 'waypoints'; did you mean "
+                                   "'circle'?"),
     ({"region": {"center": {"x": 0.0}}}, "region.center = {x = 0.0}: must be a list of numbers "
                                          "with 2 entries (got a table)"),
 ])

@@ -47,7 +47,7 @@ def test_on_path_segment_is_the_path(paper_sim):
     ref = _reference(paper_sim)
     t = np.linspace(1.45, 2.25, 5)
     pos = ref.position(t)
-    g = ref.geometry.path.position(t)[0]
+    g = ref.geometry.path.position(t)
     assert np.allclose(pos, g)
     assert ref.on_path_time() == pytest.approx(0.9)
 

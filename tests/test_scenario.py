@@ -40,7 +40,8 @@ def test_matrix_drift_lipschitz_is_spectral_norm():
 @pytest.mark.parametrize("data, message", [
     ({"gains": {"k2": 0.4}}, "gains.k2 = 0.4: must exceed the Lipschitz constant c = 0.5"),
     ({"bounds": {"V_T": 0.3}}, "bounds.V_T = 0.3: must be < bounds.V_M = 0.2025"),
-    ({"path": {"radius": 0.5}}, "path.radius = 0.5: the path must lie entirely outside"),
+    ({"path": {"radius": 0.5}}, "path: enters F at t = 0.000 s, at (0.500, 0.000), and goes "
+                                "0.5 m deep: the path must lie entirely outside F"),
     ({"design": {"cushion": 1.5}}, "design.cushion = 1.5: the cushion point must lie inside F"),
     ({"design": {"partition": [0.3, 0.3, 0.3]}}, "weights must sum to 1"),
     ({"system": {"x0": [0.1, 0.2]}}, "system.x0 = [0.1, 0.2]: must have 3 entries"),

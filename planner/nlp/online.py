@@ -100,6 +100,8 @@ class NlpPolicy(Policy):
                 E1, E2 = (float(v) for v in self.cbm.grow(e1, e2, hold))
         limits = type(self.problem.limits)(self.vmax, self.amax)
         warm = self.warm.get(prog.pattern)
+        if warm is None:        # the run's first solve of it: the program's own nominal optimum
+            warm = prog.nominal_start()
         rungs = (["warm", "last point"] if warm is not None else []) + ["cold", "perturbed"]
         relaxed = self._before_first_exit()
         res = climb(prog, rungs, t0=t + hold, E1=E1, E2=E2, depth=self.depth,

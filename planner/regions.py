@@ -1,0 +1,960 @@
+"""Convex regions F in the position plane and their disjoint unions, with exact closest points."""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+from typing import ClassVar
+
+import casadi as ca
+import numpy as np
+
+__all__ = ["BoundaryFrame", "Disk", "Ellipse", "Rectangle", "Polygon", "Union", "REGION_KINDS",
+           "is_symbolic"]
+
+
+def is_symbolic(x) -> bool:
+    """True for CasADi symbols and expressions."""
+    return isinstance(x, (ca.SX, ca.MX, ca.DM))
+
+_EPS = float(np.finfo(float).eps)
+
+
+# ----------------------------------------------------------------------------------------------
+# small helpers
+
+
+def _dot(a, b):
+    return np.sum(a * b, axis=-1)
+
+
+def _points(p, name="p"):
+    p = np.asarray(p, dtype=float)
+    if p.ndim == 0 or p.shape[-1] != 2:
+        raise ValueError(f"{name}: the last axis must hold the 2 coordinates, got shape {p.shape}")
+    return p
+
+
+def _finite(value, name):
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} = {value!r}: must be a finite number") from None
+    if not math.isfinite(x):
+        raise ValueError(f"{name} = {x:g}: must be a finite number")
+    return x
+
+
+def _positive(value, name):
+    x = _finite(value, name)
+    if not x > 0:
+        raise ValueError(f"{name} = {x:g}: must be > 0")
+    return x
+
+
+def _pair(value, name):
+    try:
+        a = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} = {value!r}: must be 2 finite numbers") from None
+    if a.shape != (2,) or not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} = {value!r}: must be 2 finite numbers")
+    return a
+
+
+def _set(obj, **kw):
+    for k, v in kw.items():
+        object.__setattr__(obj, k, v)
+
+
+def _rot(angle):
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, -s], [s, c]])
+
+
+# ----------------------------------------------------------------------------------------------
+# the moving closest point
+
+
+@dataclass(frozen=True, eq=False)
+class BoundaryFrame:
+    """The closest boundary point ``x_b(t)`` and inward unit normal ``n(t)`` with their rates.
+
+    All fields are arrays of shape ``(..., 2)``: ``point`` ``x_b``, ``velocity`` ``x_b'``,
+    ``acceleration`` ``x_b''``, ``normal`` ``n``, ``normal_rate`` ``n'``, ``normal_accel`` ``n''``.
+
+    Examples
+    --------
+    >>> f = Disk((0.0, 0.0), 1.0).boundary_frame([2.0, 0.0], [0.0, 2.0], [0.0, 0.0])
+    >>> [(v + 0.0).tolist() for v in (f.point, f.velocity, f.normal)]
+    [[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]]
+    """
+
+    point: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    normal: np.ndarray
+    normal_rate: np.ndarray
+    normal_accel: np.ndarray
+
+    def _reshape(self, shape):
+        return BoundaryFrame(*(np.reshape(v, shape + (2,)) for v in (
+            self.point, self.velocity, self.acceleration,
+            self.normal, self.normal_rate, self.normal_accel)))
+
+    def as_tuple(self):
+        """``(x_b, x_b', x_b'', n, n', n'')``, as :func:`planner.kinematics.blend_state`
+        takes it."""
+        return (self.point, self.velocity, self.acceleration, self.normal, self.normal_rate,
+                self.normal_accel)
+
+    def offset(self, depth):
+        """Position, velocity and acceleration of the anchor ``x_b + depth n``."""
+        if not is_symbolic(depth) and not is_symbolic(self.point):
+            depth = np.asarray(depth, float)
+            if depth.ndim:
+                depth = depth[..., None]
+        return (self.point + depth * self.normal, self.velocity + depth * self.normal_rate,
+                self.acceleration + depth * self.normal_accel)
+
+
+def _select_frames(frames, idx):
+    """Row ``k`` from ``frames[idx[k]]`` (flat frames, ``(N, 2)`` fields)."""
+    rows = np.arange(idx.size)
+    names = ("point", "velocity", "acceleration", "normal", "normal_rate", "normal_accel")
+    return BoundaryFrame(*(np.stack([getattr(f, m) for f in frames])[idx, rows] for m in names))
+
+
+def _smooth_frame(xb, n, kappa, kappa_s, d, qd, qdd):
+    """Frame of a C2 boundary from curvature ``kappa`` and its arc-length rate ``kappa_s``.
+
+    The query point is ``q = x_b - d n`` (``d`` the signed distance, ``n`` inward); with the
+    counter-clockwise unit tangent ``T`` (``n = perp(T)``, ``T' = kappa n``, ``n' = -kappa T``
+    per arc length ``sigma``): ``sigma' = T.q' / (1 + d kappa)`` and
+    ``sigma'' = (T.q'' + 2 kappa sigma' n.q' - d kappa_s sigma'^2) / (1 + d kappa)``.
+    At a centre of curvature (``1 + d kappa = 0``: a disk's centre, an ellipse's evolute) the
+    map is singular and the rates are not finite.
+    """
+    T = np.stack([n[..., 1], -n[..., 0]], axis=-1)
+    den = 1.0 + d * kappa
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s1 = _dot(T, qd) / den
+        s2 = (_dot(T, qdd) + 2.0 * kappa * s1 * _dot(n, qd) - d * kappa_s * s1 * s1) / den
+    k_s1 = kappa * s1
+    v = s1[..., None] * T
+    a = s2[..., None] * T + (k_s1 * s1)[..., None] * n
+    nd = -k_s1[..., None] * T
+    ndd = -(kappa_s * s1 * s1 + kappa * s2)[..., None] * T - (k_s1 * k_s1)[..., None] * n
+    return BoundaryFrame(xb, v, a, n, nd, ndd)
+
+
+def _radial(w, wd, wdd):
+    """Unit vector ``u = w/|w|`` with its first two time derivatives (``|w| > 0``)."""
+    r = np.sqrt(_dot(w, w))
+    r = np.where(r > 0, r, 1.0)
+    u = w / r[..., None]
+    a = _dot(u, wd)
+    ud = (wd - u * a[..., None]) / r[..., None]
+    udd = (wdd - 2.0 * ud * a[..., None]
+           - u * (_dot(ud, wd) + _dot(u, wdd))[..., None]) / r[..., None]
+    return u, ud, udd
+
+
+# ----------------------------------------------------------------------------------------------
+# shared interface
+
+
+class _Region:
+    """Methods shared by every region; subclasses provide ``_project`` and ``_frame``.
+
+    ``_project(p)`` maps ``(N, 2)`` points to ``(signed distance (N,), closest (N, 2),
+    inward normal (N, 2))``; ``_frame(q, qd, qdd)`` maps ``(N, 2)`` arrays to a flat
+    :class:`BoundaryFrame`.
+    """
+
+    def _flat(self, p):
+        p = _points(p)
+        return p.reshape(-1, 2), p.shape[:-1]
+
+    def signed_distance(self, p):
+        """Exact Euclidean signed distance to the boundary, negative inside.
+
+        Parameters
+        ----------
+        p : array_like, shape (..., 2)
+
+        Returns
+        -------
+        numpy.ndarray, shape (...)
+
+        Examples
+        --------
+        >>> Disk((0.0, 0.0), 1.0).signed_distance([[2.0, 0.0], [0.0, 0.5]]).tolist()
+        [1.0, -0.5]
+        """
+        q, shape = self._flat(p)
+        return self._project(q)[0].reshape(shape)
+
+    def closest_point(self, p):
+        """The closest boundary point, shape ``(..., 2)``.
+
+        Examples
+        --------
+        >>> Disk((0.0, 0.0), 2.0).closest_point([3.0, 4.0]).round(12).tolist()
+        [1.2, 1.6]
+        """
+        q, shape = self._flat(p)
+        return self._project(q)[1].reshape(shape + (2,))
+
+    def inward_normal(self, p):
+        """Unit inward normal at the closest boundary point, shape ``(..., 2)``.
+
+        Outside ``F`` it is ``(closest - p) / |closest - p|``; on or inside, the inward normal
+        of the boundary at the closest point.
+
+        Examples
+        --------
+        >>> Disk((0.0, 0.0), 2.0).inward_normal([3.0, 4.0]).round(12).tolist()
+        [-0.6, -0.8]
+        """
+        q, shape = self._flat(p)
+        return self._project(q)[2].reshape(shape + (2,))
+
+    def contains(self, p):
+        """``signed_distance(p) <= 0``, boolean shape ``(...)``.
+
+        Examples
+        --------
+        >>> Disk((0.0, 0.0), 1.0).contains([[0.5, 0.0], [1.5, 0.0]]).tolist()
+        [True, False]
+        """
+        return self.signed_distance(p) <= 0
+
+    def boundary_frame(self, q, qd, qdd) -> BoundaryFrame:
+        """Closest boundary point and inward normal of a moving point, with two time derivatives.
+
+        Parameters
+        ----------
+        q, qd, qdd : array_like, shape (..., 2)
+            Position, velocity and acceleration of the query point (broadcast together).
+
+        Returns
+        -------
+        BoundaryFrame
+            Fields of shape ``(..., 2)``. Where the closest-point map has a kink (between an
+            edge's and a corner's cell, or a curvature jump), the one-sided value of the cell
+            the point is in; on the common boundary of an edge's and a corner's cell, the edge's.
+
+        Examples
+        --------
+        >>> f = Disk((0.0, 0.0), 1.0).boundary_frame([2.0, 0.0], [0.0, 2.0], [-2.0, 0.0])
+        >>> [(v.round(12) + 0.0).tolist() for v in (f.acceleration, f.normal_rate)]
+        [[-1.0, 0.0], [0.0, -1.0]]
+        """
+        q, qd, qdd = np.broadcast_arrays(_points(q, "q"), _points(qd, "qd"), _points(qdd, "qdd"))
+        shape = q.shape[:-1]
+        f = self._frame(q.reshape(-1, 2), qd.reshape(-1, 2), qdd.reshape(-1, 2))
+        return f._reshape(shape)
+
+    def offset_point(self, q, qd, qdd, depth):
+        """The point ``x_b + depth * n`` with its velocity and acceleration (the cushion point).
+
+        Parameters
+        ----------
+        q, qd, qdd : array_like, shape (..., 2)
+            The moving query point, as in :meth:`boundary_frame`.
+        depth : float or array_like broadcastable to (...)
+            Depth inside the boundary; 0 gives ``x_b``. The result is affine in ``depth``.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            Position, velocity and acceleration, each ``(..., 2)``.
+
+        Examples
+        --------
+        >>> F = Disk((0.0, 0.0), 1.0)
+        >>> q, qd, qdd = [2.0, 0.0], [0.0, 2.0], [-2.0, 0.0]
+        >>> [np.round(v, 6).tolist() for v in F.offset_point(q, qd, qdd, 0.5)]
+        [[0.5, 0.0], [0.0, 0.5], [-0.5, 0.0]]
+        """
+        f = self.boundary_frame(q, qd, qdd)
+        d = np.asarray(depth, dtype=float)[..., None]
+        return (f.point + d * f.normal, f.velocity + d * f.normal_rate,
+                f.acceleration + d * f.normal_accel)
+
+
+class _Convex(_Region):
+    """A single closed convex region; subclasses add ``_support(u)`` (support function)."""
+
+    @property
+    def members(self) -> tuple:
+        """The convex members: ``(self,)``."""
+        return (self,)
+
+    def nearest(self, p):
+        """Index of the nearest member: always 0 (shape ``(...)``)."""
+        return np.zeros(_points(p).shape[:-1], dtype=int)
+
+    def bounding_box(self) -> tuple[float, float, float, float]:
+        """``(xmin, ymin, xmax, ymax)``, exact (from the support function)."""
+        h = self._support(np.array([[-1.0, 0.0], [0.0, -1.0], [1.0, 0.0], [0.0, 1.0]]))
+        return (-float(h[0]), -float(h[1]), float(h[2]), float(h[3]))
+
+
+# ----------------------------------------------------------------------------------------------
+# disk
+
+
+@dataclass(frozen=True)
+class Disk(_Convex):
+    """The closed disk ``{p : |p - center| <= radius}``.
+
+    At the centre itself (no unique closest point) the closest point is
+    ``center + radius * (1, 0)``, the normal ``(-1, 0)``; the frame's rates are not finite there.
+
+    Examples
+    --------
+    >>> F = Disk((1.0, 0.0), 2.0)
+    >>> F.signed_distance([4.0, 0.0]).item(), F.max_depth, F.deepest_point.tolist()
+    (1.0, 2.0, [1.0, 0.0])
+    """
+
+    center: tuple[float, float]
+    radius: float
+
+    kind: ClassVar[str] = "disk"
+    smooth_boundary: ClassVar[bool] = True
+
+    def __post_init__(self):
+        c = _pair(self.center, "center")
+        _set(self, center=(float(c[0]), float(c[1])), radius=_positive(self.radius, "radius"))
+        _set(self, _c=c)
+
+    def _project(self, p):
+        w = p - self._c
+        r = np.sqrt(_dot(w, w))
+        u = np.where((r > 0)[:, None], w / np.where(r > 0, r, 1.0)[:, None], [1.0, 0.0])
+        return r - self.radius, self._c + self.radius * u, -u
+
+    # -- CasADi: the NLP's disk ----------------------------------------------------------------
+    def signed_distance(self, p):
+        """Exact signed distance, negative inside; also of a CasADi point (a 2x1 column)."""
+        if is_symbolic(p):
+            return ca.norm_2(p - ca.DM(list(self.center))) - self.radius
+        return super().signed_distance(p)
+
+    def gradient(self, p):
+        """Unit outward normal at the closest boundary point (the signed distance's
+        gradient); also of a CasADi point."""
+        if is_symbolic(p):
+            w = p - ca.DM(list(self.center))
+            return w / ca.norm_2(w)
+        return -self.inward_normal(p)
+
+    def boundary_frame(self, q, qd, qdd) -> BoundaryFrame:
+        """The closest boundary point and inward normal of a moving point (see the base
+        class); also of CasADi expressions (2x1 columns)."""
+        if not any(is_symbolic(x) for x in (q, qd, qdd)):
+            return super().boundary_frame(q, qd, qdd)
+        w, wd, wdd = q - ca.DM(list(self.center)), qd, qdd
+        r = ca.norm_2(w)
+        u = w / r
+        a = ca.dot(u, wd)                                  # radial rate r'
+        ud = (wd - u * a) / r
+        udd = (wdd - 2 * ud * a - u * (ca.dot(ud, wd) + ca.dot(u, wdd))) / r
+        R = self.radius
+        return BoundaryFrame(ca.DM(list(self.center)) + R * u, R * ud, R * udd, -u, -ud, -udd)
+
+    def _frame(self, q, qd, qdd):
+        d, xb, n = self._project(q)
+        k = np.full(d.shape, 1.0 / self.radius)
+        return _smooth_frame(xb, n, k, np.zeros_like(d), d, qd, qdd)
+
+    def _support(self, u):
+        return u @ self._c + self.radius * np.sqrt(_dot(u, u))
+
+    @property
+    def max_depth(self) -> float:
+        """Inradius: the radius."""
+        return self.radius
+
+    @property
+    def deepest_point(self) -> np.ndarray:
+        """The centre, shape ``(2,)``."""
+        return self._c.copy()
+
+    def boundary_points(self, n: int = 400) -> np.ndarray:
+        """``(n, 2)`` points of the circle, the last equal to the first."""
+        th = np.linspace(0.0, 2 * np.pi, n - 1, endpoint=False)
+        pts = self._c + self.radius * np.stack([np.cos(th), np.sin(th)], axis=-1)
+        return np.concatenate([pts, pts[:1]])
+
+
+# ----------------------------------------------------------------------------------------------
+# ellipse
+
+
+def _ellipse_foot(y0, y1, e0, e1):
+    """Closest point of the ellipse ``x0^2/e0^2 + x1^2/e1^2 = 1`` to ``(y0, y1)``, all ``>= 0``.
+
+    Eberly's formulation: ``x_i = e_i^2 y_i / (t + e_i^2)`` with ``t`` the root of
+    ``F(t) = sum (e_i y_i / (t + e_i^2))^2 - 1``, solved in ``s = t + e1^2 > 0`` where ``F`` is
+    convex and decreasing, by Newton's method safeguarded with a geometric bisection
+    bracket ``[max(e1 y1, e0 y0 - e0^2 + e1^2), hypot(e0 y0, e1 y1)]`` until the step is at
+    the rounding level (inside and outside alike). ``y1 = 0`` has the closed form. Needs
+    ``e0 >= e1 > 0``.
+    """
+    D = (e0 - e1) * (e0 + e1)
+    x0 = np.empty_like(y0)
+    x1 = np.empty_like(y1)
+    axis = y1 <= 1e-150 * e1                 # on the axis to within 1e-50 of the answer
+    if np.any(axis):
+        ya = y0[axis]
+        inner = ya * e0 < D
+        xa = np.where(inner, e0 * e0 * ya / (D if D > 0 else 1.0), e0)
+        x0[axis] = xa
+        x1[axis] = np.where(inner, e1 * np.sqrt(np.maximum(0.0, 1.0 - (xa / e0) ** 2)), 0.0)
+    g = ~axis
+    if np.any(g):
+        A, B = e0 * y0[g], e1 * y1[g]
+        lo = np.maximum(B, A - D)
+        hi = np.maximum(np.hypot(A, B), lo)
+        s = lo.copy()
+        step_old = hi - lo
+        for _ in range(200):
+            r0 = A / (s + D)
+            r1 = B / s
+            f = r0 * r0 + r1 * r1 - 1.0
+            fp = -2.0 * (r0 * r0 / (s + D) + r1 * r1 / s)
+            lo = np.where(f > 0, s, lo)
+            hi = np.where(f < 0, s, hi)
+            sn = s - f / fp
+            bad = (sn < lo) | (sn > hi) | (np.abs(2.0 * f) > np.abs(step_old * fp))
+            sn = np.where(bad, np.sqrt(lo) * np.sqrt(hi), sn)
+            step = np.abs(sn - s)
+            done = (step <= 2.0 * _EPS * s) | (f == 0)
+            s = np.where(f == 0, s, sn)
+            step_old = step
+            if np.all(done):
+                break
+        x0[g] = e0 * A / (s + D)
+        x1[g] = e1 * B / s
+    return x0, x1
+
+
+@dataclass(frozen=True)
+class Ellipse(_Convex):
+    """The closed ellipse with semi-axes ``(a, b)`` along its axes, rotated by ``angle`` (rad, ccw).
+
+    The closest point is computed in the ellipse's frame by a safeguarded Newton iteration
+    (Eberly's parametrisation) to the rounding level, inside and outside.
+
+    Examples
+    --------
+    >>> F = Ellipse((0.0, 0.0), (2.0, 1.0), angle=math.pi / 2)
+    >>> F.signed_distance([[0.0, 3.0], [2.0, 0.0]]).round(12).tolist()
+    [1.0, 1.0]
+    >>> F.max_depth, F.bounding_box()
+    (1.0, (-1.0, -2.0, 1.0, 2.0))
+    """
+
+    center: tuple[float, float]
+    semi_axes: tuple[float, float]
+    angle: float = 0.0
+
+    kind: ClassVar[str] = "ellipse"
+    smooth_boundary: ClassVar[bool] = True
+
+    def __post_init__(self):
+        c = _pair(self.center, "center")
+        try:
+            ax = [float(v) for v in self.semi_axes]
+        except (TypeError, ValueError):
+            raise ValueError(f"semi_axes = {self.semi_axes!r}: must be 2 numbers > 0") from None
+        if len(ax) != 2:
+            raise ValueError(f"semi_axes = {self.semi_axes!r}: must be 2 numbers > 0")
+        a, b = (_positive(v, f"semi_axes[{i}]") for i, v in enumerate(ax))
+        th = _finite(self.angle, "angle")
+        _set(self, center=(float(c[0]), float(c[1])), semi_axes=(a, b), angle=th)
+        _set(self, _c=c, _R=_rot(th))
+
+    def _local_foot(self, y):
+        a, b = self.semi_axes
+        s0 = np.where(y[:, 0] < 0, -1.0, 1.0)
+        s1 = np.where(y[:, 1] < 0, -1.0, 1.0)
+        z0, z1 = np.abs(y[:, 0]), np.abs(y[:, 1])
+        if a >= b:
+            x0, x1 = _ellipse_foot(z0, z1, a, b)
+        else:
+            x1, x0 = _ellipse_foot(z1, z0, b, a)
+        return np.stack([s0 * x0, s1 * x1], axis=-1)
+
+    def _project_local(self, p):
+        a, b = self.semi_axes
+        y = (p - self._c) @ self._R
+        x = self._local_foot(y)
+        dist = np.sqrt(_dot(y - x, y - x))
+        g = (y[:, 0] / a) ** 2 + (y[:, 1] / b) ** 2 - 1.0
+        sd = np.where(g < 0, -dist, dist)
+        c, s = x[:, 0] / a, x[:, 1] / b          # cos and sin of the parameter angle
+        w = np.sqrt((a * s) ** 2 + (b * c) ** 2)
+        n_loc = -np.stack([b * c, a * s], axis=-1) / w[:, None]
+        return sd, x, n_loc, c, s, w
+
+    def _project(self, p):
+        sd, x, n_loc, *_ = self._project_local(p)
+        return sd, self._c + x @ self._R.T, n_loc @ self._R.T
+
+    def _frame(self, q, qd, qdd):
+        a, b = self.semi_axes
+        sd, x, n_loc, c, s, w = self._project_local(q)
+        kappa = a * b / w ** 3
+        kappa_s = -3.0 * a * b * (a * a - b * b) * s * c / w ** 6
+        return _smooth_frame(self._c + x @ self._R.T, n_loc @ self._R.T, kappa, kappa_s, sd,
+                             qd, qdd)
+
+    def _support(self, u):
+        a, b = self.semi_axes
+        ul = u @ self._R
+        return u @ self._c + np.hypot(a * ul[:, 0], b * ul[:, 1])
+
+    @property
+    def max_depth(self) -> float:
+        """Inradius: the smaller semi-axis."""
+        return min(self.semi_axes)
+
+    @property
+    def deepest_point(self) -> np.ndarray:
+        """The centre, shape ``(2,)``."""
+        return self._c.copy()
+
+    def boundary_points(self, n: int = 400) -> np.ndarray:
+        """``(n, 2)`` points of the ellipse, the last equal to the first."""
+        th = np.linspace(0.0, 2 * np.pi, n - 1, endpoint=False)
+        a, b = self.semi_axes
+        pts = self._c + np.stack([a * np.cos(th), b * np.sin(th)], axis=-1) @ self._R.T
+        return np.concatenate([pts, pts[:1]])
+
+
+# ----------------------------------------------------------------------------------------------
+# rounded convex polygons
+
+
+def _chebyshev(A, b):
+    """Exact Chebyshev centre of ``{x : A x <= b}`` (rows of ``A`` unit): ``(centre, radius)``.
+
+    The optimum of ``max r s.t. A x + r <= b`` is a vertex of the LP: three active constraints.
+    Up to 40 edges all triples are solved exactly; beyond, scipy's LP picks the candidates
+    (the 8 tightest constraints at its solution), which are then solved exactly.
+    """
+    k = len(b)
+    idx = np.arange(k)
+    if k > 40:
+        from scipy.optimize import linprog
+        res = linprog(np.r_[0.0, 0.0, -1.0], A_ub=np.c_[A, np.ones(k)], b_ub=b,
+                      bounds=[(None, None)] * 3, method="highs")
+        slack = b - A @ res.x[:2] - res.x[2]
+        idx = np.argsort(slack)[:8]
+    tri = np.array(list(itertools.combinations(idx, 3)))
+    M = np.concatenate([A[tri], np.ones(tri.shape + (1,))], axis=-1)
+    ok = np.abs(np.linalg.det(M)) > 1e-12
+    sol = np.linalg.solve(M[ok], b[tri[ok]][..., None])[..., 0]
+    scale = max(1.0, float(np.max(np.abs(b))))
+    feas = np.all(sol[:, :2] @ A.T + sol[:, 2:3] <= b + 1e-10 * scale, axis=1)
+    sol = sol[feas]
+    best = sol[np.argmax(sol[:, 2])]
+    return best[:2].copy(), float(best[2])
+
+
+class _RoundedPolygon(_Convex):
+    """Convex polygon with corners rounded by arcs of radius ``rho``: ``P_in (+) disk(rho)``.
+
+    ``P_in`` (the *inner polygon*) has the outer edges moved inward by ``rho``; it may be a
+    segment or a point when ``rho`` is the largest radius allowed. The signed distance is
+    ``sd(P_in) - rho``, exact for convex ``P_in`` inside and out.
+
+    Normal convention: outside ``P_in`` the normal is ``(closest - p)/|closest - p|`` (the edge
+    normal in an edge's cell, the direction to the corner in a corner's cell); inside ``P_in``
+    (including on its boundary, e.g. a sharp polygon's vertex) the inward normal of the
+    nearest edge, the first by index on ties. On the boundary between an edge's and a
+    corner's cell the edge's formulas are used.
+    """
+
+    smooth_boundary: ClassVar[bool] = False
+
+    def _setup(self, V, rho):
+        """``V``: ``(k, 2)`` counter-clockwise vertices, validated; ``rho`` the corner radius."""
+        E = np.roll(V, -1, axis=0) - V
+        L = np.sqrt(_dot(E, E))
+        T = E / L[:, None]
+        A = np.stack([T[:, 1], -T[:, 0]], axis=-1)                       # outward normals
+        Tp = np.roll(T, 1, axis=0)                                        # previous edge
+        tan_half = (Tp[:, 0] * T[:, 1] - Tp[:, 1] * T[:, 0]) / (1.0 + _dot(Tp, T))
+        W = V + rho * (tan_half[:, None] * T - A)                         # arc centres
+        Lin = np.maximum(0.0, L - rho * (tan_half + np.roll(tan_half, -1)))
+        b = _dot(A, V)
+        c, r = _chebyshev(A, b)
+        _set(self, _V=V, _A=A, _T=T, _W=W, _Lin=Lin, _bin=b - rho, _rho=float(rho),
+             _cheb=(c, r))
+
+    def _classify(self, p):
+        """Per point: signed distance, closest point, ``u`` (outward unit), vertex flag, foot."""
+        A, T, W, Lin, rho = self._A, self._T, self._W, self._Lin, self._rho
+        h = self._bin[None, :] - p @ A.T                                   # (N, k), >= 0 inside
+        inside = np.all(h >= 0, axis=1)
+        rows = np.arange(p.shape[0])
+        e_in = np.argmin(h, axis=1)
+        tau = np.einsum("nkj,kj->nk", p[:, None, :] - W[None], T)
+        tauc = np.clip(tau, 0.0, Lin)
+        foot = W[None] + tauc[..., None] * T[None]
+        diff = p[:, None, :] - foot
+        dist = np.sqrt(np.sum(diff * diff, axis=-1))
+        is_edge = (tau >= 0) & (tau <= Lin) & (Lin > 0)
+        dmin = np.min(dist, axis=1)
+        score = np.where(dist <= dmin[:, None], np.where(is_edge, 0, 1), 2)
+        e_out = np.argmin(score, axis=1)
+        d_out = dist[rows, e_out]
+        f_out = foot[rows, e_out]
+        df = diff[rows, e_out]
+        a_out = A[e_out]
+        edge_out = is_edge[rows, e_out]
+        sgn = np.where(_dot(df, a_out) >= 0, 1.0, -1.0)
+        safe = np.where(d_out > 0, d_out, 1.0)
+        u_out = np.where((edge_out | (d_out <= 0))[:, None], sgn[:, None] * a_out,
+                         df / safe[:, None])
+        hmin = h[rows, e_in]
+        a_in = A[e_in]
+        sd = np.where(inside, -hmin, d_out) - rho
+        u = np.where(inside[:, None], a_in, u_out)
+        closest = np.where(inside[:, None], p + (hmin + rho)[:, None] * a_in,
+                           f_out + rho * u_out)
+        vertex = ~inside & ~edge_out
+        return sd, closest, u, vertex, f_out
+
+    def _project(self, p):
+        sd, closest, u, _, _ = self._classify(p)
+        return sd, closest, -u
+
+    def _frame(self, q, qd, qdd):
+        sd, xb, u, vertex, foot = self._classify(q)
+        # edge cells (and inside P_in): n constant, x_b moves with the tangential part of q
+        v = qd - _dot(u, qd)[:, None] * u
+        a = qdd - _dot(u, qdd)[:, None] * u
+        n = -u
+        nd = np.zeros_like(q)
+        ndd = np.zeros_like(q)
+        if np.any(vertex):
+            _, ud, udd = _radial(q[vertex] - foot[vertex], qd[vertex], qdd[vertex])
+            v[vertex] = self._rho * ud
+            a[vertex] = self._rho * udd
+            nd[vertex] = -ud
+            ndd[vertex] = -udd
+        return BoundaryFrame(xb, v, a, n, nd, ndd)
+
+    def _support(self, u):
+        return np.max(u @ self._W.T, axis=1) + self._rho * np.sqrt(_dot(u, u))
+
+    @property
+    def max_depth(self) -> float:
+        """Exact inradius: unchanged by the rounding (the corner radius is at most the inradius)."""
+        return self._cheb[1]
+
+    @property
+    def deepest_point(self) -> np.ndarray:
+        """A Chebyshev centre (the centre of a largest inscribed disk), shape ``(2,)``."""
+        return self._cheb[0].copy()
+
+    def boundary_points(self, n: int = 400) -> np.ndarray:
+        """Closed outline, the last point the first: the vertices when sharp, else about ``n``
+        points (the corner arcs; the edges join them)."""
+        if self._rho == 0:
+            return np.concatenate([self._V, self._V[:1]])
+        phi = np.arctan2(self._A[:, 1], self._A[:, 0])
+        start = np.roll(phi, 1)
+        turn = np.mod(phi - start, 2 * np.pi)
+        pts = []
+        for i in range(len(phi)):
+            m = max(2, int(round(n * turn[i] / (2 * np.pi))))
+            th = start[i] + np.linspace(0.0, turn[i], m)
+            pts.append(self._W[i] + self._rho * np.stack([np.cos(th), np.sin(th)], axis=-1))
+        pts = np.concatenate(pts)
+        return np.concatenate([pts, pts[:1]])
+
+
+def _segments_meet(p1, p2, q1, q2, tol, eps):
+    """True when the closed segments ``p1 p2`` and ``q1 q2`` share a point."""
+    def cross(o, p, q):
+        return (p[0] - o[0]) * (q[1] - o[1]) - (p[1] - o[1]) * (q[0] - o[0])
+
+    def within(a, b, c):
+        return bool(np.all((c >= np.minimum(a, b) - eps) & (c <= np.maximum(a, b) + eps)))
+
+    d1, d2 = cross(q1, q2, p1), cross(q1, q2, p2)
+    d3, d4 = cross(p1, p2, q1), cross(p1, p2, q2)
+    if (((d1 > tol and d2 < -tol) or (d1 < -tol and d2 > tol))
+            and ((d3 > tol and d4 < -tol) or (d3 < -tol and d4 > tol))):
+        return True
+    return ((abs(d1) <= tol and within(q1, q2, p1)) or (abs(d2) <= tol and within(q1, q2, p2))
+            or (abs(d3) <= tol and within(p1, p2, q1)) or (abs(d4) <= tol and within(p1, p2, q2)))
+
+
+def _check_polygon(V, name="vertices"):
+    """Validate a simple convex polygon; returns its vertices counter-clockwise."""
+    k = len(V)
+    scale = max(1.0, float(np.max(np.abs(V))))
+    E = np.roll(V, -1, axis=0) - V
+    L = np.sqrt(_dot(E, E))
+    for i in range(k):
+        if L[i] <= 1e-12 * scale:
+            raise ValueError(f"{name}: vertices {i} and {(i + 1) % k} coincide")
+    if np.linalg.svd(V - V.mean(axis=0), compute_uv=False)[-1] <= 1e-12 * scale:
+        raise ValueError(f"{name}: the polygon has zero area (its vertices are collinear)")
+    tol = 1e-12 * scale * scale
+    for i in range(k):
+        for j in range(i + 2, k):
+            if i == 0 and j == k - 1:
+                continue
+            if _segments_meet(V[i], V[(i + 1) % k], V[j], V[(j + 1) % k], tol, 1e-12 * scale):
+                raise ValueError(f"{name}: the polygon is self-intersecting "
+                                 f"(edges {i} and {j} cross)")
+    area = 0.5 * float(np.sum(V[:, 0] * np.roll(V[:, 1], -1) - np.roll(V[:, 0], -1) * V[:, 1]))
+    T = E / L[:, None]
+    Tp = np.roll(T, 1, axis=0)
+    turn = Tp[:, 0] * T[:, 1] - Tp[:, 1] * T[:, 0]
+    orient = 1.0 if area > 0 else -1.0
+    for i in range(k):
+        if abs(turn[i]) <= 1e-12:
+            raise ValueError(f"{name}: no turn at vertex {i} (it is collinear with its neighbours)")
+    for i in range(k):
+        if turn[i] * orient < 0:
+            raise ValueError(f"{name}: the polygon is not convex (turn at vertex {i})")
+    return V if area > 0 else V[::-1].copy()
+
+
+def _max_corner_radius(V):
+    """Largest corner radius whose arcs fit on every edge (``V`` counter-clockwise)."""
+    E = np.roll(V, -1, axis=0) - V
+    L = np.sqrt(_dot(E, E))
+    T = E / L[:, None]
+    Tp = np.roll(T, 1, axis=0)
+    tan_half = (Tp[:, 0] * T[:, 1] - Tp[:, 1] * T[:, 0]) / (1.0 + _dot(Tp, T))
+    return float(np.min(L / (tan_half + np.roll(tan_half, -1))))
+
+
+@dataclass(frozen=True)
+class Polygon(_RoundedPolygon):
+    """A convex polygon, either orientation (stored counter-clockwise), corners optionally rounded.
+
+    Each corner is replaced by the arc of radius ``corner_radius`` tangent to both of its
+    edges: the shape is the inner polygon (edges moved in by ``corner_radius``) plus a disk.
+    The radius may be at most the value for which two arcs meet on some edge.
+
+    Examples
+    --------
+    >>> F = Polygon([(0, 0), (0, 2), (2, 2), (2, 0)])       # clockwise input
+    >>> F.vertices[1], F.signed_distance([[1.0, 1.0], [3.0, 3.0]]).round(12).tolist()
+    ((2.0, 2.0), [-1.0, 1.414213562373])
+    >>> Polygon(F.vertices, corner_radius=0.5).signed_distance([3.0, 3.0]).round(12).item()
+    1.62132034356
+    """
+
+    vertices: tuple
+    corner_radius: float = 0.0
+
+    kind: ClassVar[str] = "polygon"
+
+    def __post_init__(self):
+        try:
+            V = np.asarray(self.vertices, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError("vertices: must be a sequence of (x, y) pairs") from None
+        if V.ndim != 2 or V.shape[1] != 2:
+            raise ValueError("vertices: must be a sequence of (x, y) pairs")
+        if len(V) < 3:
+            raise ValueError(f"vertices: need at least 3 vertices, got {len(V)}")
+        if not np.all(np.isfinite(V)):
+            raise ValueError("vertices: must be finite numbers")
+        V = _check_polygon(V)
+        rho = _finite(self.corner_radius, "corner_radius")
+        if rho < 0:
+            raise ValueError(f"corner_radius = {rho:g}: must be >= 0")
+        rmax = _max_corner_radius(V)
+        if rho > rmax * (1 + 1e-12):
+            raise ValueError(f"corner_radius = {rho:g}: at most {rmax:.6g} for this polygon "
+                             f"(larger corner arcs would overrun an edge)")
+        _set(self, vertices=tuple((float(x), float(y)) for x, y in V), corner_radius=rho)
+        self._setup(V, rho)
+
+
+@dataclass(frozen=True)
+class Rectangle(_RoundedPolygon):
+    """A rectangle of ``size = (width, height)`` centred at ``center``, rotated by ``angle``.
+
+    ``corner_radius`` rounds each corner with an arc tangent to both edges (at most half the
+    smaller side; at exactly half the shape is a stadium). Implemented as a rounded polygon.
+
+    Examples
+    --------
+    >>> F = Rectangle((0.0, 0.0), (4.0, 2.0), corner_radius=0.5)
+    >>> F.signed_distance([[0.0, 0.0], [0.0, 2.0]]).round(12).tolist()
+    [-1.0, 1.0]
+    >>> F.bounding_box()
+    (-2.0, -1.0, 2.0, 1.0)
+    """
+
+    center: tuple[float, float]
+    size: tuple[float, float]
+    angle: float = 0.0
+    corner_radius: float = 0.0
+
+    kind: ClassVar[str] = "rectangle"
+
+    def __post_init__(self):
+        c = _pair(self.center, "center")
+        try:
+            sz = [float(v) for v in self.size]
+        except (TypeError, ValueError):
+            raise ValueError(f"size = {self.size!r}: must be 2 numbers > 0") from None
+        if len(sz) != 2:
+            raise ValueError(f"size = {self.size!r}: must be 2 numbers > 0")
+        w, h = (_positive(v, f"size[{i}]") for i, v in enumerate(sz))
+        th = _finite(self.angle, "angle")
+        rho = _finite(self.corner_radius, "corner_radius")
+        if rho < 0:
+            raise ValueError(f"corner_radius = {rho:g}: must be >= 0")
+        if rho > 0.5 * min(w, h):
+            raise ValueError(f"corner_radius = {rho:g}: at most {0.5 * min(w, h):g} for this "
+                             f"rectangle (half its smaller side)")
+        _set(self, center=(float(c[0]), float(c[1])), size=(w, h), angle=th, corner_radius=rho)
+        half = np.array([[1, -1], [1, 1], [-1, 1], [-1, -1]]) * np.array([w, h]) / 2
+        self._setup(c + half @ _rot(th).T, rho)
+
+    def as_polygon(self) -> Polygon:
+        """The same shape as a :class:`Polygon` (corners counter-clockwise from the lower right)."""
+        return Polygon(tuple(map(tuple, self._V)), corner_radius=self.corner_radius)
+
+
+# ----------------------------------------------------------------------------------------------
+# union
+
+
+def _gap(A, B):
+    """Largest separation ``min_B u.y - max_A u.x`` over unit ``u``: > 0 iff ``A``, ``B`` disjoint.
+
+    Any direction with a positive gap certifies disjointness exactly; overlapping sets have no
+    positive gap. The maximum is sampled densely and refined with a bounded scalar search.
+    """
+    def gap(phi):
+        u = np.stack([np.cos(phi), np.sin(phi)], axis=-1).reshape(-1, 2)
+        return -A._support(u) - B._support(-u)
+
+    phi = np.linspace(0.0, 2 * np.pi, 4096, endpoint=False)
+    g = gap(phi)
+    k = int(np.argmax(g))
+    best = float(g[k])
+    if best <= 0:
+        from scipy.optimize import minimize_scalar
+        dphi = phi[1] - phi[0]
+        res = minimize_scalar(lambda x: -float(gap(np.array(phi[k] + x))[0]),
+                              bounds=(-dphi, dphi), method="bounded",
+                              options={"xatol": 1e-15})
+        best = max(best, -float(res.fun))
+    return best
+
+
+@dataclass(frozen=True)
+class Union(_Region):
+    """A union of pairwise disjoint convex regions (disks, ellipses, rectangles, polygons).
+
+    The signed distance is the minimum over the members (exact for disjoint convex sets); the
+    closest point, normal and frame are those of the nearest member (by signed distance; the
+    lowest index on ties). ``boundary_points`` returns a list with one closed polyline per
+    member.
+
+    Examples
+    --------
+    >>> F = Union((Disk((0.0, 0.0), 1.0), Rectangle((5.0, 0.0), (2.0, 2.0))))
+    >>> F.signed_distance([[2.0, 0.0], [5.0, 0.5]]).round(12).tolist()
+    [1.0, -0.5]
+    >>> F.nearest([[2.0, 0.0], [3.5, 0.0]]).tolist(), F.max_depth
+    ([0, 1], 1.0)
+    """
+
+    regions: tuple
+
+    kind: ClassVar[str] = "union"
+
+    def __post_init__(self):
+        try:
+            regs = tuple(self.regions)
+        except TypeError:
+            raise ValueError("regions: must be a sequence of convex regions") from None
+        if not regs:
+            raise ValueError("regions: need at least one region")
+        for i, r in enumerate(regs):
+            if not isinstance(r, _Convex):
+                raise ValueError(f"regions[{i}]: must be a Disk, Ellipse, Rectangle or Polygon, "
+                                 f"got {type(r).__name__}")
+        for i, j in itertools.combinations(range(len(regs)), 2):
+            if _gap(regs[i], regs[j]) <= 0:
+                raise ValueError(f"regions: regions {i} and {j} overlap")
+        _set(self, regions=regs)
+
+    @property
+    def members(self) -> tuple:
+        """The convex members."""
+        return self.regions
+
+    @property
+    def smooth_boundary(self) -> bool:
+        """True when every member's boundary is smooth."""
+        return all(r.smooth_boundary for r in self.regions)
+
+    def _all(self, p):
+        return [r._project(p) for r in self.regions]
+
+    def _pick(self, p):
+        proj = self._all(p)
+        idx = np.argmin(np.stack([pr[0] for pr in proj], axis=-1), axis=-1)
+        rows = np.arange(p.shape[0])
+        out = tuple(np.stack([pr[m] for pr in proj])[idx, rows] for m in range(3))
+        return idx, out
+
+    def nearest(self, p):
+        """Index of the nearest member (by signed distance), shape ``(...)``."""
+        q, shape = self._flat(p)
+        return self._pick(q)[0].reshape(shape)
+
+    def _project(self, p):
+        return self._pick(p)[1]
+
+    def _frame(self, q, qd, qdd):
+        idx = self._pick(q)[0]
+        return _select_frames([r._frame(q, qd, qdd) for r in self.regions], idx)
+
+    @property
+    def max_depth(self) -> float:
+        """The largest member's inradius."""
+        return max(r.max_depth for r in self.regions)
+
+    @property
+    def deepest_point(self) -> np.ndarray:
+        """The deepest point of the deepest member, shape ``(2,)``."""
+        return max(self.regions, key=lambda r: r.max_depth).deepest_point
+
+    def boundary_points(self, n: int = 400) -> list:
+        """A list with one closed ``(m, 2)`` polyline per member."""
+        return [r.boundary_points(n) for r in self.regions]
+
+    def bounding_box(self) -> tuple[float, float, float, float]:
+        """``(xmin, ymin, xmax, ymax)`` of all members."""
+        b = np.array([r.bounding_box() for r in self.regions])
+        return (float(b[:, 0].min()), float(b[:, 1].min()),
+                float(b[:, 2].max()), float(b[:, 3].max()))
+
+
+REGION_KINDS = {"disk": Disk, "ellipse": Ellipse, "rectangle": Rectangle, "polygon": Polygon,
+                "union": Union}
+"""Region classes by the name a scenario uses."""
