@@ -11,7 +11,7 @@ from collections import OrderedDict
 from .options import NlpOptions
 from .program import ExcursionProgram
 
-__all__ = ["program", "clear", "MAX_PROGRAMS"]
+__all__ = ["program", "nominal_start", "clear", "MAX_PROGRAMS"]
 
 MAX_PROGRAMS = 32
 """Programs kept; the least recently used is dropped beyond this."""
@@ -32,6 +32,26 @@ def program(problem, pattern: str, options: NlpOptions) -> ExcursionProgram:
     return prog
 
 
+_NOMINAL: dict = {}
+
+
+def nominal_start(prog: ExcursionProgram):
+    """A warm start that depends on nothing but the program: its optimum from its
+    :meth:`~ExcursionProgram.nominal_state` at ``t = 0`` (the scenario's limits), solved once.
+    A run's first solve of a program starts from it (shifted to its time), as its next ones
+    start from the run's own last solve; ``None`` when that solve failed."""
+    key = (prog.problem, prog.pattern, prog.options.key())
+    if key not in _NOMINAL:
+        start = None
+        state = prog.nominal_state(program(prog.problem, "XS", prog.options))
+        if state is not None:
+            E1, E2, depth, speed = state
+            start = prog.solve(0.0, E1, E2, depth, radial_speed=speed).warm_start
+        _NOMINAL[key] = start
+    return _NOMINAL[key]
+
+
 def clear() -> None:
-    """Drop every built program (the benchmarks time the build)."""
+    """Drop every built program and its nominal start (the benchmarks time the build)."""
     _CACHE.clear()
+    _NOMINAL.clear()

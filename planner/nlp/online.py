@@ -10,7 +10,7 @@ import numpy as np
 from ..certificate import certify
 from ..policy import FailureKind, PhaseRecord, PlanningError, PlanningWarning, Policy
 from ..reference import Reference, Segment
-from .cache import program
+from .cache import nominal_start, program
 from .diagnose import planning_error
 from .ladder import climb
 from .options import NlpOptions
@@ -101,7 +101,7 @@ class NlpPolicy(Policy):
         limits = type(self.problem.limits)(self.vmax, self.amax)
         warm = self.warm.get(prog.pattern)
         if warm is None:        # the run's first solve of it: the program's own nominal optimum
-            warm = prog.nominal_start()
+            warm = nominal_start(prog)
         rungs = (["warm", "last point"] if warm is not None else []) + ["cold", "perturbed"]
         relaxed = self._before_first_exit()
         res = climb(prog, rungs, t0=t + hold, E1=E1, E2=E2, depth=self.depth,

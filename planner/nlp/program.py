@@ -503,41 +503,25 @@ class ExcursionProgram:
         self.n_var = len(b.w)
 
     # -- solving ---------------------------------------------------------------------------
-    def nominal_state(self):
+    def nominal_state(self, excursion=None):
         """The state a phase of this pattern typically starts from: ``(E1, E2, depth,
         radial speed)``. An exit from the exit state at :meth:`Problem.exit_depth`; a stable
-        phase from the end of the nominal excursion (at its cushion, moving as it arrives), or
-        ``None`` when that excursion has no solution."""
+        phase from the end of the nominal excursion of the program ``excursion`` (pattern
+        ``"XS"``: at its cushion, moving as it arrives), or ``None`` when that has no
+        solution."""
         pb, opt = self.problem, self.options
         E1, E2 = pb.exit_state()
         E2 *= math.sqrt(1.0 - opt.v_margin)
         depth = pb.exit_depth(method=opt.method)
         if self.pattern[0] == "X":
             return E1, E2, depth, 0.0
-        from .cache import program
-
-        x_prog = program(pb, "XS", opt)
-        sol = x_prog.solve(0.0, E1, E2, depth, vmax=None, amax=None)
+        sol = excursion.solve(0.0, E1, E2, depth)
         if not sol.success:
             return None
-        i_t, i_e1, i_e2 = x_prog.lifted[0]
+        _, i_e1, i_e2 = excursion.lifted[0]
         ex = sol.phases[0]
         speed = 0.0 if self.pattern[0] == "R" else -ex.entry_speed
         return float(sol.warm_start.x[i_e1]), float(sol.warm_start.x[i_e2]), ex.cushion, speed
-
-    def nominal_start(self) -> WarmStart | None:
-        """A warm start that depends on nothing but the program: its optimum from
-        :meth:`nominal_state` at ``t = 0`` (with the scenario's limits), solved once. A run's
-        first solve of the program starts from it (shifted to its time), as the next ones start
-        from the run's own last solve; ``None`` when that solve failed."""
-        if not hasattr(self, "_nominal"):
-            state = self.nominal_state()
-            start = None
-            if state is not None:
-                E1, E2, depth, speed = state
-                start = self.solve(0.0, E1, E2, depth, radial_speed=speed).warm_start
-            object.__setattr__(self, "_nominal", start)
-        return self._nominal
 
     def shifted(self, warm: WarmStart, t0: float) -> np.ndarray:
         """The warm start's solution with its switching times shifted to start at ``t0``."""
