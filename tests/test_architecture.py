@@ -87,6 +87,7 @@ def test_nothing_builds_geometry_or_bounds_but_the_problem():
             assert "BoundModel(" not in text or path.name == "bounds.py", path
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("backend", ["svg", "pdf"])
 def test_plotting_and_the_outputs_leave_the_users_backend(backend, tmp_path):
     code = (f"import matplotlib\nmatplotlib.use({backend!r})\n"

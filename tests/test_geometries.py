@@ -33,6 +33,7 @@ def test_builtins_round_trip_through_toml(name):
         assert "points = [[" in text
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", NEW)
 def test_the_papers_design_runs_on_the_new_geometries(name):
     sc = planner.load_scenario(name)
@@ -86,6 +87,7 @@ def test_smoothing_is_a_kernel_mean_of_the_exact_frame():
         assert np.array_equal(one.point[0], fr.point[k])
 
 
+@pytest.mark.slow
 def test_an_excursion_returns_to_the_region_nearest_its_end():
     sc = planner.load_scenario("two-zones")
     log, = simulate(sc, planner.SmootherstepPolicy, duration=30.0)
@@ -99,6 +101,7 @@ def test_an_excursion_returns_to_the_region_nearest_its_end():
     assert violations(log, sc).total == 0
 
 
+@pytest.mark.slow
 def test_the_command_skips_the_nlp_design_off_a_disk_and_a_circle(tmp_path, capsys):
     assert main(["mocap-rectangle", "--runs", "1", "--duration", "6", "--no-figures"]) == 0
     err = capsys.readouterr().err
