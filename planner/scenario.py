@@ -598,6 +598,13 @@ class DesignSettings:
         NLP offline plan: number of excursions.
     horizon : int
         NLP online policy: cycles planned ahead at each switch.
+    tolerance : float
+        Distance to ``x_d(t)`` within which the vehicle counts as tracking the path (m): the
+        ``tracked_share`` figures.
+    objective : {"on-path", "tracked"}
+        What the NLP maximises: the share of time the reference is on ``x_d``, or the share
+        in which it is on ``x_d`` with a worst-case position error within ``tolerance`` (the
+        certified tracked share).
     anchor_smoothing : float
         Where the closest-point map of ``F`` has kinks (rectangles, polygons: corners, and the
         curvature jump between an edge and a corner arc), the paper's anchors ``x_b(t)`` and the
@@ -613,6 +620,8 @@ class DesignSettings:
     v_cross: float | None = None
     cycles: int = 10
     horizon: int = 1
+    tolerance: float = 0.1
+    objective: str = "on-path"
     anchor_smoothing: float = 0.25
 
     def __post_init__(self):
@@ -635,6 +644,9 @@ class DesignSettings:
             object.__setattr__(self, "v_cross", _finite("design.v_cross", self.v_cross, low=0.0))
         for name, hi in (("cycles", 200), ("horizon", 5)):
             _integer(f"design.{name}", getattr(self, name), 1, hi)
+        object.__setattr__(self, "tolerance", _finite("design.tolerance", self.tolerance,
+                                                      low=0.0, low_open=True, high=100.0))
+        _choice("design.objective", self.objective, ("on-path", "tracked"))
         object.__setattr__(self, "anchor_smoothing", _finite(
             "design.anchor_smoothing", self.anchor_smoothing, low=0.0, high=10.0))
 
