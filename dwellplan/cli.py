@@ -53,6 +53,13 @@ def _parser() -> argparse.ArgumentParser:
                    help="with --transitions free: while the reference holds inside F, measure "
                         "the errors again every SECONDS (0.01 to 10) and replan the rest of the "
                         "stable phase")
+    p.add_argument("--tolerance", type=float, default=None, metavar="METRES",
+                   help="distance to the path that counts as tracking it, for the tracked "
+                        "shares and the tracked objective (design.tolerance, default 0.1)")
+    p.add_argument("--objective", choices=("on-path", "tracked"), default=None,
+                   help="what the NLP maximises: the reference's time on the path (on-path, "
+                        "default) or the certified tracked time, on the path with the "
+                        "worst-case position error within the tolerance (tracked)")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--verbose", action="store_true",
                    help="progress, IPOPT's output, and the traceback of an internal error")
@@ -150,6 +157,10 @@ def _run(args) -> int:
             sim["runs"] = args.runs
         if sim:
             sc = sc.replace(**{f"simulation__{k}": v for k, v in sim.items()})
+        if args.tolerance is not None:
+            sc = sc.replace(design__tolerance=args.tolerance)
+        if args.objective is not None:
+            sc = sc.replace(design__objective=args.objective)
         if args.disturbance in ("bounded", "adversarial") and sc.dbar <= 0:
             raise ScenarioError(f"--disturbance {args.disturbance}: the scenario's disturbance "
                                 f"bound is 0; set disturbance.bound")
@@ -245,9 +256,11 @@ def _table(sc, cmp) -> str:
     """The summary printed on stdout."""
     rep = cmp.report()
     names = list(rep["designs"])
-    rows = ["on_path_share", "tracked_share", "avg_max_dwell_s", "avg_min_dwell_s",
-            "out_in_ratio", "crossings_per_cycle", "max_V", "violations", "solve_ms_median"]
-    lines = [f"{sc.name}: {len(cmp.seeds)} runs, disturbance {cmp.disturbance}",
+    rows = ["on_path_share", "tracked_share", "certified_tracked_share", "avg_max_dwell_s",
+            "avg_min_dwell_s", "out_in_ratio", "crossings_per_cycle", "max_V", "violations",
+            "solve_ms_median"]
+    lines = [f"{sc.name}: {len(cmp.seeds)} runs, disturbance {cmp.disturbance}, tolerance "
+             f"{sc.design.tolerance:g} m, objective {sc.design.objective}",
              f"{'figure':24s}" + "".join(f"{n:>14s}" for n in names)]
     for r in rows:
         lines.append(f"{r:24s}" + "".join(f"{rep['designs'][n][r]:14.4g}" for n in names))

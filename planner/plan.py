@@ -8,6 +8,8 @@ import tomllib
 import warnings
 from dataclasses import asdict, dataclass, field
 
+import numpy as np
+
 from .certificate import Certificate, certify, phase_intervals
 from .nlp import NlpOptions, NlpPolicy, plan_offline
 from .policy import PhaseRecord, PlanningError, PlanningWarning, Policy
@@ -79,6 +81,26 @@ class Plan:
         """Time on the path over the plan's duration."""
         return self.trajectory.on_path_time() / self.duration
 
+    def certified_tracked_share(self, tol: float | None = None) -> float:
+        """Share of the plan's duration in which the reference is on the path and the
+        certificate's worst-case position error ``E1 + E2`` is within ``tol`` (default
+        ``design.tolerance``), over the certificate's grid.
+
+        Examples
+        --------
+        >>> p = plan("paper-simulation", design="nlp", cycles=2, vmax=5.5, amax=38.0)
+        >>> 0 < p.certified_tracked_share(0.1) < p.certified_tracked_share(0.5) <= p.on_path_share
+        True
+        """
+        from .reference import PHASES
+
+        tol = self.problem.design.tolerance if tol is None else float(tol)
+        cert = self.certificate
+        on = self.trajectory.sample(cert.t)[3] == PHASES.index("path")
+        good = on & (cert.E1 + cert.E2 <= tol)
+        dt = np.diff(cert.t)
+        return float(np.sum(dt * good[:-1]) / (cert.t[-1] - cert.t[0]))
+
     def reference(self, t):
         """Full-state reference at ``t``: ``(x, xdot, xddot, phase_index)``.
 
@@ -100,6 +122,7 @@ class Plan:
             "bound_method": self.method,
             "duration_s": self.duration,
             "on_path_share": self.on_path_share,
+            "certified_tracked_share": self.certified_tracked_share(),
             "initial_errors": {"e1": self.initial_errors[0], "e2": self.initial_errors[1]},
             "cycles": [asdict(c) for c in self.cycles],
             "certificate": self.certificate.summary(),

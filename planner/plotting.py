@@ -16,8 +16,8 @@ import numpy as np
 from .problem import as_problem
 
 __all__ = ["plot_plan", "plot_trajectory", "plot_z", "plot_lyapunov", "plot_errors",
-           "plot_timeline", "draw_region", "plot_share_sweep", "plot_samples",
-           "plot_monte_carlo", "plot_dwell_times", "new_figure", "figure_png"]
+           "plot_timeline", "draw_region", "plot_share_sweep", "plot_tracking_front",
+           "plot_samples", "plot_monte_carlo", "plot_dwell_times", "new_figure", "figure_png"]
 
 COLORS = {"smootherstep": "tab:orange", "nlp": "tab:blue", "nlp-offline": "tab:blue",
           "smootherstep-offline": "tab:orange"}
@@ -191,6 +191,34 @@ def plot_share_sweep(sweep, ax=None, *, title=None):
     ax.set_ylim(0, 1)
     ax.set_title(title or f"on-path share against the speed limit "
                           f"($a_{{max}}$ = {sweep.amax:.3g} m/s$^2$)")
+    ax.legend(loc="upper left", fontsize=7)
+    return ax
+
+
+def plot_tracking_front(front, disturbance, ax=None, *, title=None):
+    """Closed-loop (solid) and certified (dashed) tracked share against the tolerance, for each
+    design and objective of a front under one disturbance.
+
+    ``front`` has the fields of ``dwellplan.studies.TrackingFront``: ``points`` (each with
+    ``design``, ``objective``, ``disturbance``) and ``curve(design, objective, disturbance,
+    figure)``.
+    """
+    _, ax = _axes(ax, figsize=(6, 4))
+    keys = dict.fromkeys((p.design, p.objective) for p in front.points
+                         if p.disturbance == disturbance)
+    styles = ("o", "s", "^", "v", "D")
+    for (design, objective), marker in zip(keys, styles):
+        label = design if design == "smootherstep" else f"{design}, {objective} objective"
+        color = COLORS.get(design) if objective == "on-path" else "tab:green"
+        tol, closed = front.curve(design, objective, disturbance, "tracked_share")
+        _, cert = front.curve(design, objective, disturbance, "certified_tracked_share")
+        line, = ax.plot(tol, closed, marker + "-", color=color, label=f"{label}: closed loop")
+        ax.plot(tol, cert, marker + "--", color=line.get_color(), mfc="none",
+                label=f"{label}: certified")
+    ax.set_xlabel("tolerance (m)")
+    ax.set_ylabel("tracked share")
+    ax.set_ylim(0, 1)
+    ax.set_title(title or f"tracked share against the tolerance ({disturbance} disturbance)")
     ax.legend(loc="upper left", fontsize=7)
     return ax
 

@@ -13,6 +13,7 @@ from planner.problem import as_problem
 from planner.records import ItemAccess
 
 __all__ = ["FIGURES", "RunFigures", "Violations", "figures", "average", "average_figures",
+           "certified_tracked_time",
            "cycle_crossings", "crossings_per_cycle", "violations", "violations_of",
            "reference_peaks", "Tally", "figures_from_tally"]
 
@@ -26,7 +27,12 @@ class RunFigures(ItemAccess):
     on_path_share : float
         Time the reference is on ``g`` over the mission time.
     tracked_share : float
-        Share of the samples with the true position within ``tol`` of ``g(t)``.
+        Share of the samples with the true position within the tolerance of ``g(t)``
+        (``design.tolerance``).
+    certified_tracked_share : float
+        Share of the mission in which the reference is on ``g`` and the worst-case bound on
+        the position error (the tight bounds grown from the errors measured at the excursion's
+        start) is within the tolerance: what the plan guarantees of the vehicle.
     out_in_ratio : float
         Average max dwell over average min dwell (scheduled).
     avg_max_dwell_s, avg_min_dwell_s : float
@@ -47,6 +53,7 @@ class RunFigures(ItemAccess):
 
     on_path_share: float
     tracked_share: float
+    certified_tracked_share: float
     out_in_ratio: float
     avg_max_dwell_s: float
     avg_min_dwell_s: float
@@ -293,9 +300,10 @@ class Tally:
     crossing_times: list = field(default_factory=list)
 
     @classmethod
-    def from_log(cls, log, problem, *, tol: float = 0.1) -> "Tally":
-        """The tally of a stored run."""
+    def from_log(cls, log, problem, *, tol: float | None = None) -> "Tally":
+        """The tally of a stored run (tracked within ``tol``, default ``design.tolerance``)."""
         pb = as_problem(problem)
+        tol = pb.design.tolerance if tol is None else tol
         t, V = log.t, log.V
         tally = cls(len(t), float(t[1] - t[0]))
         tally.crossings = len(log.crossings)
@@ -344,6 +352,44 @@ def _plan_figures(policy, T: float) -> dict:
             "solve_ms_median": float(np.median(solve)) if solve else 0.0}
 
 
+def certified_tracked_time(policy, problem, t_end: float, tol: float | None = None, *,
+                           step: float = 1e-3) -> float:
+    """Time within ``[0, t_end]`` that the reference is on ``g`` and the worst-case bound on
+    the position error is within ``tol`` (default ``design.tolerance``).
+
+    The bound is the tight reach ``E1 + E2`` grown (outside ``F``) from the errors measured at
+    the start of each excursion, evaluated at the midpoints of ``step``-long pieces of the
+    excursion's on-path segments.
+
+    Examples
+    --------
+    >>> from planner import SmootherstepPolicy
+    >>> from sim import simulate
+    >>> log, = simulate("paper-simulation", SmootherstepPolicy, duration=6.0)
+    >>> t = certified_tracked_time(log.policy, "paper-simulation", 6.0)
+    >>> 0.0 < t <= log.policy.reference.on_path_time(0.0, 6.0)
+    True
+    """
+    pb = as_problem(problem)
+    tol = pb.design.tolerance if tol is None else float(tol)
+    bm = pb.tight
+    paths = [(s.t0, s.t1) for s in policy.reference.segments if s.phase == "path"]
+    total = 0.0
+    for r in policy.schedule:
+        if r.kind != "excursion" or r.t0 >= t_end:
+            continue
+        end = min(r.t0 + r.duration, t_end)
+        for a, b in paths:
+            lo, hi = max(a, r.t0), min(b, end)
+            if hi <= lo:
+                continue
+            n = max(1, int(math.ceil((hi - lo) / step)))
+            s = lo + (np.arange(n) + 0.5) * ((hi - lo) / n) - r.t0
+            reach = bm.reach(*bm.grow(r.e1, r.e2, s))
+            total += (hi - lo) * float(np.mean(reach <= tol))
+    return total
+
+
 def _allowed(pb, tally):
     """Max dwell of the tight bound at each true exit (the most permissive valid bound)."""
     if not tally.exits:
@@ -352,7 +398,7 @@ def _allowed(pb, tally):
 
 
 def figures_from_tally(tally: Tally, policy, problem, *, allowed=None,
-                       peaks=None) -> RunFigures:
+                       peaks=None, tol: float | None = None) -> RunFigures:
     """The section 8 figures of one run from its tally and its policy.
 
     Parameters
@@ -364,6 +410,9 @@ def figures_from_tally(tally: Tally, policy, problem, *, allowed=None,
         Max dwell at each exit (default: the tight bound's from the exit errors).
     peaks : (float, float), optional
         Peak speed and acceleration of the reference (default: :func:`reference_peaks`).
+    tol : float, optional
+        The tolerance of the certified tracked share (default ``design.tolerance``; the
+        tally's own ``tracked_steps`` were counted at the tolerance it was made with).
     """
     pb = as_problem(problem)
     T = (tally.steps - 1) * tally.dt
@@ -376,6 +425,7 @@ def figures_from_tally(tally: Tally, policy, problem, *, allowed=None,
     return RunFigures(
         on_path_share=plan["on_path_share"],
         tracked_share=tally.tracked_steps / tally.steps,
+        certified_tracked_share=certified_tracked_time(policy, pb, T, tol) / T,
         out_in_ratio=plan["out_in_ratio"],
         avg_max_dwell_s=plan["avg_max_dwell_s"],
         avg_min_dwell_s=plan["avg_min_dwell_s"],
@@ -405,15 +455,16 @@ def violations(log, problem) -> Violations:
     return violations_of(Tally.from_log(log, pb), pb)
 
 
-def figures(log, problem, *, tol: float = 0.1) -> RunFigures:
+def figures(log, problem, *, tol: float | None = None) -> RunFigures:
     """The section 8 figures of one run.
 
     Parameters
     ----------
     log : SimLog
     problem : Problem
-    tol : float
-        Distance to ``g(t)`` that counts as tracking it (m), for ``tracked_share``.
+    tol : float, optional
+        Distance to ``g(t)`` that counts as tracking it (m), for the tracked shares; default
+        ``design.tolerance``.
 
     Notes
     -----
@@ -423,7 +474,8 @@ def figures(log, problem, *, tol: float = 0.1) -> RunFigures:
     :func:`sim.montecarlo.montecarlo` gives the same figures without the log.
     """
     pb = as_problem(problem)
-    return figures_from_tally(Tally.from_log(log, pb, tol=tol), log.policy, pb)
+    tol = pb.design.tolerance if tol is None else tol
+    return figures_from_tally(Tally.from_log(log, pb, tol=tol), log.policy, pb, tol=tol)
 
 
 def average(per_run) -> RunFigures:

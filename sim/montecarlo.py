@@ -181,7 +181,7 @@ class _FigureSink:
         return tallies
 
 
-def _figures(problem, tallies, policies) -> list:
+def _figures(problem, tallies, policies, tol) -> list:
     """Figures of a batch from its tallies: the bound and peak evaluations done in arrays
     (elementwise: each run's numbers are its own)."""
     e1 = np.concatenate([np.asarray(t.exit_e1, float) for t in tallies] + [np.zeros(0)])
@@ -202,7 +202,7 @@ def _figures(problem, tallies, policies) -> list:
     for r, (ta, pol) in enumerate(zip(tallies, policies)):
         n_ex = len(ta.exits)
         out.append(figures_from_tally(ta, pol, problem, allowed=allowed[m:m + n_ex],
-                                      peaks=(vs[r], va[r])))
+                                      peaks=(vs[r], va[r]), tol=tol))
         m += n_ex
     return out
 
@@ -211,7 +211,7 @@ def _run(problem, make_policy, seeds, tol, kw, progress=None):
     """One batch: its per-run figures, policies and tallies."""
     b = Batch(problem, make_policy, seeds, **kw)
     tallies = b.run(_FigureSink(problem, tol), progress=progress)
-    return _figures(problem, tallies, b.policies), b.policies, tallies
+    return _figures(problem, tallies, b.policies, tol), b.policies, tallies
 
 
 _JOB = None   # (scenario, make_policy, tol, kw) for forked workers
@@ -240,7 +240,7 @@ def _progress_bar(total: int, progress):
 def montecarlo(problem, make_policy, seeds, disturbance: str | None = None, *,
                duration: float | None = None, dt: float | None = None,
                disturbance_scale: float = 1.0, actuator_lag: float = 0.0,
-               measurement_noise: float = 0.0, tol: float = 0.1, batch: int = 1000,
+               measurement_noise: float = 0.0, tol: float | None = None, batch: int = 1000,
                workers: int = 1, progress: bool | None = None,
                keep_policies: bool = False) -> MonteCarloResult:
     """Many closed-loop runs advanced together; the section 8 figures of each, kept online.
@@ -262,8 +262,8 @@ def montecarlo(problem, make_policy, seeds, disturbance: str | None = None, *,
         Override the scenario's disturbance kind.
     duration, dt, disturbance_scale, actuator_lag, measurement_noise
         As in :func:`sim.simulate`.
-    tol : float
-        Distance to ``g(t)`` that counts as tracking it (m).
+    tol : float, optional
+        Distance to ``g(t)`` that counts as tracking it (m); default ``design.tolerance``.
     batch : int
         Runs advanced together at most (the memory is proportional to it).
     workers : int
@@ -289,6 +289,7 @@ def montecarlo(problem, make_policy, seeds, disturbance: str | None = None, *,
     global _JOB
     pb = as_problem(problem)
     sc = pb.scenario
+    tol = pb.design.tolerance if tol is None else float(tol)
     seeds = [int(s) for s in seeds]
     if batch < 1 or workers < 1:
         raise ValueError(f"batch = {batch}, workers = {workers}: must be >= 1")

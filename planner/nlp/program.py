@@ -66,7 +66,8 @@ class ProgramSolution:
     phases : tuple of PlannedStable and PlannedExcursion
         The planned phases in order, each with its pieces (:mod:`planner.nlp.unpack`).
     share : float
-        On-path share over the horizon.
+        On-path share over the horizon (with ``design.objective = "tracked"``: the certified
+        tracked share, the objective).
     status : str
         IPOPT's return status, or ``"Active_Set_Newton"`` for the fast path.
     success : bool
@@ -214,6 +215,7 @@ class Builder:
         self.lifted = []      # per phase: (index of t, index of E1, index of E2) after it
         self.phases = []      # per phase: its summary and pieces, as expressions
         self.on_path, self.total = 0, 0
+        self.objective_time = 0   # on the path, or on it within the tolerance ("tracked")
 
     # -- variables and constraints ---------------------------------------------------------
     def var(self, name, lo, hi):
@@ -260,6 +262,10 @@ class Builder:
         n = len(self.w)
         self.lifted.append((n - 3, n - 2, n - 1))
         return tv, e1v, e2v
+
+    TIE_BREAK = 1e-3
+    """Weight of the time on the path in the tracked objective: among plans of equal certified
+    tracked time (none, at a tolerance no plan certifies) the longer time on the path wins."""
 
     EXIT_MARGIN = 1e-2
     """How much deeper than the reach a stable phase ends (m): room for the exit to gain speed
@@ -388,6 +394,19 @@ class Builder:
         state; ``durations`` are its exit, on-path and return times."""
         T1, T2, T3 = durations
         Tx = T1 + T2 + T3
+        design = self.problem.design
+        if design.objective == "tracked":
+            # the certified tracked time on the path: until the reach, growing from the
+            # excursion's start, exceeds the tolerance (a closed-form lower bound of that time)
+            tracked = self.var(f"tracked {k}", 0.0, ca.inf)
+            limit = self.bm.reach_time(e1, e2, design.tolerance) - T1
+            self.con(T2 - tracked, 0.0, ca.inf, f"tracked within the path X{k}")
+            self.con(0.5 * (limit + ca.sqrt(limit * limit + 1e-12)) - tracked, 0.0, ca.inf,
+                     f"tracked within the tolerance X{k}")
+            # ties (a tolerance no plan certifies) go to the longer time on the path
+            self.objective_time = self.objective_time + tracked + self.TIE_BREAK * T2
+        else:
+            self.objective_time = self.objective_time + T2
         e1, e2 = self.end_excursion(k, e1, e2, Tx, t + Tx, delta)
         self.phases.append(("excursion", {"T1": T1, "T2": T2, "T3": T3, "delta": delta,
                                           "ventry": ventry}, pieces))
@@ -452,10 +471,11 @@ class ExcursionProgram:
             else:
                 state = self.family.stable(b, k, kind, state)
         # the share as a ratio of two lifted sums: the objective's Hessian is then 2x2, not
-        # dense over every duration of the horizon
+        # dense over every duration of the horizon; the time on the path, or on it within the
+        # tolerance (design.objective = "tracked")
         P = b.var("on_path_total", 0.0, ca.inf)
         D = b.var("duration_total", 1e-3, ca.inf)
-        b.con(P - b.on_path, 0.0, 0.0, "on-path sum")
+        b.con(P - b.objective_time, 0.0, 0.0, "on-path sum")
         b.con(D - b.total, 0.0, 0.0, "duration sum")
         share = P / D
         W, G, p = ca.vertcat(*b.w), ca.vertcat(*b.g), ca.vertcat(*b.params)
