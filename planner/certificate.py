@@ -23,7 +23,7 @@ __all__ = ["Certificate", "Condition", "Cause", "Failure", "Margins", "certify",
            "crossing_rates", "phase_intervals", "propagate_e2", "propagate_e2_loop"]
 
 class Condition(IntEnum):
-    """The five conditions of a certified plan (docs/DESIGN.md, section 4)."""
+    """The six conditions of a certified plan (docs/DESIGN.md, section 4)."""
 
     V_M = 1
     """``Vbar <= V_M`` after the first stable phase."""
@@ -120,7 +120,7 @@ class Certificate:
     Attributes
     ----------
     passed : bool
-        All five conditions hold.
+        All six conditions hold.
     margins : Margins
     failures : tuple of Failure
         The first failures, in time order (the cause before its consequences).
