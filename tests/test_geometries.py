@@ -216,3 +216,28 @@ def test_random_geometries_run_and_certified_plans_hold():
     assert len(outcomes) >= 12
     assert sum(o.startswith("invalid") for o in outcomes) <= 3, outcomes
     assert outcomes.count("certified") >= 4, outcomes
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name, design", [("paper-simulation", "nlp"),
+                                          ("paper-experiment", "nlp"),
+                                          ("mocap-rectangle", "smootherstep"),
+                                          ("two-zones", "smootherstep")])
+def test_certificate_margins_hold_between_samples(name, design):
+    """The certificate's 1 ms grid against a 0.25 ms one (docs/DESIGN.md, Geometry, Sampling):
+    the same verdict, no depth margin of the coarse grid more than 0.1 mm above the fine
+    grid's (nor the V_M margin by 1e-4 of V_M), and the least crossing speed positive on both."""
+    from planner.certificate import certify
+
+    kw = ({"vmax": 5.5, "amax": 38.0} if name == "paper-simulation" else {}) if design == "nlp" \
+        else {}
+    p = planner.plan(name, design=design, start="exit", cycles=3, **kw)
+    e1, e2 = p.initial_errors
+    coarse = certify(p.trajectory, p.problem, e1, e2, dt=1e-3)
+    fine = certify(p.trajectory, p.problem, e1, e2, dt=2.5e-4)
+    assert coarse.passed and fine.passed
+    for key, slack in (("outside", 1e-4), ("inside", 1e-4), ("cushion", 1e-4),
+                       ("V_M", 1e-4 * p.problem.V_M)):
+        a, b = getattr(coarse.margins, key), getattr(fine.margins, key)
+        assert a == b == math.inf or a <= b + slack, (key, a, b)
+    assert fine.margins.crossing > 0 and coarse.margins.crossing > 0
