@@ -27,7 +27,13 @@ SIZES = {
     "batched": ({"runs": 1000, "duration": 30.0, "repeats": 3}, {"runs": 1000, "duration": 30.0,
                                                                   "repeats": 1}),
     "ivp": ({"duration": 5.0}, {"duration": 2.0}),
-    "mc_nlp": ({"runs": 20, "duration": 30.0}, {"runs": 4, "duration": 30.0}),
+    # the whole switch in the closed loop, per NLP family (also the extrapolation's input)
+    "switch": ({"runs": 20}, {"runs": 4}),
+    "switch_quintic": ({"runs": 10, "transitions": "quintic"},
+                       {"runs": 2, "transitions": "quintic"}),
+    "switch_free": ({"runs": 4, "transitions": "free"}, {"runs": 1, "transitions": "free"}),
+    # the NLP's 1000-run Monte Carlo on one process, measured (full run only)
+    "mc_nlp_1000": ({"runs": 1000}, None),
     # the whole 1000-run Monte Carlo of both designs, measured (full run only)
     "mc_full": ({"runs": 1000, "duration": 30.0}, None),
 }
@@ -63,8 +69,10 @@ def run(quick: bool = False, only=None, workers: int = 2) -> dict:
                 raw["batched_workers"] = suite.throughput_batched(**pick(name), workers=workers)
         elif name == "ivp":
             raw[name] = suite.ivp_baseline(**pick(name))
-        elif name == "mc_nlp":
-            raw[name] = suite.montecarlo_nlp(**pick(name))
+        elif name.startswith("switch"):
+            raw[name] = suite.whole_switch(**pick(name))
+        elif name == "mc_nlp_1000":
+            raw[name] = suite.montecarlo_nlp_1000(**pick(name))
         elif name == "mc_full":
             raw[name] = suite.montecarlo_both(**pick(name), workers=workers)
         _log(f"{name} done in {time.perf_counter() - tic:.1f} s")
@@ -83,11 +91,18 @@ def report(raw: dict, quick: bool) -> dict:
     """The machine-readable report (the keys of the issue, and more)."""
     off20 = _get(raw, "offline", "per_cycles", 20)
     ss_mc = _get(raw, "batched", "wall", "median")
-    nlp_mc = (suite.extrapolate_nlp(raw["mc_nlp"], ss_mc) if "mc_nlp" in raw
+    nlp_mc = (suite.extrapolate_nlp(raw["switch"], ss_mc) if "switch" in raw
               and math.isfinite(ss_mc) else math.nan)
     single = _get(raw, "single", "simulate_steps_per_s")
     ivp = _get(raw, "ivp", "ivp_steps_per_s")
     rep = {
+        "switch_ms_median": _get(raw, "switch", "switch_ms", "median"),
+        "switch_ms_p95": _get(raw, "switch", "switch_ms", "p95"),
+        "switch_free_ms_median": _get(raw, "switch_free", "switch_ms", "median"),
+        "switch_free_ms_p95": _get(raw, "switch_free", "switch_ms", "p95"),
+        "switch_quintic_ms_median": _get(raw, "switch_quintic", "switch_ms", "median"),
+        "switch_quintic_ms_p95": _get(raw, "switch_quintic", "switch_ms", "p95"),
+        "montecarlo_1000_nlp_s": _get(raw, "mc_nlp_1000", "wall_s"),
         "replan_ms_median": _get(raw, "replan", "warm", "median"),
         "replan_ms_p95": _get(raw, "replan", "warm", "p95"),
         "replan_cold_ms": _get(raw, "replan", "cold", "median"),
@@ -136,12 +151,13 @@ def report(raw: dict, quick: bool) -> dict:
         "montecarlo_1000_s_smootherstep_workers": _get(raw, "batched_workers", "wall",
                                                        "median"),
         "montecarlo_1000_s_nlp_extrapolated": nlp_mc,
-        "montecarlo_nlp_runs_measured": _get(raw, "mc_nlp", "runs"),
-        "montecarlo_nlp_measured_wall_s": _get(raw, "mc_nlp", "wall_s"),
-        "montecarlo_nlp_switch_s_per_run": _get(raw, "mc_nlp", "switch_s_per_run"),
-        "montecarlo_nlp_switch_ms_median": _get(raw, "mc_nlp", "switch_ms", "median"),
-        "montecarlo_nlp_solve_ms_median": _get(raw, "mc_nlp", "solve_ms", "median"),
-        "montecarlo_nlp_solve_share_of_switch": _get(raw, "mc_nlp", "solve_share_of_switch"),
+        "montecarlo_nlp_runs_measured": _get(raw, "switch", "runs"),
+        "montecarlo_nlp_measured_wall_s": _get(raw, "switch", "wall_s"),
+        "montecarlo_nlp_switch_s_per_run": _get(raw, "switch", "switch_s_per_run"),
+        "montecarlo_nlp_switch_ms_median": _get(raw, "switch", "switch_ms", "median"),
+        "montecarlo_nlp_solve_ms_median": _get(raw, "switch", "solve_ms", "median"),
+        "montecarlo_nlp_solve_share_of_switch": _get(raw, "switch", "solve_share_of_switch"),
+        "montecarlo_1000_nlp_violations": _get(raw, "mc_nlp_1000", "violations"),
         "replan_warm_statuses": _get(raw, "replan", "warm_statuses", default={}),
         "montecarlo_1000_nlp_extrapolated": "mc_full" not in raw,
         "montecarlo_1000_measured_workers": _get(raw, "mc_full", "workers"),
@@ -169,7 +185,26 @@ def rows(rep: dict, raw: dict) -> list:
         return f"min {s['min'] * scale:.3g}, max {s['max'] * scale:.3g}{unit}, n = {s['n']}"
 
     ss_floor = rep["smootherstep_plan_excursion_us"]
+    def switch_rows(name, label, target_ms):
+        med = _get(raw, name, "switch_ms", "median")
+        p95 = _get(raw, name, "switch_ms", "p95")
+        kinds = "; ".join(f"{k} {_get(raw, name, k + '_ms', 'median'):.3g} ms"
+                          for k in ("stable", "excursion") if k + "_ms" in raw.get(name, {}))
+        note = (f"{spread(name, 'switch_ms')}, {_get(raw, name, 'runs', default='?')} runs; "
+                f"median by phase planned: {kinds}; fast path "
+                f"{_get(raw, name, 'fast_path_share'):.0%}; the solve "
+                f"{_get(raw, name, 'solve_share_of_switch'):.0%} of the switch time")
+        return [Row(f"whole switch, {label}, median", med, "ms",
+                    "" if target_ms is None else f"<= {target_ms:g}",
+                    None if target_ms is None else met(med, target_ms), note),
+                Row(f"whole switch, {label}, p95", p95, "ms", "<= 3 x median",
+                    met(p95 / med if med else math.nan, 3.0), f"p95 / median {p95 / med:.2f}"
+                    if med else "")]
+
     R = [
+        *switch_rows("switch", "smootherstep (default)", 1.0),
+        *switch_rows("switch_quintic", "quintic", None),
+        *switch_rows("switch_free", "free", 5.0),
         Row("NLP replanning, warm, median", rep["replan_ms_median"], "ms", "<= 1",
             met(rep["replan_ms_median"], 1.0),
             f"{spread('replan', 'warm')}; pattern {_get(raw, 'replan', 'pattern', default='?')}"
@@ -224,6 +259,10 @@ def rows(rep: dict, raw: dict) -> list:
             f"runs + the smootherstep line's array work; switch median "
             f"{rep['montecarlo_nlp_switch_ms_median']:.3g} ms, the solve "
             f"{rep['montecarlo_nlp_solve_ms_median']:.3g} ms of it"),
+        Row("Monte Carlo 1000 runs, NLP, 1 process (measured)", rep["montecarlo_1000_nlp_s"],
+            "s", "<= 20", met(rep["montecarlo_1000_nlp_s"], 20.0),
+            f"{rep['montecarlo_1000_nlp_violations']} violations" if "mc_nlp_1000" in raw
+            else "full run only"),
         Row("Monte Carlo 1000 runs, both designs", rep["montecarlo_1000_s"], "s", "<= 60",
             met(rep["montecarlo_1000_s"], 60.0),
             "NLP part extrapolated" if rep["montecarlo_1000_nlp_extrapolated"] else

@@ -27,8 +27,8 @@ from .slsqp import VARIABLES, SlsqpExcursion, phases_vector
 
 __all__ = ["VMAX", "AMAX", "exit_states", "replan_nlp", "replan_smootherstep",
            "replan_slsqp", "offline_planning", "throughput_single", "throughput_batched",
-           "ivp_baseline", "montecarlo_nlp", "montecarlo_both", "extrapolate_nlp",
-           "growth_exponent"]
+           "ivp_baseline", "whole_switch", "montecarlo_nlp_1000", "montecarlo_both",
+           "extrapolate_nlp", "growth_exponent"]
 
 VMAX, AMAX = 5.54, 37.6
 """The smootherstep design's own peak reference speed (m/s) and acceleration (m/s^2) on
@@ -276,46 +276,79 @@ def ivp_baseline(*, duration: float = 3.0, seed: int = 0) -> dict:
             "same_crossings": len(ivp["crossings"]) == len(log.crossings)}
 
 
-def montecarlo_nlp(*, runs: int = 10, duration: float = 30.0, vmax: float = VMAX,
-                   amax: float = AMAX) -> dict:
-    """Monte Carlo runs of the NLP design (batched), with the cost of its switches taken
-    apart.
+def whole_switch(*, transitions: str = "smootherstep", runs: int = 10, duration: float = 30.0,
+                 vmax: float = VMAX, amax: float = AMAX) -> dict:
+    """The whole switch of the NLP design as the closed loop meets it: Monte Carlo runs of
+    ``paper-simulation`` (batched, one process) with every call of the policies' ``switch``
+    timed (the solve, the certificate of what is flown, the unpacking, the records).
 
-    Returns the wall time, the time spent in the policies' switches (per run: this part is
-    linear in the number of runs), the solve times they report, and
-    ``switch_s_per_run`` for the extrapolation to 1000 runs (see :func:`extrapolate_nlp`).
+    The programs are built and their nominal warm starts solved before the timing (one
+    unmeasured run): nothing is built in a measured switch.
+
+    Returns
+    -------
+    dict
+        ``switch_ms`` (timing summary of every switch, ms), ``stable_ms`` and
+        ``excursion_ms`` (by the phase a switch plans), ``solve_ms`` (the solves the records
+        report), ``solve_share_of_switch``, ``fast_path_share`` (switches planned by the
+        active-set Newton path: no IPOPT iteration), ``wall_s``, ``per_run_s``,
+        ``switch_s_per_run`` (for the extrapolation to 1000 runs, :func:`extrapolate_nlp`),
+        ``violations``, ``on_path_share``, ``transitions``.
     """
     sc = _scenario()
-    switch_s = []
-    factory = online_policy("nlp", vmax=vmax, amax=amax)
+    switch_s, kinds = [], []
+    factory = online_policy("nlp", vmax=vmax, amax=amax,
+                            options=nlp.NlpOptions(transitions=transitions))
 
     def make(s):
         pol = factory(s)
         inner = pol.switch
 
         def switch(t, e1, e2):
+            kind = pol.next_kind
             tic = time.perf_counter()
             try:
                 return inner(t, e1, e2)
             finally:
                 switch_s.append(time.perf_counter() - tic)
+                kinds.append(kind)
         pol.switch = switch
         return pol
 
-    make(sc)          # build the programs once (cached per scenario), outside the timing
+    # build the programs and solve their nominal starts (cached per scenario), unmeasured
+    montecarlo(sc, factory, [runs], duration=min(duration, 6.0), progress=False)
     switch_s.clear()
+    kinds.clear()
     res, wall = timed(montecarlo, sc, make, range(runs), duration=duration, progress=False,
                       keep_policies=True)
-    solve = [r.solve_ms for p in res.policies for r in p.schedule]
+    records = [r for p in res.policies for r in p.schedule]
+    solve = [r.solve_ms for r in records]
     avg = res.average()
-    per_run = wall / runs
-    return {"runs": runs, "duration_s": duration, "wall_s": wall, "per_run_s": per_run,
-            "switches": len(switch_s), "switch_ms": Timing(tuple(switch_s)).summary(1e3),
+    by_kind = {k: Timing(tuple(s for s, kk in zip(switch_s, kinds) if kk == k)).summary(1e3)
+               for k in ("stable", "excursion") if k in kinds}
+    return {"transitions": transitions, "runs": runs, "duration_s": duration, "wall_s": wall,
+            "per_run_s": wall / runs, "switches": len(switch_s),
+            "switch_ms": Timing(tuple(switch_s)).summary(1e3),
+            **{f"{k}_ms": v for k, v in by_kind.items()},
             "switch_share_of_wall": sum(switch_s) / wall,
             "solve_ms": Timing(tuple(np.asarray(solve) / 1e3)).summary(1e3),
             "solve_share_of_switch": (sum(solve) / 1e3) / max(1e-12, sum(switch_s)),
+            "fast_path_share": float(np.mean([r.iterations == 0 for r in records])),
             "switch_s_per_run": sum(switch_s) / runs, "violations": avg.violations,
             "on_path_share": avg.on_path_share}
+
+
+def montecarlo_nlp_1000(*, runs: int = 1000, duration: float = 30.0, vmax: float = VMAX,
+                        amax: float = AMAX) -> dict:
+    """The NLP design's Monte Carlo of ``runs`` runs on one process, measured (the programs
+    built and their nominal starts solved before the timing)."""
+    sc = _scenario()
+    factory = online_policy("nlp", vmax=vmax, amax=amax)
+    montecarlo(sc, factory, [runs], duration=min(duration, 6.0), progress=False)
+    res, wall = timed(montecarlo, sc, factory, range(runs), duration=duration, progress=False)
+    avg = res.average()
+    return {"runs": runs, "duration_s": duration, "workers": 1, "wall_s": wall,
+            "violations": avg.violations, "on_path_share": avg.on_path_share}
 
 
 def montecarlo_both(*, runs: int = 1000, duration: float = 30.0, workers: int = 2) -> dict:
