@@ -35,6 +35,12 @@ def _sqrt(x):
     return ca.sqrt(x) if _sym(x) else np.sqrt(x)
 
 
+def _operands(*xs):
+    """Arrays as given; 0-d ones as floats, so that a root finder's halvings on one element
+    do float arithmetic (the same operations, without the cost of 0-d arrays)."""
+    return tuple(float(x) if x.ndim == 0 else x for x in xs)
+
+
 def _expm1_over(c: float, s):
     """``(exp(c s) - 1)/c``, equal to ``s`` when ``c = 0``."""
     if abs(c) < 1e-12:
@@ -208,7 +214,8 @@ class BoundModel:
             elif self.method == "single-integrator":
                 out = (np.sqrt(np.maximum(E2 ** 2 - 2.0 * (V0 - self.V_M), 0.0)) - E2) / self.dbar
             else:
-                out = first_crossing(lambda s: self.V(*self.grow(E1, E2, s)) - self.V_M,
+                e1, e2 = _operands(E1, E2)
+                out = first_crossing(lambda s: self.V(*self.grow(e1, e2, s)) - self.V_M,
                                      V0.shape)
         return np.where(V0 >= self.V_M, 0.0, out)
 
@@ -224,8 +231,9 @@ class BoundModel:
         if self.method != "tight":
             with np.errstate(divide="ignore", over="ignore"):
                 return -np.log(np.minimum(self.V_T / V0, 1.0)) / self.lam_s
+        e1, e2 = _operands(E1, E2)
         return np.where(V0 <= self.V_T, 0.0,
-                        first_crossing(lambda s: self.V_T - self.V(*self.decay(E1, E2, s)),
+                        first_crossing(lambda s: self.V_T - self.V(*self.decay(e1, e2, s)),
                                        V0.shape))
 
     def fit_time(self, E1, E2, depth):
@@ -244,7 +252,8 @@ class BoundModel:
         E1 = np.asarray(E1, float)
         E2 = np.asarray(E2, float)
         r0 = self.reach(E1, E2)
-        out = first_crossing(lambda s: self.reach(*self.grow(E1, E2, s)) - depth, r0.shape)
+        e1, e2 = _operands(E1, E2)
+        out = first_crossing(lambda s: self.reach(*self.grow(e1, e2, s)) - depth, r0.shape)
         return np.where(r0 > depth, 0.0, out)
 
     def hold_time(self, E1, E2, depth):
@@ -264,8 +273,12 @@ class BoundModel:
         """
         E1 = np.asarray(E1, float)
         E2 = np.asarray(E2, float)
-        reach = lambda s: self.reach(*self.grow(E1, E2, s))  # noqa: E731
-        r0 = reach(0.0)
+        e1, e2 = _operands(E1, E2)
+        reach = lambda s: self.reach(*self.grow(e1, e2, s))  # noqa: E731
+        r0 = np.asarray(reach(0.0))
+        if np.all(r0 <= depth):
+            # certainly inside already: no hold
+            return np.zeros(np.broadcast_shapes(r0.shape, np.shape(depth)))
         step = 1e-7
         # s*: where the reach stops falling (the sign of its slope; bisection on it)
         slope = lambda s: reach(s + step) - reach(s)  # noqa: E731

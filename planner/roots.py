@@ -38,6 +38,17 @@ def bisect(h, lo, hi, *, halvings: int = HALVINGS):
     1.414213562373
     """
     lo, hi = np.broadcast_arrays(np.asarray(lo, float), np.asarray(hi, float))
+    if lo.ndim == 0:
+        # one element: the same halvings on floats (the same arithmetic, without the cost of
+        # array operations on one number)
+        a, b = float(lo), float(hi)
+        for _ in range(halvings):
+            mid = 0.5 * (a + b)
+            if h(mid) > 0:
+                b = mid
+            else:
+                a = mid
+        return np.asarray(b)
     lo, hi = lo.copy(), hi.copy()
     for _ in range(halvings):
         mid = 0.5 * (lo + hi)
@@ -57,6 +68,15 @@ def bracket(h, shape, *, start: float = 1.0, limit: float = 1e6):
     >>> bracket(lambda s: s - np.array([3.0, 1e9]), (2,)).tolist()
     [4.0, inf]
     """
+    if shape == ():
+        # one element: the same doublings on floats
+        hi = float(start)
+        with np.errstate(over="ignore", invalid="ignore"):
+            for _ in range(int(math.ceil(math.log2(limit / start))) + 1):
+                if not (h(hi) <= 0 and hi < limit):
+                    break
+                hi = 2.0 * hi
+            return np.asarray(math.inf if h(hi) <= 0 else hi)
     hi = np.full(shape, float(start))
     with np.errstate(over="ignore", invalid="ignore"):
         for _ in range(int(math.ceil(math.log2(limit / start))) + 1):

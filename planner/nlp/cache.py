@@ -35,18 +35,31 @@ def program(problem, pattern: str, options: NlpOptions) -> ExcursionProgram:
 _NOMINAL: dict = {}
 
 
-def nominal_start(prog: ExcursionProgram):
-    """A warm start that depends on nothing but the program: its optimum from its
-    :meth:`~ExcursionProgram.nominal_state` at ``t = 0`` (the scenario's limits), solved once.
-    A run's first solve of a program starts from it (shifted to its time), as its next ones
-    start from the run's own last solve; ``None`` when that solve failed."""
-    key = (prog.problem, prog.pattern, prog.options.key())
+def nominal_start(prog: ExcursionProgram, *, vmax=None, amax=None, first: bool = False):
+    """A warm start that depends on nothing but the program and the limits: its optimum from
+    its :meth:`~ExcursionProgram.nominal_state` at ``t = 0`` within the limits ``vmax``,
+    ``amax`` (default: the scenario's), solved once. A run's first solve of a program starts
+    from it (shifted to its time), as its next ones start from the run's own last solve;
+    ``first``: the nominal start of a mission's first stable phase, from the scenario's
+    initial errors. ``None`` when that solve failed.
+
+    Examples
+    --------
+    >>> from planner.nlp import NlpOptions
+    >>> from planner.problem import as_problem
+    >>> prog = program(as_problem("paper-simulation"), "XS", NlpOptions())
+    >>> nominal_start(prog, vmax=5.54, amax=37.6).t0
+    0.0
+    """
+    key = (prog.problem, prog.pattern, prog.options.key(), vmax, amax, first)
     if key not in _NOMINAL:
         start = None
-        state = prog.nominal_state(program(prog.problem, "XS", prog.options))
+        state = prog.nominal_state(program(prog.problem, "XS", prog.options), first=first,
+                                   vmax=vmax, amax=amax)
         if state is not None:
             E1, E2, depth, speed = state
-            start = prog.solve(0.0, E1, E2, depth, radial_speed=speed).warm_start
+            sol = prog.solve(0.0, E1, E2, depth, radial_speed=speed, vmax=vmax, amax=amax)
+            start = sol.warm_start
         _NOMINAL[key] = start
     return _NOMINAL[key]
 

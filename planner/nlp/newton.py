@@ -1,4 +1,4 @@
-"""The warm solve's fast path: Newton's method on the KKT conditions of the last active set."""
+"""The warm solve's fast path: Newton's method on the KKT conditions of an active set."""
 
 from __future__ import annotations
 
@@ -7,38 +7,35 @@ import numpy as np
 
 __all__ = ["active_set_newton"]
 
+_ACT_TOL = 1e-8
+"""A multiplier above this (in magnitude) marks its constraint active."""
 
-def active_set_newton(program, x0, lam_x0, lam_g0, p, *, tol=1e-7, max_iter=8):
-    """Re-solve the KKT conditions of ``program`` on the active set of a previous solve.
+_SLACK = 1e-7
+"""How far a point may lie outside a bound and still count as feasible (IPOPT's tolerance)."""
 
-    Returns ``(x, lam_x, lam_g)`` when Newton's method converges to a point that satisfies
-    every constraint and whose multipliers have the right signs (so it is the same optimum
-    IPOPT would find), else ``None``.
 
-    Parameters
-    ----------
-    program : ExcursionProgram
-        Gives the bounds (``lbw, ubw, lbg, ubg``), :meth:`~ExcursionProgram.kkt` and
-        :meth:`~ExcursionProgram.constraints`.
-    x0, lam_x0, lam_g0 : arrays
-        The previous solution and its multipliers (IPOPT's: positive at upper bounds).
-    p : array
-        The parameters of this solve.
-    """
-    lbg, ubg, lbw, ubw = program.lbg, program.ubg, program.lbw, program.ubw
-    act_tol = 1e-8
-    eq = lbg == ubg
-    A = np.flatnonzero(eq | (np.abs(lam_g0) > act_tol))
-    fixed = lbw == ubw
-    B = np.flatnonzero(fixed | (np.abs(lam_x0) > act_tol))
-    # which side is active: IPOPT's multipliers are positive at upper bounds
-    bA = np.where(eq[A] | (lam_g0[A] > 0), ubg[A], lbg[A])
-    bB = np.where(fixed[B] | (lam_x0[B] > 0), ubw[B], lbw[B])
-    if not (np.all(np.isfinite(bA)) and np.all(np.isfinite(bB))):
-        return None
-    n, nA, nB, m = x0.size, A.size, B.size, lbg.size
-    x, lamA, lamB = x0.copy(), lam_g0[A].copy(), lam_x0[B].copy()
-    p_dm = ca.DM(p)     # converted once: the parameters do not change in the loop
+def _on(v, up, lo, hi):
+    """Where ``v`` lies on its active side's bound (to IPOPT's tolerance, relative)."""
+    return np.abs(v - np.where(up, hi, lo)) <= 1e-6 * np.maximum(1.0, np.abs(v))
+
+
+def _fraction_to_bounds(program, x, dx):
+    """The longest fraction of the step ``dx`` (at most 1) that keeps ``x`` within its
+    variables' bounds, by a margin: far from the solution a full step can leave the domain
+    where the program's expressions mean anything (a negative duration)."""
+    lo, hi = program.lbw, program.ubw
+    with np.errstate(divide="ignore", invalid="ignore"):
+        room = np.where(dx < 0, (lo - x) / dx, np.where(dx > 0, (hi - x) / dx, np.inf))
+    room = room[np.isfinite(room) & (room >= 0)]
+    alpha = float(room.min()) if room.size else np.inf
+    return 1.0 if alpha > 1.0 else 0.9 * alpha
+
+
+def _newton(program, x, lamA, lamB, A, bA, B, bB, p_dm, tol, max_iter):
+    """Newton's method on the KKT conditions with the constraints ``A`` held at ``bA`` and the
+    variables ``B`` at ``bB``: ``(x, lamA, lamB, g(x))``, or ``None`` when it does not
+    converge."""
+    n, m, nA, nB = x.size, program.lbg.size, A.size, B.size
     for _ in range(max_iter):
         lam = np.zeros(m)
         lam[A] = lamA
@@ -50,7 +47,7 @@ def active_set_newton(program, x0, lam_x0, lam_g0, p, *, tol=1e-7, max_iter=8):
         r1[B] += lamB
         res = np.concatenate([r1, gv[A] - bA, x[B] - bB])
         if np.max(np.abs(res)) < tol:
-            break
+            return x, lamA, lamB, gv
         K = np.zeros((n + nA + nB, n + nA + nB))
         K[:n, :n] = H
         K[:n, n:n + nA] = J[A].T
@@ -67,30 +64,89 @@ def active_set_newton(program, x0, lam_x0, lam_g0, p, *, tol=1e-7, max_iter=8):
             step = np.linalg.solve(K, -res)
         except np.linalg.LinAlgError:
             return None
+        step *= _fraction_to_bounds(program, x, step[:n])
         x = x + step[:n]
         lamA = lamA + step[n:n + nA]
         lamB = lamB + step[n + nA:]
         if np.max(np.abs(step)) < 1e-10:
             # converged quadratically: the residual after this step is of order step^2
-            gv = program.constraints(x, p)
-            break
-    else:
-        return None
-    slack = 1e-7
-    if np.any(gv < lbg - slack) or np.any(gv > ubg + slack):
-        return None
-    if np.any(x < lbw - slack) or np.any(x > ubw + slack):
-        return None
-    ineqA = ~eq[A]
-    sideA = lam_g0[A] > 0
-    if np.any(ineqA & sideA & (lamA < -act_tol)) or np.any(ineqA & ~sideA & (lamA > act_tol)):
-        return None
-    sideB = lam_x0[B] > 0
-    freeB = ~fixed[B]
-    if np.any(freeB & sideB & (lamB < -act_tol)) or np.any(freeB & ~sideB & (lamB > act_tol)):
-        return None
-    lam_g = np.zeros(m)
-    lam_g[A] = lamA
-    lam_x = np.zeros(lbw.size)
-    lam_x[B] = lamB
-    return x, lam_x, lam_g
+            return x, lamA, lamB, program.constraints(x, p_dm)
+    return None
+
+
+def active_set_newton(program, x0, lam_x0, lam_g0, p, *, g0=None, tol=1e-7, max_iter=12,
+                      rounds=3):
+    """Re-solve the KKT conditions of ``program`` from the active set of a previous solve.
+
+    Newton's method runs on the active set; when its point violates a constraint left out,
+    that constraint joins the set, and an active inequality whose multiplier has the wrong
+    sign leaves it; then Newton runs again from that point (up to ``rounds`` active sets).
+    Returns ``(x, lam_x, lam_g, g)`` (``g``: the constraint values) when it ends at a point
+    that satisfies every constraint with multipliers of the right signs (so it is the same
+    optimum IPOPT would find), else ``None``.
+
+    Parameters
+    ----------
+    program : ExcursionProgram
+        Gives the bounds (``lbw, ubw, lbg, ubg``), :meth:`~ExcursionProgram.kkt` and
+        :meth:`~ExcursionProgram.constraints`.
+    x0, lam_x0, lam_g0 : arrays
+        The previous solution and its multipliers (IPOPT's: positive at upper bounds).
+    p : array
+        The parameters of this solve.
+    g0 : array, optional
+        The constraint values at ``x0`` in the previous solve: a constraint starts active
+        only where it also lay on its bound (an interior-point solution leaves multipliers of
+        order ``mu / slack`` on constraints it does not touch).
+    rounds : int
+        Active sets tried (1: only the previous solve's).
+
+    Examples
+    --------
+    >>> from planner.nlp import ExcursionProgram, NlpOptions
+    >>> prog = ExcursionProgram("paper-simulation", "XS", NlpOptions())
+    >>> sol = prog.solve(3.0, 1e-3, 0.01, 0.04, vmax=5.54, amax=37.6)
+    >>> ws = sol.warm_start
+    >>> p = prog.parameters(3.0, 1e-3, 0.011, 0.04, 5.54, 37.6)
+    >>> x, lam_x, lam_g, g = active_set_newton(prog, ws.x, ws.lam_x, ws.lam_g, p, g0=ws.g)
+    >>> bool(abs(x[0] - ws.x[0]) < 0.1)
+    True
+    """
+    lbg, ubg, lbw, ubw = program.lbg, program.ubg, program.lbw, program.ubw
+    eq, fixed = lbg == ubg, lbw == ubw
+    # the active sets as masks, and the active side (IPOPT: positive multipliers at upper)
+    up_g, up_x = eq | (lam_g0 > 0), fixed | (lam_x0 > 0)
+    act_g = eq | ((np.abs(lam_g0) > _ACT_TOL) & (True if g0 is None else _on(g0, up_g, lbg, ubg)))
+    act_x = fixed | ((np.abs(lam_x0) > _ACT_TOL) & _on(x0, up_x, lbw, ubw))
+    x, lam_g, lam_x = x0.copy(), lam_g0.copy(), lam_x0.copy()
+    p_dm = ca.DM(p)     # converted once: the parameters do not change in the loop
+    for _ in range(rounds):
+        A, B = np.flatnonzero(act_g), np.flatnonzero(act_x)
+        bA = np.where(up_g[A], ubg[A], lbg[A])
+        bB = np.where(up_x[B], ubw[B], lbw[B])
+        if not (np.all(np.isfinite(bA)) and np.all(np.isfinite(bB))):
+            return None
+        out = _newton(program, x, lam_g[A], lam_x[B], A, bA, B, bB, p_dm, tol, max_iter)
+        if out is None:
+            return None
+        x, lamA, lamB, gv = out
+        lam_g, lam_x = np.zeros(lbg.size), np.zeros(lbw.size)
+        lam_g[A], lam_x[B] = lamA, lamB
+        # constraints left out that the point violates join, on the side they cross
+        over_g, under_g = gv > ubg + _SLACK, gv < lbg - _SLACK
+        over_x, under_x = x > ubw + _SLACK, x < lbw - _SLACK
+        # active inequalities whose multipliers have the wrong sign leave
+        wrong_g = act_g & ~eq & np.where(up_g, lam_g < -_ACT_TOL, lam_g > _ACT_TOL)
+        wrong_x = act_x & ~fixed & np.where(up_x, lam_x < -_ACT_TOL, lam_x > _ACT_TOL)
+        join_g, join_x = (over_g | under_g) & ~act_g, (over_x | under_x) & ~act_x
+        if not (np.any(join_g) or np.any(join_x) or np.any(wrong_g) or np.any(wrong_x)):
+            if np.any(over_g | under_g) or np.any(over_x | under_x):
+                return None    # an active constraint held at its bound and still violated
+            return x, lam_x, lam_g, gv
+        act_g = (act_g & ~wrong_g) | join_g
+        act_x = (act_x & ~wrong_x) | join_x
+        up_g = np.where(join_g, over_g, up_g)
+        up_x = np.where(join_x, over_x, up_x)
+        lam_g[wrong_g] = 0.0
+        lam_x[wrong_x] = 0.0
+    return None

@@ -101,7 +101,7 @@ class NlpPolicy(Policy):
         limits = type(self.problem.limits)(self.vmax, self.amax)
         warm = self.warm.get(prog.pattern)
         if warm is None:        # the run's first solve of it: the program's own nominal optimum
-            warm = nominal_start(prog)
+            warm = nominal_start(prog, vmax=self.vmax, amax=self.amax, first=not self.schedule)
         rungs = (["warm", "last point"] if warm is not None else []) + ["cold", "perturbed"]
         relaxed = self._before_first_exit()
         res = climb(prog, rungs, t0=t + hold, E1=E1, E2=E2, depth=self.depth,
@@ -112,7 +112,9 @@ class NlpPolicy(Policy):
                     certify=lambda segs, lim: certify(Reference(self.geometry, list(segs)),
                                                       self.problem, e1, e2, limits=lim,
                                                       first_stable_relaxed=relaxed))
-        if res.warm_start is not None:
+        if res.warm_start is not None and self.schedule:
+            # (the mission's first solve starts far from the steady cycles: the next solve
+            # of its program starts from the nominal optimum instead)
             self.warm[prog.pattern] = res.warm_start
         if res.found:
             self.certificates.append(res.certificate)

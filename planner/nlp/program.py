@@ -48,13 +48,15 @@ def limit_samples(M: int) -> np.ndarray:
 
 @dataclass(frozen=True)
 class WarmStart:
-    """The state a warm solve starts from: the last solution, its multipliers and its start
-    time (the switching times are shifted to the new start)."""
+    """The state a warm solve starts from: the last solution, its multipliers, its start
+    time (the switching times are shifted to the new start) and its constraint values (which
+    constraints lay on their bounds)."""
 
     x: np.ndarray
     lam_x: np.ndarray
     lam_g: np.ndarray
     t0: float
+    g: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -523,19 +525,30 @@ class ExcursionProgram:
         self.n_var = len(b.w)
 
     # -- solving ---------------------------------------------------------------------------
-    def nominal_state(self, excursion=None):
+    def nominal_state(self, excursion=None, *, first: bool = False, vmax=None, amax=None):
         """The state a phase of this pattern typically starts from: ``(E1, E2, depth,
         radial speed)``. An exit from the exit state at :meth:`Problem.exit_depth`; a stable
         phase from the end of the nominal excursion of the program ``excursion`` (pattern
-        ``"XS"``: at its cushion, moving as it arrives), or ``None`` when that has no
-        solution."""
+        ``"XS"``: at its cushion, moving as it arrives, within the limits ``vmax``, ``amax``),
+        or ``None`` when that has no solution; with ``first``, the first stable phase of a
+        mission: from the scenario's initial errors at the cushion point, grown over the hold
+        before the state is certainly inside."""
         pb, opt = self.problem, self.options
+        if first and self.pattern[0] != "X":
+            depth = pb.design.cushion
+            E1, E2 = pb.initial_errors(pb.point_at_depth(depth))
+            hold = float(self.bm.hold_time(E1, E2, depth - opt.margin))
+            if not math.isfinite(hold):
+                return None
+            if hold > 0:
+                E1, E2 = (float(v) for v in self.bm.grow(E1, E2, hold))
+            return E1, E2, depth, 0.0
         E1, E2 = pb.exit_state()
         E2 *= math.sqrt(1.0 - opt.v_margin)
         depth = pb.exit_depth(method=opt.method)
         if self.pattern[0] == "X":
             return E1, E2, depth, 0.0
-        sol = excursion.solve(0.0, E1, E2, depth)
+        sol = excursion.solve(0.0, E1, E2, depth, vmax=vmax, amax=amax)
         if not sol.success:
             return None
         _, i_e1, i_e2 = excursion.lifted[0]
@@ -588,13 +601,14 @@ class ExcursionProgram:
             args["x0"] = self.initial_guess(t0, E1, E2, depth)
         tic = time.perf_counter()
         if "lam_x0" in args and self.options.fast_path:
-            fast = active_set_newton(self, args["x0"], args["lam_x0"], args["lam_g0"], p)
+            fast = active_set_newton(self, args["x0"], args["lam_x0"], args["lam_g0"], p,
+                                     g0=warm.g)
             if fast is not None:
-                xv, lam_x, lam_g = fast
+                xv, lam_x, lam_g, gv = fast
                 ms = (time.perf_counter() - tic) * 1e3
                 return ProgramSolution(self.unpack(xv, p), self.share_of(xv),
                                        "Active_Set_Newton", True, 0, ms,
-                                       WarmStart(xv, lam_x, lam_g, t0))
+                                       WarmStart(xv, lam_x, lam_g, t0, gv))
         solver = self._warm_solver if "lam_x0" in args else self._solver
         sol = solver(**args)
         ms = (time.perf_counter() - tic) * 1e3
@@ -602,8 +616,8 @@ class ExcursionProgram:
         status = stats.get("return_status", "unknown")
         success = bool(stats.get("success", False))
         xv = np.array(sol["x"]).ravel()
-        ws = (WarmStart(xv, np.array(sol["lam_x"]).ravel(), np.array(sol["lam_g"]).ravel(), t0)
-              if success else None)
+        ws = (WarmStart(xv, np.array(sol["lam_x"]).ravel(), np.array(sol["lam_g"]).ravel(), t0,
+                        np.array(sol["g"]).ravel()) if success else None)
         return ProgramSolution(self.unpack(xv, p), self.share_of(xv), status, success,
                                int(stats.get("iter_count", 0)), ms, ws)
 
