@@ -276,7 +276,9 @@ def certify(reference: Reference, problem, E1_0: float, E2_0: float, *,
     E1_0, E2_0 : float
         Bounds on ``||e1(t0)||`` and ``||e2(t0)||``.
     t0, t1 : float, optional
-        The interval checked (default: the whole reference).
+        The interval checked (default: the whole reference). An excursion that ends within
+        it, with a phase after it in the reference, is checked for condition 3 (also when
+        the interval stops at its end).
     limits : Limits, optional
         Speed and acceleration limits (default: the scenario's).
     dt : float
@@ -320,8 +322,9 @@ def certify(reference: Reference, problem, E1_0: float, E2_0: float, *,
     m = {"V_M": math.inf, "inside": math.inf, "cushion": math.inf, "outside": math.inf,
          "crossing": math.inf, "speed": math.inf, "accel": math.inf}
     tol = 1e-9
-    intervals = [(k, max(a, t0), min(b, t1)) for k, a, b in phase_intervals(reference)
-                 if b > t0 and a < t1]
+    phases = [(k, a, b) for k, a, b in phase_intervals(reference) if b > t0 and a < t1]
+    intervals = [(k, max(a, t0), min(b, t1)) for k, a, b in phases]
+    phase_ends = [b for _, _, b in phases]
     # condition 1: Vbar <= V_M after the first stable phase
     start1 = t0
     if first_stable_relaxed and intervals and intervals[0][0] == "stable":
@@ -337,6 +340,7 @@ def certify(reference: Reference, problem, E1_0: float, E2_0: float, *,
     for n_ph, (kind, a, b) in enumerate(intervals):
         mask = (grid >= a - 1e-12) & (grid <= b + 1e-12)
         idx = np.flatnonzero(mask)
+        end = phase_ends[n_ph]     # where the phase ends (past t1 when the check stops in it)
         if kind == "stable":
             # condition 2: certainly inside until Vbar <= V_T, reached within the phase
             cert_idx = idx[certain[idx]]
@@ -367,8 +371,9 @@ def certify(reference: Reference, problem, E1_0: float, E2_0: float, *,
                     f"condition 2: the state may leave F at t = {grid[kbad]:.3f} s before "
                     f"Vbar <= V_T (reach {E1[kbad] + E2[kbad]:.4f} m, depth "
                     f"{-sd[kbad]:.4f} m)"))
-        elif n_ph + 1 < len(intervals):
-            # condition 3: the excursion ends certainly inside (the cushion constraint)
+        elif n_ph + 1 < len(intervals) or (end <= t1 + 1e-12 and end < reference.t_end):
+            # condition 3: the excursion ends certainly inside (the cushion constraint), when
+            # a phase follows it (also when the check stops at its end)
             kend = idx[-1]
             m["cushion"] = min(m["cushion"], float(depth_margin[kend]))
             if depth_margin[kend] < -tol:

@@ -23,7 +23,8 @@ the same definition in polar coordinates, which the NLP uses for its much smalle
 from __future__ import annotations
 
 __all__ = ["smootherstep", "hermite_basis", "sigma", "sigma_value", "hermite", "blend_state",
-           "blend_position", "radial_blend", "radial_norms", "PATH_ANCHOR", "depth_anchor"]
+           "blend_position", "radial_blend", "radial_norms", "radial_state", "PATH_ANCHOR",
+           "depth_anchor"]
 
 PATH_ANCHOR = (1.0, 0.0)
 """The path ``g(t)`` as an anchor ``(w, d)``."""
@@ -195,6 +196,30 @@ def radial_blend(r, T, ra, rb, s0=0.0, s1=0.0):
     s, ds, dds = sigma(r, s0, s1)
     dr = rb - ra
     return ra + s * dr, ds * dr / T, dds * dr / (T * T)
+
+
+def radial_state(center, rho, rho_d, rho_dd, angle, w):
+    """Position, velocity and acceleration of ``c + rho u(t)``, ``u = (cos angle, sin angle)``
+    turning at rate ``w`` (numpy arrays ``(N,)``; results ``(N, 2)``): ``rho' u + rho w u_perp``
+    and ``(rho'' - rho w^2) u + 2 rho' w u_perp``, whose norms :func:`radial_norms` gives.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> pos, vel, acc = radial_state((0.0, 0.0), np.array([2.0]), np.array([0.0]),
+    ...                              np.array([0.0]), np.array([0.0]), 0.5)
+    >>> pos.tolist(), vel.tolist(), acc.tolist()
+    ([[2.0, 0.0]], [[0.0, 1.0]], [[-0.5, 0.0]])
+    """
+    import numpy as np
+
+    c, s = np.cos(angle), np.sin(angle)
+    u, up = np.stack([c, s], axis=-1), np.stack([-s, c], axis=-1)
+    col = lambda a: a[:, None]  # noqa: E731
+    pos = np.asarray(center, float) + col(rho) * u
+    vel = col(rho_d) * u + col(rho * w) * up
+    acc = col(rho_dd - rho * w * w) * u + col(2.0 * rho_d * w) * up
+    return pos, vel, acc
 
 
 def radial_norms(rho, rho_d, rho_dd, w):

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .geometry import Geometry
-from .kinematics import blend_state, sigma
+from .kinematics import blend_state, radial_state, sigma
 
 __all__ = ["PATH", "PHASES", "Segment", "Reference"]
 
@@ -73,6 +73,9 @@ class Reference:
 
     geometry: Geometry
     segments: list[Segment] = field(default_factory=list)
+    polar: bool = True
+    """Sample a concentric geometry (a circle about a disk's centre) as a radius profile; off:
+    by the boundary frame, as every other geometry (the same blend; they agree to rounding)."""
 
     @property
     def t_start(self) -> float:
@@ -122,17 +125,29 @@ class Reference:
         idx = np.clip(np.searchsorted(tab["t0"], t, side="right") - 1, 0, len(self.segments) - 1)
         t0, T = tab["t0"][idx], tab["T"][idx]
         r = np.clip((t - t0) / T, 0.0, 1.0)
-        s, ds, dds = sigma(r, tab["s0"][idx], tab["s1"][idx])
+        s0, s1 = tab["s0"][idx], tab["s1"][idx]
+        if not (np.any(s0) or np.any(s1)):
+            s0 = s1 = 0.0      # the paper's blends: no Hermite terms to add (they add zeros)
+        s, ds, dds = sigma(r, s0, s1)
         past, before = t > t0 + T, t < t0
         s = np.where(past, 1.0, np.where(before, 0.0, s))
         ds = np.where(past | before, 0.0, ds)
         dds = np.where(past | before, 0.0, dds)
-        g = geo.path_state(t)
-        frame = geo.frames(t, tab["member"][idx], g).as_tuple()
-        c = lambda a: a[:, None]  # noqa: E731
-        pos, vel, acc = blend_state((c(s), c(ds), c(dds)), c(T), frame, g,
-                                    (c(tab["wA"][idx]), c(tab["dA"][idx])),
-                                    (c(tab["wB"][idx]), c(tab["dB"][idx])))
+        if self.polar and geo.concentric:
+            # a circle about a disk's centre: every anchor on the ray of g(t), the same blend
+            # as a radius profile (docs/DESIGN.md, section 5), without the frame's arithmetic
+            R, Rp = geo.region.radius, geo.path.radius
+            ra = R - tab["dA"][idx] + tab["wA"][idx] * (Rp - R)
+            dr = R - tab["dB"][idx] + tab["wB"][idx] * (Rp - R) - ra
+            pos, vel, acc = radial_state(geo.region.center, ra + s * dr, ds * dr / T,
+                                         dds * dr / (T * T), geo.path.angle(t), geo.path.rate)
+        else:
+            g = geo.path_state(t)
+            frame = geo.frames(t, tab["member"][idx], g).as_tuple()
+            c = lambda a: a[:, None]  # noqa: E731
+            pos, vel, acc = blend_state((c(s), c(ds), c(dds)), c(T), frame, g,
+                                        (c(tab["wA"][idx]), c(tab["dA"][idx])),
+                                        (c(tab["wB"][idx]), c(tab["dB"][idx])))
         n, (i, j) = geo.dim, geo.position
         x = np.zeros((t.size, n))
         xd = np.zeros((t.size, n))

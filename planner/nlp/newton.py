@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import casadi as ca
 import numpy as np
 
 __all__ = ["active_set_newton"]
@@ -39,10 +38,7 @@ def _newton(program, x, lamA, lamB, A, bA, B, bB, p_dm, tol, max_iter):
     for _ in range(max_iter):
         lam = np.zeros(m)
         lam[A] = lamA
-        out = program.kkt(x, lam, p_dm).full().ravel()
-        grad, gv = out[:n], out[n:n + m]
-        J = out[n + m:n + m + m * n].reshape(m, n)
-        H = out[n + m + m * n:].reshape(n, n)
+        grad, gv, JA, H = program.kkt_system(x, lam, p_dm, A)
         r1 = grad.copy()
         r1[B] += lamB
         res = np.concatenate([r1, gv[A] - bA, x[B] - bB])
@@ -50,8 +46,8 @@ def _newton(program, x, lamA, lamB, A, bA, B, bB, p_dm, tol, max_iter):
             return x, lamA, lamB, gv
         K = np.zeros((n + nA + nB, n + nA + nB))
         K[:n, :n] = H
-        K[:n, n:n + nA] = J[A].T
-        K[n:n + nA, :n] = J[A]
+        K[:n, n:n + nA] = JA.T
+        K[n:n + nA, :n] = JA
         K[:n, n + nA:][B, np.arange(nB)] = 1.0
         K[n + nA:, :n][np.arange(nB), B] = 1.0
         if not (np.all(np.isfinite(K)) and np.all(np.isfinite(res))):
@@ -88,7 +84,7 @@ def active_set_newton(program, x0, lam_x0, lam_g0, p, *, g0=None, tol=1e-7, max_
     Parameters
     ----------
     program : ExcursionProgram
-        Gives the bounds (``lbw, ubw, lbg, ubg``), :meth:`~ExcursionProgram.kkt` and
+        Gives the bounds (``lbw, ubw, lbg, ubg``), :meth:`~ExcursionProgram.kkt_system` and
         :meth:`~ExcursionProgram.constraints`.
     x0, lam_x0, lam_g0 : arrays
         The previous solution and its multipliers (IPOPT's: positive at upper bounds).
@@ -119,7 +115,7 @@ def active_set_newton(program, x0, lam_x0, lam_g0, p, *, g0=None, tol=1e-7, max_
     act_g = eq | ((np.abs(lam_g0) > _ACT_TOL) & (True if g0 is None else _on(g0, up_g, lbg, ubg)))
     act_x = fixed | ((np.abs(lam_x0) > _ACT_TOL) & _on(x0, up_x, lbw, ubw))
     x, lam_g, lam_x = x0.copy(), lam_g0.copy(), lam_x0.copy()
-    p_dm = ca.DM(p)     # converted once: the parameters do not change in the loop
+    p_dm = program.newton_parameters(p)   # converted once: they do not change in the loop
     for _ in range(rounds):
         A, B = np.flatnonzero(act_g), np.flatnonzero(act_x)
         bA = np.where(up_g[A], ubg[A], lbg[A])

@@ -7,7 +7,7 @@ import warnings
 
 import numpy as np
 
-from ..certificate import certify
+from ..certificate import certify, phase_intervals
 from ..policy import FailureKind, PhaseRecord, PlanningError, PlanningWarning, Policy
 from ..reference import Reference, Segment
 from .cache import nominal_start, program
@@ -109,9 +109,7 @@ class NlpPolicy(Policy):
                     rng=np.random.default_rng(len(self.schedule)),
                     segments_of=lambda sol: phases_to_segments(t, self.depth, sol.phases,
                                                                hold=hold),
-                    certify=lambda segs, lim: certify(Reference(self.geometry, list(segs)),
-                                                      self.problem, e1, e2, limits=lim,
-                                                      first_stable_relaxed=relaxed))
+                    certify=lambda segs, lim: self._certify_first(segs, e1, e2, lim, relaxed))
         if res.warm_start is not None and self.schedule:
             # (the mission's first solve starts far from the steady cycles: the next solve
             # of its program starts from the nominal optimum instead)
@@ -135,6 +133,15 @@ class NlpPolicy(Policy):
                           f"switch", PlanningWarning, stacklevel=3)
             return None
         raise error
+
+    def _certify_first(self, segs, e1, e2, limits, relaxed):
+        """The certificate of the phase a plan flies first (its hold included), from the
+        measured errors: the rest of the horizon is certified when it is flown
+        (:meth:`_take_rest`), from the bounds this certificate leaves at its end."""
+        ref = Reference(self.geometry, list(segs))
+        t1 = phase_intervals(ref)[0][2]
+        return certify(ref, self.problem, e1, e2, t1=t1, limits=limits,
+                       first_stable_relaxed=relaxed)
 
     def _fallback(self, start, t, e1, e2, hold, limits):
         """The paper's design with tight dwell times, taken only if it passes the certificate."""
@@ -217,11 +224,29 @@ class NlpPolicy(Policy):
         return first, []
 
     def _take_rest(self, kind):
-        """The next phase of the last certified horizon (``on_failure="warn"``)."""
+        """The next phase of the last planned horizon (``on_failure="warn"``), certified from
+        the bounds the last certificate left at its start (the measured errors lie within
+        them)."""
         k, segs = self._rest.pop(0)
         if k != kind:
             raise PlanningError(f"the rest of the previous plan starts with a {k} phase, not "
                                 f"a {kind} phase", FailureKind.SOLVER)
+        last_cert = self.certificates[-1]
+        if segs[-1].t1 > last_cert.t[-1] + 1e-9:     # not certified yet (a checkpoint's is)
+            if abs(segs[0].t0 - last_cert.t[-1]) > 1e-6:
+                raise PlanningError(f"the rest of the previous plan starts at "
+                                    f"{segs[0].t0:.3f} s, its bounds end at "
+                                    f"{last_cert.t[-1]:.3f} s", FailureKind.SOLVER)
+            later = segs + [s for _, chunk in self._rest for s in chunk]
+            cert = certify(Reference(self.geometry, later), self.problem,
+                           float(last_cert.E1[-1]), float(last_cert.E2[-1]), t1=segs[-1].t1,
+                           limits=type(self.problem.limits)(self.vmax, self.amax),
+                           first_stable_relaxed=False)
+            if not cert.passed:
+                raise PlanningError(f"the rest of the previous plan fails the certificate "
+                                    f"from the bounds at {segs[0].t0:.3f} s: "
+                                    f"{cert.failures[0]}", FailureKind.SOLVER)
+            self.certificates.append(cert)
         last = segs[-1]
         self.depth, self.radial_speed = last.end, 0.0
         if last.slope1 != 0.0:       # it ends moving: the slope times the radial gap

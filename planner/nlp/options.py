@@ -57,6 +57,12 @@ class NlpOptions:
         hundred microseconds); the result is taken only when it satisfies every constraint with
         multipliers of the right signs, that is when it is the optimum IPOPT would return.
         Otherwise IPOPT runs.
+    codegen : bool
+        Evaluate the fast path's KKT system by C code generated from the program's own
+        expressions (:mod:`planner.ccode`: built by the system C compiler when the program is
+        built, kept in a cache on disk; a few seconds the first time, then none). The same
+        Newton iterations on the same numbers to rounding, several times faster. Raises
+        :class:`~planner.ccode.CompilerError` at the build when no C compiler is found.
     aggregate : bool
         Gather the samples of each blend into one smooth constraint (Kreisselmeier-Steinhauser,
         conservative by at most ``ln(n)/rho``); otherwise one constraint per sample.
@@ -85,6 +91,7 @@ class NlpOptions:
     entry_speed: bool = False
     aggregate: bool = True
     fast_path: bool = True
+    codegen: bool = False
 
     def __post_init__(self):
         for name, allowed in (("method", ("tight", "paper", "single-integrator")),
@@ -96,6 +103,9 @@ class NlpOptions:
         if (isinstance(self.v_margin, bool) or not isinstance(self.v_margin, Real)
                 or not 0.0 <= self.v_margin < 0.5):
             raise ValueError(f"v_margin = {self.v_margin!r}: allowed: 0 <= v_margin < 0.5")
+        for name in ("fast_path", "codegen", "aggregate", "entry_speed"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"{name} = {getattr(self, name)!r}: allowed: True, False")
         if self.remeasure is not None:
             if (isinstance(self.remeasure, bool) or not isinstance(self.remeasure, Real)
                     or not 0.01 <= self.remeasure <= 10):
@@ -111,6 +121,6 @@ class NlpOptions:
         return (self.method, self.samples, self.backoff, self.min_partition, self.margin,
                 self.v_margin,
                 self.transitions, self.entry_speed, self.aggregate, self.fast_path,
-                tuple(sorted(self.solver_options.items())))
+                self.codegen, tuple(sorted(self.solver_options.items())))
 
 

@@ -520,9 +520,40 @@ class ExcursionProgram:
                                                                 ca.vec(Jg.T), ca.vec(Hl))])
         self.lbw, self.ubw = np.array(b.lbw), np.array(b.ubw)
         self.lbg, self.ubg = np.array(b.lbg), np.array(b.ubg)
+        self._c = self._compiled_kkt(W, G, p, -share) if self.options.codegen else None
         self.var_names, self.tags = b.names, b.tags
         self.var_index, self.lifted = b.var_index, b.lifted
         self.n_var = len(b.w)
+
+    def kkt_functions(self, W, G, p, f) -> list:
+        """The KKT system in pieces, for C (:mod:`planner.ccode`), from the program's own
+        expressions: ``kkt_base(x, p)`` the objective's gradient and Hessian and every
+        constraint; ``kkt_eq(x, lam_eq, p)`` the equalities' Jacobian and the Hessian of their
+        multiplier-weighted sum; ``kkt_g<i>(x, p)`` the gradient and Hessian of inequality
+        ``i``. A Newton step evaluates only the inequalities in its active set."""
+        dense = lambda e: ca.densify(e)  # noqa: E731
+        eq = np.flatnonzero(np.array(self.lbg) == np.array(self.ubg))
+        GE = ca.vertcat(*[G[int(i)] for i in eq])
+        lamE = ca.SX.sym("lam_eq", eq.size)
+        funs = [ca.Function("kkt_base", [W, p], [dense(ca.gradient(f, W)), dense(G),
+                                                 ca.vec(dense(ca.hessian(f, W)[0]))]),
+                ca.Function("kkt_eq", [W, lamE, p],
+                            [ca.vec(dense(ca.jacobian(GE, W)).T),
+                             ca.vec(dense(ca.hessian(ca.dot(lamE, GE), W)[0]))])]
+        for i in np.flatnonzero(np.array(self.lbg) != np.array(self.ubg)):
+            gi = G[int(i)]
+            funs.append(ca.Function(f"kkt_g{i}", [W, p], [dense(ca.gradient(gi, W)),
+                                                          ca.vec(dense(ca.hessian(gi, W)[0]))]))
+        return funs
+
+    def _compiled_kkt(self, W, G, p, f):
+        """The pieces of :meth:`kkt_functions` as C (built once, cached on disk)."""
+        from ..ccode import build
+
+        lib = build(self.kkt_functions(W, G, p, f), f"kkt_{self.pattern}")
+        eq = np.flatnonzero(self.lbg == self.ubg)
+        return {"base": lib["kkt_base"], "eq": lib["kkt_eq"], "eq_index": eq,
+                "g": {int(i): lib[f"kkt_g{i}"] for i in np.flatnonzero(self.lbg != self.ubg)}}
 
     # -- solving ---------------------------------------------------------------------------
     def nominal_state(self, excursion=None, *, first: bool = False, vmax=None, amax=None):
@@ -635,8 +666,46 @@ class ExcursionProgram:
         """Gradient of the Lagrangian, constraints, Jacobian and Hessian, in one vector."""
         return self._kkt(x, lam, p)
 
+    def kkt_system(self, x, lam, p, A):
+        """``(gradient of the Lagrangian, constraints, Jacobian rows A, Hessian of the
+        Lagrangian)`` at ``x`` with the multipliers ``lam`` (zero outside the active rows
+        ``A``), numpy arrays; by the generated C when built with ``codegen``. ``p``: from
+        :meth:`newton_parameters`."""
+        n, m = self.n_var, self.lbg.size
+        c = self._c
+        if c is None:
+            out = self._kkt(x, lam, p).full().ravel()
+            J = out[n + m:n + m + m * n].reshape(m, n)
+            return out[:n], out[n:n + m], J[A], out[n + m + m * n:].reshape(n, n)
+        gf, gv, hf = c["base"](x, p)
+        grad, gv, H = gf.copy(), gv.copy(), hf.reshape(n, n).copy()
+        E = c["eq_index"]
+        je, he = c["eq"](x, lam[E], p)
+        JE = je.reshape(E.size, n)
+        grad += JE.T @ lam[E]
+        H += he.reshape(n, n)
+        rows = {int(i): k for k, i in enumerate(E)}
+        JA = np.empty((len(A), n))
+        for k, i in enumerate(A):
+            i = int(i)
+            if i in rows:
+                JA[k] = JE[rows[i]]
+            else:
+                gi, hi = c["g"][i](x, p)
+                JA[k] = gi
+                grad += lam[i] * gi
+                H += lam[i] * hi.reshape(n, n)
+        return grad, gv, JA, H
+
+    def newton_parameters(self, p):
+        """The parameters as :meth:`kkt_system` and :meth:`constraints` take them in a loop
+        (converted once)."""
+        return np.asarray(p, float) if self._c is not None else ca.DM(p)
+
     def constraints(self, x, p) -> np.ndarray:
         """The constraint values at ``x``."""
+        if self._c is not None:
+            return self._c["base"](x, np.asarray(p, float))[1].copy()
         return np.array(self._g_fun(x, p)).ravel()
 
     def violation(self, t0, E1, E2, depth, xv, vmax=1e6, amax=1e6, radial_speed=0.0):
