@@ -22,7 +22,10 @@ SIZES = {
                     {"solves": 15, "cold": 3, "transitions": "free"}),
     "floor": ({"calls": 2000}, {"calls": 300}),
     "slsqp": ({"solves": 30, "cold": 5}, {"solves": 8, "cold": 3}),
-    "offline": ({"cycles": (1, 5, 20, 50), "repeats": 3}, {"cycles": (1, 5, 20), "repeats": 1}),
+    "offline": ({"cycles": (1, 5, 10, 20, 50, 100), "repeats": 3},
+                {"cycles": (1, 5, 20, 50), "repeats": 1}),
+    "offline_variants": ({"variants": 10, "cycles": (5, 20, 50)},
+                         {"variants": 2, "cycles": (5, 20)}),
     "single": ({"duration": 30.0, "repeats": 3}, {"duration": 30.0, "repeats": 1}),
     "batched": ({"runs": 1000, "duration": 30.0, "repeats": 3}, {"runs": 1000, "duration": 30.0,
                                                                   "repeats": 1}),
@@ -61,6 +64,8 @@ def run(quick: bool = False, only=None, workers: int = 2) -> dict:
             raw[name] = suite.replan_slsqp(**pick(name))
         elif name == "offline":
             raw[name] = suite.offline_planning(**pick(name))
+        elif name == "offline_variants":
+            raw[name] = suite.offline_variants(**pick(name))
         elif name == "single":
             raw[name] = suite.throughput_single(**pick(name))
         elif name == "batched":
@@ -103,6 +108,17 @@ def report(raw: dict, quick: bool) -> dict:
         "switch_quintic_ms_median": _get(raw, "switch_quintic", "switch_ms", "median"),
         "switch_quintic_ms_p95": _get(raw, "switch_quintic", "switch_ms", "p95"),
         "montecarlo_1000_nlp_s": _get(raw, "mc_nlp_1000", "wall_s"),
+        "offline50_ms": _get(raw, "offline", "per_cycles", 50, "solve", "median"),
+        "offline50_total_ms": _get(raw, "offline", "per_cycles", 50, "total", "median"),
+        "offline_worst_local_slope": max(_get(raw, "offline", "worst_local_slope"),
+                                         _get(raw, "offline_variants", "worst_local_slope",
+                                              default=-math.inf)),
+        "offline_per_cycle_ratio": max(_get(raw, "offline", "per_cycle_ratio"),
+                                       _get(raw, "offline_variants", "per_cycle_ratio",
+                                            default=-math.inf)),
+        "offline_variants_worst_local_slope": _get(raw, "offline_variants",
+                                                   "worst_local_slope"),
+        "offline_variants_all_certified": _get(raw, "offline_variants", "all_certified"),
         "replan_ms_median": _get(raw, "replan", "warm", "median"),
         "replan_ms_p95": _get(raw, "replan", "warm", "p95"),
         "replan_cold_ms": _get(raw, "replan", "cold", "median"),
@@ -232,12 +248,24 @@ def rows(rep: dict, raw: dict) -> list:
             met(rep["offline20_ms"], 100.0),
             f"whole call {rep['offline20_total_ms']:.0f} ms (certificate included); one-time "
             f"build {rep['offline20_build_ms']:.0f} ms"),
-        Row("offline growth exponent (solve vs cycles)", rep["growth_exponent"], "", "<= 1.3",
-            met(rep["growth_exponent"], 1.3),
+        Row("offline plan, 50 cycles, solve", rep["offline50_ms"], "ms", "<= 500",
+            met(rep["offline50_ms"], 500.0),
+            f"whole call {rep['offline50_total_ms']:.0f} ms (certificate included); started "
+            f"from the 2-cycle optimum repeated"),
+        Row("offline growth exponent (solve vs cycles, from 5)", rep["growth_exponent"], "",
+            "", None,
             "solve ms by cycles: " + ", ".join(f"{k}: {v:.3g}" for k, v in
                                                 rep["offline_solve_ms"].items())
             + "; local slopes " + ", ".join(f"{k}: {v:.2f}" for k, v in
                                             rep["growth_exponent_local"].items())),
+        Row("offline worst local slope (and perturbed variants)",
+            rep["offline_worst_local_slope"], "", "<= 1.3",
+            met(rep["offline_worst_local_slope"], 1.3),
+            f"time per cycle within a factor {rep['offline_per_cycle_ratio']:.2f} (target 2); "
+            f"{len(_get(raw, 'offline_variants', 'variants', default=[]))} variants (speed "
+            f"limit and V_M x U[0.9, 1.1]): worst slope "
+            f"{rep['offline_variants_worst_local_slope']:.2f}, all certified: "
+            f"{rep['offline_variants_all_certified']}"),
         Row("closed loop, one run", rep["sim_steps_per_s_single"], "steps/s", "", None,
             f"streaming {rep['sim_steps_per_s_single_streaming']:.3g} steps/s"),
         Row("closed loop, 1000 runs batched, 1 process", rep["sim_steps_per_s_batched"],

@@ -28,7 +28,8 @@ from .slsqp import VARIABLES, SlsqpExcursion, phases_vector
 __all__ = ["VMAX", "AMAX", "exit_states", "replan_nlp", "replan_smootherstep",
            "replan_slsqp", "offline_planning", "throughput_single", "throughput_batched",
            "ivp_baseline", "whole_switch", "montecarlo_nlp_1000", "montecarlo_both",
-           "extrapolate_nlp", "growth_exponent"]
+           "extrapolate_nlp", "growth_exponent", "local_slopes", "offline_variants",
+           "SCALING_FROM"]
 
 VMAX, AMAX = 5.54, 37.6
 """The smootherstep design's own peak reference speed (m/s) and acceleration (m/s^2) on
@@ -180,20 +181,37 @@ def growth_exponent(cycles, times) -> float:
     return float(np.polyfit(x, y, 1)[0]) if len(x) > 1 else math.nan
 
 
+def local_slopes(cycles, times) -> dict:
+    """The growth exponent between consecutive cycle counts: ``"a-b" -> slope``."""
+    return {f"{a}-{b}": growth_exponent([a, b], [ta, tb])
+            for a, b, ta, tb in zip(cycles, cycles[1:], times, times[1:])}
+
+
+SCALING_FROM = 5
+"""The offline growth is judged from this many cycles on (a shorter plan is solved cold, not
+from a repeated short plan)."""
+
+
 def offline_planning(*, cycles=(1, 5, 20, 50), repeats: int = 3, vmax: float = VMAX,
-                     amax: float = AMAX) -> dict:
+                     amax: float = AMAX, scenario=None, rebuild: bool = True) -> dict:
     """Offline planning time (:func:`planner.nlp.plan_offline`) for several cycle counts.
 
-    The first call after emptying the program cache builds the program; the next ``repeats``
-    calls reuse it. Per cycle count: ``build_ms`` (first call minus the median of the others),
-    ``solve_ms`` (IPOPT's solve, median), ``total_ms`` (the whole call with the program
-    built: solve, certificate, reference; median), ``iterations``. ``growth_exponent`` fits
-    ``solve_ms`` against the cycle count.
+    The first call after emptying the program cache builds the program (and solves the short
+    plan a longer one starts from); the next ``repeats`` calls reuse them. Per cycle count:
+    ``build_ms`` (first call minus the median of the others), ``solve_ms`` (IPOPT's solve,
+    median), ``total_ms`` (the whole call with the program built: solve, certificate,
+    reference; median), ``iterations``, ``per_cycle_ms`` (the solve over the cycles).
+    ``growth_exponent`` fits ``solve_ms`` against the cycle count from
+    :data:`SCALING_FROM` cycles on, ``growth_exponent_local`` gives the slope between
+    consecutive counts and ``worst_local_slope`` the largest of them; ``per_cycle_ratio`` is
+    the largest over the smallest time per cycle there. ``rebuild=False`` keeps the built
+    programs (the first call then builds only what is missing).
     """
-    sc = _scenario()
+    sc = scenario if scenario is not None else _scenario()
     out = {}
     for N in cycles:
-        program_cache.clear()
+        if rebuild:
+            program_cache.clear()
         _, w_first = timed(nlp.plan_offline, sc, cycles=N, vmax=vmax, amax=amax)
         sols, walls = [], []
         for _ in range(repeats):
@@ -201,20 +219,56 @@ def offline_planning(*, cycles=(1, 5, 20, 50), repeats: int = 3, vmax: float = V
             sols.append(res.solution)
             walls.append(w)
         total = float(np.median(walls))
+        solve = Timing(tuple(s.solve_ms / 1e3 for s in sols)).summary(1e3)
         out[N] = {"build_ms": max(0.0, w_first - total) * 1e3,
-                  "first_call_ms": w_first * 1e3,
-                  "solve": Timing(tuple(s.solve_ms / 1e3 for s in sols)).summary(1e3),
+                  "first_call_ms": w_first * 1e3, "solve": solve,
                   "total": Timing(tuple(walls)).summary(1e3),
+                  "per_cycle_ms": solve["median"] / N,
                   "iterations": int(np.median([s.iterations for s in sols])),
                   "certified": bool(res.certificate.passed), "status": sols[-1].status}
-    Ns = [N for N in cycles if out[N]["solve"]["median"] > 0]
+    Ns = [N for N in cycles if N >= SCALING_FROM and out[N]["solve"]["median"] > 0]
     sol = [out[N]["solve"]["median"] for N in Ns]
+    slopes = local_slopes(Ns, sol)
+    per_cycle = [out[N]["per_cycle_ms"] for N in Ns]
     return {"per_cycles": out,
             "growth_exponent": growth_exponent(Ns, sol),
-            "growth_exponent_local": {f"{a}-{b}": growth_exponent([a, b], [ta, tb])
-                                      for a, b, ta, tb in zip(Ns, Ns[1:], sol, sol[1:])},
+            "growth_exponent_local": slopes,
+            "worst_local_slope": max(slopes.values()) if slopes else math.nan,
+            "per_cycle_ratio": max(per_cycle) / min(per_cycle) if per_cycle else math.nan,
             "growth_exponent_total": growth_exponent(Ns, [out[N]["total"]["median"]
-                                                          for N in Ns])}
+                                                          for N in Ns]),
+            "all_certified": all(v["certified"] for v in out.values())}
+
+
+def offline_variants(*, variants: int = 10, cycles=(5, 20, 50), seed: int = 0) -> dict:
+    """:func:`offline_planning` on perturbed ``paper-simulation``: the speed limit scaled
+    by a factor drawn uniformly from ``[0.9, 1.1]``, and in every second variant ``V_M`` too
+    (its own factor; those variants build their programs, the others share them).
+
+    Returns per variant its factors, solve times, worst local slope and time-per-cycle
+    ratio, and over all of them ``worst_local_slope``, ``per_cycle_ratio``, ``offline50_ms``
+    (the largest 50-cycle solve) and ``all_certified``.
+    """
+    base = _scenario().scenario
+    rng = np.random.default_rng(seed)
+    rows = []
+    for k in range(variants):
+        fv, fm = rng.uniform(0.9, 1.1, 2)
+        fm = fm if k % 2 else 1.0
+        sc = base.replace(bounds__V_M=base.bounds.V_M * fm) if fm != 1.0 else base
+        r = offline_planning(cycles=cycles, repeats=1, vmax=VMAX * fv, amax=AMAX,
+                             scenario=as_problem(sc), rebuild=False)
+        rows.append({"speed_factor": float(fv), "V_M_factor": float(fm),
+                     "solve_ms": {N: v["solve"]["median"] for N, v in r["per_cycles"].items()},
+                     "worst_local_slope": r["worst_local_slope"],
+                     "per_cycle_ratio": r["per_cycle_ratio"],
+                     "certified": r["all_certified"]})
+    big = [row["solve_ms"][max(cycles)] for row in rows]
+    return {"variants": rows, "cycles": list(cycles),
+            "worst_local_slope": max(row["worst_local_slope"] for row in rows),
+            "per_cycle_ratio": max(row["per_cycle_ratio"] for row in rows),
+            f"offline{max(cycles)}_ms_max": max(big),
+            "all_certified": all(row["certified"] for row in rows)}
 
 
 def throughput_single(*, duration: float = 30.0, repeats: int = 3) -> dict:

@@ -183,7 +183,8 @@ def propagate_e2(bm: BoundModel, grid, sd, E1, E2_0, max_runs: int = 200):
 
     The same result as :func:`propagate_e2_loop`, run by run: while the status holds, ``E2``
     follows one closed-form law from the run's start (the laws compose exactly), so each run
-    is one vectorised pass. Falls back to the loop when the status flips too often.
+    is one vectorised pass. Falls back to the loop when the status flips too often (more
+    than ``max_runs`` runs, of fewer than 64 steps on average).
     """
     n = grid.size
     E2 = np.empty(n)
@@ -192,14 +193,22 @@ def propagate_e2(bm: BoundModel, grid, sd, E1, E2_0, max_runs: int = 200):
     k, runs = 0, 0
     while k < n - 1:
         runs += 1
-        if runs > max_runs:
+        if runs > max_runs and runs * 64 > n:      # many short runs: the status chatters
             return propagate_e2_loop(bm, grid, sd, E1, E2_0)
         c = bool(_status(sd, E1, E2[k], k))
         law = bm.tight_e2_in if c else bm.tight_e2_out
-        e2 = law(E2[k], grid[k:] - grid[k])          # E2 at j = k..n-1 under this law
-        st = _status(sd[k:], E1[k:], e2[:-1], np.arange(n - 1 - k))
-        flips = np.flatnonzero(st != c)
-        end = k + (flips[0] if flips.size else n - 1 - k)   # first step with another status
+        # the run's end: the first step with another status, looked for in windows that
+        # double (a long plan has many runs: the work stays linear in its length)
+        width = 256
+        while True:
+            stop = min(n, k + width + 1)
+            e2 = law(E2[k], grid[k:stop] - grid[k])          # E2 at j = k..stop-1
+            st = _status(sd[k:stop], E1[k:stop], e2[:-1], np.arange(stop - 1 - k))
+            flips = np.flatnonzero(st != c)
+            if flips.size or stop == n:
+                break
+            width *= 2
+        end = k + (flips[0] if flips.size else stop - 1 - k)
         E2[k + 1:end + 1] = e2[1:end - k + 1]
         certain[k:end] = c
         k = end

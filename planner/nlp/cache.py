@@ -11,7 +11,7 @@ from collections import OrderedDict
 from .options import NlpOptions
 from .program import ExcursionProgram
 
-__all__ = ["program", "nominal_start", "clear", "MAX_PROGRAMS"]
+__all__ = ["program", "nominal_start", "short_solution", "clear", "MAX_PROGRAMS"]
 
 MAX_PROGRAMS = 32
 """Programs kept; the least recently used is dropped beyond this."""
@@ -51,6 +51,7 @@ def nominal_start(prog: ExcursionProgram, *, vmax=None, amax=None, first: bool =
     >>> nominal_start(prog, vmax=5.54, amax=37.6).t0
     0.0
     """
+    first = first and prog.pattern[0] != "X"     # a mission starts with a stable phase
     key = (prog.problem, prog.pattern, prog.options.key(), vmax, amax, first)
     if key not in _NOMINAL:
         start = None
@@ -64,7 +65,22 @@ def nominal_start(prog: ExcursionProgram, *, vmax=None, amax=None, first: bool =
     return _NOMINAL[key]
 
 
+_SHORT: dict = {}
+
+
+def short_solution(prog: ExcursionProgram, t0, E1, E2, depth, vmax=None, amax=None):
+    """The warm start of ``prog``'s optimum from ``(t0, E1, E2, depth)`` within the limits,
+    solved once (the offline planner tiles it into longer programs); ``None`` when that solve
+    failed."""
+    key = (prog.problem, prog.pattern, prog.options.key(), t0, E1, E2, depth, vmax, amax)
+    if key not in _SHORT:
+        _SHORT[key] = prog.solve(t0, E1, E2, depth, vmax=vmax, amax=amax).warm_start
+    return _SHORT[key]
+
+
 def clear() -> None:
-    """Drop every built program and its nominal start (the benchmarks time the build)."""
+    """Drop every built program and its nominal and short starts (the benchmarks time the
+    build)."""
     _CACHE.clear()
     _NOMINAL.clear()
+    _SHORT.clear()

@@ -34,7 +34,8 @@ class Attempt:
     Attributes
     ----------
     name : str
-        ``"warm"``, ``"last point"``, ``"cold"``, ``"perturbed"`` or ``"tightened"``.
+        ``"warm"``, ``"last point"``, ``"start"``, ``"cold"``, ``"perturbed"`` or
+        ``"tightened"``.
     status : str
         IPOPT's return status (``"Active_Set_Newton"``: the fast path).
     outcome : Outcome
@@ -97,7 +98,7 @@ def tightened(cert, vmax, amax):
 
 
 def climb(program, rungs, *, t0, E1, E2, depth, radial_speed=0.0, vmax=None, amax=None,
-          warm=None, rng=None, segments_of, certify) -> LadderResult:
+          warm=None, start=None, rng=None, segments_of, certify) -> LadderResult:
     """Solve ``program`` from each rung in turn until a solution passes the certificate.
 
     Parameters
@@ -105,13 +106,16 @@ def climb(program, rungs, *, t0, E1, E2, depth, radial_speed=0.0, vmax=None, ama
     program : ExcursionProgram
     rungs : list of str
         ``"warm"`` (from ``warm``, with multipliers), ``"last point"`` (``warm``'s solution
-        alone), ``"cold"`` (the paper-like guess), ``"perturbed"`` (that guess times uniform
-        factors in ``[0.8, 1.2]`` from ``rng``).
+        alone), ``"start"`` (the point ``start``, no multipliers), ``"cold"`` (the paper-like
+        guess), ``"perturbed"`` (that guess times uniform factors in ``[0.8, 1.2]`` from
+        ``rng``).
     t0, E1, E2, depth, radial_speed
         The start of the program: time, bound state, the reference's depth and radial speed.
     vmax, amax : float, optional
         Limits.
     warm : WarmStart, optional
+    start : array, optional
+        A point of the program to start from (the ``"start"`` rung).
     rng : numpy.random.Generator, optional
         For the perturbed rungs.
     segments_of : callable
@@ -130,6 +134,8 @@ def climb(program, rungs, *, t0, E1, E2, depth, radial_speed=0.0, vmax=None, ama
             kw["warm"] = latest
         elif name == "last point":
             kw["guess"] = np.clip(program.shifted(latest, t0), program.lbw, program.ubw)
+        elif name == "start":
+            kw["guess"] = np.clip(start, program.lbw, program.ubw)
         elif name == "perturbed":
             base = program.initial_guess(t0, E1, E2, depth)
             kw["guess"] = np.clip(base * rng.uniform(0.8, 1.2, base.size), program.lbw,

@@ -71,6 +71,13 @@ class NlpPolicy(Policy):
         if self.options.transitions == "free":
             # a stable phase that starts at rest (at t = 0 and at checkpoints) has no brake
             self.programs["R"] = program(pb, "R" + "XS" * H, self.options)
+        # built now, not in a switch: the fast path's KKT systems and the nominal starts
+        # (cached with the programs: the next policies of the problem find them)
+        for prog in self.programs.values():
+            if self.options.fast_path:
+                prog.prepare_fast_path()
+            for first in (False, True):
+                nominal_start(prog, vmax=self.vmax, amax=self.amax, first=first)
         self.warm = {}            # pattern -> the last successful solve's warm start
         self.certificates = []
         self.radial_speed = 0.0   # of the reference at the end of the applied phases

@@ -510,17 +510,10 @@ class ExcursionProgram:
         self._solution_fun = ca.Function("solution", [W, p], [ca.vertcat(*outs)])
         self._layout = layout
         self._g_fun = ca.Function("g", [W, p], [G])
-        # the KKT system for the active-set fast path (Newton on the last active set)
-        lam = ca.SX.sym("lam", G.shape[0])
-        lag = -share + ca.dot(lam, G)
-        # one dense output (gradient, constraints, Jacobian, Hessian): one conversion a call
-        Jg = ca.densify(ca.jacobian(G, W))
-        Hl = ca.densify(ca.hessian(lag, W)[0])
-        self._kkt = ca.Function("kkt", [W, lam, p], [ca.vertcat(ca.gradient(lag, W), G,
-                                                                ca.vec(Jg.T), ca.vec(Hl))])
+        self._symbols = (W, G, p, -share)
+        self._kkt = self._c = None     # the fast path's KKT system: built on first use
         self.lbw, self.ubw = np.array(b.lbw), np.array(b.ubw)
         self.lbg, self.ubg = np.array(b.lbg), np.array(b.ubg)
-        self._c = self._compiled_kkt(W, G, p, -share) if self.options.codegen else None
         self.var_names, self.tags = b.names, b.tags
         self.var_index, self.lifted = b.var_index, b.lifted
         self.n_var = len(b.w)
@@ -545,6 +538,23 @@ class ExcursionProgram:
             funs.append(ca.Function(f"kkt_g{i}", [W, p], [dense(ca.gradient(gi, W)),
                                                           ca.vec(dense(ca.hessian(gi, W)[0]))]))
         return funs
+
+    def prepare_fast_path(self) -> None:
+        """Build the fast path's KKT system now (:meth:`kkt_system`; as C with ``codegen``)
+        rather than at the first warm solve: an online policy builds it before its first
+        switch. Programs that are never warm-solved (offline plans) never build it."""
+        if self._kkt is not None:
+            return
+        W, G, p, f = self._symbols
+        lam = ca.SX.sym("lam", G.shape[0])
+        lag = f + ca.dot(lam, G)
+        # one dense output (gradient, constraints, Jacobian, Hessian): one conversion a call
+        Jg = ca.densify(ca.jacobian(G, W))
+        Hl = ca.densify(ca.hessian(lag, W)[0])
+        self._kkt = ca.Function("kkt", [W, lam, p], [ca.vertcat(ca.gradient(lag, W), G,
+                                                                ca.vec(Jg.T), ca.vec(Hl))])
+        if self.options.codegen:
+            self._c = self._compiled_kkt(W, G, p, f)
 
     def _compiled_kkt(self, W, G, p, f):
         """The pieces of :meth:`kkt_functions` as C (built once, cached on disk)."""
@@ -664,6 +674,7 @@ class ExcursionProgram:
 
     def kkt(self, x, lam, p):
         """Gradient of the Lagrangian, constraints, Jacobian and Hessian, in one vector."""
+        self.prepare_fast_path()
         return self._kkt(x, lam, p)
 
     def kkt_system(self, x, lam, p, A):
@@ -672,6 +683,7 @@ class ExcursionProgram:
         ``A``), numpy arrays; by the generated C when built with ``codegen``. ``p``: from
         :meth:`newton_parameters`."""
         n, m = self.n_var, self.lbg.size
+        self.prepare_fast_path()
         c = self._c
         if c is None:
             out = self._kkt(x, lam, p).full().ravel()
@@ -700,6 +712,7 @@ class ExcursionProgram:
     def newton_parameters(self, p):
         """The parameters as :meth:`kkt_system` and :meth:`constraints` take them in a loop
         (converted once)."""
+        self.prepare_fast_path()
         return np.asarray(p, float) if self._c is not None else ca.DM(p)
 
     def constraints(self, x, p) -> np.ndarray:
