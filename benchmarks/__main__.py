@@ -35,6 +35,9 @@ SIZES = {
     "switch_quintic": ({"runs": 10, "transitions": "quintic"},
                        {"runs": 2, "transitions": "quintic"}),
     "switch_free": ({"runs": 4, "transitions": "free"}, {"runs": 1, "transitions": "free"}),
+    # the default family with the fast path's KKT system in generated C
+    "switch_codegen": ({"runs": 20, "codegen": True}, {"runs": 4, "codegen": True}),
+    "codegen": ({"solves": 200}, {"solves": 200}),
     # the NLP's 1000-run Monte Carlo on one process, measured (full run only)
     "mc_nlp_1000": ({"runs": 1000}, None),
     # the whole 1000-run Monte Carlo of both designs, measured (full run only)
@@ -76,6 +79,8 @@ def run(quick: bool = False, only=None, workers: int = 2) -> dict:
             raw[name] = suite.ivp_baseline(**pick(name))
         elif name.startswith("switch"):
             raw[name] = suite.whole_switch(**pick(name))
+        elif name == "codegen":
+            raw[name] = suite.codegen_agreement(**pick(name))
         elif name == "mc_nlp_1000":
             raw[name] = suite.montecarlo_nlp_1000(**pick(name))
         elif name == "mc_full":
@@ -108,6 +113,11 @@ def report(raw: dict, quick: bool) -> dict:
         "switch_quintic_ms_median": _get(raw, "switch_quintic", "switch_ms", "median"),
         "switch_quintic_ms_p95": _get(raw, "switch_quintic", "switch_ms", "p95"),
         "montecarlo_1000_nlp_s": _get(raw, "mc_nlp_1000", "wall_s"),
+        "codegen_switch_ms_median": _get(raw, "switch_codegen", "switch_ms", "median"),
+        "codegen_switch_ms_p95": _get(raw, "switch_codegen", "switch_ms", "p95"),
+        "codegen_max_rel_diff": _get(raw, "codegen", "max_rel_diff"),
+        "codegen_solve_ms_median": _get(raw, "codegen", "c_ms", "median"),
+        "codegen_python_solve_ms_median": _get(raw, "codegen", "python_ms", "median"),
         "offline50_ms": _get(raw, "offline", "per_cycles", 50, "solve", "median"),
         "offline50_total_ms": _get(raw, "offline", "per_cycles", 50, "total", "median"),
         "offline_worst_local_slope": max(_get(raw, "offline", "worst_local_slope"),
@@ -221,6 +231,16 @@ def rows(rep: dict, raw: dict) -> list:
         *switch_rows("switch", "smootherstep (default)", 1.0),
         *switch_rows("switch_quintic", "quintic", None),
         *switch_rows("switch_free", "free", 5.0),
+        Row("whole switch, default family, KKT in generated C, median",
+            rep["codegen_switch_ms_median"], "ms", "<= 0.2",
+            met(rep["codegen_switch_ms_median"], 0.2),
+            f"p95 {rep['codegen_switch_ms_p95']:.3g} ms; {spread('switch_codegen', 'switch_ms')}"
+            f"; the Newton loop, the certificate and the records still in Python"),
+        Row("warm solve, KKT in generated C vs Python, median", rep["codegen_solve_ms_median"],
+            "ms", "", None,
+            f"Python {rep['codegen_python_solve_ms_median']:.3g} ms; same optimum: max rel. "
+            f"difference {rep['codegen_max_rel_diff']:.1e} over "
+            f"{_get(raw, 'codegen', 'compared', default='?')} states (target 1e-9)"),
         Row("NLP replanning, warm, median", rep["replan_ms_median"], "ms", "<= 1",
             met(rep["replan_ms_median"], 1.0),
             f"{spread('replan', 'warm')}; pattern {_get(raw, 'replan', 'pattern', default='?')}"

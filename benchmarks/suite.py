@@ -26,10 +26,10 @@ from .ivp import simulate_ivp
 from .slsqp import VARIABLES, SlsqpExcursion, phases_vector
 
 __all__ = ["VMAX", "AMAX", "exit_states", "replan_nlp", "replan_smootherstep",
-           "replan_slsqp", "offline_planning", "throughput_single", "throughput_batched",
-           "ivp_baseline", "whole_switch", "montecarlo_nlp_1000", "montecarlo_both",
-           "extrapolate_nlp", "growth_exponent", "local_slopes", "offline_variants",
-           "SCALING_FROM"]
+           "replan_slsqp", "offline_planning", "offline_variants", "throughput_single",
+           "throughput_batched", "ivp_baseline", "whole_switch", "codegen_agreement",
+           "montecarlo_nlp_1000", "montecarlo_both", "extrapolate_nlp", "growth_exponent",
+           "local_slopes", "SCALING_FROM"]
 
 VMAX, AMAX = 5.54, 37.6
 """The smootherstep design's own peak reference speed (m/s) and acceleration (m/s^2) on
@@ -331,13 +331,14 @@ def ivp_baseline(*, duration: float = 3.0, seed: int = 0) -> dict:
 
 
 def whole_switch(*, transitions: str = "smootherstep", runs: int = 10, duration: float = 30.0,
-                 vmax: float = VMAX, amax: float = AMAX) -> dict:
+                 vmax: float = VMAX, amax: float = AMAX, codegen: bool = False) -> dict:
     """The whole switch of the NLP design as the closed loop meets it: Monte Carlo runs of
     ``paper-simulation`` (batched, one process) with every call of the policies' ``switch``
     timed (the solve, the certificate of what is flown, the unpacking, the records).
 
     The programs are built and their nominal warm starts solved before the timing (one
-    unmeasured run): nothing is built in a measured switch.
+    unmeasured run): nothing is built in a measured switch. ``codegen``: the fast path's KKT
+    system by the generated C (:class:`planner.nlp.NlpOptions`).
 
     Returns
     -------
@@ -352,7 +353,7 @@ def whole_switch(*, transitions: str = "smootherstep", runs: int = 10, duration:
     sc = _scenario()
     switch_s, kinds = [], []
     factory = online_policy("nlp", vmax=vmax, amax=amax,
-                            options=nlp.NlpOptions(transitions=transitions))
+                            options=nlp.NlpOptions(transitions=transitions, codegen=codegen))
 
     def make(s):
         pol = factory(s)
@@ -380,7 +381,8 @@ def whole_switch(*, transitions: str = "smootherstep", runs: int = 10, duration:
     avg = res.average()
     by_kind = {k: Timing(tuple(s for s, kk in zip(switch_s, kinds) if kk == k)).summary(1e3)
                for k in ("stable", "excursion") if k in kinds}
-    return {"transitions": transitions, "runs": runs, "duration_s": duration, "wall_s": wall,
+    return {"transitions": transitions, "codegen": codegen, "runs": runs,
+            "duration_s": duration, "wall_s": wall,
             "per_run_s": wall / runs, "switches": len(switch_s),
             "switch_ms": Timing(tuple(switch_s)).summary(1e3),
             **{f"{k}_ms": v for k, v in by_kind.items()},
@@ -390,6 +392,44 @@ def whole_switch(*, transitions: str = "smootherstep", runs: int = 10, duration:
             "fast_path_share": float(np.mean([r.iterations == 0 for r in records])),
             "switch_s_per_run": sum(switch_s) / runs, "violations": avg.violations,
             "on_path_share": avg.on_path_share}
+
+
+def codegen_agreement(*, solves: int = 200, vmax: float = VMAX, amax: float = AMAX) -> dict:
+    """The warm solves of the default family's excursion program by the generated C and by
+    the Python path, side by side on the same ``solves`` exit states (each from its own last
+    solution): the largest relative difference of the optima (``max(|x_c - x_py| / max(1,
+    |x_py|))``), the solve times of both (ms) and how the solves ended.
+
+    The C is built (or found in the cache) before the timing: ``build_s``.
+    """
+    sc = _scenario()
+    pattern = "XS" * sc.design.horizon
+    fast, build = timed(nlp.ExcursionProgram, sc, pattern, nlp.NlpOptions(codegen=True))
+    fast.prepare_fast_path()
+    slow = nlp.ExcursionProgram(sc, pattern, nlp.NlpOptions())
+    states = exit_states(solves, seed=2)
+    warm = {p: p.solve(*states[0], vmax=vmax, amax=amax).warm_start for p in (fast, slow)}
+    diff, share_diff, ms, statuses = [], [], {"c": [], "python": []}, {}
+    for state in states:
+        sols = {}
+        for key, p in (("c", fast), ("python", slow)):
+            sol, w = timed(p.solve, *state, vmax=vmax, amax=amax, warm=warm[p])
+            warm[p] = sol.warm_start or warm[p]
+            sols[key] = sol
+            ms[key].append(w)
+        a, b = sols["c"], sols["python"]
+        statuses[f"{a.status} / {b.status}"] = statuses.get(f"{a.status} / {b.status}", 0) + 1
+        if a.success and b.success:
+            xa, xb = a.warm_start.x, b.warm_start.x
+            diff.append(float(np.max(np.abs(xa - xb) / np.maximum(1.0, np.abs(xb)))))
+            share_diff.append(abs(a.share - b.share))
+    return {"solves": solves, "pattern": pattern, "build_s": build,
+            "max_rel_diff": max(diff) if diff else math.nan,
+            "share_diff_max": max(share_diff) if share_diff else math.nan,
+            "compared": len(diff), "statuses": statuses,
+            "c_ms": Timing(tuple(ms["c"])).summary(1e3),
+            "python_ms": Timing(tuple(ms["python"])).summary(1e3),
+            "speedup": float(np.median(ms["python"]) / np.median(ms["c"]))}
 
 
 def montecarlo_nlp_1000(*, runs: int = 1000, duration: float = 30.0, vmax: float = VMAX,

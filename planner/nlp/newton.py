@@ -18,14 +18,17 @@ def _on(v, up, lo, hi):
     return np.abs(v - np.where(up, hi, lo)) <= 1e-6 * np.maximum(1.0, np.abs(v))
 
 
-def _fraction_to_bounds(program, x, dx):
-    """The longest fraction of the step ``dx`` (at most 1) that keeps ``x`` within its
-    variables' bounds, by a margin: far from the solution a full step can leave the domain
-    where the program's expressions mean anything (a negative duration)."""
+def _fraction_to_bounds(program, x, dx, B):
+    """The longest fraction of the step ``dx`` (at most 1) that keeps the free variables
+    strictly within their bounds within them, by a margin: far from the solution a full step
+    can leave the domain where the program's expressions mean anything (a negative duration).
+    The variables held at a bound (``B``) and those already on one are left out."""
     lo, hi = program.lbw, program.ubw
+    free = (x > lo) & (x < hi)
+    free[B] = False
     with np.errstate(divide="ignore", invalid="ignore"):
         room = np.where(dx < 0, (lo - x) / dx, np.where(dx > 0, (hi - x) / dx, np.inf))
-    room = room[np.isfinite(room) & (room >= 0)]
+    room = room[free & np.isfinite(room)]
     alpha = float(room.min()) if room.size else np.inf
     return 1.0 if alpha > 1.0 else 0.9 * alpha
 
@@ -60,11 +63,12 @@ def _newton(program, x, lamA, lamB, A, bA, B, bB, p_dm, tol, max_iter):
             step = np.linalg.solve(K, -res)
         except np.linalg.LinAlgError:
             return None
-        step *= _fraction_to_bounds(program, x, step[:n])
+        done = np.max(np.abs(step)) < 1e-10
+        step *= _fraction_to_bounds(program, x, step[:n], B)
         x = x + step[:n]
         lamA = lamA + step[n:n + nA]
         lamB = lamB + step[n + nA:]
-        if np.max(np.abs(step)) < 1e-10:
+        if done:
             # converged quadratically: the residual after this step is of order step^2
             return x, lamA, lamB, program.constraints(x, p_dm)
     return None
