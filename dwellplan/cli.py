@@ -60,6 +60,10 @@ def _parser() -> argparse.ArgumentParser:
                    help="what the NLP maximises: the reference's time on the path (on-path, "
                         "default) or the certified tracked time, on the path with the "
                         "worst-case position error within the tolerance (tracked)")
+    p.add_argument("--codegen", type=Path, default=None, metavar="DIR",
+                   help="write the C of the NLP's online fast path for the scenario (the KKT "
+                        "system of each replanning program, with --transitions) and build it "
+                        "into DIR, then exit")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--verbose", action="store_true",
                    help="progress, IPOPT's output, and the traceback of an internal error")
@@ -182,8 +186,12 @@ def _run(args) -> int:
         options = NlpOptions(transitions=args.transitions, remeasure=args.remeasure,
                              solver_options=({"ipopt.print_level": 5, "print_time": True}
                                              if args.verbose else {}))
+        if args.codegen is not None:
+            _writable_target(args.codegen, "--codegen", folder=True)
     except _InputError as exc:
         return _fail(EXIT_INPUT, str(exc))
+    if args.codegen is not None:
+        return _codegen(sc, options, args.codegen)
 
     import matplotlib
 
@@ -243,6 +251,32 @@ def _run(args) -> int:
         print(f"wrote {path}")
     return EXIT_OK
 
+
+
+def _codegen(sc, options, directory: Path) -> int:
+    """``--codegen DIR``: the C of the online programs' fast path, written and built."""
+    from planner.ccode import CompilerError
+    from planner.nlp import ExcursionProgram
+    from planner.problem import as_problem
+
+    pb = as_problem(sc)
+    if not pb.nlp_geometry:
+        return _fail(EXIT_INPUT, f"--codegen: the NLP design handles a disk region and a "
+                                 f"circle path for now; this scenario has {_geometry_words(sc)}")
+    H = pb.design.horizon
+    patterns = ["S" + "XS" * H, "XS" * H] + (["R" + "XS" * H] if options.transitions == "free"
+                                             else [])
+    written = []
+    try:
+        for pattern in patterns:
+            written += ExcursionProgram(pb, pattern, options).export_c(directory)
+    except CompilerError as exc:
+        for path in written:          # nothing half-written
+            path.unlink(missing_ok=True)
+        return _fail(EXIT_INPUT, f"--codegen: {exc}; nothing written")
+    for path in written:
+        print(f"wrote {path}")
+    return EXIT_OK
 
 
 def _geometry_words(sc) -> str:

@@ -26,8 +26,8 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-__all__ = ["CFunction", "CompilerError", "build", "compiler", "cache_dir", "write_source",
-           "FLAGS"]
+__all__ = ["CFunction", "CompilerError", "build", "export", "compiler", "cache_dir",
+           "write_source", "FLAGS"]
 
 FLAGS = ("-O1", "-fPIC", "-shared")
 """Compiler flags of the cached libraries (``-O1``: most of ``-O2``'s speed on this generated
@@ -122,6 +122,36 @@ class CFunction:
         if f(arg, res, iw, w, 0) != 0:
             raise RuntimeError(f"{self.name}: the generated code failed")
         return self._out
+
+
+def export(functions, directory, name: str) -> list:
+    """Write the C source and header of ``functions`` and build their shared library into
+    ``directory`` (``name.c``, ``name.h``, ``name.so``); returns the paths. For a target of
+    your own, compile ``name.c`` with its compiler (the header declares the functions).
+
+    Raises
+    ------
+    CompilerError
+        No C compiler on this machine, or the build failed (nothing is written then).
+    """
+    cc = compiler()
+    if cc is None:
+        raise CompilerError("no C compiler found ($CC, cc, gcc)")
+    directory = Path(directory)
+    with tempfile.TemporaryDirectory(prefix="dwellplan-cg-") as tmp:
+        src = write_source(functions, tmp, name)
+        lib = Path(tmp) / f"{name}.so"
+        run = subprocess.run([cc, *FLAGS, str(src), "-o", str(lib), "-lm"],
+                             capture_output=True, text=True)
+        if run.returncode != 0:
+            raise CompilerError(f"{cc} failed on the generated {src.name}: "
+                                f"{run.stderr.strip()[:500]}")
+        directory.mkdir(parents=True, exist_ok=True)
+        out = []
+        for f in (src, src.with_suffix(".h"), lib):
+            shutil.copyfile(f, directory / f.name)
+            out.append(directory / f.name)
+    return out
 
 
 def build(functions, name: str, *, directory=None) -> dict:

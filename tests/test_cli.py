@@ -88,6 +88,22 @@ def test_bad_remeasure_exits_2_with_one_line(tmp_path, args, needle):
     assert not out.exists()
 
 
+def test_codegen_into_a_file_or_without_a_compiler_exits_2_and_writes_nothing(tmp_path,
+                                                                           monkeypatch, capsys):
+    target = tmp_path / "afile"
+    target.write_text("")
+    assert main(["--codegen", str(target)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"optimize: --codegen {str(target)!r}: exists and is not a folder"]
+    from planner import ccode
+
+    monkeypatch.setattr(ccode, "compiler", lambda: None)
+    out = tmp_path / "c"
+    assert main(["--codegen", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "no C compiler" in err[0] and not out.exists()
+
+
 def test_python_m_planner_still_runs_the_command_with_a_deprecation_notice():
     r = subprocess.run([sys.executable, "-m", "planner", "--list-scenarios"],
                        capture_output=True, text=True)

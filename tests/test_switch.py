@@ -138,6 +138,21 @@ def test_no_compiler_fails_loudly(monkeypatch):
         ExcursionProgram("paper-simulation", "XS", NlpOptions(codegen=True)).prepare_fast_path()
 
 
+def test_export_writes_the_source_header_and_library(tmp_path):
+    """What ``optimize --codegen DIR`` writes for each program, on a small function: the C
+    and its header with CasADi's calling convention, and a library that computes it."""
+    import ctypes
+
+    import casadi as ca
+
+    x = ca.SX.sym("x", 2)
+    paths = ccode.export([ca.Function("norm2", [x], [ca.dot(x, x)])], tmp_path, "demo")
+    assert [p.name for p in paths] == ["demo.c", "demo.h", "demo.so"]
+    assert "int norm2(const casadi_real** arg, casadi_real** res" in paths[1].read_text()
+    f = ccode.CFunction(ctypes.CDLL(str(paths[2])), ca.Function("norm2", [x], [ca.dot(x, x)]))
+    assert f(np.array([3.0, 4.0]))[0].tolist() == [25.0]
+
+
 @pytest.mark.slow
 def test_generated_c_gives_the_same_optimum_on_200_states():
     """The warm solves by the generated C and by the Python path agree to 1e-9 on 200 exit

@@ -23,7 +23,8 @@ __all__ = ["NlpPolicy"]
 class NlpPolicy(Policy):
     """The NLP design as an online policy: at each scheduled switch, replan from the measured
     errors over ``design.horizon`` cycles (ending with a stable phase) and apply the first
-    phase; every planned horizon passes the certificate.
+    phase, which passes the certificate from the measured errors (the rest of the horizon is
+    certified when it is flown, see below).
 
     With ``options.remeasure`` a stable phase that holds the reference at rest is applied only
     up to the next checkpoint, where the rest of it is planned anew (from rest: the ``"R"``
@@ -31,8 +32,8 @@ class NlpPolicy(Policy):
     phase of the paper's design with tight dwell times is flown, if it passes the certificate;
     otherwise ``options.on_failure`` decides: ``"error"`` raises
     :class:`~planner.policy.PlanningError`, ``"warn"`` warns and flies the next phase of the
-    horizon certified at the previous switch (the measured errors lie within the bounds that
-    certificate propagated).
+    horizon planned at the previous switch, certified then from the bounds the last
+    certificate left at its start (the measured errors lie within them).
 
     Each policy keeps its own warm starts: a run's plans depend only on its own measurements.
 

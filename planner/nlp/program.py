@@ -556,6 +556,14 @@ class ExcursionProgram:
         if self.options.codegen:
             self._c = self._compiled_kkt(W, G, p, f)
 
+    def export_c(self, directory) -> list:
+        """Write the C of this program's fast-path KKT system (:meth:`kkt_functions`) and its
+        library into ``directory`` as ``kkt_<pattern>.c``, ``.h`` and ``.so``; returns the
+        paths (:func:`planner.ccode.export`)."""
+        from ..ccode import export
+
+        return export(self.kkt_functions(*self._symbols), directory, f"kkt_{self.pattern}")
+
     def _compiled_kkt(self, W, G, p, f):
         """The pieces of :meth:`kkt_functions` as C (built once, cached on disk)."""
         from ..ccode import build
