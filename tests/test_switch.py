@@ -180,3 +180,25 @@ def test_offline_plan_from_the_repeated_short_plan_is_the_cold_optimum():
     cold = prog.solve(off.hold, *(float(v) for v in pb.bound_model("tight").grow(
         *off.initial_errors, off.hold)), pb.design.cushion, vmax=VMAX, amax=AMAX)
     assert cold.success and abs(cold.share - off.solution.share) < 1e-6
+
+
+@pytest.mark.slow
+def test_exported_program_names_its_variables_constraints_and_parameters(tmp_path):
+    """export_c writes the C, header and library with a layout file that matches the program
+    (the names and bounds a Newton loop on another target needs)."""
+    import json
+
+    from planner.nlp.cache import program
+    from planner.nlp.program import PARAMETERS
+
+    prog = program(as_problem("paper-simulation"), "XS", NlpOptions())
+    paths = prog.export_c(tmp_path)
+    assert [p.suffix for p in paths] == [".c", ".h", ".so", ".json"]
+    meta = json.loads(paths[-1].read_text())
+    assert meta["parameters"] == list(PARAMETERS) and meta["pattern"] == "XS"
+    n, m = len(prog.lbw), len(prog.lbg)
+    assert len(meta["variables"]) == len(meta["lbx"]) == len(meta["ubx"]) == n
+    assert len(meta["constraints"]) == len(meta["lbg"]) == len(meta["ubg"]) == m
+    eq = set(meta["equalities"])
+    assert eq == {i for i in range(m) if prog.lbg[i] == prog.ubg[i]}
+    assert {int(k) for k in meta["inequality_functions"]} == set(range(m)) - eq

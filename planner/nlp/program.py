@@ -26,7 +26,11 @@ from .options import NlpOptions
 from .unpack import unpack
 
 __all__ = ["ExcursionProgram", "ProgramSolution", "WarmStart", "ProgramKinematics", "Builder",
-           "limit_samples"]
+           "limit_samples", "PARAMETERS"]
+
+
+PARAMETERS = ("t0", "E1", "E2", "depth", "vmax", "amax", "vr0")
+"""The parameters of a solve, in order (:meth:`ExcursionProgram.parameters`)."""
 
 
 def limit_samples(M: int) -> np.ndarray:
@@ -210,7 +214,7 @@ class Builder:
         # S' and S'' (clustered samples); otherwise sample uniformly and densely
         self.rs = limit_samples(M) if clustered else np.linspace(0.0, 1.0, 4 * M + 1)
         self.rs_inside = np.linspace(0.0, 1.0, 2 * M + 1)
-        self.params = [ca.SX.sym(n) for n in ("t0", "E1", "E2", "depth", "vmax", "amax", "vr0")]
+        self.params = [ca.SX.sym(n) for n in PARAMETERS]
         self.w, self.lbw, self.ubw, self.names = [], [], [], []
         self.g, self.lbg, self.ubg, self.tags = [], [], [], []
         self.var_index = []   # per phase: (pattern letter, indices of its variables)
@@ -558,11 +562,29 @@ class ExcursionProgram:
 
     def export_c(self, directory) -> list:
         """Write the C of this program's fast-path KKT system (:meth:`kkt_functions`) and its
-        library into ``directory`` as ``kkt_<pattern>.c``, ``.h`` and ``.so``; returns the
-        paths (:func:`planner.ccode.export`)."""
+        library into ``directory`` as ``kkt_<pattern>.c``, ``.h`` and ``.so``
+        (:func:`planner.ccode.export`), and ``kkt_<pattern>.json``: the variables' and
+        constraints' names and bounds and the parameters' names, what a Newton loop on a
+        target needs besides the C. Returns the paths."""
+        import json
+        from pathlib import Path
+
         from ..ccode import export
 
-        return export(self.kkt_functions(*self._symbols), directory, f"kkt_{self.pattern}")
+        name = f"kkt_{self.pattern}"
+        paths = export(self.kkt_functions(*self._symbols), directory, name)
+        finite = lambda v: [float(a) if np.isfinite(a) else None for a in v]  # noqa: E731
+        layout = {"pattern": self.pattern, "parameters": list(PARAMETERS),
+                  "variables": list(self.var_names), "lbx": finite(self.lbw),
+                  "ubx": finite(self.ubw), "constraints": list(self.tags),
+                  "lbg": finite(self.lbg), "ubg": finite(self.ubg),
+                  "equalities": [int(i) for i in np.flatnonzero(self.lbg == self.ubg)],
+                  "inequality_functions": {int(i): f"kkt_g{i}"
+                                           for i in np.flatnonzero(self.lbg != self.ubg)},
+                  "objective": "minimise -x[on_path_total] / x[duration_total]"}
+        meta = Path(directory) / f"{name}.json"
+        meta.write_text(json.dumps(layout, indent=1))
+        return paths + [meta]
 
     def _compiled_kkt(self, W, G, p, f):
         """The pieces of :meth:`kkt_functions` as C (built once, cached on disk)."""
