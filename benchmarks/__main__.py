@@ -22,12 +22,24 @@ SIZES = {
                     {"solves": 15, "cold": 3, "transitions": "free"}),
     "floor": ({"calls": 2000}, {"calls": 300}),
     "slsqp": ({"solves": 30, "cold": 5}, {"solves": 8, "cold": 3}),
-    "offline": ({"cycles": (1, 5, 20, 50), "repeats": 3}, {"cycles": (1, 5, 20), "repeats": 1}),
+    "offline": ({"cycles": (1, 5, 10, 20, 50, 100), "repeats": 3},
+                {"cycles": (1, 5, 20, 50), "repeats": 1}),
+    "offline_variants": ({"variants": 10, "cycles": (5, 20, 50)},
+                         {"variants": 2, "cycles": (5, 20)}),
     "single": ({"duration": 30.0, "repeats": 3}, {"duration": 30.0, "repeats": 1}),
     "batched": ({"runs": 1000, "duration": 30.0, "repeats": 3}, {"runs": 1000, "duration": 30.0,
                                                                   "repeats": 1}),
     "ivp": ({"duration": 5.0}, {"duration": 2.0}),
-    "mc_nlp": ({"runs": 20, "duration": 30.0}, {"runs": 4, "duration": 30.0}),
+    # the whole switch in the closed loop, per NLP family (also the extrapolation's input)
+    "switch": ({"runs": 20}, {"runs": 4}),
+    "switch_quintic": ({"runs": 10, "transitions": "quintic"},
+                       {"runs": 2, "transitions": "quintic"}),
+    "switch_free": ({"runs": 4, "transitions": "free"}, {"runs": 1, "transitions": "free"}),
+    # the default family with the fast path's KKT system in generated C
+    "switch_codegen": ({"runs": 20, "codegen": True}, {"runs": 4, "codegen": True}),
+    "codegen": ({"solves": 200}, {"solves": 200}),
+    # the NLP's 1000-run Monte Carlo on one process, measured (full run only)
+    "mc_nlp_1000": ({"runs": 1000}, None),
     # the whole 1000-run Monte Carlo of both designs, measured (full run only)
     "mc_full": ({"runs": 1000, "duration": 30.0}, None),
 }
@@ -55,6 +67,8 @@ def run(quick: bool = False, only=None, workers: int = 2) -> dict:
             raw[name] = suite.replan_slsqp(**pick(name))
         elif name == "offline":
             raw[name] = suite.offline_planning(**pick(name))
+        elif name == "offline_variants":
+            raw[name] = suite.offline_variants(**pick(name))
         elif name == "single":
             raw[name] = suite.throughput_single(**pick(name))
         elif name == "batched":
@@ -63,8 +77,12 @@ def run(quick: bool = False, only=None, workers: int = 2) -> dict:
                 raw["batched_workers"] = suite.throughput_batched(**pick(name), workers=workers)
         elif name == "ivp":
             raw[name] = suite.ivp_baseline(**pick(name))
-        elif name == "mc_nlp":
-            raw[name] = suite.montecarlo_nlp(**pick(name))
+        elif name.startswith("switch"):
+            raw[name] = suite.whole_switch(**pick(name))
+        elif name == "codegen":
+            raw[name] = suite.codegen_agreement(**pick(name))
+        elif name == "mc_nlp_1000":
+            raw[name] = suite.montecarlo_nlp_1000(**pick(name))
         elif name == "mc_full":
             raw[name] = suite.montecarlo_both(**pick(name), workers=workers)
         _log(f"{name} done in {time.perf_counter() - tic:.1f} s")
@@ -83,11 +101,34 @@ def report(raw: dict, quick: bool) -> dict:
     """The machine-readable report (the keys of the issue, and more)."""
     off20 = _get(raw, "offline", "per_cycles", 20)
     ss_mc = _get(raw, "batched", "wall", "median")
-    nlp_mc = (suite.extrapolate_nlp(raw["mc_nlp"], ss_mc) if "mc_nlp" in raw
+    nlp_mc = (suite.extrapolate_nlp(raw["switch"], ss_mc) if "switch" in raw
               and math.isfinite(ss_mc) else math.nan)
     single = _get(raw, "single", "simulate_steps_per_s")
     ivp = _get(raw, "ivp", "ivp_steps_per_s")
     rep = {
+        "switch_ms_median": _get(raw, "switch", "switch_ms", "median"),
+        "switch_ms_p95": _get(raw, "switch", "switch_ms", "p95"),
+        "switch_free_ms_median": _get(raw, "switch_free", "switch_ms", "median"),
+        "switch_free_ms_p95": _get(raw, "switch_free", "switch_ms", "p95"),
+        "switch_quintic_ms_median": _get(raw, "switch_quintic", "switch_ms", "median"),
+        "switch_quintic_ms_p95": _get(raw, "switch_quintic", "switch_ms", "p95"),
+        "montecarlo_1000_nlp_s": _get(raw, "mc_nlp_1000", "wall_s"),
+        "codegen_switch_ms_median": _get(raw, "switch_codegen", "switch_ms", "median"),
+        "codegen_switch_ms_p95": _get(raw, "switch_codegen", "switch_ms", "p95"),
+        "codegen_max_rel_diff": _get(raw, "codegen", "max_rel_diff"),
+        "codegen_solve_ms_median": _get(raw, "codegen", "c_ms", "median"),
+        "codegen_python_solve_ms_median": _get(raw, "codegen", "python_ms", "median"),
+        "offline50_ms": _get(raw, "offline", "per_cycles", 50, "solve", "median"),
+        "offline50_total_ms": _get(raw, "offline", "per_cycles", 50, "total", "median"),
+        "offline_worst_local_slope": max(_get(raw, "offline", "worst_local_slope"),
+                                         _get(raw, "offline_variants", "worst_local_slope",
+                                              default=-math.inf)),
+        "offline_per_cycle_ratio": max(_get(raw, "offline", "per_cycle_ratio"),
+                                       _get(raw, "offline_variants", "per_cycle_ratio",
+                                            default=-math.inf)),
+        "offline_variants_worst_local_slope": _get(raw, "offline_variants",
+                                                   "worst_local_slope"),
+        "offline_variants_all_certified": _get(raw, "offline_variants", "all_certified"),
         "replan_ms_median": _get(raw, "replan", "warm", "median"),
         "replan_ms_p95": _get(raw, "replan", "warm", "p95"),
         "replan_cold_ms": _get(raw, "replan", "cold", "median"),
@@ -136,12 +177,13 @@ def report(raw: dict, quick: bool) -> dict:
         "montecarlo_1000_s_smootherstep_workers": _get(raw, "batched_workers", "wall",
                                                        "median"),
         "montecarlo_1000_s_nlp_extrapolated": nlp_mc,
-        "montecarlo_nlp_runs_measured": _get(raw, "mc_nlp", "runs"),
-        "montecarlo_nlp_measured_wall_s": _get(raw, "mc_nlp", "wall_s"),
-        "montecarlo_nlp_switch_s_per_run": _get(raw, "mc_nlp", "switch_s_per_run"),
-        "montecarlo_nlp_switch_ms_median": _get(raw, "mc_nlp", "switch_ms", "median"),
-        "montecarlo_nlp_solve_ms_median": _get(raw, "mc_nlp", "solve_ms", "median"),
-        "montecarlo_nlp_solve_share_of_switch": _get(raw, "mc_nlp", "solve_share_of_switch"),
+        "montecarlo_nlp_runs_measured": _get(raw, "switch", "runs"),
+        "montecarlo_nlp_measured_wall_s": _get(raw, "switch", "wall_s"),
+        "montecarlo_nlp_switch_s_per_run": _get(raw, "switch", "switch_s_per_run"),
+        "montecarlo_nlp_switch_ms_median": _get(raw, "switch", "switch_ms", "median"),
+        "montecarlo_nlp_solve_ms_median": _get(raw, "switch", "solve_ms", "median"),
+        "montecarlo_nlp_solve_share_of_switch": _get(raw, "switch", "solve_share_of_switch"),
+        "montecarlo_1000_nlp_violations": _get(raw, "mc_nlp_1000", "violations"),
         "replan_warm_statuses": _get(raw, "replan", "warm_statuses", default={}),
         "montecarlo_1000_nlp_extrapolated": "mc_full" not in raw,
         "montecarlo_1000_measured_workers": _get(raw, "mc_full", "workers"),
@@ -169,7 +211,36 @@ def rows(rep: dict, raw: dict) -> list:
         return f"min {s['min'] * scale:.3g}, max {s['max'] * scale:.3g}{unit}, n = {s['n']}"
 
     ss_floor = rep["smootherstep_plan_excursion_us"]
+    def switch_rows(name, label, target_ms):
+        med = _get(raw, name, "switch_ms", "median")
+        p95 = _get(raw, name, "switch_ms", "p95")
+        kinds = "; ".join(f"{k} {_get(raw, name, k + '_ms', 'median'):.3g} ms"
+                          for k in ("stable", "excursion") if k + "_ms" in raw.get(name, {}))
+        note = (f"{spread(name, 'switch_ms')}, {_get(raw, name, 'runs', default='?')} runs; "
+                f"median by phase planned: {kinds}; fast path "
+                f"{_get(raw, name, 'fast_path_share'):.0%}; the solve "
+                f"{_get(raw, name, 'solve_share_of_switch'):.0%} of the switch time")
+        return [Row(f"whole switch, {label}, median", med, "ms",
+                    "" if target_ms is None else f"<= {target_ms:g}",
+                    None if target_ms is None else met(med, target_ms), note),
+                Row(f"whole switch, {label}, p95", p95, "ms", "<= 3 x median",
+                    met(p95 / med if med else math.nan, 3.0), f"p95 / median {p95 / med:.2f}"
+                    if med else "")]
+
     R = [
+        *switch_rows("switch", "smootherstep (default)", 1.0),
+        *switch_rows("switch_quintic", "quintic", None),
+        *switch_rows("switch_free", "free", 5.0),
+        Row("whole switch, default family, KKT in generated C, median",
+            rep["codegen_switch_ms_median"], "ms", "<= 0.2",
+            met(rep["codegen_switch_ms_median"], 0.2),
+            f"p95 {rep['codegen_switch_ms_p95']:.3g} ms; {spread('switch_codegen', 'switch_ms')}"
+            f"; the Newton loop, the certificate and the records still in Python"),
+        Row("warm solve, KKT in generated C vs Python, median", rep["codegen_solve_ms_median"],
+            "ms", "", None,
+            f"Python {rep['codegen_python_solve_ms_median']:.3g} ms; same optimum: max rel. "
+            f"difference {rep['codegen_max_rel_diff']:.1e} over "
+            f"{_get(raw, 'codegen', 'compared', default='?')} states (target 1e-9)"),
         Row("NLP replanning, warm, median", rep["replan_ms_median"], "ms", "<= 1",
             met(rep["replan_ms_median"], 1.0),
             f"{spread('replan', 'warm')}; pattern {_get(raw, 'replan', 'pattern', default='?')}"
@@ -197,12 +268,24 @@ def rows(rep: dict, raw: dict) -> list:
             met(rep["offline20_ms"], 100.0),
             f"whole call {rep['offline20_total_ms']:.0f} ms (certificate included); one-time "
             f"build {rep['offline20_build_ms']:.0f} ms"),
-        Row("offline growth exponent (solve vs cycles)", rep["growth_exponent"], "", "<= 1.3",
-            met(rep["growth_exponent"], 1.3),
+        Row("offline plan, 50 cycles, solve", rep["offline50_ms"], "ms", "<= 500",
+            met(rep["offline50_ms"], 500.0),
+            f"whole call {rep['offline50_total_ms']:.0f} ms (certificate included); started "
+            f"from the 2-cycle optimum repeated"),
+        Row("offline growth exponent (solve vs cycles, from 5)", rep["growth_exponent"], "",
+            "", None,
             "solve ms by cycles: " + ", ".join(f"{k}: {v:.3g}" for k, v in
                                                 rep["offline_solve_ms"].items())
             + "; local slopes " + ", ".join(f"{k}: {v:.2f}" for k, v in
                                             rep["growth_exponent_local"].items())),
+        Row("offline worst local slope (and perturbed variants)",
+            rep["offline_worst_local_slope"], "", "<= 1.3",
+            met(rep["offline_worst_local_slope"], 1.3),
+            f"time per cycle within a factor {rep['offline_per_cycle_ratio']:.2f} (target 2); "
+            f"{len(_get(raw, 'offline_variants', 'variants', default=[]))} variants (speed "
+            f"limit and V_M x U[0.9, 1.1]): worst slope "
+            f"{rep['offline_variants_worst_local_slope']:.2f}, all certified: "
+            f"{rep['offline_variants_all_certified']}"),
         Row("closed loop, one run", rep["sim_steps_per_s_single"], "steps/s", "", None,
             f"streaming {rep['sim_steps_per_s_single_streaming']:.3g} steps/s"),
         Row("closed loop, 1000 runs batched, 1 process", rep["sim_steps_per_s_batched"],
@@ -224,6 +307,10 @@ def rows(rep: dict, raw: dict) -> list:
             f"runs + the smootherstep line's array work; switch median "
             f"{rep['montecarlo_nlp_switch_ms_median']:.3g} ms, the solve "
             f"{rep['montecarlo_nlp_solve_ms_median']:.3g} ms of it"),
+        Row("Monte Carlo 1000 runs, NLP, 1 process (measured)", rep["montecarlo_1000_nlp_s"],
+            "s", "<= 20", met(rep["montecarlo_1000_nlp_s"], 20.0),
+            f"{rep['montecarlo_1000_nlp_violations']} violations" if "mc_nlp_1000" in raw
+            else "full run only"),
         Row("Monte Carlo 1000 runs, both designs", rep["montecarlo_1000_s"], "s", "<= 60",
             met(rep["montecarlo_1000_s"], 60.0),
             "NLP part extrapolated" if rep["montecarlo_1000_nlp_extrapolated"] else

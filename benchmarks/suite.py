@@ -26,9 +26,10 @@ from .ivp import simulate_ivp
 from .slsqp import VARIABLES, SlsqpExcursion, phases_vector
 
 __all__ = ["VMAX", "AMAX", "exit_states", "replan_nlp", "replan_smootherstep",
-           "replan_slsqp", "offline_planning", "throughput_single", "throughput_batched",
-           "ivp_baseline", "montecarlo_nlp", "montecarlo_both", "extrapolate_nlp",
-           "growth_exponent"]
+           "replan_slsqp", "offline_planning", "offline_variants", "throughput_single",
+           "throughput_batched", "ivp_baseline", "whole_switch", "codegen_agreement",
+           "montecarlo_nlp_1000", "montecarlo_both", "extrapolate_nlp", "growth_exponent",
+           "local_slopes", "SCALING_FROM"]
 
 VMAX, AMAX = 5.54, 37.6
 """The smootherstep design's own peak reference speed (m/s) and acceleration (m/s^2) on
@@ -180,20 +181,37 @@ def growth_exponent(cycles, times) -> float:
     return float(np.polyfit(x, y, 1)[0]) if len(x) > 1 else math.nan
 
 
+def local_slopes(cycles, times) -> dict:
+    """The growth exponent between consecutive cycle counts: ``"a-b" -> slope``."""
+    return {f"{a}-{b}": growth_exponent([a, b], [ta, tb])
+            for a, b, ta, tb in zip(cycles, cycles[1:], times, times[1:])}
+
+
+SCALING_FROM = 5
+"""The offline growth is judged from this many cycles on (a shorter plan is solved cold, not
+from a repeated short plan)."""
+
+
 def offline_planning(*, cycles=(1, 5, 20, 50), repeats: int = 3, vmax: float = VMAX,
-                     amax: float = AMAX) -> dict:
+                     amax: float = AMAX, scenario=None, rebuild: bool = True) -> dict:
     """Offline planning time (:func:`planner.nlp.plan_offline`) for several cycle counts.
 
-    The first call after emptying the program cache builds the program; the next ``repeats``
-    calls reuse it. Per cycle count: ``build_ms`` (first call minus the median of the others),
-    ``solve_ms`` (IPOPT's solve, median), ``total_ms`` (the whole call with the program
-    built: solve, certificate, reference; median), ``iterations``. ``growth_exponent`` fits
-    ``solve_ms`` against the cycle count.
+    The first call after emptying the program cache builds the program (and solves the short
+    plan a longer one starts from); the next ``repeats`` calls reuse them. Per cycle count:
+    ``build_ms`` (first call minus the median of the others), ``solve_ms`` (IPOPT's solve,
+    median), ``total_ms`` (the whole call with the program built: solve, certificate,
+    reference; median), ``iterations``, ``per_cycle_ms`` (the solve over the cycles).
+    ``growth_exponent`` fits ``solve_ms`` against the cycle count from
+    :data:`SCALING_FROM` cycles on, ``growth_exponent_local`` gives the slope between
+    consecutive counts and ``worst_local_slope`` the largest of them; ``per_cycle_ratio`` is
+    the largest over the smallest time per cycle there. ``rebuild=False`` keeps the built
+    programs (the first call then builds only what is missing).
     """
-    sc = _scenario()
+    sc = scenario if scenario is not None else _scenario()
     out = {}
     for N in cycles:
-        program_cache.clear()
+        if rebuild:
+            program_cache.clear()
         _, w_first = timed(nlp.plan_offline, sc, cycles=N, vmax=vmax, amax=amax)
         sols, walls = [], []
         for _ in range(repeats):
@@ -201,20 +219,56 @@ def offline_planning(*, cycles=(1, 5, 20, 50), repeats: int = 3, vmax: float = V
             sols.append(res.solution)
             walls.append(w)
         total = float(np.median(walls))
+        solve = Timing(tuple(s.solve_ms / 1e3 for s in sols)).summary(1e3)
         out[N] = {"build_ms": max(0.0, w_first - total) * 1e3,
-                  "first_call_ms": w_first * 1e3,
-                  "solve": Timing(tuple(s.solve_ms / 1e3 for s in sols)).summary(1e3),
+                  "first_call_ms": w_first * 1e3, "solve": solve,
                   "total": Timing(tuple(walls)).summary(1e3),
+                  "per_cycle_ms": solve["median"] / N,
                   "iterations": int(np.median([s.iterations for s in sols])),
                   "certified": bool(res.certificate.passed), "status": sols[-1].status}
-    Ns = [N for N in cycles if out[N]["solve"]["median"] > 0]
+    Ns = [N for N in cycles if N >= SCALING_FROM and out[N]["solve"]["median"] > 0]
     sol = [out[N]["solve"]["median"] for N in Ns]
+    slopes = local_slopes(Ns, sol)
+    per_cycle = [out[N]["per_cycle_ms"] for N in Ns]
     return {"per_cycles": out,
             "growth_exponent": growth_exponent(Ns, sol),
-            "growth_exponent_local": {f"{a}-{b}": growth_exponent([a, b], [ta, tb])
-                                      for a, b, ta, tb in zip(Ns, Ns[1:], sol, sol[1:])},
+            "growth_exponent_local": slopes,
+            "worst_local_slope": max(slopes.values()) if slopes else math.nan,
+            "per_cycle_ratio": max(per_cycle) / min(per_cycle) if per_cycle else math.nan,
             "growth_exponent_total": growth_exponent(Ns, [out[N]["total"]["median"]
-                                                          for N in Ns])}
+                                                          for N in Ns]),
+            "all_certified": all(v["certified"] for v in out.values())}
+
+
+def offline_variants(*, variants: int = 10, cycles=(5, 20, 50), seed: int = 0) -> dict:
+    """:func:`offline_planning` on perturbed ``paper-simulation``: the speed limit scaled
+    by a factor drawn uniformly from ``[0.9, 1.1]``, and in every second variant ``V_M`` too
+    (its own factor; those variants build their programs, the others share them).
+
+    Returns per variant its factors, solve times, worst local slope and time-per-cycle
+    ratio, and over all of them ``worst_local_slope``, ``per_cycle_ratio``, ``offline50_ms``
+    (the largest 50-cycle solve) and ``all_certified``.
+    """
+    base = _scenario().scenario
+    rng = np.random.default_rng(seed)
+    rows = []
+    for k in range(variants):
+        fv, fm = rng.uniform(0.9, 1.1, 2)
+        fm = fm if k % 2 else 1.0
+        sc = base.replace(bounds__V_M=base.bounds.V_M * fm) if fm != 1.0 else base
+        r = offline_planning(cycles=cycles, repeats=1, vmax=VMAX * fv, amax=AMAX,
+                             scenario=as_problem(sc), rebuild=False)
+        rows.append({"speed_factor": float(fv), "V_M_factor": float(fm),
+                     "solve_ms": {N: v["solve"]["median"] for N, v in r["per_cycles"].items()},
+                     "worst_local_slope": r["worst_local_slope"],
+                     "per_cycle_ratio": r["per_cycle_ratio"],
+                     "certified": r["all_certified"]})
+    big = [row["solve_ms"][max(cycles)] for row in rows]
+    return {"variants": rows, "cycles": list(cycles),
+            "worst_local_slope": max(row["worst_local_slope"] for row in rows),
+            "per_cycle_ratio": max(row["per_cycle_ratio"] for row in rows),
+            f"offline{max(cycles)}_ms_max": max(big),
+            "all_certified": all(row["certified"] for row in rows)}
 
 
 def throughput_single(*, duration: float = 30.0, repeats: int = 3) -> dict:
@@ -276,46 +330,119 @@ def ivp_baseline(*, duration: float = 3.0, seed: int = 0) -> dict:
             "same_crossings": len(ivp["crossings"]) == len(log.crossings)}
 
 
-def montecarlo_nlp(*, runs: int = 10, duration: float = 30.0, vmax: float = VMAX,
-                   amax: float = AMAX) -> dict:
-    """Monte Carlo runs of the NLP design (batched), with the cost of its switches taken
-    apart.
+def whole_switch(*, transitions: str = "smootherstep", runs: int = 10, duration: float = 30.0,
+                 vmax: float = VMAX, amax: float = AMAX, codegen: bool = False) -> dict:
+    """The whole switch of the NLP design as the closed loop meets it: Monte Carlo runs of
+    ``paper-simulation`` (batched, one process) with every call of the policies' ``switch``
+    timed (the solve, the certificate of what is flown, the unpacking, the records).
 
-    Returns the wall time, the time spent in the policies' switches (per run: this part is
-    linear in the number of runs), the solve times they report, and
-    ``switch_s_per_run`` for the extrapolation to 1000 runs (see :func:`extrapolate_nlp`).
+    The programs are built and their nominal warm starts solved before the timing (one
+    unmeasured run): nothing is built in a measured switch. ``codegen``: the fast path's KKT
+    system by the generated C (:class:`planner.nlp.NlpOptions`).
+
+    Returns
+    -------
+    dict
+        ``switch_ms`` (timing summary of every switch, ms), ``stable_ms`` and
+        ``excursion_ms`` (by the phase a switch plans), ``solve_ms`` (the solves the records
+        report), ``solve_share_of_switch``, ``fast_path_share`` (switches planned by the
+        active-set Newton path: no IPOPT iteration), ``wall_s``, ``per_run_s``,
+        ``switch_s_per_run`` (for the extrapolation to 1000 runs, :func:`extrapolate_nlp`),
+        ``violations``, ``on_path_share``, ``transitions``.
     """
     sc = _scenario()
-    switch_s = []
-    factory = online_policy("nlp", vmax=vmax, amax=amax)
+    switch_s, kinds = [], []
+    factory = online_policy("nlp", vmax=vmax, amax=amax,
+                            options=nlp.NlpOptions(transitions=transitions, codegen=codegen))
 
     def make(s):
         pol = factory(s)
         inner = pol.switch
 
         def switch(t, e1, e2):
+            kind = pol.next_kind
             tic = time.perf_counter()
             try:
                 return inner(t, e1, e2)
             finally:
                 switch_s.append(time.perf_counter() - tic)
+                kinds.append(kind)
         pol.switch = switch
         return pol
 
-    make(sc)          # build the programs once (cached per scenario), outside the timing
+    # build the programs and solve their nominal starts (cached per scenario), unmeasured
+    montecarlo(sc, factory, [runs], duration=min(duration, 6.0), progress=False)
     switch_s.clear()
+    kinds.clear()
     res, wall = timed(montecarlo, sc, make, range(runs), duration=duration, progress=False,
                       keep_policies=True)
-    solve = [r.solve_ms for p in res.policies for r in p.schedule]
+    records = [r for p in res.policies for r in p.schedule]
+    solve = [r.solve_ms for r in records]
     avg = res.average()
-    per_run = wall / runs
-    return {"runs": runs, "duration_s": duration, "wall_s": wall, "per_run_s": per_run,
-            "switches": len(switch_s), "switch_ms": Timing(tuple(switch_s)).summary(1e3),
+    by_kind = {k: Timing(tuple(s for s, kk in zip(switch_s, kinds) if kk == k)).summary(1e3)
+               for k in ("stable", "excursion") if k in kinds}
+    return {"transitions": transitions, "codegen": codegen, "runs": runs,
+            "duration_s": duration, "wall_s": wall,
+            "per_run_s": wall / runs, "switches": len(switch_s),
+            "switch_ms": Timing(tuple(switch_s)).summary(1e3),
+            **{f"{k}_ms": v for k, v in by_kind.items()},
             "switch_share_of_wall": sum(switch_s) / wall,
             "solve_ms": Timing(tuple(np.asarray(solve) / 1e3)).summary(1e3),
             "solve_share_of_switch": (sum(solve) / 1e3) / max(1e-12, sum(switch_s)),
+            "fast_path_share": float(np.mean([r.iterations == 0 for r in records])),
             "switch_s_per_run": sum(switch_s) / runs, "violations": avg.violations,
             "on_path_share": avg.on_path_share}
+
+
+def codegen_agreement(*, solves: int = 200, vmax: float = VMAX, amax: float = AMAX) -> dict:
+    """The warm solves of the default family's excursion program by the generated C and by
+    the Python path, side by side on the same ``solves`` exit states (each from its own last
+    solution): the largest relative difference of the optima (``max(|x_c - x_py| / max(1,
+    |x_py|))``), the solve times of both (ms) and how the solves ended.
+
+    The C is built (or found in the cache) before the timing: ``build_s``.
+    """
+    sc = _scenario()
+    pattern = "XS" * sc.design.horizon
+    fast, build = timed(nlp.ExcursionProgram, sc, pattern, nlp.NlpOptions(codegen=True))
+    fast.prepare_fast_path()
+    slow = nlp.ExcursionProgram(sc, pattern, nlp.NlpOptions())
+    states = exit_states(solves, seed=2)
+    warm = {p: p.solve(*states[0], vmax=vmax, amax=amax).warm_start for p in (fast, slow)}
+    diff, share_diff, ms, statuses = [], [], {"c": [], "python": []}, {}
+    for state in states:
+        sols = {}
+        for key, p in (("c", fast), ("python", slow)):
+            sol, w = timed(p.solve, *state, vmax=vmax, amax=amax, warm=warm[p])
+            warm[p] = sol.warm_start or warm[p]
+            sols[key] = sol
+            ms[key].append(w)
+        a, b = sols["c"], sols["python"]
+        statuses[f"{a.status} / {b.status}"] = statuses.get(f"{a.status} / {b.status}", 0) + 1
+        if a.success and b.success:
+            xa, xb = a.warm_start.x, b.warm_start.x
+            diff.append(float(np.max(np.abs(xa - xb) / np.maximum(1.0, np.abs(xb)))))
+            share_diff.append(abs(a.share - b.share))
+    return {"solves": solves, "pattern": pattern, "build_s": build,
+            "max_rel_diff": max(diff) if diff else math.nan,
+            "share_diff_max": max(share_diff) if share_diff else math.nan,
+            "compared": len(diff), "statuses": statuses,
+            "c_ms": Timing(tuple(ms["c"])).summary(1e3),
+            "python_ms": Timing(tuple(ms["python"])).summary(1e3),
+            "speedup": float(np.median(ms["python"]) / np.median(ms["c"]))}
+
+
+def montecarlo_nlp_1000(*, runs: int = 1000, duration: float = 30.0, vmax: float = VMAX,
+                        amax: float = AMAX) -> dict:
+    """The NLP design's Monte Carlo of ``runs`` runs on one process, measured (the programs
+    built and their nominal starts solved before the timing)."""
+    sc = _scenario()
+    factory = online_policy("nlp", vmax=vmax, amax=amax)
+    montecarlo(sc, factory, [runs], duration=min(duration, 6.0), progress=False)
+    res, wall = timed(montecarlo, sc, factory, range(runs), duration=duration, progress=False)
+    avg = res.average()
+    return {"runs": runs, "duration_s": duration, "workers": 1, "wall_s": wall,
+            "violations": avg.violations, "on_path_share": avg.on_path_share}
 
 
 def montecarlo_both(*, runs: int = 1000, duration: float = 30.0, workers: int = 2) -> dict:

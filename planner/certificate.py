@@ -183,7 +183,8 @@ def propagate_e2(bm: BoundModel, grid, sd, E1, E2_0, max_runs: int = 200):
 
     The same result as :func:`propagate_e2_loop`, run by run: while the status holds, ``E2``
     follows one closed-form law from the run's start (the laws compose exactly), so each run
-    is one vectorised pass. Falls back to the loop when the status flips too often.
+    is one vectorised pass. Falls back to the loop when the status flips too often (more
+    than ``max_runs`` runs, of fewer than 64 steps on average).
     """
     n = grid.size
     E2 = np.empty(n)
@@ -192,14 +193,22 @@ def propagate_e2(bm: BoundModel, grid, sd, E1, E2_0, max_runs: int = 200):
     k, runs = 0, 0
     while k < n - 1:
         runs += 1
-        if runs > max_runs:
+        if runs > max_runs and runs * 64 > n:      # many short runs: the status chatters
             return propagate_e2_loop(bm, grid, sd, E1, E2_0)
         c = bool(_status(sd, E1, E2[k], k))
         law = bm.tight_e2_in if c else bm.tight_e2_out
-        e2 = law(E2[k], grid[k:] - grid[k])          # E2 at j = k..n-1 under this law
-        st = _status(sd[k:], E1[k:], e2[:-1], np.arange(n - 1 - k))
-        flips = np.flatnonzero(st != c)
-        end = k + (flips[0] if flips.size else n - 1 - k)   # first step with another status
+        # the run's end: the first step with another status, looked for in windows that
+        # double (a long plan has many runs: the work stays linear in its length)
+        width = 256
+        while True:
+            stop = min(n, k + width + 1)
+            e2 = law(E2[k], grid[k:stop] - grid[k])          # E2 at j = k..stop-1
+            st = _status(sd[k:stop], E1[k:stop], e2[:-1], np.arange(stop - 1 - k))
+            flips = np.flatnonzero(st != c)
+            if flips.size or stop == n:
+                break
+            width *= 2
+        end = k + (flips[0] if flips.size else stop - 1 - k)
         E2[k + 1:end + 1] = e2[1:end - k + 1]
         certain[k:end] = c
         k = end
@@ -276,7 +285,9 @@ def certify(reference: Reference, problem, E1_0: float, E2_0: float, *,
     E1_0, E2_0 : float
         Bounds on ``||e1(t0)||`` and ``||e2(t0)||``.
     t0, t1 : float, optional
-        The interval checked (default: the whole reference).
+        The interval checked (default: the whole reference). An excursion that ends within
+        it, with a phase after it in the reference, is checked for condition 3 (also when
+        the interval stops at its end).
     limits : Limits, optional
         Speed and acceleration limits (default: the scenario's).
     dt : float
@@ -320,8 +331,9 @@ def certify(reference: Reference, problem, E1_0: float, E2_0: float, *,
     m = {"V_M": math.inf, "inside": math.inf, "cushion": math.inf, "outside": math.inf,
          "crossing": math.inf, "speed": math.inf, "accel": math.inf}
     tol = 1e-9
-    intervals = [(k, max(a, t0), min(b, t1)) for k, a, b in phase_intervals(reference)
-                 if b > t0 and a < t1]
+    phases = [(k, a, b) for k, a, b in phase_intervals(reference) if b > t0 and a < t1]
+    intervals = [(k, max(a, t0), min(b, t1)) for k, a, b in phases]
+    phase_ends = [b for _, _, b in phases]
     # condition 1: Vbar <= V_M after the first stable phase
     start1 = t0
     if first_stable_relaxed and intervals and intervals[0][0] == "stable":
@@ -337,6 +349,7 @@ def certify(reference: Reference, problem, E1_0: float, E2_0: float, *,
     for n_ph, (kind, a, b) in enumerate(intervals):
         mask = (grid >= a - 1e-12) & (grid <= b + 1e-12)
         idx = np.flatnonzero(mask)
+        end = phase_ends[n_ph]     # where the phase ends (past t1 when the check stops in it)
         if kind == "stable":
             # condition 2: certainly inside until Vbar <= V_T, reached within the phase
             cert_idx = idx[certain[idx]]
@@ -367,8 +380,9 @@ def certify(reference: Reference, problem, E1_0: float, E2_0: float, *,
                     f"condition 2: the state may leave F at t = {grid[kbad]:.3f} s before "
                     f"Vbar <= V_T (reach {E1[kbad] + E2[kbad]:.4f} m, depth "
                     f"{-sd[kbad]:.4f} m)"))
-        elif n_ph + 1 < len(intervals):
-            # condition 3: the excursion ends certainly inside (the cushion constraint)
+        elif n_ph + 1 < len(intervals) or (end <= t1 + 1e-12 and end < reference.t_end):
+            # condition 3: the excursion ends certainly inside (the cushion constraint), when
+            # a phase follows it (also when the check stops at its end)
             kend = idx[-1]
             m["cushion"] = min(m["cushion"], float(depth_margin[kend]))
             if depth_margin[kend] < -tol:

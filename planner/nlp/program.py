@@ -26,7 +26,11 @@ from .options import NlpOptions
 from .unpack import unpack
 
 __all__ = ["ExcursionProgram", "ProgramSolution", "WarmStart", "ProgramKinematics", "Builder",
-           "limit_samples"]
+           "limit_samples", "PARAMETERS"]
+
+
+PARAMETERS = ("t0", "E1", "E2", "depth", "vmax", "amax", "vr0")
+"""The parameters of a solve, in order (:meth:`ExcursionProgram.parameters`)."""
 
 
 def limit_samples(M: int) -> np.ndarray:
@@ -48,13 +52,15 @@ def limit_samples(M: int) -> np.ndarray:
 
 @dataclass(frozen=True)
 class WarmStart:
-    """The state a warm solve starts from: the last solution, its multipliers and its start
-    time (the switching times are shifted to the new start)."""
+    """The state a warm solve starts from: the last solution, its multipliers, its start
+    time (the switching times are shifted to the new start) and its constraint values (which
+    constraints lay on their bounds)."""
 
     x: np.ndarray
     lam_x: np.ndarray
     lam_g: np.ndarray
     t0: float
+    g: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -208,7 +214,7 @@ class Builder:
         # S' and S'' (clustered samples); otherwise sample uniformly and densely
         self.rs = limit_samples(M) if clustered else np.linspace(0.0, 1.0, 4 * M + 1)
         self.rs_inside = np.linspace(0.0, 1.0, 2 * M + 1)
-        self.params = [ca.SX.sym(n) for n in ("t0", "E1", "E2", "depth", "vmax", "amax", "vr0")]
+        self.params = [ca.SX.sym(n) for n in PARAMETERS]
         self.w, self.lbw, self.ubw, self.names = [], [], [], []
         self.g, self.lbg, self.ubg, self.tags = [], [], [], []
         self.var_index = []   # per phase: (pattern letter, indices of its variables)
@@ -508,34 +514,112 @@ class ExcursionProgram:
         self._solution_fun = ca.Function("solution", [W, p], [ca.vertcat(*outs)])
         self._layout = layout
         self._g_fun = ca.Function("g", [W, p], [G])
-        # the KKT system for the active-set fast path (Newton on the last active set)
-        lam = ca.SX.sym("lam", G.shape[0])
-        lag = -share + ca.dot(lam, G)
-        # one dense output (gradient, constraints, Jacobian, Hessian): one conversion a call
-        Jg = ca.densify(ca.jacobian(G, W))
-        Hl = ca.densify(ca.hessian(lag, W)[0])
-        self._kkt = ca.Function("kkt", [W, lam, p], [ca.vertcat(ca.gradient(lag, W), G,
-                                                                ca.vec(Jg.T), ca.vec(Hl))])
+        self._symbols = (W, G, p, -share)
+        self._kkt = self._c = None     # the fast path's KKT system: built on first use
         self.lbw, self.ubw = np.array(b.lbw), np.array(b.ubw)
         self.lbg, self.ubg = np.array(b.lbg), np.array(b.ubg)
         self.var_names, self.tags = b.names, b.tags
         self.var_index, self.lifted = b.var_index, b.lifted
         self.n_var = len(b.w)
 
+    def kkt_functions(self, W, G, p, f) -> list:
+        """The KKT system in pieces, for C (:mod:`planner.ccode`), from the program's own
+        expressions: ``kkt_base(x, p)`` the objective's gradient and Hessian and every
+        constraint; ``kkt_eq(x, lam_eq, p)`` the equalities' Jacobian and the Hessian of their
+        multiplier-weighted sum; ``kkt_g<i>(x, p)`` the gradient and Hessian of inequality
+        ``i``. A Newton step evaluates only the inequalities in its active set."""
+        dense = lambda e: ca.densify(e)  # noqa: E731
+        eq = np.flatnonzero(np.array(self.lbg) == np.array(self.ubg))
+        GE = ca.vertcat(*[G[int(i)] for i in eq])
+        lamE = ca.SX.sym("lam_eq", eq.size)
+        funs = [ca.Function("kkt_base", [W, p], [dense(ca.gradient(f, W)), dense(G),
+                                                 ca.vec(dense(ca.hessian(f, W)[0]))]),
+                ca.Function("kkt_eq", [W, lamE, p],
+                            [ca.vec(dense(ca.jacobian(GE, W)).T),
+                             ca.vec(dense(ca.hessian(ca.dot(lamE, GE), W)[0]))])]
+        for i in np.flatnonzero(np.array(self.lbg) != np.array(self.ubg)):
+            gi = G[int(i)]
+            funs.append(ca.Function(f"kkt_g{i}", [W, p], [dense(ca.gradient(gi, W)),
+                                                          ca.vec(dense(ca.hessian(gi, W)[0]))]))
+        return funs
+
+    def prepare_fast_path(self) -> None:
+        """Build the fast path's KKT system now (:meth:`kkt_system`; as C with ``codegen``)
+        rather than at the first warm solve: an online policy builds it before its first
+        switch. Programs that are never warm-solved (offline plans) never build it."""
+        if self._kkt is not None:
+            return
+        W, G, p, f = self._symbols
+        lam = ca.SX.sym("lam", G.shape[0])
+        lag = f + ca.dot(lam, G)
+        # one dense output (gradient, constraints, Jacobian, Hessian): one conversion a call
+        Jg = ca.densify(ca.jacobian(G, W))
+        Hl = ca.densify(ca.hessian(lag, W)[0])
+        self._kkt = ca.Function("kkt", [W, lam, p], [ca.vertcat(ca.gradient(lag, W), G,
+                                                                ca.vec(Jg.T), ca.vec(Hl))])
+        if self.options.codegen:
+            self._c = self._compiled_kkt(W, G, p, f)
+
+    def export_c(self, directory) -> list:
+        """Write the C of this program's fast-path KKT system (:meth:`kkt_functions`) and its
+        library into ``directory`` as ``kkt_<pattern>.c``, ``.h`` and ``.so``
+        (:func:`planner.ccode.export`), and ``kkt_<pattern>.json``: the variables' and
+        constraints' names and bounds and the parameters' names, what a Newton loop on a
+        target needs besides the C. Returns the paths."""
+        import json
+        from pathlib import Path
+
+        from ..ccode import export
+
+        name = f"kkt_{self.pattern}"
+        paths = export(self.kkt_functions(*self._symbols), directory, name)
+        finite = lambda v: [float(a) if np.isfinite(a) else None for a in v]  # noqa: E731
+        layout = {"pattern": self.pattern, "parameters": list(PARAMETERS),
+                  "variables": list(self.var_names), "lbx": finite(self.lbw),
+                  "ubx": finite(self.ubw), "constraints": list(self.tags),
+                  "lbg": finite(self.lbg), "ubg": finite(self.ubg),
+                  "equalities": [int(i) for i in np.flatnonzero(self.lbg == self.ubg)],
+                  "inequality_functions": {int(i): f"kkt_g{i}"
+                                           for i in np.flatnonzero(self.lbg != self.ubg)},
+                  "objective": "minimise -x[on_path_total] / x[duration_total]"}
+        meta = Path(directory) / f"{name}.json"
+        meta.write_text(json.dumps(layout, indent=1))
+        return paths + [meta]
+
+    def _compiled_kkt(self, W, G, p, f):
+        """The pieces of :meth:`kkt_functions` as C (built once, cached on disk)."""
+        from ..ccode import build
+
+        lib = build(self.kkt_functions(W, G, p, f), f"kkt_{self.pattern}")
+        eq = np.flatnonzero(self.lbg == self.ubg)
+        return {"base": lib["kkt_base"], "eq": lib["kkt_eq"], "eq_index": eq,
+                "g": {int(i): lib[f"kkt_g{i}"] for i in np.flatnonzero(self.lbg != self.ubg)}}
+
     # -- solving ---------------------------------------------------------------------------
-    def nominal_state(self, excursion=None):
+    def nominal_state(self, excursion=None, *, first: bool = False, vmax=None, amax=None):
         """The state a phase of this pattern typically starts from: ``(E1, E2, depth,
         radial speed)``. An exit from the exit state at :meth:`Problem.exit_depth`; a stable
         phase from the end of the nominal excursion of the program ``excursion`` (pattern
-        ``"XS"``: at its cushion, moving as it arrives), or ``None`` when that has no
-        solution."""
+        ``"XS"``: at its cushion, moving as it arrives, within the limits ``vmax``, ``amax``),
+        or ``None`` when that has no solution; with ``first``, the first stable phase of a
+        mission: from the scenario's initial errors at the cushion point, grown over the hold
+        before the state is certainly inside."""
         pb, opt = self.problem, self.options
+        if first and self.pattern[0] != "X":
+            depth = pb.design.cushion
+            E1, E2 = pb.initial_errors(pb.point_at_depth(depth))
+            hold = float(self.bm.hold_time(E1, E2, depth - opt.margin))
+            if not math.isfinite(hold):
+                return None
+            if hold > 0:
+                E1, E2 = (float(v) for v in self.bm.grow(E1, E2, hold))
+            return E1, E2, depth, 0.0
         E1, E2 = pb.exit_state()
         E2 *= math.sqrt(1.0 - opt.v_margin)
         depth = pb.exit_depth(method=opt.method)
         if self.pattern[0] == "X":
             return E1, E2, depth, 0.0
-        sol = excursion.solve(0.0, E1, E2, depth)
+        sol = excursion.solve(0.0, E1, E2, depth, vmax=vmax, amax=amax)
         if not sol.success:
             return None
         _, i_e1, i_e2 = excursion.lifted[0]
@@ -588,13 +672,14 @@ class ExcursionProgram:
             args["x0"] = self.initial_guess(t0, E1, E2, depth)
         tic = time.perf_counter()
         if "lam_x0" in args and self.options.fast_path:
-            fast = active_set_newton(self, args["x0"], args["lam_x0"], args["lam_g0"], p)
+            fast = active_set_newton(self, args["x0"], args["lam_x0"], args["lam_g0"], p,
+                                     g0=warm.g)
             if fast is not None:
-                xv, lam_x, lam_g = fast
+                xv, lam_x, lam_g, gv = fast
                 ms = (time.perf_counter() - tic) * 1e3
                 return ProgramSolution(self.unpack(xv, p), self.share_of(xv),
                                        "Active_Set_Newton", True, 0, ms,
-                                       WarmStart(xv, lam_x, lam_g, t0))
+                                       WarmStart(xv, lam_x, lam_g, t0, gv))
         solver = self._warm_solver if "lam_x0" in args else self._solver
         sol = solver(**args)
         ms = (time.perf_counter() - tic) * 1e3
@@ -602,8 +687,8 @@ class ExcursionProgram:
         status = stats.get("return_status", "unknown")
         success = bool(stats.get("success", False))
         xv = np.array(sol["x"]).ravel()
-        ws = (WarmStart(xv, np.array(sol["lam_x"]).ravel(), np.array(sol["lam_g"]).ravel(), t0)
-              if success else None)
+        ws = (WarmStart(xv, np.array(sol["lam_x"]).ravel(), np.array(sol["lam_g"]).ravel(), t0,
+                        np.array(sol["g"]).ravel()) if success else None)
         return ProgramSolution(self.unpack(xv, p), self.share_of(xv), status, success,
                                int(stats.get("iter_count", 0)), ms, ws)
 
@@ -619,10 +704,51 @@ class ExcursionProgram:
 
     def kkt(self, x, lam, p):
         """Gradient of the Lagrangian, constraints, Jacobian and Hessian, in one vector."""
+        self.prepare_fast_path()
         return self._kkt(x, lam, p)
+
+    def kkt_system(self, x, lam, p, A):
+        """``(gradient of the Lagrangian, constraints, Jacobian rows A, Hessian of the
+        Lagrangian)`` at ``x`` with the multipliers ``lam`` (zero outside the active rows
+        ``A``), numpy arrays; by the generated C when built with ``codegen``. ``p``: from
+        :meth:`newton_parameters`."""
+        n, m = self.n_var, self.lbg.size
+        self.prepare_fast_path()
+        c = self._c
+        if c is None:
+            out = self._kkt(x, lam, p).full().ravel()
+            J = out[n + m:n + m + m * n].reshape(m, n)
+            return out[:n], out[n:n + m], J[A], out[n + m + m * n:].reshape(n, n)
+        gf, gv, hf = c["base"](x, p)
+        grad, gv, H = gf.copy(), gv.copy(), hf.reshape(n, n).copy()
+        E = c["eq_index"]
+        je, he = c["eq"](x, lam[E], p)
+        JE = je.reshape(E.size, n)
+        grad += JE.T @ lam[E]
+        H += he.reshape(n, n)
+        rows = {int(i): k for k, i in enumerate(E)}
+        JA = np.empty((len(A), n))
+        for k, i in enumerate(A):
+            i = int(i)
+            if i in rows:
+                JA[k] = JE[rows[i]]
+            else:
+                gi, hi = c["g"][i](x, p)
+                JA[k] = gi
+                grad += lam[i] * gi
+                H += lam[i] * hi.reshape(n, n)
+        return grad, gv, JA, H
+
+    def newton_parameters(self, p):
+        """The parameters as :meth:`kkt_system` and :meth:`constraints` take them in a loop
+        (converted once)."""
+        self.prepare_fast_path()
+        return np.asarray(p, float) if self._c is not None else ca.DM(p)
 
     def constraints(self, x, p) -> np.ndarray:
         """The constraint values at ``x``."""
+        if self._c is not None:
+            return self._c["base"](x, np.asarray(p, float))[1].copy()
         return np.array(self._g_fun(x, p)).ravel()
 
     def violation(self, t0, E1, E2, depth, xv, vmax=1e6, amax=1e6, radial_speed=0.0):
