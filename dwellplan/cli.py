@@ -43,14 +43,17 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--runs", type=int, default=None, help="closed-loop runs per design")
     p.add_argument("--disturbance", choices=("uniform", "bounded", "adversarial", "none"),
                    default=None, help="override the scenario's disturbance process")
-    p.add_argument("--transitions", choices=("smootherstep", "quintic", "free"),
+    p.add_argument("--transitions", choices=("smootherstep", "quintic", "free", "optimal"),
                    default="smootherstep",
                    help="NLP blends: the paper's smootherstep (like for like, default); "
                         "quintic blends with free end slopes (keep their speed through the "
-                        "exit switch); or free: the return in two blends through a via point, "
-                        "entering F at speed and braking inside")
+                        "exit switch); free: the return in two blends through a via point, "
+                        "entering F at speed and braking inside; or optimal: the exit, the "
+                        "return and the motion inside F optimised as trajectories in the plane "
+                        "(any region and path)")
     p.add_argument("--remeasure", type=_seconds, default=None, metavar="SECONDS",
-                   help="with --transitions free: while the reference holds inside F, measure "
+                   help="with --transitions free or optimal: while the reference holds inside "
+                        "F, measure "
                         "the errors again every SECONDS (0.01 to 10) and replan the rest of the "
                         "stable phase")
     p.add_argument("--tolerance", type=float, default=None, metavar="METRES",
@@ -176,9 +179,9 @@ def _run(args) -> int:
             _writable_target(args.out, "--out", folder=True)
         if args.report is not None:
             _writable_target(args.report, "--report", folder=False)
-        if args.remeasure is not None and args.transitions != "free":
-            raise _InputError("--remeasure needs --transitions free (checkpoints cut a stable "
-                              "phase where the reference holds at rest)")
+        if args.remeasure is not None and args.transitions not in ("free", "optimal"):
+            raise _InputError("--remeasure needs --transitions free or optimal (checkpoints cut "
+                              "a stable phase where the reference holds at rest)")
         options = NlpOptions(transitions=args.transitions, remeasure=args.remeasure,
                              solver_options=({"ipopt.print_level": 5, "print_time": True}
                                              if args.verbose else {}))
@@ -197,9 +200,10 @@ def _run(args) -> int:
     designs = ("nlp", "smootherstep") if args.design == "both" else (args.design,)
     skipped = []
     pb = as_problem(sc)
-    if "nlp" in designs and not pb.nlp_geometry:
-        why = (f"the NLP design handles a disk region and a circle path for now; this scenario "
-               f"has {_geometry_words(sc)}")
+    if "nlp" in designs and not pb.nlp_geometry and args.transitions != "optimal":
+        why = (f"the NLP's --transitions {args.transitions} handle a disk region and a circle "
+               f"path; this scenario has {_geometry_words(sc)} (--transitions optimal handles "
+               f"any)")
         if designs == ("nlp",):
             return _fail(EXIT_INPUT, f"--design nlp: {why}; run --design smootherstep")
         designs = tuple(d for d in designs if d != "nlp")

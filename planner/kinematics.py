@@ -18,12 +18,19 @@ NLP). When the path is a circle about a disk's centre, ``x_b = c + R u``, ``n = 
 ``g = c + R_p u`` on one ray ``u(t)`` turning at the path's rate, so the blend is the radius
 profile ``rho = R - d + w (R_p - R)`` on that ray (:func:`radial_blend`, :func:`radial_norms`):
 the same definition in polar coordinates, which the NLP uses for its much smaller expressions.
+
+A *curve* is the other kind of piece: a polynomial in the plane, ``xbar(t0 + tau) =
+sum_k c_k tau^k`` (:func:`curve_state`), the transitions that the ``"optimal"`` program family
+optimises directly as trajectories (:func:`jerk_piece`: a piece of constant jerk from a
+position, velocity and acceleration). Like the blends, it is arithmetic only: floats, numpy and
+CasADi alike.
 """
 
 from __future__ import annotations
 
 __all__ = ["smootherstep", "hermite_basis", "sigma", "sigma_value", "hermite", "blend_state",
-           "blend_position", "radial_blend", "radial_norms", "PATH_ANCHOR", "depth_anchor"]
+           "blend_position", "radial_blend", "radial_norms", "PATH_ANCHOR", "depth_anchor",
+           "curve_state", "curve_position", "jerk_piece"]
 
 PATH_ANCHOR = (1.0, 0.0)
 """The path ``g(t)`` as an anchor ``(w, d)``."""
@@ -202,3 +209,52 @@ def radial_norms(rho, rho_d, rho_dd, w):
     ``|v|^2 = rho'^2 + (rho w)^2`` and ``|a|^2 = (rho'' - rho w^2)^2 + (2 rho' w)^2``."""
     return (rho_d * rho_d + (rho * w) ** 2,
             (rho_dd - rho * w * w) ** 2 + (2.0 * rho_d * w) ** 2)
+
+
+def curve_state(coeffs, tau):
+    """Position, velocity and acceleration of the polynomial ``sum_k c_k tau^k`` at ``tau``.
+
+    Horner's scheme for the value and its first two derivatives, arithmetic only: ``coeffs``
+    are the coefficients ``c_0, c_1, ...`` (floats, arrays broadcastable with ``tau``, or
+    CasADi expressions), lowest degree first.
+
+    Examples
+    --------
+    >>> [float(v) for v in curve_state((1.0, 2.0, 3.0, 4.0), 2.0)]
+    [49.0, 62.0, 54.0]
+    """
+    pos, vel, acc = coeffs[-1], 0.0 * coeffs[-1], 0.0 * coeffs[-1]
+    for c in reversed(coeffs[:-1]):
+        acc = acc * tau + vel
+        vel = vel * tau + pos
+        pos = pos * tau + c
+    return pos, vel, 2.0 * acc
+
+
+def curve_position(coeffs, tau):
+    """The position alone of :func:`curve_state` (the closed loop's feedforward needs no
+    derivative).
+
+    Examples
+    --------
+    >>> float(curve_position((1.0, 2.0, 3.0, 4.0), 2.0))
+    49.0
+    """
+    pos = coeffs[-1]
+    for c in reversed(coeffs[:-1]):
+        pos = pos * tau + c
+    return pos
+
+
+def jerk_piece(p, v, a, j, h):
+    """A piece of constant jerk ``j`` from position ``p``, velocity ``v`` and acceleration
+    ``a`` over ``h`` seconds: its coefficients ``(p, v, a/2, j/6)`` and its end state.
+
+    Examples
+    --------
+    >>> coeffs, end = jerk_piece(0.0, 1.0, 0.0, 6.0, 1.0)
+    >>> [float(c) for c in coeffs], [float(e) for e in end]
+    ([0.0, 1.0, 0.0, 1.0], [2.0, 4.0, 6.0])
+    """
+    coeffs = (p, v, 0.5 * a, j / 6.0)
+    return coeffs, curve_state(coeffs, h)

@@ -15,9 +15,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .geometry import Geometry
-from .kinematics import blend_state, sigma
+from .kinematics import blend_state, curve_state, sigma
 
-__all__ = ["PATH", "PHASES", "Segment", "Reference"]
+__all__ = ["PATH", "PHASES", "Segment", "Reference", "CURVE_DEGREE", "curve_table", "curve_sample"]
 
 PATH = None
 """Anchor marker: the desired path ``g(t)`` itself."""
@@ -35,6 +35,17 @@ class Segment:
     anchors refer to.
     ``slope0``/``slope1`` are the blend's end slopes (:func:`planner.kinematics.sigma`; zero
     for the paper's smootherstep, which starts and ends at rest relative to its anchors).
+
+    ``curve``, when given, makes the segment a trajectory in the plane instead of a blend: the
+    polynomial ``sum_k c_k (t - t0)^k`` with coefficients ``curve = ((c0x, c0y), (c1x, c1y),
+    ...)`` (:func:`planner.kinematics.curve_state`); ``start``/``end`` then only record the
+    depths of its end points inside region ``member`` (``None``: on the path).
+
+    Examples
+    --------
+    >>> seg = Segment(0.0, 1.0, 0.5, 0.2, "exit", curve=((0.5, 0.0), (0.3, 0.0)))
+    >>> seg.is_curve, seg.duration
+    (True, 1.0)
     """
 
     t0: float
@@ -45,6 +56,7 @@ class Segment:
     slope0: float = 0.0
     slope1: float = 0.0
     member: int = 0
+    curve: tuple | None = None
 
     def __post_init__(self):
         if not (self.t1 > self.t0):
@@ -55,6 +67,40 @@ class Segment:
     @property
     def duration(self) -> float:
         return self.t1 - self.t0
+
+    @property
+    def is_curve(self) -> bool:
+        """A trajectory in the plane (``curve``), not a blend of anchors."""
+        return self.curve is not None
+
+
+CURVE_DEGREE = 5
+"""Highest degree of a curve segment's polynomial (the tables hold this many + 1 terms)."""
+
+
+def curve_table(segments) -> tuple:
+    """Curve flags ``(S,)`` and coefficients ``(S, CURVE_DEGREE + 1, 2)`` (zeros for blends)
+    of segments, as the samplers of the reference (here, the metrics, the closed loop) take
+    them."""
+    flags = np.array([s.curve is not None for s in segments], bool)
+    coef = np.zeros((len(segments), CURVE_DEGREE + 1, 2))
+    for k, s in enumerate(segments):
+        if s.curve is not None:
+            c = np.asarray(s.curve, float)
+            if c.ndim != 2 or c.shape[1] != 2 or c.shape[0] > CURVE_DEGREE + 1:
+                raise ValueError(f"segment at t0 = {s.t0}: curve must be at most "
+                                 f"{CURVE_DEGREE + 1} (x, y) coefficients")
+            coef[k, :c.shape[0]] = c
+    return flags, coef
+
+
+def curve_sample(coef, tau, T):
+    """Position, velocity, acceleration ``(N, 2)`` of curve rows ``coef`` ``(N, K, 2)`` at
+    ``tau`` ``(N,)`` after their starts; held at rest at their ends outside ``[0, T]``."""
+    inside = (tau >= 0.0) & (tau <= T)
+    tc = np.clip(tau, 0.0, T)[:, None]
+    pos, vel, acc = curve_state([coef[:, k] for k in range(coef.shape[1])], tc)
+    return pos, vel * inside[:, None], acc * inside[:, None]
 
 
 @dataclass
@@ -101,12 +147,13 @@ class Reference:
         col = lambda f: np.array([f(s) for s in segs], float)  # noqa: E731
         tab = {"t0": col(lambda s: s.t0), "T": col(lambda s: s.duration),
                "wA": col(lambda s: 1.0 if s.start is PATH else 0.0),
-               "dA": col(lambda s: 0.0 if s.start is PATH else s.start),
+               "dA": col(lambda s: 0.0 if s.start is PATH or s.is_curve else s.start),
                "wB": col(lambda s: 1.0 if s.end is PATH else 0.0),
-               "dB": col(lambda s: 0.0 if s.end is PATH else s.end),
+               "dB": col(lambda s: 0.0 if s.end is PATH or s.is_curve else s.end),
                "s0": col(lambda s: s.slope0), "s1": col(lambda s: s.slope1),
                "member": np.array([s.member for s in segs], int),
                "phase": np.array([PHASES.index(s.phase) for s in segs])}
+        tab["curve"], tab["coef"] = curve_table(segs)
         self._tab = (n, tab)
         return tab
 
@@ -133,6 +180,10 @@ class Reference:
         pos, vel, acc = blend_state((c(s), c(ds), c(dds)), c(T), frame, g,
                                     (c(tab["wA"][idx]), c(tab["dA"][idx])),
                                     (c(tab["wB"][idx]), c(tab["dB"][idx])))
+        curved = tab["curve"][idx]
+        if np.any(curved):
+            k = np.flatnonzero(curved)
+            pos[k], vel[k], acc[k] = curve_sample(tab["coef"][idx[k]], t[k] - t0[k], T[k])
         n, (i, j) = geo.dim, geo.position
         x = np.zeros((t.size, n))
         xd = np.zeros((t.size, n))

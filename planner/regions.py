@@ -376,6 +376,11 @@ class Disk(_Convex):
         return u @ self._c + self.radius * np.sqrt(_dot(u, u))
 
     @property
+    def curvature_bound(self) -> float:
+        """Curvature of the boundary, ``1 / radius``."""
+        return 1.0 / self.radius
+
+    @property
     def max_depth(self) -> float:
         """Inradius: the radius."""
         return self.radius
@@ -466,6 +471,7 @@ class Ellipse(_Convex):
 
     kind: ClassVar[str] = "ellipse"
     smooth_boundary: ClassVar[bool] = True
+    NEWTON_STEPS: ClassVar[int] = 8
 
     def __post_init__(self):
         c = _pair(self.center, "center")
@@ -479,6 +485,49 @@ class Ellipse(_Convex):
         th = _finite(self.angle, "angle")
         _set(self, center=(float(c[0]), float(c[1])), semi_axes=(a, b), angle=th)
         _set(self, _c=c, _R=_rot(th))
+
+    def signed_distance(self, p):
+        """Exact signed distance, negative inside; also of a CasADi point (a 2x1 column): the
+        largest offset along the outward normal from the feet ``(a cos th, b sin th)`` found
+        by :attr:`NEWTON_STEPS` Newton steps from three starting angles (each offset is a lower
+        bound, the true foot's the value; the program's, which the certificate checks with the
+        exact one).
+
+        Examples
+        --------
+        >>> import casadi as ca
+        >>> F = Ellipse((0.0, 0.0), (2.0, 1.0))
+        >>> float(F.signed_distance(ca.DM([3.0, 0.0]))), F.signed_distance([3.0, 0.0]).item()
+        (1.0, 1.0)
+        """
+        if not is_symbolic(p):
+            return super().signed_distance(p)
+        a, b = self.semi_axes
+        y = ca.DM(self._R).T @ (p - ca.DM(list(self.center)))
+        # the foot x(th) = (a cos th, b sin th): Newton on the stationarity of |y - x(th)|^2
+        # from the scaled angle, a fixed number of steps (smooth in y)
+        # in the first quadrant (the foot lies in the point's own quadrant), kept there
+        y = ca.vertcat(ca.sqrt(y[0] ** 2 + 1e-18), ca.sqrt(y[1] ** 2 + 1e-18))
+        # each foot's offset along its normal is at most the signed distance (the support
+        # function of a convex set), so the largest over three starts is the best one
+        best = -ca.inf
+        for th in (ca.atan2(a * y[1], b * y[0]), 0.0 * y[0], 0.0 * y[0] + 0.5 * math.pi):
+            for _ in range(self.NEWTON_STEPS):
+                c, s = ca.cos(th), ca.sin(th)
+                f = (a * a - b * b) * s * c - y[0] * a * s + y[1] * b * c
+                df = (a * a - b * b) * (c * c - s * s) - y[0] * a * c - y[1] * b * s
+                df = ca.if_else(ca.fabs(df) < 1e-12, 1e-12, df)
+                th = ca.fmin(ca.fmax(th - f / df, 0.0), 0.5 * math.pi)
+            c, s = ca.cos(th), ca.sin(th)
+            normal = ca.vertcat(b * c, a * s) / ca.sqrt((b * c) ** 2 + (a * s) ** 2)
+            best = ca.fmax(best, ca.dot(y - ca.vertcat(a * c, b * s), normal))
+        return best
+
+    @property
+    def curvature_bound(self) -> float:
+        """Largest curvature of the boundary, ``a / b^2`` (``a >= b``)."""
+        a, b = max(self.semi_axes), min(self.semi_axes)
+        return a / (b * b)
 
     def _local_foot(self, y):
         a, b = self.semi_axes
@@ -636,6 +685,41 @@ class _RoundedPolygon(_Convex):
     def _project(self, p):
         sd, closest, u, _, _ = self._classify(p)
         return sd, closest, -u
+
+    def signed_distance(self, p):
+        """Exact signed distance, negative inside; also of a CasADi point (a 2x1 column):
+        ``sd(P_in) - rho``, the largest edge offset inside ``P_in`` and the distance to its
+        nearest edge outside.
+
+        Examples
+        --------
+        >>> import casadi as ca
+        >>> F = Rectangle((0.0, 0.0), (4.0, 2.0), corner_radius=0.5)
+        >>> [round(float(F.signed_distance(ca.DM(q))), 12) for q in ([0.0, 0.0], [3.0, 2.0])]
+        [-1.0, 1.118033988750]
+        """
+        if not is_symbolic(p):
+            return super().signed_distance(p)
+        h = [ca.dot(ca.DM(a), p) - bi for a, bi in zip(self._A, self._bin)]
+        dists = []
+        for W, T, L in zip(self._W, self._T, self._Lin):
+            w = p - ca.DM(W)
+            tau = ca.fmin(ca.fmax(ca.dot(ca.DM(T), w), 0.0), float(L))
+            dists.append(ca.sqrt(ca.sumsqr(w - tau * ca.DM(T)) + 1e-12))
+        hmax, dmin = h[0], dists[0]
+        for hi, di in zip(h[1:], dists[1:]):
+            hmax, dmin = ca.fmax(hmax, hi), ca.fmin(dmin, di)
+        return ca.if_else(hmax <= 0, hmax, dmin) - self._rho
+
+    def edges(self):
+        """The straight edges of the boundary: per edge its start point, unit direction,
+        length and outward unit normal (``(k, 2)``, ``(k, 2)``, ``(k,)``, ``(k, 2)``)."""
+        return self._W + self._rho * self._A, self._T, self._Lin, self._A
+
+    @property
+    def curvature_bound(self) -> float:
+        """Largest curvature of the boundary: ``1 / corner_radius`` (``inf`` when sharp)."""
+        return 1.0 / self._rho if self._rho > 0 else math.inf
 
     def _frame(self, q, qd, qdd):
         sd, xb, u, vertex, foot = self._classify(q)
@@ -911,6 +995,23 @@ class Union(_Region):
     def smooth_boundary(self) -> bool:
         """True when every member's boundary is smooth."""
         return all(r.smooth_boundary for r in self.regions)
+
+    def signed_distance(self, p):
+        """The least member's signed distance; also of a CasADi point (a 2x1 column).
+
+        Examples
+        --------
+        >>> import casadi as ca
+        >>> F = Union((Disk((0.0, 0.0), 1.0), Disk((5.0, 0.0), 1.0)))
+        >>> float(F.signed_distance(ca.DM([3.0, 0.0])))
+        1.0
+        """
+        if not is_symbolic(p):
+            return super().signed_distance(p)
+        out = self.regions[0].signed_distance(p)
+        for r in self.regions[1:]:
+            out = ca.fmin(out, r.signed_distance(p))
+        return out
 
     def _all(self, p):
         return [r._project(p) for r in self.regions]

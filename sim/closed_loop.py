@@ -23,8 +23,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from planner.geometry import Disk
-from planner.kinematics import blend_position, sigma_value
+from planner.kinematics import blend_position, curve_position, sigma_value
 from planner.problem import as_problem
+from planner.reference import CURVE_DEGREE
 
 __all__ = ["SimLog", "simulate", "Disturbance", "SimulationError", "MAX_SAMPLES", "Batch",
            "sqrt_threshold"]
@@ -342,6 +343,15 @@ class Batch:
         (self.T0[r], self.TT[r], self.WA[r], self.DA[r], self.DW[r], self.DD[r], self.S0[r],
          self.S1[r], self.MEM[r]) = row
         self.NXT[r] = float(segs[i + 1].t0) if i + 1 < len(segs) else math.inf
+        # a trajectory in the plane (planner.reference.Segment.curve): its own coefficients
+        curve = getattr(seg, "curve", None)
+        self._ncurve += (curve is not None) - bool(self.CUR[r])
+        self.CUR[r] = curve is not None
+        self.CC[:, :, r] = 0.0
+        if curve is not None:
+            c = np.asarray(curve, float)
+            self.CC[:c.shape[0], :, r] = c
+            self._coef[r] = [tuple(map(float, row)) for row in c]
 
     def _new_phase(self, r: int) -> None:
         """Take the segments the policy of run ``r`` just appended."""
@@ -387,6 +397,11 @@ class Batch:
                              self.DW, self.DD)
         i, j = self.P
         out[i], out[j] = pos
+        if self._ncurve:        # the runs on a trajectory in the plane
+            cur = self.CUR
+            tc = np.minimum(np.maximum(tau - self.T0[cur], 0.0), self.TT[cur])
+            pc = curve_position([self.CC[k][:, cur] for k in range(CURVE_DEGREE + 1)], tc)
+            out[i, cur], out[j, cur] = pc
         for o, val in zip(self.others, self._O):
             out[o] = val[jg]
 
@@ -397,12 +412,18 @@ class Batch:
         self._seek(r, tau)
         t0, T, wA, dA, dw, dd, s0, s1, member = self._rows[r]
         (gx, gy, bx, by, nx, ny), oth = self.shared(k, member)
-        rr = (tau - t0) / T
-        rr = min(max(rr, 0.0), 1.0)
-        s = sigma_value(rr, s0, s1)
         i, j = self.P
-        out[i, r] = blend_position(s, bx, nx, gx, wA, dA, dw, dd)
-        out[j, r] = blend_position(s, by, ny, gy, wA, dA, dw, dd)
+        if self.CUR[r]:         # a trajectory in the plane
+            tc = min(max(tau - t0, 0.0), T)
+            c = self._coef[r]
+            out[i, r] = curve_position([q[0] for q in c], tc)
+            out[j, r] = curve_position([q[1] for q in c], tc)
+        else:
+            rr = (tau - t0) / T
+            rr = min(max(rr, 0.0), 1.0)
+            s = sigma_value(rr, s0, s1)
+            out[i, r] = blend_position(s, bx, nx, gx, wA, dA, dw, dd)
+            out[j, r] = blend_position(s, by, ny, gy, wA, dA, dw, dd)
         for o, val in zip(self.others, oth):
             out[o, r] = val
 
@@ -501,6 +522,10 @@ class Batch:
             np.zeros(R) for _ in range(9))
         self.MEM = np.zeros(R, dtype=np.int64)
         self._nslope = 0
+        self.CUR = np.zeros(R, bool)
+        self.CC = np.zeros((CURVE_DEGREE + 1, 2, R))
+        self._coef = [None] * R
+        self._ncurve = 0
         self._rbuf = [np.empty(R)]
         self._ibuf = [np.empty((2, R)), np.empty(R)]
         self._g0 = self._g1 = -1

@@ -11,6 +11,7 @@ import numpy as np
 from planner.kinematics import blend_state, sigma
 from planner.problem import as_problem
 from planner.records import ItemAccess
+from planner.reference import curve_sample, curve_table
 
 __all__ = ["FIGURES", "RunFigures", "Violations", "figures", "average", "average_figures",
            "certified_tracked_time",
@@ -146,20 +147,24 @@ def _segment_table(references, t_end: float):
         return None
     t0 = np.array([s.t0 for s in segs], float)
     T = np.array([s.t1 for s in segs], float) - t0
-    start = np.array([s.start for s in segs], float)     # PATH (None) becomes nan
-    end = np.array([s.end for s in segs], float)
+    curved, coef = curve_table(segs)
+    # PATH (None) becomes nan; a curve's anchors are not used
+    start = np.array([np.nan if s.start is None or c else s.start for s, c in zip(segs, curved)],
+                     float)
+    end = np.array([np.nan if s.end is None or c else s.end for s, c in zip(segs, curved)],
+                   float)
     s0 = np.array([getattr(s, "slope0", 0.0) for s in segs], float)
     s1 = np.array([getattr(s, "slope1", 0.0) for s in segs], float)
     member = np.array([getattr(s, "member", 0) for s in segs], int)
     a_path, b_path = np.isnan(start), np.isnan(end)
     return (np.array(owner, int), t0, T, np.minimum(1.0, (t_end - t0) / T),
             a_path, np.where(a_path, 0.0, start), b_path, np.where(b_path, 0.0, end), s0, s1,
-            member)
+            member, curved, coef)
 
 
 def _speed_accel(geo, seg, r):
     """Speed and acceleration norms of the position part of blends at fractions ``r``."""
-    _, t0, T, _, a_path, a_depth, b_path, b_depth, s0, s1, member = seg
+    _, t0, T, _, a_path, a_depth, b_path, b_depth, s0, s1, member, curved, coef = seg
     t = t0 + r * T
     g = geo.path_state(t)
     frame = geo.frames(t, member, g).as_tuple()
@@ -168,6 +173,9 @@ def _speed_accel(geo, seg, r):
     B = (c(np.where(b_path, 1.0, 0.0)), c(b_depth))
     sig = tuple(c(v) for v in sigma(r, s0, s1))
     _, vel, acc = blend_state(sig, c(T), frame, g, A, B)
+    if np.any(curved):          # trajectories in the plane
+        k = np.flatnonzero(curved)
+        _, vel[k], acc[k] = curve_sample(coef[k], r[k] * T[k], T[k])
     return (np.sqrt(vel[:, 0] * vel[:, 0] + vel[:, 1] * vel[:, 1]),
             np.sqrt(acc[:, 0] * acc[:, 0] + acc[:, 1] * acc[:, 1]))
 
@@ -210,7 +218,7 @@ def reference_peaks(references, t_end: float, *, coarse: int = 11, iterations: i
     owner, r_hi = tab[0], tab[3]
     S, Q = owner.size, coarse
     rr = r_hi[:, None] * np.linspace(0.0, 1.0, Q)[None, :]
-    rep = tuple(np.repeat(c, Q) for c in tab)
+    rep = tuple(np.repeat(c, Q, axis=0) for c in tab)
     values = [v.reshape(S, Q) for v in _speed_accel(geo, rep, rr.ravel())]
     result = []
     for which, f in enumerate(values):

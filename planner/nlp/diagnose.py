@@ -31,11 +31,14 @@ def _fmt(v):
 
 
 def diagnose(problem, bm, E1: float, E2: float, start: str, vmax=None,
-             amax=None) -> Diagnosis:
+             amax=None, peaks=(SPEED_PEAK, ACCEL_PEAK)) -> Diagnosis:
     """Name the condition that makes the program infeasible, with its numbers.
 
     ``start`` is the phase the program starts with (``"S"`` or ``"X"``), ``(E1, E2)`` the
-    bound state there.
+    bound state there. ``peaks``: a transition's peak speed and acceleration over those of a
+    rest-to-rest move at its mean speed, the lower bounds of its time (the smootherstep's by
+    default; ``(1.0, 0.0)``, the speed limit alone, for transitions of any shape and end
+    speeds, the ``"optimal"`` family's).
 
     Examples
     --------
@@ -54,9 +57,9 @@ def diagnose(problem, bm, E1: float, E2: float, start: str, vmax=None,
     def t_min(D):
         out = 0.0
         if vmax:
-            out = max(out, SPEED_PEAK * D / vmax)
+            out = max(out, peaks[0] * D / vmax)
         if amax:
-            out = max(out, math.sqrt(ACCEL_PEAK * D / amax))
+            out = max(out, math.sqrt(peaks[1] * D / amax))
         return out
 
     if start == "X" and bm.V(E1, E2) >= pb.V_M:
@@ -86,13 +89,14 @@ def diagnose(problem, bm, E1: float, E2: float, start: str, vmax=None,
                      f"(max dwell {Tmax:.3g} s, transitions need at least {need:.3g} s)", False)
 
 
-def planning_error(problem, bm, E1, E2, start, vmax, amax, attempts) -> PlanningError:
+def planning_error(problem, bm, E1, E2, start, vmax, amax, attempts,
+                   peaks=(SPEED_PEAK, ACCEL_PEAK)) -> PlanningError:
     """The error for a ladder that found no certified plan: the diagnosis and the attempts.
 
     Infeasible when the diagnosis is definite or IPOPT found the program infeasible;
     otherwise a solver failure.
     """
-    dg = diagnose(problem, bm, E1, E2, start, vmax, amax)
+    dg = diagnose(problem, bm, E1, E2, start, vmax, amax, peaks)
     infeasible = dg.definite or any(a.infeasible for a in attempts)
     lines = "; ".join(dict.fromkeys(str(a) for a in attempts))
     return PlanningError(f"{dg.message} [{lines}]",

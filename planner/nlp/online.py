@@ -54,6 +54,14 @@ class NlpPolicy(Policy):
 
     name = "nlp"
 
+    def __new__(cls, problem=None, options: NlpOptions | None = None, **kw):
+        # the "optimal" family plans trajectories in the plane: its own policy
+        if cls is NlpPolicy and options is not None and options.transitions == "optimal":
+            from .plane_plans import PlanePolicy
+
+            return PlanePolicy(problem, options, **kw)
+        return super().__new__(cls)
+
     def __init__(self, problem, options: NlpOptions | None = None, *, vmax=None, amax=None):
         super().__init__(problem)
         pb = self.problem

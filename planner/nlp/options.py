@@ -7,7 +7,7 @@ from numbers import Real
 
 __all__ = ["NlpOptions", "TRANSITIONS"]
 
-TRANSITIONS = ("smootherstep", "quintic", "free")
+TRANSITIONS = ("smootherstep", "quintic", "free", "optimal")
 """The program families (``NlpOptions.transitions``)."""
 
 
@@ -43,7 +43,7 @@ class NlpOptions:
         last certified plan: online, the rest of the horizon certified at the previous
         switch (its bounds still hold the measured errors); offline
         (:func:`planner.plan`), the paper's design when it passes the certificate.
-    transitions : {"smootherstep", "quintic", "free"}
+    transitions : {"smootherstep", "quintic", "free", "optimal"}
         ``"smootherstep"``: the paper's blends, at rest relative to their anchors at every
         switch (like for like). ``"quintic"``: the same blends with free end slopes
         (:func:`planner.reference.blend_shape`), so the reference keeps its radial speed
@@ -51,7 +51,10 @@ class NlpOptions:
         crosses the boundary moving. ``"free"``: the return in two blends through a free via
         point, entering ``F`` at speed; the stable phase brakes, holds and launches (see the
         module's notes). Its program is larger and more nonlinear: tens of milliseconds a
-        solve, IPOPT with a monotone barrier.
+        solve, IPOPT with a monotone barrier. ``"optimal"``: the exit, the return and the
+        motion inside ``F`` optimised directly as trajectories in the plane
+        (:mod:`planner.nlp.plane`), in any geometry: the program also chooses when to leave,
+        where to meet and leave the path, and which region to return to.
     fast_path : bool
         Warm solves first try Newton's method on the last solve's active set (a few
         hundred microseconds); the result is taken only when it satisfies every constraint with
@@ -101,9 +104,10 @@ class NlpOptions:
                     or not 0.01 <= self.remeasure <= 10):
                 raise ValueError(f"remeasure = {self.remeasure!r}: allowed: a time from 0.01 "
                                  f"to 10 s, or None (no checkpoints)")
-            if self.transitions != "free":
-                raise ValueError("remeasure needs transitions = 'free' (the stable phase must "
-                                 "hold the reference at rest to be cut at a checkpoint)")
+            if self.transitions not in ("free", "optimal"):
+                raise ValueError("remeasure needs transitions = 'free' or 'optimal' (the "
+                                 "stable phase must hold the reference at rest to be cut at a "
+                                 "checkpoint)")
 
     def key(self) -> tuple:
         """What the built program depends on (the cache key; not ``remeasure`` nor

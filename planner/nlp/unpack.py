@@ -15,7 +15,9 @@ _MIN_PIECE = 1e-9
 @dataclass(frozen=True)
 class Piece:
     """One blend of a planned phase: ``start -> end`` over ``duration`` with end slopes
-    (``None`` anchors: the path)."""
+    (``None`` anchors: the path); or, with ``curve``, a trajectory in the plane
+    (:class:`planner.reference.Segment`), ``start``/``end`` the depths of its end points in
+    region ``member``."""
 
     phase: str
     start: float | None
@@ -23,6 +25,8 @@ class Piece:
     duration: float
     slope0: float = 0.0
     slope1: float = 0.0
+    member: int = 0
+    curve: tuple | None = None
 
 
 @dataclass(frozen=True)
@@ -127,6 +131,6 @@ def phases_to_segments(t0: float, depth: float, phases, *, hold: float = 0.0) ->
         for p in ph.pieces:
             if p.duration > _MIN_PIECE:
                 segs.append(Segment(t, t + p.duration, p.start, p.end, p.phase, p.slope0,
-                                    p.slope1))
+                                    p.slope1, p.member, p.curve))
                 t += p.duration
     return segs

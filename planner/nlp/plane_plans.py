@@ -1,0 +1,318 @@
+"""The ``"optimal"`` family online and offline: plans whose transitions are trajectories in the
+plane (:mod:`planner.nlp.plane`), certified like every other family's."""
+
+from __future__ import annotations
+
+import itertools
+import math
+import warnings
+
+import numpy as np
+
+from ..certificate import certify
+from ..policy import FailureKind, PhaseRecord, PlanningError, PlanningWarning, Policy
+from ..problem import as_problem
+from ..reference import Reference, Segment
+from .diagnose import planning_error
+from .ladder import climb
+from .options import NlpOptions
+from .plane import PlaneStart, program
+from .unpack import phases_to_segments
+
+__all__ = ["PlanePolicy", "plan_offline_plane", "end_state", "hold_segment"]
+
+PEAKS = (1.0, 0.0)
+"""The diagnosis's lower bound on a transition's time: the speed limit alone (the program's
+transitions may start and end at any speed)."""
+
+
+def end_state(segment: Segment) -> PlaneStart:
+    """The state at the end of a curve segment, as the reference has it there.
+
+    Examples
+    --------
+    >>> end_state(hold_segment(0.0, 1.0, (1.0, 2.0), 0)).p
+    (1.0, 2.0)
+    """
+    from ..kinematics import curve_state
+
+    c = np.asarray(segment.curve, float)
+    p, v, a = curve_state([c[k] for k in range(c.shape[0])], segment.duration)
+    return PlaneStart(tuple(map(float, p)), tuple(map(float, v)), tuple(map(float, a)))
+
+
+def hold_segment(t0: float, t1: float, point, member: int, depth: float | None = None,
+                 phase: str = "hold") -> Segment:
+    """The reference at rest at ``point`` over ``[t0, t1]`` (a constant curve)."""
+    x, y = (float(v) for v in point)
+    return Segment(t0, t1, depth, depth, phase, member=member, curve=((x, y),))
+
+
+def _members_after(pattern, choice, start_member):
+    """Members per phase: a stable phase stays where the reference is; an excursion returns to
+    its chosen member."""
+    out, where, it = [], start_member, iter(choice)
+    for kind in pattern:
+        if kind == "X":
+            where = next(it)
+        out.append(where)
+    return tuple(out)
+
+
+def _candidates(pb, pattern, start_member):
+    """Every choice of the region each excursion returns to."""
+    n = len(pb.geometry.members)
+    X = pattern.count("X")
+    return [_members_after(pattern, c, start_member)
+            for c in itertools.product(range(n), repeat=X)]
+
+
+class PlanePolicy(Policy):
+    """The ``"optimal"`` family online: at each scheduled switch, replan from the measured
+    errors over ``design.horizon`` cycles, with every choice of the region each excursion
+    returns to, and fly the first phase of the best certified plan. ``NlpPolicy(problem,
+    NlpOptions(transitions="optimal"))`` makes one.
+
+    With ``options.remeasure`` a stable phase that holds the reference at rest is flown only up
+    to the next checkpoint, where the rest of it is planned anew from the measured errors.
+
+    Examples
+    --------
+    >>> pol = PlanePolicy("paper-simulation", NlpOptions(transitions="optimal"), vmax=5.54,
+    ...                   amax=39.3)
+    >>> t_exit = pol.begin(0.0, 0.0, 0.01)
+    >>> pol.schedule[0].kind, pol.certificates[0].passed
+    ('stable', True)
+    """
+
+    name = "nlp"
+
+    def __init__(self, problem, options: NlpOptions | None = None, *, vmax=None, amax=None):
+        super().__init__(problem)
+        pb = self.problem
+        self.options = options or NlpOptions(transitions="optimal")
+        step = self.options.remeasure
+        if step is not None and step < pb.scenario.simulation.dt:
+            raise ValueError(f"remeasure = {step:g} s is shorter than the simulation step "
+                             f"dt = {pb.scenario.simulation.dt:g} s")
+        self.vmax = vmax if vmax is not None else pb.limits.speed
+        self.amax = amax if amax is not None else pb.limits.accel
+        self.cbm = pb.bound_model(self.options.method)
+        self.state = PlaneStart.rest(pb.point_at_depth(self.depth, 0.0, self.member)
+                                     [list(pb.geometry.position)])
+        self.warm = {}
+        self.certificates = []
+        self.fallbacks = []
+        self._rest = []
+
+    # -- planning ------------------------------------------------------------------------------
+    def _plan(self, kind, t, e1, e2):
+        """``(solution, segments)`` of the best certified plan from the measured errors."""
+        pb, opt, bm = self.problem, self.options, self.cbm
+        H = pb.design.horizon
+        if kind == "X":
+            pattern = "XS" * H
+        else:
+            pattern = ("R" if self.state.at_rest else "S") + "XS" * H
+        hold, E1, E2, pre = 0.0, e1, e2, []
+        if pattern[0] == "R":
+            depth = -float(pb.geometry.members[self.member].signed_distance(self.state.p))
+            hold = float(bm.hold_time(e1, e2, depth - opt.margin))
+            if not math.isfinite(hold):
+                raise PlanningError(f"the state cannot be certified inside F from ||e1|| = "
+                                    f"{e1:.4g}, ||e2|| = {e2:.4g} at depth {depth:.3g} m")
+            if hold > 0:
+                E1, E2 = (float(v) for v in bm.grow(e1, e2, hold))
+                pre = [hold_segment(t, t + hold, self.state.p, self.member, depth)]
+        limits = type(pb.limits)(self.vmax, self.amax)
+        relaxed = not any(r.kind == "excursion" for r in self.schedule)
+        best, attempts = None, []
+        for members in _candidates(pb, pattern, self.member):
+            prog = program(pb, pattern, opt, members, self.member)
+            key = (pattern, members)
+            warm = self.warm.get(key)
+            rungs = (["warm", "last point"] if warm is not None else []) + ["cold", "perturbed"]
+            res = climb(prog, rungs, t0=t + hold, E1=E1, E2=E2, depth=self.state,
+                        vmax=self.vmax, amax=self.amax, warm=warm,
+                        rng=np.random.default_rng(len(self.schedule)),
+                        segments_of=lambda sol: pre + phases_to_segments(t + hold, 0.0,
+                                                                         sol.phases),
+                        certify=lambda segs, lim: certify(Reference(self.geometry, list(segs)),
+                                                          pb, e1, e2, limits=lim,
+                                                          first_stable_relaxed=relaxed))
+            if res.warm_start is not None:
+                self.warm[key] = res.warm_start
+            attempts += list(res.attempts)
+            if res.found and (best is None or res.solution.share > best.solution.share):
+                best = res
+        if best is not None:
+            self.certificates.append(best.certificate)
+            return best.solution, best.segments, hold
+        error = planning_error(pb, bm, E1, E2, pattern[0].replace("R", "S"), self.vmax,
+                               self.amax, attempts, PEAKS)
+        if opt.on_failure == "warn" and self._rest and abs(self._rest[0][1][0].t0 - t) < 1e-6:
+            warnings.warn(f"{error}; flying the rest of the plan certified at the previous "
+                          f"switch", PlanningWarning, stacklevel=3)
+            self.fallbacks.append((t, tuple(attempts)))
+            return None
+        raise error
+
+    def _split(self, segs, t_first_end):
+        """The segments up to the first planned phase's end, and the rest by phase."""
+        first = [s for s in segs if s.t1 <= t_first_end + 1e-9]
+        rest, chunk = [], []
+        kind = None
+        for s in segs[len(first):]:
+            k = "excursion" if s.phase in ("exit", "path", "return") else "stable"
+            if chunk and k != kind:
+                rest.append((kind, chunk))
+                chunk = []
+            kind = k
+            chunk.append(s)
+        if chunk:
+            rest.append((kind, chunk))
+        return first, rest
+
+    def _arrive(self, segs):
+        """Take the state and region at the end of the flown segments."""
+        self.state = end_state(segs[-1])
+        self.member = segs[-1].member
+        self.depth = float(-self.problem.geometry.members[self.member].signed_distance(
+            self.state.p))
+
+    def _cut_at_checkpoint(self, first):
+        """The segments up to the next checkpoint, when the phase holds long enough, and the
+        segments after it."""
+        step = self.options.remeasure
+        if step is None:
+            return first, []
+        for i, seg in enumerate(first):
+            at_rest = seg.curve is not None and not np.any(np.asarray(seg.curve)[1:])
+            if seg.phase == "stable" and at_rest and seg.duration > step + 0.02:
+                self.checkpoint = True
+                cut = seg.t0 + step
+                head = hold_segment(seg.t0, cut, seg.curve[0], seg.member, seg.start, "stable")
+                tail = hold_segment(cut, seg.t1, seg.curve[0], seg.member, seg.start, "stable")
+                return first[:i] + [head], [tail] + first[i + 1:]
+        return first, []
+
+    def _take_rest(self, kind):
+        k, segs = self._rest.pop(0)
+        if k != kind:
+            raise PlanningError(f"the rest of the previous plan starts with a {k} phase, not "
+                                f"a {kind} phase", FailureKind.SOLVER)
+        self._arrive(segs)
+        return segs
+
+    def plan_stable(self, t, e1, e2):
+        planned = self._plan("S", t, e1, e2)
+        if planned is None:
+            segs = self._take_rest("stable")
+            return segs, PhaseRecord("stable", t, segs[-1].t1 - t, e1, e2,
+                                     float(self.cbm.min_dwell(e1, e2)), exit_depth=self.depth)
+        sol, segs, hold = planned
+        ph = sol.phases[0]
+        first, rest = self._split(segs, t + hold + ph.duration)
+        first, after = self._cut_at_checkpoint(first)
+        self._rest = ([("stable", after)] if after else []) + rest
+        self._arrive(first)
+        return first, PhaseRecord("stable", t, first[-1].t1 - t, e1, e2,
+                                  float(self.cbm.min_dwell(e1, e2)), exit_depth=ph.exit_depth,
+                                  solve_ms=sol.solve_ms, iterations=sol.iterations)
+
+    def plan_excursion(self, t, e1, e2):
+        planned = self._plan("X", t, e1, e2)
+        if planned is None:
+            segs = self._take_rest("excursion")
+            Tx = segs[-1].t1 - t
+            dur = {}
+            for s in segs:
+                dur[s.phase] = dur.get(s.phase, 0.0) + s.duration
+            return segs, PhaseRecord("excursion", t, Tx, e1, e2,
+                                     float(self.cbm.max_dwell(e1, e2)),
+                                     weights=tuple(dur.get(k, 0.0) / Tx
+                                                   for k in ("exit", "path", "return")),
+                                     cushion=self.depth)
+        sol, segs, _ = planned
+        ph = sol.phases[0]
+        first, self._rest = self._split(segs, t + ph.duration)
+        self._arrive(first)
+        Tx = first[-1].t1 - t
+        return first, PhaseRecord("excursion", t, Tx, e1, e2, float(self.cbm.max_dwell(e1, e2)),
+                                  weights=(ph.T1 / Tx, ph.T2 / Tx, ph.T3 / Tx),
+                                  cushion=ph.cushion, solve_ms=sol.solve_ms,
+                                  iterations=sol.iterations)
+
+
+def _offline_members(pb, bm, pattern, t, E1, E2):
+    """The region each excursion of an offline plan returns to: the one nearest the path at
+    the end of the excursion of the paper-like schedule (its dwell times from the bounds)."""
+    geo = pb.geometry
+    out, where = [], pb.start_member
+    for kind in pattern:
+        if kind == "X":
+            Tx = 0.9 * float(bm.max_dwell(E1, E2))
+            E1, E2 = (float(v) for v in bm.grow(E1, E2, Tx))
+            t += Tx
+            where = int(geo.nearest(np.array([t]))[0])
+        else:
+            Ta = max(pb.design.alpha, float(bm.min_dwell(E1, E2))) * 1.2 + 0.2
+            E1, E2 = (float(v) for v in bm.decay(E1, E2, Ta))
+            t += Ta
+        out.append(where)
+    return tuple(out)
+
+
+def plan_offline_plane(problem, *, cycles: int | None = None, options: NlpOptions | None = None,
+                       vmax=None, amax=None, start: str = "initial"):
+    """:func:`planner.nlp.plan_offline` for the ``"optimal"`` family: one program over
+    ``cycles`` excursions, worst-case bounds chained, certified.
+
+    Examples
+    --------
+    >>> off = plan_offline_plane("paper-simulation", cycles=1, vmax=5.5, amax=38.0,
+    ...                          options=NlpOptions(transitions="optimal"))
+    >>> off.certificate.passed, off.solution.success
+    (True, True)
+    """
+    from .offline import STARTS, OfflinePlan
+
+    pb = as_problem(problem)
+    if start not in STARTS:
+        raise ValueError(f"start = {start!r}: allowed: {', '.join(map(repr, STARTS))}")
+    options = options or NlpOptions(transitions="optimal")
+    N = cycles or pb.design.cycles
+    bm = pb.bound_model(options.method)
+    vmax = vmax if vmax is not None else pb.limits.speed
+    amax = amax if amax is not None else pb.limits.accel
+    member = pb.start_member
+    pos = list(pb.geometry.position)
+    if start == "exit":
+        point = pb.point_at_depth(pb.exit_depth(method=options.method), 0.0, member)[pos]
+        E1, E2 = pb.exit_state()
+        hold, e1, e2, pattern, pre = 0.0, E1, E2, "XS" * N, []
+    else:
+        depth = pb.design.cushion
+        point = pb.point_at_depth(depth, 0.0, member)[pos]
+        E1, E2 = pb.initial_errors(pb.point_at_depth(depth, 0.0, member))
+        hold = float(bm.hold_time(E1, E2, depth - 2 * options.margin))
+        if not math.isfinite(hold):
+            raise PlanningError(f"the initial state cannot be certified inside F: ||e1(0)|| = "
+                                f"{E1:.4g}, ||e2(0)|| = {E2:.4g}, cushion depth {depth:g} m")
+        e1, e2 = ((float(v) for v in bm.grow(E1, E2, hold)) if hold > 0 else (E1, E2))
+        pattern = "R" + "XS" * N
+        pre = [hold_segment(0.0, hold, point, member, depth)] if hold > 0 else []
+    members = _offline_members(pb, bm, pattern, hold, e1, e2)
+    prog = program(pb, pattern, options, members, member)
+    res = climb(prog, ["cold", "perturbed", "perturbed"], t0=hold, E1=e1, E2=e2,
+                depth=PlaneStart.rest(point), vmax=vmax, amax=amax,
+                rng=np.random.default_rng(0),
+                segments_of=lambda sol: pre + phases_to_segments(hold, 0.0, sol.phases),
+                certify=lambda segs, lim: certify(Reference(pb.geometry, list(segs)), pb, E1, E2,
+                                                  limits=lim,
+                                                  first_stable_relaxed=start == "initial"))
+    if not res.found:
+        raise planning_error(pb, bm, e1, e2, pattern[0].replace("R", "S"), vmax, amax,
+                             res.attempts, PEAKS)
+    return OfflinePlan(Reference(pb.geometry, list(res.segments)), res.solution,
+                       res.certificate, (E1, E2), hold, res.attempts)
