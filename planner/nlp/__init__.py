@@ -18,11 +18,31 @@ on ``x_d`` subject to the conditions of docs/DESIGN.md, section 4. One job per m
 
 from .diagnose import Diagnosis, diagnose
 from .ladder import Attempt, Outcome
-from .offline import OfflinePlan, plan_offline
+from . import offline as _offline
+from .offline import OfflinePlan
 from .online import NlpPolicy
 from .options import TRANSITIONS, NlpOptions
 from .program import ExcursionProgram, ProgramSolution, WarmStart, limit_samples
+from .plane_plans import plan_offline_plane
 from .unpack import Piece, PlannedExcursion, PlannedStable, phases_to_segments
+
+
+def plan_offline(problem, *, cycles=None, options=None, vmax=None, amax=None,
+                 start="initial") -> OfflinePlan:
+    """The offline NLP plan of the family ``options.transitions``: the blend families'
+    (:func:`planner.nlp.offline.plan_offline`) or the ``"optimal"`` one's
+    (:func:`planner.nlp.plane_plans.plan_offline_plane`); the same arguments and result.
+
+    Examples
+    --------
+    >>> plan_offline("paper-simulation", cycles=1, vmax=5.5, amax=38.0).certificate.passed
+    True
+    """
+    if options is not None and options.transitions == "optimal":
+        return plan_offline_plane(problem, cycles=cycles, options=options, vmax=vmax,
+                                  amax=amax, start=start)
+    return _offline.plan_offline(problem, cycles=cycles, options=options, vmax=vmax,
+                                 amax=amax, start=start)
 
 __all__ = ["NlpOptions", "TRANSITIONS", "ExcursionProgram", "ProgramSolution", "WarmStart",
            "limit_samples", "NlpPolicy", "plan_offline", "OfflinePlan", "Attempt", "Outcome",

@@ -66,11 +66,6 @@ def plan_offline(problem, *, cycles: int | None = None, options: NlpOptions | No
     >>> off.certificate.passed, off.solution.success
     (True, True)
     """
-    if options is not None and options.transitions == "optimal":
-        from .plane_plans import plan_offline_plane
-
-        return plan_offline_plane(problem, cycles=cycles, options=options, vmax=vmax,
-                                  amax=amax, start=start)
     pb = as_problem(problem)
     if start not in STARTS:
         raise ValueError(f"start = {start!r}: allowed: {', '.join(map(repr, STARTS))}")

@@ -7,8 +7,9 @@ trajectories of the reference's position, by direct multiple shooting: per trans
 pieces of equal duration ``T / N`` with the position, velocity and acceleration at the knots
 as variables and a constant jerk per piece (the change of the acceleration over it) as the
 control. The reference is C2: its acceleration is continuous and piecewise linear, so its
-largest norm over a piece is at a knot. Every constraint is written with the region's own signed distance (CasADi versions of
-:mod:`planner.regions`) and the bound model's own growth and decay (:mod:`planner.bounds`):
+largest norm over a piece is at a knot. Every constraint is written with the region's own
+signed distance (CasADi versions of :mod:`planner.regions`) and the bound model's own growth
+and decay (:mod:`planner.bounds`):
 
 - speed at the knots and mid-pieces, acceleration at the knots (exact there);
 - a stable phase (brake to rest, hold, launch) certainly inside ``F`` at every knot and

@@ -15,6 +15,7 @@ from ..problem import as_problem
 from ..reference import Reference, Segment
 from .diagnose import planning_error
 from .ladder import climb
+from .offline import STARTS, OfflinePlan
 from .options import NlpOptions
 from .plane import PlaneStart, program
 from .unpack import phases_to_segments
@@ -124,7 +125,6 @@ class PlanePolicy(Policy):
             if hold > 0:
                 E1, E2 = (float(v) for v in bm.grow(e1, e2, hold))
                 pre = [hold_segment(t, t + hold, self.state.p, self.member, depth)]
-        limits = type(pb.limits)(self.vmax, self.amax)
         relaxed = not any(r.kind == "excursion" for r in self.schedule)
         best, attempts = None, []
         for members in _candidates(pb, pattern, self.member):
@@ -275,8 +275,6 @@ def plan_offline_plane(problem, *, cycles: int | None = None, options: NlpOption
     >>> off.certificate.passed, off.solution.success
     (True, True)
     """
-    from .offline import STARTS, OfflinePlan
-
     pb = as_problem(problem)
     if start not in STARTS:
         raise ValueError(f"start = {start!r}: allowed: {', '.join(map(repr, STARTS))}")
