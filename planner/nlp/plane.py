@@ -166,6 +166,31 @@ class _MemberModel:
     def sd(self, p):
         return self.fun(p)[0]
 
+    def inside(self, p, D):
+        """Constraint expressions, all ``<= 0`` exactly when ``sd(p) <= -D``.
+
+        A rounded polygon ``P_in (+) disk(rho)``: ``sd = sd(P_in) - rho``, so ``sd <= -D`` is
+        each edge's offset ``h_i(p) <= rho - D`` together with ``dist(p, P_in)^2 <=
+        relu(rho - D)^2`` (the one implies the other on each side of ``D = rho``): smooth,
+        where the signed distance has kinks along the medial axis. Otherwise ``sd(p) + D``.
+        """
+        if self.edges is None:
+            return [self.sd(p) + D]
+        m = self.member
+        rho = m.corner_radius
+        h = [ca.dot(ca.DM(a), p) - bi for a, bi in zip(m._A, m._bin)]
+        dists = []
+        for W, T, L in zip(m._W, m._T, m._Lin):
+            w = p - ca.DM(W)
+            tau = ca.fmin(ca.fmax(ca.dot(ca.DM(T), w), 0.0), float(L))
+            dists.append(ca.sumsqr(w - tau * ca.DM(T)))
+        hmax, d2 = h[0], dists[0]
+        for hi, di in zip(h[1:], dists[1:]):
+            hmax, d2 = ca.fmax(hmax, hi), ca.fmin(d2, di)
+        d2 = ca.if_else(hmax <= 0, 0.0, d2)
+        slack = ca.fmax(rho - D, 0.0)
+        return [hi - (rho - D) for hi in h] + [d2 - slack * slack]
+
     def normal_speeds(self, p, v, reach):
         """``(lo, hi)``: models of the least and largest ``nu(b) . v`` over the boundary
         points ``b`` within ``reach`` of ``p``.
@@ -344,8 +369,9 @@ class PlaneProgram:
         bm, opt = self.bm, self.options
         for tau, p, _ in samples:
             E1s, E2s = bm.decay(e1, e2, offset + tau)
-            self._con(self.models[member].sd(p) + bm.reach(E1s, E2s), -ca.inf,
-                      -opt.margin - extra, f"inside {tag}")
+            D = bm.reach(E1s, E2s) + opt.margin + extra
+            for expr in self.models[member].inside(p, D):
+                self._con(expr, -ca.inf, 0.0, f"inside {tag}")
 
     def _crossing(self, member, samples, e1, e2, offset, outward, tag):
         """Condition 6 at samples ``(tau, p, v)`` of a transition: where the state may be on
@@ -404,8 +430,8 @@ class PlaneProgram:
         # conditions 1 and 3 at its end
         e1n, e2n = bm.grow(e1, e2, Tx)
         self._con(bm.V(e1n, e2n) / pb.V_M, -ca.inf, 1.0 - opt.v_margin, f"V_M {tag}")
-        self._con(self.models[m_back].sd(Z3[-1][0:2]) + bm.reach(e1n, e2n), -ca.inf,
-                  -opt.margin, f"cushion {tag}")
+        for expr in self.models[m_back].inside(Z3[-1][0:2], bm.reach(e1n, e2n) + opt.margin):
+            self._con(expr, -ca.inf, 0.0, f"cushion {tag}")
         self.on_path = self.on_path + T2
         self.total = self.total + Tx
         pieces = ([("exit", h1, co, m_out) for co in C1] + [("path", T2, None, m_back)]
@@ -444,8 +470,9 @@ class PlaneProgram:
         self._inside(m, launch, e1, e2, Tb + Th, tag)
         e1n, e2n = bm.decay(e1, e2, Ta)
         self._con(bm.V(e1n, e2n) / pb.V_T, -ca.inf, 1.0 - opt.v_margin, f"V_T {tag}")
-        self._con(self.models[m].sd(Zl[-1][0:2]) + bm.reach(e1n, e2n), -ca.inf,
-                  -Builder.EXIT_MARGIN, f"exit room {tag}")
+        for expr in self.models[m].inside(Zl[-1][0:2], bm.reach(e1n, e2n)
+                                          + Builder.EXIT_MARGIN):
+            self._con(expr, -ca.inf, 0.0, f"exit room {tag}")
         self.total = self.total + Ta
         self.phases.append(("stable", [Ta], pieces))
         t, e1, e2 = self._lift(k, t + Ta, e1n, e2n)

@@ -20,7 +20,7 @@ from .options import NlpOptions
 from .plane import PlaneStart, program
 from .unpack import phases_to_segments
 
-__all__ = ["PlanePolicy", "plan_offline_plane", "end_state", "hold_segment"]
+__all__ = ["PlanePolicy", "plan_offline_plane", "end_state", "hold_segment", "move_segment"]
 
 PEAKS = (1.0, 0.0)
 """The diagnosis's lower bound on a transition's time: the speed limit alone (the program's
@@ -47,6 +47,30 @@ def hold_segment(t0: float, t1: float, point, member: int, depth: float | None =
     """The reference at rest at ``point`` over ``[t0, t1]`` (a constant curve)."""
     x, y = (float(v) for v in point)
     return Segment(t0, t1, depth, depth, phase, member=member, curve=((x, y),))
+
+
+def move_segment(t0: float, a, b, member: int, vmax=None, amax=None) -> Segment:
+    """The reference from rest at ``a`` to rest at ``b`` along the straight line, a quintic in
+    time (the smootherstep), as fast as the limits allow (at least 0.2 s).
+
+    Examples
+    --------
+    >>> seg = move_segment(0.0, (0.0, 0.0), (1.0, 0.0), 0, vmax=1.875, amax=100.0)
+    >>> seg.duration, end_state(seg).p
+    (1.0, (1.0, 0.0))
+    """
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    D = float(np.hypot(*(b - a)))
+    T = 0.2
+    if vmax:
+        T = max(T, 1.875 * D / vmax)
+    if amax:
+        T = max(T, math.sqrt(10.0 / math.sqrt(3.0) * D / amax))
+    d = b - a
+    coeffs = (tuple(a), (0.0, 0.0), (0.0, 0.0), tuple(10.0 * d / T ** 3),
+              tuple(-15.0 * d / T ** 4), tuple(6.0 * d / T ** 5))
+    return Segment(t0, t0 + T, None, None, "hold", member=member,
+                   curve=tuple(tuple(map(float, c)) for c in coeffs))
 
 
 def _members_after(pattern, choice, start_member):
@@ -117,14 +141,9 @@ class PlanePolicy(Policy):
             pattern = ("R" if self.state.at_rest else "S") + "XS" * H
         hold, E1, E2, pre = 0.0, e1, e2, []
         if pattern[0] == "R":
-            depth = -float(pb.geometry.members[self.member].signed_distance(self.state.p))
-            hold = float(bm.hold_time(e1, e2, depth - opt.margin))
-            if not math.isfinite(hold):
-                raise PlanningError(f"the state cannot be certified inside F from ||e1|| = "
-                                    f"{e1:.4g}, ||e2|| = {e2:.4g} at depth {depth:.3g} m")
+            pre, hold = self._settle(t, e1, e2)
             if hold > 0:
                 E1, E2 = (float(v) for v in bm.grow(e1, e2, hold))
-                pre = [hold_segment(t, t + hold, self.state.p, self.member, depth)]
         relaxed = not any(r.kind == "excursion" for r in self.schedule)
         best, attempts = None, []
         for members in _candidates(pb, pattern, self.member):
@@ -156,6 +175,31 @@ class PlanePolicy(Policy):
             self.fallbacks.append((t, tuple(attempts)))
             return None
         raise error
+
+    def _settle(self, t, e1, e2):
+        """Segments that bring the reference, at rest, to where the state is certainly inside:
+        a hold where it is, or (when the reach never fits there) a move to the region's deepest
+        point and a hold there; and their duration."""
+        pb, opt, bm = self.problem, self.options, self.cbm
+        member = pb.geometry.members[self.member]
+        depth = -float(member.signed_distance(self.state.p))
+        hold = float(bm.hold_time(e1, e2, depth - opt.margin))
+        if math.isfinite(hold):
+            pre = [hold_segment(t, t + hold, self.state.p, self.member, depth)] if hold else []
+            return pre, hold
+        deep = np.asarray(member.deepest_point, float)
+        move = move_segment(t, self.state.p, deep, self.member, self.vmax, self.amax)
+        T = move.duration
+        e1m, e2m = (float(v) for v in bm.grow(e1, e2, T))
+        rest = float(bm.hold_time(e1m, e2m, member.max_depth - opt.margin))
+        if not math.isfinite(rest):
+            raise PlanningError(f"the state cannot be certified inside F from ||e1|| = "
+                                f"{e1:.4g}, ||e2|| = {e2:.4g}, even at the deepest point "
+                                f"(depth {member.max_depth:.3g} m)")
+        self.state = PlaneStart.rest(tuple(deep))
+        pre = [move] + ([hold_segment(t + T, t + T + rest, deep, self.member,
+                                      member.max_depth)] if rest else [])
+        return pre, T + rest
 
     def _split(self, segs, t_first_end):
         """The segments up to the first planned phase's end, and the rest by phase."""
