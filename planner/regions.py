@@ -696,7 +696,7 @@ class _RoundedPolygon(_Convex):
         >>> import casadi as ca
         >>> F = Rectangle((0.0, 0.0), (4.0, 2.0), corner_radius=0.5)
         >>> [round(float(F.signed_distance(ca.DM(q))), 12) for q in ([0.0, 0.0], [3.0, 2.0])]
-        [-1.0, 1.118033988750]
+        [-1.0, 1.62132034356]
         """
         if not is_symbolic(p):
             return super().signed_distance(p)

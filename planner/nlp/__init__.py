@@ -35,7 +35,7 @@ def plan_offline(problem, *, cycles=None, options=None, vmax=None, amax=None,
 
     Examples
     --------
-    >>> plan_offline("paper-simulation", cycles=1, vmax=5.5, amax=38.0).certificate.passed
+    >>> plan_offline("paper-simulation", cycles=2, vmax=5.5, amax=38.0).certificate.passed
     True
     """
     if options is not None and options.transitions == "optimal":

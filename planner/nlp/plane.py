@@ -244,8 +244,8 @@ def quintic_guess(z0, z1, T, n):
     Examples
     --------
     >>> Z, U = quintic_guess(np.zeros(6), np.array([1.0, 0, 0, 0, 0, 0]), 1.0, 4)
-    >>> Z[-1].round(12).tolist(), Z[2, 0].round(12)
-    ([1.0, 0.0, 0.0, 0.0, 0.0, 0.0], np.float64(0.5))
+    >>> (Z[-1].round(12) + 0.0).tolist(), float(Z[2, 0].round(12))
+    ([1.0, 0.0, 0.0, 0.0, 0.0, 0.0], 0.5)
     """
     z0, z1 = np.asarray(z0, float), np.asarray(z1, float)
     p0, v0, a0 = z0[:2], z0[2:4], z0[4:]
@@ -288,7 +288,7 @@ class PlaneProgram:
     >>> start = PlaneStart((0.976, 0.0), (0.5, 0.0))
     >>> sol = prog.solve(0.0, 0.0, 0.0139, start, vmax=5.54, amax=37.6)
     >>> sol.success, [type(ph).__name__ for ph in sol.phases], round(sol.share, 2)
-    (True, ['PlannedExcursion', 'PlannedStable'], 0.5)
+    (True, ['PlannedExcursion', 'PlannedStable'], 0.45)
     """
 
     def __init__(self, problem, pattern: str, options: NlpOptions, members=None,

@@ -103,11 +103,11 @@ class PlanePolicy(Policy):
 
     Examples
     --------
-    >>> pol = PlanePolicy("paper-simulation", NlpOptions(transitions="optimal"), vmax=5.54,
-    ...                   amax=39.3)
-    >>> t_exit = pol.begin(0.0, 0.0, 0.01)
-    >>> pol.schedule[0].kind, pol.certificates[0].passed
-    ('stable', True)
+    >>> from planner.nlp import NlpPolicy
+    >>> pol = NlpPolicy("paper-simulation", NlpOptions(transitions="optimal"), vmax=5.54,
+    ...                 amax=39.3)
+    >>> type(pol).__name__, pol.state.at_rest, [round(x, 3) for x in pol.state.p]
+    ('PlanePolicy', True, [0.1, 0.0])
     """
 
     name = "nlp"

@@ -1,0 +1,155 @@
+"""The "optimal" family: curve segments, symbolic signed distances, the program, its plans."""
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from dwellplan.cli import main
+from planner.certificate import certify
+from planner.kinematics import curve_state, jerk_piece
+from planner.nlp import NlpOptions, NlpPolicy, plan_offline
+from planner.nlp.plane import PlaneStart, program, quintic_guess
+from planner.nlp.plane_plans import PlanePolicy, end_state, move_segment
+from planner.problem import as_problem
+from planner.reference import Reference, Segment
+from planner.regions import Disk, Ellipse, Polygon, Rectangle, Union
+from sim import simulate
+from sim.metrics import reference_peaks, violations
+
+OPTIMAL = NlpOptions(transitions="optimal")
+
+
+def test_curve_state_is_the_polynomial_and_its_derivatives():
+    rng = np.random.default_rng(1)
+    c = rng.normal(size=6)
+    tau = np.linspace(-1.0, 2.0, 7)
+    p, v, a = curve_state(tuple(c), tau)
+    poly = np.polynomial.Polynomial(c)
+    assert np.allclose(p, poly(tau)) and np.allclose(v, poly.deriv()(tau))
+    assert np.allclose(a, poly.deriv(2)(tau))
+
+
+def test_a_jerk_piece_ends_where_its_constant_jerk_takes_it():
+    coeffs, (p, v, a) = jerk_piece(1.0, -2.0, 3.0, 12.0, 0.5)
+    # closed forms of constant jerk
+    assert p == pytest.approx(1.0 - 2.0 * 0.5 + 1.5 * 0.25 + 2.0 * 0.125)
+    assert v == pytest.approx(-2.0 + 3.0 * 0.5 + 6.0 * 0.25)
+    assert a == pytest.approx(3.0 + 6.0)
+
+
+def test_the_reference_samples_curve_segments_exactly_and_holds_their_end():
+    geo = as_problem("paper-simulation").geometry
+    seg = Segment(1.0, 2.0, 0.5, 0.2, "exit", curve=((0.5, 0.0), (0.1, 0.2), (0.0, -0.3)))
+    ref = Reference(geo, [seg])
+    x, xd, xdd, _ = ref.sample([1.5, 3.0])
+    assert x[0, :2] == pytest.approx([0.55, 0.1 - 0.075])
+    assert xd[0, :2] == pytest.approx([0.1, 0.2 - 0.3]) and xdd[0, :2] == pytest.approx([0, -0.6])
+    assert x[1, :2] == pytest.approx([0.6, 0.2 - 0.3]) and not np.any(xd[1, :2])
+
+
+def test_reference_peaks_of_curves_match_dense_sampling():
+    geo = as_problem("paper-simulation").geometry
+    ref = Reference(geo, [Segment(0.0, 1.0, 0.5, 0.5, "stable",
+                                  curve=((0.0, 0.0), (1.0, 0.0), (0.0, 2.0), (-1.0, 0.0)))])
+    t = np.linspace(0.0, 1.0, 20001)
+    _, xd, xdd, _ = ref.sample(t)
+    speed, accel = reference_peaks(ref, 1.0)
+    assert speed == pytest.approx(np.linalg.norm(xd[:, :2], axis=1).max(), rel=1e-6)
+    assert accel == pytest.approx(np.linalg.norm(xdd[:, :2], axis=1).max(), rel=1e-6)
+
+
+@pytest.mark.parametrize("region", [
+    Rectangle((0.0, 0.0), (3.0, 2.0), corner_radius=0.3),
+    Polygon([(0, 0), (3, 0), (4, 2), (1, 3)], corner_radius=0.2),
+    Polygon([(0, 0), (2, 0), (1, 2)]),
+    Ellipse((2.1, 0.0), (0.6, 0.45), angle=0.3),
+    Ellipse((0.0, 0.0), (2.0, 0.5), angle=1.0),
+    Union((Disk((-2.0, 0.0), 0.5), Rectangle((2.0, 0.0), (1.0, 1.0)))),
+])
+def test_the_symbolic_signed_distance_is_the_exact_one(region):
+    rng = np.random.default_rng(0)
+    lo, hi = np.array(region.bounding_box()).reshape(2, 2)
+    P = rng.uniform(lo - 1.0, hi + 1.0, (400, 2))
+    x = ca.SX.sym("x", 2)
+    f = ca.Function("f", [x], [region.signed_distance(x)])
+    sym = np.array(f(P.T)).ravel()
+    assert np.abs(sym - region.signed_distance(P)).max() < 1e-9
+
+
+def test_quintic_guess_matches_both_end_states():
+    z0 = np.array([0.0, 1.0, 2.0, 0.0, 0.0, 1.0])
+    z1 = np.array([1.0, 0.0, 0.0, -1.0, 3.0, 0.0])
+    Z, U = quintic_guess(z0, z1, 0.7, 5)
+    assert np.allclose(Z[0], z0) and np.allclose(Z[-1], z1) and U.shape == (5, 2)
+
+
+def test_a_move_is_at_rest_at_both_ends_and_within_the_limits():
+    seg = move_segment(0.0, (0.0, 0.0), (1.0, 1.0), 0, vmax=2.0, amax=5.0)
+    ref = Reference(as_problem("paper-simulation").geometry, [seg])
+    speed, accel = reference_peaks(ref, seg.t1)
+    assert speed <= 2.0 * (1 + 1e-6) and accel <= 5.0 * (1 + 1e-6)
+    end = end_state(seg)
+    assert end.p == pytest.approx((1.0, 1.0))
+    assert max(map(abs, end.v + end.a)) < 1e-9
+
+
+@pytest.mark.slow
+def test_an_excursion_program_gives_a_certified_phase_on_paper_simulation():
+    pb = as_problem("paper-simulation")
+    prog = program(pb, "XS", OPTIMAL)
+    start = PlaneStart((0.976, 0.0), (0.5, 0.0))
+    sol = prog.solve(0.0, 0.0, 0.0139, start, vmax=5.54, amax=37.6)
+    assert sol.success and 0.4 < sol.share < 0.6
+    from planner.nlp.unpack import phases_to_segments
+
+    segs = phases_to_segments(0.0, 0.0, sol.phases)
+    cert = certify(Reference(pb.geometry, segs), pb, 0.0, 0.0139,
+                   limits=type(pb.limits)(5.54, 37.6), first_stable_relaxed=False)
+    # the program's samples: at most a peak between them (the ladder's tightened rung)
+    assert all(f.condition == 4 for f in cert.failures), cert.failures
+    # the exit ends on the path, moving with it
+    exit_end = [s for s in segs if s.phase == "exit"][-1]
+    g = pb.geometry.path_state(np.array([exit_end.t1]))
+    end = end_state(exit_end)
+    assert np.allclose(end.p, g[0][0], atol=1e-6) and np.allclose(end.v, g[1][0], atol=1e-5)
+
+
+@pytest.mark.slow
+def test_optimal_is_at_least_free_in_steady_cycles_at_equal_limits():
+    pb = as_problem("paper-simulation")
+    free = plan_offline(pb, cycles=2, options=NlpOptions(transitions="free"), vmax=5.54,
+                        amax=37.6, start="exit")
+    best = plan_offline(pb, cycles=2, options=OPTIMAL, vmax=5.54, amax=37.6, start="exit")
+    assert best.certificate.passed and free.certificate.passed
+    share = lambda off: off.reference.on_path_time() / off.reference.t_end  # noqa: E731
+    assert share(best) >= share(free)
+
+
+@pytest.mark.slow
+def test_the_online_policy_flies_certified_plans_without_violations():
+    pb = as_problem("paper-simulation")
+    sc = pb.scenario.replace(simulation__duration=10.0)
+    logs = simulate(sc, lambda s: NlpPolicy(s, OPTIMAL, vmax=5.68, amax=28.4), seeds=[0],
+                    disturbance="adversarial")
+    pol = logs[0].policy
+    assert isinstance(pol, PlanePolicy) and pol.certificates
+    assert all(c.passed for c in pol.certificates) and not pol.fallbacks
+    assert violations(logs[0], sc).total == 0
+    assert any(s.curve is not None for s in pol.reference.segments)
+
+
+@pytest.mark.slow
+def test_a_region_too_small_for_the_initial_errors_is_infeasible_with_its_numbers(tmp_path,
+                                                                                  capsys):
+    out = tmp_path / "o"
+    assert main(["two-zones", "--design", "nlp", "--transitions", "optimal", "--runs", "1",
+                 "--no-figures", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "cannot be certified inside F from ||e1|| = 1.288" in err[0]
+    assert "deepest point (depth 0.55 m)" in err[0] and not out.exists()
+
+
+def test_remeasure_takes_the_optimal_family():
+    assert NlpOptions(transitions="optimal", remeasure=0.1).remeasure == 0.1
+    with pytest.raises(ValueError, match="free' or 'optimal"):
+        NlpOptions(transitions="quintic", remeasure=0.1)
