@@ -488,11 +488,14 @@ class PlaneProgram:
         t0, E1, E2 = self.params[:3]
         state = (t0, E1, E2, ca.vertcat(*self.params[3:9]))
         where = self.start_member
+        self.slices = []    # per phase: its variables and its constraints, as index ranges
         for k, (kind, m) in enumerate(zip(self.pattern, self.members)):
+            w0, g0 = len(self.names), len(self.lbg)
             if kind == "X":
                 state = self._excursion(k, state, where, m)
             else:
                 state = self._stable(k, kind, state, m)
+            self.slices.append((slice(w0, len(self.names)), slice(g0, len(self.lbg))))
             where = m
         P = self._var("on_path_total", 0.0, ca.inf)
         D = self._var("duration_total", 1e-3, ca.inf)
@@ -550,29 +553,63 @@ class PlaneProgram:
         amax = amax if amax is not None else (lim.accel if lim.accel is not None else 1e4)
         return np.concatenate([[t0, E1, E2], start.vector(), [vmax, amax]])
 
-    def _frame(self, t):
-        """Origin and angle of the start member's boundary frame at the path point ``g(t)``."""
-        fr = self.problem.geometry.frame(np.array([t]), member=self.start_member)
+    def _frame(self, t, member=None):
+        """Origin and angle of a member's boundary frame at the path point ``g(t)``."""
+        member = self.start_member if member is None else member
+        fr = self.problem.geometry.frame(np.array([t]), member=member)
         n = fr.normal[0]
         return fr.point[0], math.atan2(n[1], n[0])
 
     def shifted(self, warm: WarmStart, t0: float) -> np.ndarray:
-        """The warm start's solution moved to start at ``t0``: its times shifted, its points and
-        vectors carried by the rigid motion between the boundary frames at the two starts (the
-        symmetry of a circle about a disk's centre, an approximation elsewhere)."""
+        """The warm start's solution moved to start at ``t0``: its times shifted, and each
+        phase's points and vectors carried by the rigid motion between the boundary frames at
+        that phase's old and new start times (the symmetry of a circle about a disk's centre,
+        an approximation elsewhere)."""
         x = warm.x.copy()
-        x[self._times] += t0 - warm.t0
-        (o0, a0), (o1, a1) = self._frame(warm.t0), self._frame(t0)
-        c, s = math.cos(a1 - a0), math.sin(a1 - a0)
-        rot = np.array([[c, -s], [s, c]])
+        dt = t0 - warm.t0
+        starts = [warm.t0] + [warm.x[i] for i, _, _ in self.lifted[:-1]]
         P = np.array(self._points, int)
         V = np.array(self._vectors, int)
-        for idx, shift in ((P, True), (V, False)):
-            if idx.size:
-                xy = np.stack([x[idx], x[idx + 1]], axis=-1)
-                xy = ((xy - o0) @ rot.T + o1) if shift else xy @ rot.T
-                x[idx], x[idx + 1] = xy[:, 0], xy[:, 1]
+        for (ws, _), t_old, kind, m, prev in zip(self.slices, starts, self.pattern,
+                                                 self.members,
+                                                 (self.start_member,) + self.members):
+            member = prev if kind == "X" else m
+            (o0, a0), (o1, a1) = self._frame(t_old, member), self._frame(t_old + dt, member)
+            c, s = math.cos(a1 - a0), math.sin(a1 - a0)
+            rot = np.array([[c, -s], [s, c]])
+            for idx, shift in ((P, True), (V, False)):
+                idx = idx[(idx >= ws.start) & (idx < ws.stop)]
+                if idx.size:
+                    xy = np.stack([x[idx], x[idx + 1]], axis=-1)
+                    xy = ((xy - o0) @ rot.T + o1) if shift else xy @ rot.T
+                    x[idx], x[idx + 1] = xy[:, 0], xy[:, 1]
+        x[self._times] += dt
         return x
+
+    def spliced(self, t0, E1, E2, start: PlaneStart, same=None, last=None) -> WarmStart:
+        """A start for a solve at ``t0``: ``same``, this program's last solution (moved by
+        :meth:`shifted`), or :meth:`initial_guess`; its leading phases replaced by the phases
+        that ``last = (program, warm start)``, the latest solve (of any pattern, whose first
+        phase has just been flown), planned after its first one: the receding horizon, exact
+        in any geometry. Multipliers are those of ``same`` (zeros without it)."""
+        if same is not None:
+            x, lam_x, lam_g = self.shifted(same, t0), same.lam_x.copy(), same.lam_g.copy()
+        else:
+            x = self.initial_guess(t0, E1, E2, start)
+            lam_x, lam_g = np.zeros(self.n_var), np.zeros(self.lbg.size)
+        if last is not None:
+            prog, ws = last
+            for k, (kind, m) in enumerate(zip(self.pattern, self.members)):
+                j = k + 1
+                if (j >= len(prog.pattern) or prog.pattern[j] != kind or kind == "R"
+                        or prog.members[j] != m):
+                    break
+                (wa, ga), (wb, gb) = self.slices[k], prog.slices[j]
+                x[wa], lam_x[wa] = ws.x[wb], ws.lam_x[wb]
+                lam_g[ga] = ws.lam_g[gb]
+        x[self._iP] = sum(x[i] for i, n in enumerate(self.names) if n.startswith("T2 "))
+        x[self._iD] = x[self.lifted[-1][0]] - t0
+        return WarmStart(x, lam_x, lam_g, t0)
 
     def initial_guess(self, t0, E1, E2, start: PlaneStart) -> np.ndarray:
         """A guess like the paper's design, its transitions quintics between anchors."""

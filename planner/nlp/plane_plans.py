@@ -126,6 +126,7 @@ class PlanePolicy(Policy):
         self.state = PlaneStart.rest(pb.point_at_depth(self.depth, 0.0, self.member)
                                      [list(pb.geometry.position)])
         self.warm = {}
+        self._last = None     # (program, warm start) of the latest certified solve
         self.certificates = []
         self.fallbacks = []
         self._rest = []
@@ -149,8 +150,12 @@ class PlanePolicy(Policy):
         for members in _candidates(pb, pattern, self.member):
             prog = program(pb, pattern, opt, members, self.member)
             key = (pattern, members)
-            warm = self.warm.get(key)
-            rungs = (["warm", "last point"] if warm is not None else []) + ["cold", "perturbed"]
+            same = self.warm.get(key)
+            warm = None
+            if same is not None or self._last is not None:
+                warm = prog.spliced(t + hold, E1, E2, self.state, same, self._last)
+            rungs = ((["warm"] if same is not None else []) + (["last point"] if warm else [])
+                     + ["cold", "perturbed"])
             res = climb(prog, rungs, t0=t + hold, E1=E1, E2=E2, depth=self.state,
                         vmax=self.vmax, amax=self.amax, warm=warm,
                         rng=np.random.default_rng(len(self.schedule)),
@@ -163,8 +168,9 @@ class PlanePolicy(Policy):
                 self.warm[key] = res.warm_start
             attempts += list(res.attempts)
             if res.found and (best is None or res.solution.share > best.solution.share):
-                best = res
+                best, best_prog = res, prog
         if best is not None:
+            self._last = (best_prog, best.solution.warm_start)
             self.certificates.append(best.certificate)
             return best.solution, best.segments, hold
         error = planning_error(pb, bm, E1, E2, pattern[0].replace("R", "S"), self.vmax,
