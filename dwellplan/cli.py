@@ -56,6 +56,18 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--verbose", action="store_true",
                    help="progress, IPOPT's output, and the traceback of an internal error")
+    # -- distributed runs and sweeps (sim.distributed, dwellplan.sweep; see _distributed) --
+    p.add_argument("--sweep", type=Path, default=None, metavar="FILE",
+                   help="run the grid of a sweep file (TOML: scenario fields and NLP options, "
+                        "times seeds); writes <FILE stem>.csv and .png to --out (default: the "
+                        "current folder)")
+    p.add_argument("--workers", type=_worker_count, default=None, metavar="N",
+                   help="run the closed loops on a local cluster of N worker processes "
+                        "(default: in this process)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="run the closed loops on a running dask scheduler (tcp://host:port; "
+                        "start one with 'dask scheduler' and workers with 'dask worker "
+                        "ADDRESS')")
     return p
 
 
@@ -130,7 +142,7 @@ def main(argv=None) -> int:
                                f"(a bug; {where}); nothing written")
 
 
-def _run(args) -> int:
+def _run(args, client=None) -> int:
     from planner.policy import PlanningError
     from planner.scenario import BUILTIN_SCENARIOS, ScenarioError, load_scenario, scenario_to_toml
 
@@ -139,6 +151,9 @@ def _run(args) -> int:
             doc = (make.__doc__ or "").strip().splitlines()[0]
             print(f"{name:20s} {doc}")
         return EXIT_OK
+    if client is None and (args.sweep is not None or args.workers is not None
+                           or args.scheduler is not None):
+        return _distributed(args)
     try:
         sc = load_scenario(args.scenario)
         sim = {}
@@ -203,7 +218,7 @@ def _run(args) -> int:
         try:
             with quiet:
                 cmp = compare(sc, designs, disturbance=args.disturbance, progress=progress,
-                              options=options)
+                              options=options, client=client)
         except PlanningError as exc:
             if exc.kind == "infeasible":
                 return _fail(EXIT_INPUT, f"infeasible scenario: {exc}; nothing written")
@@ -232,6 +247,98 @@ def _run(args) -> int:
         print(f"wrote {path}")
     return EXIT_OK
 
+
+# -- distributed runs and sweeps -------------------------------------------------------------
+
+SWEEP_FLAGS = ("sweep", "workers", "scheduler", "out", "no_figures", "verbose", "scenario")
+"""The options that go with ``--sweep`` (the sweep file sets the rest)."""
+
+
+def _worker_count(text: str) -> int:
+    """``--workers``: an integer from 1 to 1024."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if not 1 <= value <= 1024:
+        raise argparse.ArgumentTypeError(f"{text!r}: allowed: a number of worker processes "
+                                         f"from 1 to 1024")
+    return value
+
+
+def _distributed(args) -> int:
+    """``--sweep``, ``--workers``, ``--scheduler``: check the input, reach the cluster, then
+    run the sweep or the comparison on it. Bad input and an unreachable scheduler exit 2, a
+    cluster lost on the way 3; nothing is written unless everything succeeds."""
+    from planner.scenario import ScenarioError
+    from sim.distributed import ClusterError, connect
+
+    where = (f"--scheduler {args.scheduler}" if args.scheduler is not None
+             else f"--workers {args.workers}")
+    try:
+        if args.workers is not None and args.scheduler is not None:
+            raise _InputError("--workers and --scheduler: give one (a local cluster of N "
+                              "worker processes, or the address of a running scheduler)")
+        spec = _sweep_spec(args) if args.sweep is not None else None
+        if spec is not None:
+            _writable_target(args.out or Path("."), "--out", folder=True)
+    except (_InputError, ScenarioError) as exc:
+        return _fail(EXIT_INPUT, str(exc))
+    with contextlib.ExitStack() as stack:
+        try:
+            client = stack.enter_context(connect(args.scheduler, workers=args.workers))
+        except ClusterError as exc:
+            return _fail(EXIT_INPUT, f"{where}: {exc}; nothing written")
+        try:
+            if spec is None:
+                return _run(args, client=client)
+            return _write_sweep(args, spec, client)
+        except ClusterError as exc:
+            return _fail(EXIT_SOLVER, f"{where}: {exc}; nothing written")
+
+
+def _sweep_spec(args):
+    """The sweep file, checked; the command's options that the file sets are refused."""
+    from dwellplan.sweep import load_sweep
+
+    defaults = vars(_parser().parse_args([]))
+    for key, value in vars(args).items():
+        if key not in SWEEP_FLAGS and value != defaults.get(key):
+            flag = "--" + key.replace("_", "-")
+            raise _InputError(f"{flag}: not with --sweep (the sweep file sets the designs, "
+                              f"seeds, duration, disturbance and NLP options)")
+    given = args.scenario if args.scenario != defaults["scenario"] else None
+    return load_sweep(args.sweep, scenario=given)
+
+
+def _write_sweep(args, spec, client) -> int:
+    """Run the sweep; print its rows; write ``<name>.csv`` (and ``.png``), all or nothing."""
+    from .report import write_files
+    from .sweep import sweep
+
+    out = args.out or Path(".")
+    if args.verbose:
+        where = (f"{sum(client.nthreads().values())} worker threads" if client is not None
+                 else "this process")
+        print(f"optimize: sweep {spec.name}: {len(spec.points)} rows x {len(spec.seeds)} seeds "
+              f"= {spec.runs} runs on {where}", file=sys.stderr)
+    res = sweep(spec, client=client)
+    files = {out / f"{spec.name}.csv": res.csv().encode()}
+    if not args.no_figures:
+        files[out / f"{spec.name}.png"] = res.figure_png()
+    try:
+        written = write_files(files)
+    except OSError as exc:
+        return _fail(EXIT_INPUT, f"cannot write the outputs: {exc}; nothing written")
+    if res.failures:
+        first = next(r for r in res.rows if r.stats.failures)
+        print(f"optimize: warning: {res.failures} of {spec.runs} runs failed (first: "
+              f"{first.point.label()}: {_one_line(first.stats.failed[0])}); see the failed "
+              f"column of {out / (spec.name + '.csv')}", file=sys.stderr)
+    print(res.summary())
+    for path in written:
+        print(f"wrote {path}")
+    return EXIT_OK
 
 
 def _geometry_words(sc) -> str:

@@ -17,12 +17,14 @@ import numpy as np
 
 from planner.certificate import phase_intervals
 from planner.nlp import NlpOptions
-from planner.plan import DESIGNS, Plan, PlaybackPolicy, online_policy, plan
+from planner.plan import DESIGNS, Plan, PlaybackPolicy, plan
 from planner.plotting import figure_png, new_figure
 from planner.problem import Problem, as_problem
 from planner.reference import PHASES
 from planner.scenario import Limits, scenario_to_toml
 from sim.closed_loop import simulate
+from sim.distributed import montecarlo_figures
+from sim.jobs import Design
 from sim.metrics import RunFigures, average, cycle_crossings, figures
 from sim.montecarlo import montecarlo
 
@@ -122,13 +124,15 @@ def fair_limits(problem, smootherstep_figures: RunFigures | None) -> Limits:
 
 def compare(problem, designs=DESIGNS, *, seeds=None, disturbance=None,
             duration=None, offline: bool = True, progress=None,
-            options: NlpOptions | None = None) -> Comparison:
+            options: NlpOptions | None = None, client=None) -> Comparison:
     """Run the designs online in closed loop, plan them offline, and gather the figures.
 
     The smootherstep design runs first; its peak reference speed and acceleration become the
     NLP's limits unless the scenario sets limits. ``options`` (:class:`~planner.nlp.NlpOptions`)
     go to the NLP's online policy and offline plan alike (for example solver output with
-    ``NlpOptions(solver_options={"ipopt.print_level": 5})``).
+    ``NlpOptions(solver_options={"ipopt.print_level": 5})``). With a ``client``
+    (:func:`sim.distributed.connect`), the streamed runs (more than ``LOGGED_RUNS``) go to its
+    cluster, with the same figures.
 
     Examples
     --------
@@ -155,14 +159,18 @@ def compare(problem, designs=DESIGNS, *, seeds=None, disturbance=None,
         if name == "nlp":
             lim = fair_limits(pb, ss_fig)
             cmp.limits = lim
-            factory = online_policy("nlp", options=options, vmax=lim.speed, amax=lim.accel)
+            factory = Design("nlp", options, lim.speed, lim.accel)
         else:
-            factory = online_policy(name)
+            factory = Design(name)
         if len(seeds) > LOGGED_RUNS:
-            # many runs: figures streamed by the batched Monte Carlo; a log of the first
-            # LOGGED_RUNS runs only, for the plots and the per-cycle crossings
-            mc = montecarlo(pb, factory, seeds, disturbance=kind, duration=duration)
-            per = mc.figures
+            # many runs: figures streamed by the batched Monte Carlo (here or on the client's
+            # cluster); a log of the first LOGGED_RUNS runs only, for the plots and the
+            # per-cycle crossings
+            if client is not None:
+                per = montecarlo_figures(pb, factory, seeds, client=client, disturbance=kind,
+                                         duration=duration)
+            else:
+                per = montecarlo(pb, factory, seeds, disturbance=kind, duration=duration).figures
             logs = simulate(pb, factory, seeds=seeds[:LOGGED_RUNS], disturbance=kind,
                             duration=duration)
         else:

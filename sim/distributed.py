@@ -110,7 +110,8 @@ def connect(scheduler: str | None = None, *, workers: int | None = None,
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ValueError(f"workers = {workers!r}: allowed: an integer >= 1")
     with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                      host="127.0.0.1", dashboard_address=None,
+                      host="127.0.0.1", dashboard_address=None,   # no dashboard, and the
+                      scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},   # HTTP on any port
                       silence_logs=logging.ERROR) as cluster, \
             Client(cluster, set_as_default=False) as client:
         yield client

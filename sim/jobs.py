@@ -101,7 +101,8 @@ class Job:
     disturbance_scale, actuator_lag, measurement_noise : float
         Effects beyond the model, as in :func:`sim.simulate`.
     tol : float or None
-        Distance to ``g(t)`` that counts as tracking it (m); default ``design.tolerance``.
+        Distance to ``g(t)`` that counts as tracking it (m); default: that of
+        :func:`sim.montecarlo.montecarlo`.
     tag : object
         The caller's label of these runs (a sweep's row, for example): small, picklable.
 
@@ -229,12 +230,11 @@ def _failure(seed: int, exc: BaseException) -> RunFailure:
 
 def _batch(job: Job, seeds: list) -> list:
     """The figures of ``seeds``, one batch of the Monte Carlo engine."""
-    pb = job.problem
-    tol = pb.scenario.design.tolerance if job.tol is None else float(job.tol)
-    return montecarlo(pb, job.design, seeds, job.disturbance, duration=job.duration, dt=job.dt,
-                      disturbance_scale=job.disturbance_scale, actuator_lag=job.actuator_lag,
-                      measurement_noise=job.measurement_noise, tol=tol, batch=len(seeds),
-                      workers=1, progress=False).figures
+    tol = {} if job.tol is None else {"tol": float(job.tol)}
+    return montecarlo(job.problem, job.design, seeds, job.disturbance, duration=job.duration,
+                      dt=job.dt, disturbance_scale=job.disturbance_scale,
+                      actuator_lag=job.actuator_lag, measurement_noise=job.measurement_noise,
+                      batch=len(seeds), workers=1, progress=False, **tol).figures
 
 
 def run_job(job: Job) -> JobResult:
