@@ -40,3 +40,36 @@ def test_the_free_family_is_reproducible_too():
     alone = montecarlo("paper-simulation", factory, [2], **kw).figures[0]
     inside = montecarlo("paper-simulation", factory, [7, 2, 1], **kw).figures[1]
     assert _same(alone, inside), (alone, inside)
+
+
+@pytest.mark.slow
+def test_a_run_gives_the_same_figures_here_on_a_local_cluster_and_on_a_scheduler(
+        dask_scheduler):
+    """Jobs travel as data (scenario text, design, seeds); each run's figures are the same in
+    this process (the old montecarlo API and run_jobs), on a local cluster of two worker
+    processes and on a separately started scheduler with two workers."""
+    from sim.distributed import connect, run_jobs
+    from sim.jobs import Design, jobs_for
+
+    address, _ = dask_scheduler
+    kw = dict(duration=4.0)
+    designs = {"quintic": Design("nlp", NlpOptions(transitions="quintic"), **LIMITS),
+               "smootherstep": Design("smootherstep")}
+    jobs = [job for tag, d in designs.items()
+            for job in jobs_for("paper-simulation", d, range(4), batch=2, tag=tag, **kw)]
+
+    def figures(results):
+        out = {(r.tag, s): f for r in results for s, f in r.completed}
+        assert len(out) == 8
+        return out
+
+    here = figures(run_jobs(jobs, progress=False))
+    for tag, d in designs.items():
+        old = montecarlo("paper-simulation", d, range(4), progress=False, **kw).figures
+        assert all(_same(here[(tag, s)], f) for s, f in enumerate(old))
+    with connect(workers=2) as client:
+        local = figures(run_jobs(jobs, client=client, progress=False))
+    remote = figures(run_jobs(jobs, client=address, progress=False))
+    for key, f in here.items():
+        assert _same(f, local[key]), (key, f, local[key])
+        assert _same(f, remote[key]), (key, f, remote[key])
