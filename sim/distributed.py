@@ -33,8 +33,8 @@ from .closed_loop import SimulationError
 from .jobs import Design, JobResult, RunFailure, jobs_for, run_job
 from .metrics import FIGURES, RunFigures
 
-__all__ = ["ClusterError", "connect", "run_jobs", "summarize", "FigureStats", "batch_size",
-           "montecarlo_figures", "CONNECT_TIMEOUT_S", "RETRIES", "KEPT_FAILURES"]
+__all__ = ["ClusterError", "connect", "spawn_cluster", "run_jobs", "summarize", "FigureStats",
+           "batch_size", "montecarlo_figures", "CONNECT_TIMEOUT_S", "RETRIES", "KEPT_FAILURES"]
 
 CONNECT_TIMEOUT_S = 5.0
 """How long :func:`connect` tries to reach a scheduler (s)."""
@@ -115,6 +115,64 @@ def connect(scheduler: str | None = None, *, workers: int | None = None,
                       silence_logs=logging.ERROR) as cluster, \
             Client(cluster, set_as_default=False) as client:
         yield client
+
+
+@contextlib.contextmanager
+def spawn_cluster(workers: int = 2, *, folder=None, timeout: float = 60.0):
+    """A scheduler and workers started as their own processes on 127.0.0.1, with the
+    commands one runs on separate machines (``dask scheduler``; ``dask worker ADDRESS
+    --nworkers N --nthreads 1``); both are stopped when the block ends, also on failure.
+
+    Yields ``(address, pid)``: the scheduler's address and the process id of the ``dask
+    worker`` command (its process group holds the workers). Their output goes to
+    ``cluster.log`` in ``folder`` (default: a temporary folder).
+    """
+    import json
+    import os
+    import signal
+    import subprocess
+    import tempfile
+
+    from distributed import Client
+
+    own = tempfile.TemporaryDirectory() if folder is None else None
+    where = own.name if own is not None else str(folder)
+    info = os.path.join(where, "scheduler.json")
+    dask = [sys.executable, "-m", "dask"]
+    procs = []
+    with open(os.path.join(where, "cluster.log"), "wb") as log:
+        try:
+            procs.append(subprocess.Popen(
+                dask + ["scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+                        "--dashboard-address", "127.0.0.1:0", "--scheduler-file", info],
+                stdout=log, stderr=log, start_new_session=True))
+            deadline = time.monotonic() + timeout
+            while not (os.path.exists(info) and os.path.getsize(info)):
+                if time.monotonic() > deadline or procs[0].poll() is not None:
+                    raise ClusterError(f"the scheduler did not start (see {log.name})")
+                time.sleep(0.1)
+            with open(info, encoding="utf-8") as fh:
+                address = json.load(fh)["address"]
+            procs.append(subprocess.Popen(
+                dask + ["worker", address, "--nworkers", str(int(workers)), "--nthreads", "1",
+                        "--no-dashboard", "--death-timeout", str(int(timeout)),
+                        "--local-directory", where],
+                stdout=log, stderr=log, start_new_session=True))
+            with Client(address, timeout=timeout, set_as_default=False) as client:
+                client.wait_for_workers(int(workers), timeout=timeout)
+            yield address, procs[1].pid
+        finally:
+            for p in reversed(procs):      # the workers first, then the scheduler
+                if p.poll() is None:
+                    os.killpg(p.pid, signal.SIGTERM)
+            for p in reversed(procs):
+                try:
+                    p.wait(15)
+                except subprocess.TimeoutExpired:
+                    os.killpg(p.pid, signal.SIGKILL)
+                    p.wait(5)
+            if own is not None:
+                own.cleanup()
 
 
 def _threads(client) -> int:

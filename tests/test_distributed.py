@@ -77,3 +77,24 @@ def test_a_killed_worker_loses_no_run():
             a, b = a.as_dict(), b.as_dict()
             assert all(a[k] == b[k] or (math.isnan(a[k]) and math.isnan(b[k])) for k in a
                        if k != "solve_ms_median"), (tag, a, b)
+
+
+def test_optimize_with_workers_gives_the_same_report(tmp_path):
+    """More runs than the comparison logs: the streamed ones go to the local cluster, with
+    the same figures."""
+    import json
+
+    reports = []
+    for flags in ([], ["--workers", "2"]):
+        path = tmp_path / f"r{len(reports)}.json"
+        assert main(["--design", "smootherstep", "--runs", "22", "--duration", "2",
+                     "--report", str(path), *flags]) == 0
+        reports.append(_untimed(json.loads(path.read_text())))
+    assert reports[0] == reports[1]
+
+
+def _untimed(o):
+    """A report without its wall-clock figures."""
+    if isinstance(o, dict):
+        return {k: _untimed(v) for k, v in o.items() if k != "solve_ms_median"}
+    return [_untimed(v) for v in o] if isinstance(o, list) else o
