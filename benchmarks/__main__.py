@@ -30,6 +30,8 @@ SIZES = {
     "mc_nlp": ({"runs": 20, "duration": 30.0}, {"runs": 4, "duration": 30.0}),
     # the whole 1000-run Monte Carlo of both designs, measured (full run only)
     "mc_full": ({"runs": 1000, "duration": 30.0}, None),
+    # the NLP's runs in this process, on a local cluster and on a scheduler (quick: 50 runs)
+    "mc_dask": ({"runs": 1000, "duration": 30.0}, {"runs": 50, "duration": 30.0}),
 }
 BENCHMARKS = tuple(SIZES)
 
@@ -67,6 +69,8 @@ def run(quick: bool = False, only=None, workers: int = 2) -> dict:
             raw[name] = suite.montecarlo_nlp(**pick(name))
         elif name == "mc_full":
             raw[name] = suite.montecarlo_both(**pick(name), workers=workers)
+        elif name == "mc_dask":
+            raw[name] = suite.montecarlo_distributed(**pick(name), workers=workers)
         _log(f"{name} done in {time.perf_counter() - tic:.1f} s")
     return {"raw": raw, "report": report(raw, quick)}
 
@@ -148,6 +152,18 @@ def report(raw: dict, quick: bool) -> dict:
         "montecarlo_1000_measured_nlp_s": _get(raw, "mc_full", "nlp_s"),
         "montecarlo_1000_measured_smootherstep_s": _get(raw, "mc_full", "smootherstep_s"),
         "montecarlo_1000_measured_nlp_violations": _get(raw, "mc_full", "nlp_violations"),
+        "dask_runs": _get(raw, "mc_dask", "runs"),
+        "dask_workers": _get(raw, "mc_dask", "workers"),
+        "dask_in_process_s": _get(raw, "mc_dask", "in_process_s"),
+        "dask_per_run_ms": _get(raw, "mc_dask", "per_run_s") * 1e3,
+        "dask_batch_fixed_s": _get(raw, "mc_dask", "batch_fixed_s"),
+        "dask_local_s": _get(raw, "mc_dask", "local", "wall_s"),
+        "dask_scheduler_s": _get(raw, "mc_dask", "scheduler", "wall_s"),
+        "dask_projection_64_workers_1e5_runs_s": (suite.project_workers(raw["mc_dask"])
+                                                  if "mc_dask" in raw else math.nan),
+        "dask_projection_64_workers_1e6_runs_s": (suite.project_workers(raw["mc_dask"],
+                                                                        runs=1000000)
+                                                  if "mc_dask" in raw else math.nan),
         "quick": quick,
         "load_average_1min": os.getloadavg()[0] if hasattr(os, "getloadavg") else None,
         "python": platform.python_version(),
@@ -232,7 +248,31 @@ def rows(rep: dict, raw: dict) -> list:
             f"({rep['montecarlo_1000_measured_nlp_violations']} violations), smootherstep "
             f"{rep['montecarlo_1000_measured_smootherstep_s']:.3g} s"),
     ]
+    if "mc_dask" in raw:
+        R += _dask_rows(rep, raw["mc_dask"])
     return R
+
+
+def _dask_rows(rep: dict, d: dict) -> list:
+    """The lines of the runs beyond one process (:func:`suite.montecarlo_distributed`)."""
+    n, w = d["runs"], d["workers"]
+    out = [Row(f"Monte Carlo {n} NLP runs, 1 process", d["in_process_s"], "s", "", None,
+               f"one batch; {d['per_run_s'] * 1e3:.0f} ms a run, a batch's fixed cost (the "
+               f"per-step loop) {d['batch_fixed_s']:.2g} s; {d['violations']} violations; "
+               f"CPU stolen by the host {d['steal_share']:.0%}")]
+    for key, what in (("local", f"local cluster, {w} workers"),
+                      ("scheduler", f"scheduler + {w} workers (own processes)")):
+        m = d[key]
+        out.append(Row(f"Monte Carlo {n} NLP runs, {what}", m["wall_s"], "s", "", None,
+                       f"speed-up {m['speedup']:.2f} x, {m['speedup_per_worker']:.2f} per "
+                       f"worker; overhead {m['overhead_per_run_s'] * 1e3:.0f} ms a run; "
+                       f"start-up {m['start_s']:.1f} s apart; figures identical "
+                       f"{m['identical']}/{n}; CPU stolen {m['steal_share']:.0%}"))
+    out.append(Row("64 workers, 1e5 NLP runs (PROJECTION, not measured)",
+                   rep["dask_projection_64_workers_1e5_runs_s"], "s", "", None,
+                   f"runs x (cost + scheduler overhead per run) / 64, from the lines above; "
+                   f"1e6 runs: {rep['dask_projection_64_workers_1e6_runs_s']:.3g} s"))
+    return out
 
 
 def main(argv=None) -> int:
