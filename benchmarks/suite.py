@@ -222,7 +222,7 @@ def throughput_single(*, duration: float = 30.0, repeats: int = 3) -> dict:
     """One smootherstep run of ``paper-simulation``: system-steps per second, logged
     (:func:`sim.simulate`) and streaming (:func:`sim.montecarlo.montecarlo`)."""
     sc = _scenario()
-    steps = int(round(duration / sc.simulation.dt))
+    steps = int(round(duration / sc.scenario.simulation.dt))
     _, t_log = repeat(lambda: simulate(sc, SmootherstepPolicy, seeds=[0], duration=duration),
                       repeats)
     _, t_mc = repeat(lambda: montecarlo(sc, SmootherstepPolicy, [0], duration=duration,
