@@ -155,10 +155,14 @@ def report(raw: dict, quick: bool) -> dict:
         "dask_runs": _get(raw, "mc_dask", "runs"),
         "dask_workers": _get(raw, "mc_dask", "workers"),
         "dask_in_process_s": _get(raw, "mc_dask", "in_process_s"),
-        "dask_per_run_ms": _get(raw, "mc_dask", "per_run_s") * 1e3,
-        "dask_batch_fixed_s": _get(raw, "mc_dask", "batch_fixed_s"),
+        "dask_per_run_cpu_ms": _get(raw, "mc_dask", "per_run_cpu_s") * 1e3,
+        "dask_batch_fixed_cpu_s": _get(raw, "mc_dask", "batch_fixed_cpu_s"),
         "dask_local_s": _get(raw, "mc_dask", "local", "wall_s"),
         "dask_scheduler_s": _get(raw, "mc_dask", "scheduler", "wall_s"),
+        "dask_local_overhead_per_run_cpu_ms": _get(raw, "mc_dask", "local",
+                                                   "overhead_per_run_cpu_s") * 1e3,
+        "dask_scheduler_overhead_per_run_cpu_ms": _get(raw, "mc_dask", "scheduler",
+                                                       "overhead_per_run_cpu_s") * 1e3,
         "dask_projection_64_workers_1e5_runs_s": (suite.project_workers(raw["mc_dask"])
                                                   if "mc_dask" in raw else math.nan),
         "dask_projection_64_workers_1e6_runs_s": (suite.project_workers(raw["mc_dask"],
@@ -256,22 +260,25 @@ def rows(rep: dict, raw: dict) -> list:
 def _dask_rows(rep: dict, d: dict) -> list:
     """The lines of the runs beyond one process (:func:`suite.montecarlo_distributed`)."""
     n, w = d["runs"], d["workers"]
+    load = lambda m: f"load average {m['load'][0]:.1f} to {m['load'][1]:.1f}"  # noqa: E731
     out = [Row(f"Monte Carlo {n} NLP runs, 1 process", d["in_process_s"], "s", "", None,
-               f"one batch; {d['per_run_s'] * 1e3:.0f} ms a run, a batch's fixed cost (the "
-               f"per-step loop) {d['batch_fixed_s']:.2g} s; {d['violations']} violations; "
-               f"CPU stolen by the host {d['steal_share']:.0%}")]
+               f"one batch; CPU {d['in_process_cpu_s']:.3g} s, {d['per_run_cpu_s'] * 1e3:.0f} "
+               f"ms a run; a batch's fixed cost (the per-step loop) "
+               f"{d['batch_fixed_cpu_s']:.2g} s; {d['violations']} violations; {load(d)}")]
     for key, what in (("local", f"local cluster, {w} workers"),
                       ("scheduler", f"scheduler + {w} workers (own processes)")):
         m = d[key]
         out.append(Row(f"Monte Carlo {n} NLP runs, {what}", m["wall_s"], "s", "", None,
-                       f"speed-up {m['speedup']:.2f} x, {m['speedup_per_worker']:.2f} per "
-                       f"worker; overhead {m['overhead_per_run_s'] * 1e3:.0f} ms a run; "
-                       f"start-up {m['start_s']:.1f} s apart; figures identical "
-                       f"{m['identical']}/{n}; CPU stolen {m['steal_share']:.0%}"))
+                       f"speed-up {m['speedup']:.2f} x in wall time, {m['speedup_per_worker']:.2f}"
+                       f" per worker; CPU {m['cpu_s']:.3g} s, overhead "
+                       f"{m['overhead_per_run_cpu_s'] * 1e3:.1f} ms a run (efficiency "
+                       f"{m['cpu_efficiency']:.2f}); start-up {m['start_s']:.1f} s apart; "
+                       f"figures identical {m['identical']}/{n}; {load(m)}"))
     out.append(Row("64 workers, 1e5 NLP runs (PROJECTION, not measured)",
                    rep["dask_projection_64_workers_1e5_runs_s"], "s", "", None,
-                   f"runs x (cost + scheduler overhead per run) / 64, from the lines above; "
-                   f"1e6 runs: {rep['dask_projection_64_workers_1e6_runs_s']:.3g} s"))
+                   "runs x (CPU per run + scheduler overhead per run) / 64, from the lines "
+                   f"above, a free core per worker; 1e6 runs: "
+                   f"{rep['dask_projection_64_workers_1e6_runs_s']:.3g} s"))
     return out
 
 

@@ -353,14 +353,15 @@ def montecarlo_distributed(*, runs: int = 1000, duration: float = 30.0, workers:
     In this process the runs go in one batch, after a short run that builds the programs;
     on the clusters in jobs of ``ceil(runs / (2 workers))`` runs, after the same short run on
     every worker (it imports the packages and builds the programs: the start-up, timed
-    apart with the cluster's start). Returns the wall times, the start-up times, whether every
-    run's figures are identical to this process's (timing figures aside), the speed-up per
-    worker and the overhead per run,
-    ``(workers x wall - wall in this process) / runs`` (worker-seconds a run costs beyond its
-    in-process cost: serialisation, scheduling, the per-step work of smaller batches, warm-up,
-    and the machine's cores shared with the scheduler and this process). ``small`` runs in
-    one batch give the cost of a batch that does not shrink with its size (the per-step
-    loop).
+    apart with the cluster's start). Returns, for each: the wall time and the CPU time (this
+    process; on the clusters the workers', this process's, which holds a local cluster's
+    scheduler, and a spawned scheduler's), whether every run's figures are identical to this
+    process's (timing figures aside), the speed-up in wall time, and the overhead per run in
+    CPU time, ``(cluster CPU - CPU in this process) / runs``: serialisation, scheduling, the
+    per-step work of smaller batches. CPU time is what the machine's other load does not take
+    (wall times on a shared machine are not); the 1-minute load average is kept before and
+    after each. ``small`` runs in one batch give the cost of a batch that does not shrink
+    with its size (the per-step loop).
     """
     from sim.distributed import connect, montecarlo_figures, spawn_cluster
     from sim.jobs import Design, Job, run_job
@@ -370,68 +371,73 @@ def montecarlo_distributed(*, runs: int = 1000, duration: float = 30.0, workers:
     seeds = list(range(runs))
     warm = Job.of(sc, design, [0], duration=3.0)
     run_job(warm)                                                    # build the programs
-    _, t_small = timed(montecarlo, sc, design, seeds[:small], duration=duration, progress=False)
-    s0 = _steal()
-    here, t_here = timed(montecarlo, sc, design, seeds, duration=duration, progress=False)
-    steal = _steal_share(s0, _steal())
-    per_run = (t_here - t_small) / max(1, runs - small)
+    (_, t_small), c_small = _with_cpu(timed, montecarlo, sc, design, seeds[:small],
+                                      duration=duration, progress=False)
+    load0 = _load()
+    (here, t_here), c_here = _with_cpu(timed, montecarlo, sc, design, seeds,
+                                       duration=duration, progress=False)
+    per_run = (c_here - c_small) / max(1, runs - small)
     out = {"runs": runs, "duration_s": duration, "workers": workers,
-           "in_process_s": t_here, "per_run_s": t_here / runs,
-           "batch_fixed_s": max(0.0, t_small - small * per_run), "small": small,
+           "in_process_s": t_here, "in_process_cpu_s": c_here, "per_run_s": t_here / runs,
+           "per_run_cpu_s": c_here / runs,
+           "batch_fixed_cpu_s": max(0.0, c_small - small * per_run), "small": small,
            "small_s": t_small, "violations": here.average().violations,
-           "steal_share": steal}
+           "load": (load0, _load())}
 
     def same(a, b):
         a, b = a.as_dict(), b.as_dict()
         return all(a[k] == b[k] or (math.isnan(a[k]) and math.isnan(b[k])) for k in a
                    if k != "solve_ms_median")
 
-    def measure(name, client, tic):
+    def cluster_cpu(client, spawned):
+        total = sum(t.user + t.system for t in client.run(os.times).values())
+        if spawned:
+            t = client.run_on_scheduler(os.times)
+            total += t.user + t.system
+        return total + _cpu_s()
+
+    def measure(name, client, tic, spawned):
         for w in client.nthreads():      # every worker builds its programs
             client.submit(run_job, warm, workers=[w], allow_other_workers=False,
                           pure=False).result()
         start_s = time.perf_counter() - tic
-        s0 = _steal()
+        load0, c0 = _load(), cluster_cpu(client, spawned)
         figs, wall = timed(montecarlo_figures, sc, design, seeds, client=client,
                            duration=duration, progress=False)
-        speedup = t_here / wall
-        out[name] = {"wall_s": wall, "start_s": start_s, "speedup": speedup,
-                     "steal_share": _steal_share(s0, _steal()),
-                     "speedup_per_worker": speedup / workers,
-                     "overhead_per_run_s": (workers * wall - t_here) / runs,
+        cpu = cluster_cpu(client, spawned) - c0
+        out[name] = {"wall_s": wall, "cpu_s": cpu, "start_s": start_s,
+                     "speedup": t_here / wall, "speedup_per_worker": t_here / wall / workers,
+                     "overhead_per_run_cpu_s": (cpu - c_here) / runs,
+                     "cpu_efficiency": c_here / cpu, "load": (load0, _load()),
                      "identical": sum(same(a, b) for a, b in zip(here.figures, figs))}
 
     tic = time.perf_counter()
     with connect(workers=workers) as client:
-        measure("local", client, tic)
+        measure("local", client, tic, False)
     tic = time.perf_counter()
     with spawn_cluster(workers) as (address, _), connect(address) as client:
-        measure("scheduler", client, tic)
+        measure("scheduler", client, tic, True)
     return out
 
 
-def _steal() -> tuple:
-    """``(stolen, total)`` CPU time of this machine so far (jiffies, Linux ``/proc/stat``):
-    the time a virtual machine's host gave to others, a sign of a shared machine."""
-    try:
-        with open("/proc/stat", encoding="ascii") as fh:
-            v = [int(x) for x in fh.readline().split()[1:]]
-        return v[7], sum(v)
-    except (OSError, IndexError, ValueError):
-        return 0, 0
+def _with_cpu(fn, *args, **kw):
+    """``(fn(...), CPU seconds of this process during it)``."""
+    c0 = _cpu_s()
+    out = fn(*args, **kw)
+    return out, _cpu_s() - c0
 
 
-def _steal_share(a: tuple, b: tuple) -> float:
-    """Share of the CPU time between two :func:`_steal` readings taken by the host."""
-    total = b[1] - a[1]
-    return (b[0] - a[0]) / total if total > 0 else math.nan
+def _load() -> float:
+    """The machine's 1-minute load average (``nan`` where unknown)."""
+    return os.getloadavg()[0] if hasattr(os, "getloadavg") else math.nan
 
 
 def project_workers(dist: dict, workers: int = 64, runs: int = 100000) -> float:
-    """PROJECTION, not a measurement: wall time of ``runs`` NLP runs on ``workers`` workers,
-    ``runs x (per-run cost + overhead per run) / workers``, from the in-process per-run cost
-    and the scheduler's overhead per run measured by :func:`montecarlo_distributed`. It
-    assumes jobs as large as the measured ones (about ``runs / (2 workers)`` runs each: true
-    from about 64 x 2 x 250 = 32000 runs on), no other bottleneck (the scheduler handles
-    thousands of jobs a second; each job here takes seconds) and workers as fast as these."""
-    return runs * (dist["per_run_s"] + dist["scheduler"]["overhead_per_run_s"]) / workers
+    """PROJECTION, not a measurement: wall time of ``runs`` NLP runs on ``workers`` workers
+    with a core each, ``runs x (CPU per run + overhead per run) / workers``, from the
+    in-process CPU time per run and the scheduler's CPU overhead per run measured by
+    :func:`montecarlo_distributed`. It assumes jobs as large as the measured ones (about
+    ``runs / (2 workers)`` runs each: true from about 64 x 2 x 250 = 32000 runs on), no other
+    bottleneck (the scheduler handles thousands of jobs a second; each job here takes
+    seconds), cores as fast as these and none shared with other load."""
+    return runs * (dist["per_run_cpu_s"] + dist["scheduler"]["overhead_per_run_cpu_s"]) / workers
