@@ -30,3 +30,15 @@ def pytest_collection_modifyitems(config, items):
 def _fixed_seed():
     np.random.seed(12345)
     yield
+
+
+
+@pytest.fixture(scope="session")
+def dask_scheduler(tmp_path_factory):
+    """``(address, worker pid)`` of a ``dask scheduler`` on 127.0.0.1 with ``dask worker
+    --nworkers 2 --nthreads 1``, started as their own processes for the tests that ask for it,
+    and stopped after them (also when they fail)."""
+    from sim.distributed import spawn_cluster
+
+    with spawn_cluster(2, folder=tmp_path_factory.mktemp("dask")) as cluster:
+        yield cluster
