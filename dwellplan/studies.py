@@ -32,6 +32,7 @@ __all__ = ["PAPER_RESULTS", "paper_results", "markdown_table", "comparison_rows"
            "ChatterSummary", "chatter_summary", "appendix_cap", "experiment_rows",
            "transition_gap", "share_upper_bound", "Sweep", "speed_sweep", "PhaseMargins",
            "switch_margins", "RunRecord", "MonteCarlo", "monte_carlo", "geometry_rows",
+           "nlp_geometry_rows",
            "smoothing_peaks", "FrontPoint", "TrackingFront", "tracking_front"]
 
 PAPER_RESULTS = (Path(planner.__file__).resolve().parents[2] / "shared" / "reference"
@@ -831,6 +832,58 @@ def monte_carlo(problem, designs=DESIGNS, *, seeds=range(6),
 
 
 # -- geometries ------------------------------------------------------------------------------------
+
+def nlp_geometry_rows(names, *, seeds=(0,), duration: float | None = None,
+                      disturbance: str | None = None, options=None) -> list[dict]:
+    """Both designs online on each scenario, the NLP with its ``"optimal"`` transitions (any
+    geometry), at the smootherstep design's own peaks (:func:`dwellplan.report.compare`).
+
+    Returns
+    -------
+    list of dict
+        One row per scenario: ``scenario``, both designs' ``on-path share`` and
+        ``violations``, the NLP's ``certified`` (every plan it flew passed the certificate)
+        and ``solve ms`` (median), and ``infeasible``: the one-line reason when no certified
+        plan exists (the typed :class:`~planner.policy.PlanningError`), else ``""``.
+
+    Examples
+    --------
+    >>> row, = nlp_geometry_rows(["two-zones"], duration=4.0)
+    >>> row["infeasible"].startswith("the state cannot be certified inside F")
+    True
+    """
+    from planner.nlp import NlpOptions
+
+    from .report import compare
+
+    options = options or NlpOptions(transitions="optimal")
+    rows = []
+    for name in names:
+        row = {"scenario": name}
+        try:
+            cmp = compare(name, seeds=list(seeds), duration=duration, disturbance=disturbance,
+                          offline=False, options=options)
+        except PlanningError as exc:
+            if exc.kind != "infeasible":
+                raise
+            ss = montecarlo(name, online_policy("smootherstep"), list(seeds),
+                            duration=duration, disturbance=disturbance, progress=False)
+            f = ss.average()
+            rows.append({**row, "smootherstep on-path share": f.on_path_share,
+                         "smootherstep violations": f.violations,
+                         "nlp on-path share": math.nan, "nlp violations": math.nan,
+                         "certified": False, "solve ms": math.nan,
+                         "infeasible": str(exc).split(" [")[0]})
+            continue
+        fs, fn = cmp.figures["smootherstep"], cmp.figures["nlp"]
+        certified = all(c.passed for log in cmp.logs["nlp"] for c in log.policy.certificates)
+        rows.append({**row, "smootherstep on-path share": fs.on_path_share,
+                     "smootherstep violations": fs.violations,
+                     "nlp on-path share": fn.on_path_share, "nlp violations": fn.violations,
+                     "certified": certified, "solve ms": fn.solve_ms_median,
+                     "infeasible": ""})
+    return rows
+
 
 def geometry_rows(names, *, seeds=range(3), duration: float | None = None) -> list[dict]:
     """The paper's design on each scenario: its geometry, closed-loop figures (averaged over
