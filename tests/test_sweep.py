@@ -47,9 +47,9 @@ GRID = '[grid]\n"bounds.V_M" = [0.15, 0.2025]\n'
                            "designs, seeds, duration, disturbance, batch, nlp, grid)"),
     ("duration = 0.001\n" + GRID, "simulation.duration = 0.001: must be at least 10 steps of "
                                   "simulation.dt = 0.001 s (at least 0.01 s)"),
-    ('[nlp]\nremeasure = 0.1\n' + GRID, "[nlp] remeasure needs transitions = 'free' or 'optimal' (the "
-                                        "stable phase must hold the reference at rest to be cut "
-                                        "at a checkpoint)"),
+    ('[nlp]\nremeasure = 0.1\n' + GRID, "[nlp] remeasure needs transitions = 'free' or "
+                                        "'optimal' (the stable phase must hold the reference "
+                                        "at rest to be cut at a checkpoint)"),
     ("[nlp]\nvmax = 5.0\n[grid]\n\"limits.speed\" = [5.5]\n",
      "vmax = 5.0: the scenario sets limits.speed = 5.5, which the NLP takes; give one of them"),
     ("[grid]\n", "[grid]: give at least one key = [values]: a scenario field as "
