@@ -38,6 +38,17 @@ SIZES = {
     # the default family with the fast path's KKT system in generated C
     "switch_codegen": ({"runs": 20, "codegen": True}, {"runs": 4, "codegen": True}),
     "codegen": ({"solves": 200}, {"solves": 200}),
+    # the "optimal" family (issue 12): warm replanning at the closed loop's exits on each
+    # built-in scenario ("*": the default sizes; the rectangle's closed loop is slower),
+    # the offline plan, the whole switch, and the rockit peer of one excursion
+    "replan_optimal": ({"*": {"solves": 40, "cold": 5},
+                        "mocap-rectangle": {"solves": 15, "cold": 3}},
+                       {"*": {"solves": 6, "cold": 2, "duration": 20.0},
+                        "mocap-rectangle": {"solves": 3, "cold": 1, "duration": 15.0}}),
+    "offline_optimal": ({"cycles": (5, 20), "repeats": 3}, {"cycles": (5, 20), "repeats": 1}),
+    "switch_optimal": ({"runs": 2, "transitions": "optimal"},
+                       {"runs": 1, "transitions": "optimal", "duration": 15.0}),
+    "rockit": ({"solves": 10, "cold": 3}, {"solves": 3, "cold": 1}),
     # the NLP's 1000-run Monte Carlo on one process, measured (full run only)
     "mc_nlp_1000": ({"runs": 1000}, None),
     # the whole 1000-run Monte Carlo of both designs, measured (full run only)
@@ -83,6 +94,12 @@ def run(quick: bool = False, only=None, workers: int = 2) -> dict:
             raw[name] = suite.whole_switch(**pick(name))
         elif name == "codegen":
             raw[name] = suite.codegen_agreement(**pick(name))
+        elif name == "replan_optimal":
+            raw[name] = suite.replan_optimal_all(**pick(name))
+        elif name == "offline_optimal":
+            raw[name] = suite.offline_optimal(**pick(name))
+        elif name == "rockit":
+            raw[name] = suite.rockit_peer(**pick(name))
         elif name == "mc_nlp_1000":
             raw[name] = suite.montecarlo_nlp_1000(**pick(name))
         elif name == "mc_full":
@@ -210,11 +227,97 @@ def report(raw: dict, quick: bool) -> dict:
         "dask_projection_64_workers_1e6_runs_s": (suite.project_workers(raw["mc_dask"],
                                                                         runs=1000000)
                                                   if "mc_dask" in raw else math.nan),
+        **_optimal_report(raw),
         "quick": quick,
         "load_average_1min": os.getloadavg()[0] if hasattr(os, "getloadavg") else None,
         "python": platform.python_version(),
     }
     return rep
+
+
+def _key(scenario: str) -> str:
+    return scenario.replace("-", "_")
+
+
+def _optimal_report(raw: dict) -> dict:
+    """The keys of the ``"optimal"`` family (issue 12): replanning, offline plan, whole
+    switch, rockit peer."""
+    rep = {}
+    ro = raw.get("replan_optimal", {})
+    paper = suite.SCENARIO
+    rep["optimal_replan_ms_median"] = _get(ro, paper, "warm", "median")
+    rep["optimal_replan_ms_p95"] = _get(ro, paper, "warm", "p95")
+    rep["optimal_cold_ms_median"] = _get(ro, paper, "cold", "median")
+    rep["optimal_replan_failures"] = _get(ro, paper, "failures")
+    for name in suite.NEW_SCENARIOS:
+        k = _key(name)
+        rep[f"optimal_replan_{k}_ms_median"] = _get(ro, name, "warm", "median")
+        rep[f"optimal_replan_{k}_ms_p95"] = _get(ro, name, "warm", "p95")
+        rep[f"optimal_cold_{k}_ms_median"] = _get(ro, name, "cold", "median")
+        rep[f"optimal_replan_{k}_failures"] = _get(ro, name, "failures")
+        rep[f"optimal_infeasible_{k}"] = _get(ro, name, "infeasible", default="")
+    for N in (5, 20):
+        rep[f"optimal_offline{N}_s"] = _get(raw, "offline_optimal", "per_cycles", N, "total",
+                                            "median")
+        rep[f"optimal_offline{N}_first_call_s"] = _get(raw, "offline_optimal", "per_cycles", N,
+                                                       "first_call_s")
+    rep["switch_optimal_ms_median"] = _get(raw, "switch_optimal", "switch_ms", "median")
+    rep["switch_optimal_ms_p95"] = _get(raw, "switch_optimal", "switch_ms", "p95")
+    rep["rockit_ms_median"] = _get(raw, "rockit", "rockit_warm", "median")
+    rep["rockit_cold_ms_median"] = _get(raw, "rockit", "rockit_cold", "median")
+    rep["rockit_ours_ms_median"] = _get(raw, "rockit", "ours_warm", "median")
+    rep["rockit_ours_cold_ms_median"] = _get(raw, "rockit", "ours_cold", "median")
+    rep["rockit_optimum_rel_diff"] = _get(raw, "rockit", "objective_rel_diff_max")
+    rep["rockit_iterations"] = _get(raw, "rockit", "iterations", default={})
+    return rep
+
+
+def _optimal_rows(rep: dict, raw: dict, met, switch_rows) -> list:
+    """The lines of the ``"optimal"`` family, each next to its target (issue 12)."""
+    ro = raw.get("replan_optimal", {})
+    out = []
+    for name, target in ((suite.SCENARIO, 5.0),) + tuple((n, 20.0) for n in suite.NEW_SCENARIOS):
+        r = ro.get(name, {})
+        med, p95 = _get(r, "warm", "median"), _get(r, "warm", "p95")
+        cold = _get(r, "cold", "median")
+        if r.get("infeasible"):
+            note = f"no certified plan (typed infeasible): {r['infeasible']}"
+        elif r:
+            note = (f"p95 {p95:.3g} ms, {_get(r, 'solves')} warm solves at the closed loop's "
+                    f"exits, {_get(r, 'failures')} failed; median "
+                    f"{_get(r, 'iterations_median'):.3g} iterations; limits "
+                    f"{_get(r, 'vmax'):.3g} m/s, {_get(r, 'amax'):.3g} m/s^2")
+        else:
+            note = "not run"
+        out.append(Row(f"optimal family replanning, warm, median, {name}", med, "ms",
+                       f"<= {target:g}", met(med, target), note))
+        out.append(Row(f"optimal family cold solve, median, {name}", cold, "ms", "<= 100",
+                       met(cold, 100.0), f"{_get(r, 'cold', 'n', default=0)} solves from the "
+                       "program's initial guess" if r and not r.get("infeasible") else ""))
+    off = _get(raw, "offline_optimal", "per_cycles", default={})
+    out.append(Row("optimal family offline plan, 20 cycles", rep["optimal_offline20_s"], "s",
+                   "<= 2", met(rep["optimal_offline20_s"], 2.0),
+                   f"whole call (solve, certificate, reference), program built; solve "
+                   f"{_get(off, 20, 'solve_s'):.3g} s; first call with the build "
+                   f"{rep['optimal_offline20_first_call_s']:.3g} s; 5 cycles "
+                   f"{rep['optimal_offline5_s']:.3g} s"))
+    out += switch_rows("switch_optimal", "optimal", None)
+    rk = raw.get("rockit", {})
+    it = rep["rockit_iterations"]
+    out.append(Row("rockit peer (one excursion, same program), warm, median",
+                   rep["rockit_ms_median"], "ms", "", None,
+                   f"ours {rep['rockit_ours_ms_median']:.3g} ms; cold: rockit "
+                   f"{rep['rockit_cold_ms_median']:.3g} ms, ours "
+                   f"{rep['rockit_ours_cold_ms_median']:.3g} ms; IPOPT iterations (median) "
+                   + ", ".join(f"{k} {v:.0f}" for k, v in it.items())))
+    out.append(Row("rockit peer, optimum vs ours, relative difference",
+                   rep["rockit_optimum_rel_diff"], "", "<= 1e-5",
+                   met(rep["rockit_optimum_rel_diff"], 1e-5),
+                   f"largest over {_get(rk, 'compared', default=0)} solves; share within "
+                   f"{_get(rk, 'share_diff_max'):.1e}, T1..T3 within "
+                   f"{_get(rk, 'T_diff_max'):.1e} s; our constraints at rockit's optimum "
+                   f"within {_get(rk, 'violation_max'):.1e}"))
+    return out
 
 
 def rows(rep: dict, raw: dict) -> list:
@@ -339,6 +442,7 @@ def rows(rep: dict, raw: dict) -> list:
             f"({rep['montecarlo_1000_measured_nlp_violations']} violations), smootherstep "
             f"{rep['montecarlo_1000_measured_smootherstep_s']:.3g} s"),
     ]
+    R += _optimal_rows(rep, raw, met, switch_rows)
     if "mc_dask" in raw:
         R += _dask_rows(rep, raw["mc_dask"])
     return R

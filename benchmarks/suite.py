@@ -29,7 +29,9 @@ __all__ = ["VMAX", "AMAX", "exit_states", "replan_nlp", "replan_smootherstep",
            "replan_slsqp", "offline_planning", "offline_variants", "throughput_single",
            "throughput_batched", "ivp_baseline", "whole_switch", "codegen_agreement",
            "montecarlo_nlp_1000", "montecarlo_both", "extrapolate_nlp", "montecarlo_distributed",
-           "project_workers", "growth_exponent", "local_slopes", "SCALING_FROM"]
+           "project_workers", "growth_exponent", "local_slopes", "SCALING_FROM",
+           "NEW_SCENARIOS", "closed_loop_limits", "optimal_exits", "replan_optimal",
+           "replan_optimal_all", "offline_optimal", "peer_states", "rockit_peer"]
 
 VMAX, AMAX = 5.54, 37.6
 """The smootherstep design's own peak reference speed (m/s) and acceleration (m/s^2) on
@@ -567,3 +569,274 @@ def project_workers(dist: dict, workers: int = 64, runs: int = 100000) -> float:
     bottleneck (the scheduler handles thousands of jobs a second; each job here takes
     seconds), cores as fast as these and none shared with other load."""
     return runs * (dist["per_run_cpu_s"] + dist["scheduler"]["overhead_per_run_cpu_s"]) / workers
+
+
+# -- the "optimal" family ---------------------------------------------------------------------
+
+NEW_SCENARIOS = ("mocap-rectangle", "two-zones")
+"""The built-in scenarios beyond the paper's disk and circle (issue 12)."""
+
+OPTIMAL = nlp.NlpOptions(transitions="optimal")
+
+
+def closed_loop_limits(scenario) -> tuple:
+    """``(vmax, amax)`` of the NLP in closed loop: on ``paper-simulation`` the smootherstep
+    design's peaks :data:`VMAX`, :data:`AMAX`; elsewhere as :func:`dwellplan.report.compare`
+    picks them, the scenario's limits, else the smootherstep design's own peaks in its closed
+    loop (one run of the scenario's first seed, its default duration)."""
+    if scenario == SCENARIO:
+        return VMAX, AMAX
+    from dwellplan.report import fair_limits
+
+    pb = as_problem(scenario)
+    lim = pb.limits
+    fig = None
+    if lim.speed is None or lim.accel is None:
+        fig = montecarlo(pb, SmootherstepPolicy, [pb.scenario.simulation.seed],
+                         progress=False).average()
+    lim = fair_limits(pb, fig)
+    return lim.speed, lim.accel
+
+
+def optimal_exits(scenario, count: int, *, vmax: float, amax: float, duration: float = 30.0,
+                  seed: int = 0, max_runs: int = 20) -> list:
+    """The warm solves the optimal family's online policy makes at the exits of its closed
+    loop: ``count`` excursion switches (or as many as ``max_runs`` runs of ``duration`` s
+    give), each a list (one item per program, a program per choice of the region returned to)
+    of ``(program, args, kwargs)`` of the first solve of the policy's retry ladder (the
+    ``"warm"`` rung: the program's last solution and multipliers, its leading phases from the
+    latest solve, :meth:`planner.nlp.plane.PlaneProgram.spliced`).
+
+    Raises :class:`~planner.policy.PlanningError` where the closed loop has no certified plan.
+    """
+    from planner.nlp.plane import PlaneProgram
+
+    pb = as_problem(scenario)
+    factory = online_policy("nlp", vmax=vmax, amax=amax, options=OPTIMAL)
+    exits, current = [], {"calls": None}
+    inner_solve = PlaneProgram.solve
+
+    def solve(prog, *args, **kw):
+        calls = current["calls"]
+        if calls is not None and all(c[0] is not prog for c in calls):
+            calls.append((prog, args, dict(kw)))
+        return inner_solve(prog, *args, **kw)
+
+    def make(s):
+        pol = factory(s)
+        inner = pol.plan_excursion
+
+        def plan_excursion(t, e1, e2):
+            current["calls"] = []
+            try:
+                return inner(t, e1, e2)
+            finally:
+                if len(exits) < count:
+                    exits.append(current["calls"])
+                current["calls"] = None
+        pol.plan_excursion = plan_excursion
+        return pol
+
+    PlaneProgram.solve = solve
+    try:
+        for run in range(max_runs):
+            if len(exits) >= count:
+                break
+            montecarlo(pb, make, [seed + run], duration=duration, progress=False)
+    finally:
+        PlaneProgram.solve = inner_solve
+    return exits[:count]
+
+
+def replan_optimal(*, scenario: str = SCENARIO, solves: int = 20, cold: int = 3,
+                   duration: float = 30.0) -> dict:
+    """Online replanning latency of the ``"optimal"`` family at an exit, as its policy
+    replans in closed loop (:class:`planner.nlp.plane_plans.PlanePolicy`).
+
+    The exits come from closed-loop runs (:func:`optimal_exits`, unmeasured); each is solved
+    again, measured, exactly as the policy solved it there: warm, from the policy's own last
+    solution (spliced with the latest solve), every program of the switch (one per region the
+    excursion may return to; their times summed). ``solves`` exits are collected (runs of
+    ``duration`` s, seeds 0, 1, ...); a run's first exit, not warm, is counted apart.
+    ``cold``: the first ``cold`` exits from the program's initial guess (its two-pass cold
+    solve). The limits are the closed loop's (:func:`closed_loop_limits`).
+
+    Returns
+    -------
+    dict
+        ``scenario``, ``vmax``, ``amax``, ``warm`` and ``cold`` (timing summaries, ms, of the
+        solve as the program reports it), ``warm_wall`` (the whole ``solve`` call),
+        ``iterations_median``, ``failures`` (warm solves that did not succeed),
+        ``warm_statuses``, ``exits``, ``solves`` (the warm ones), ``not_warm`` (a run's first
+        exit: its program has no last solution yet; left out of ``warm``),
+        ``programs_per_switch``, ``n_var``; or, where the closed loop has no certified plan,
+        ``infeasible`` (the typed error's first line).
+    """
+    from planner.policy import PlanningError
+
+    vmax, amax = closed_loop_limits(scenario)
+    out = {"scenario": scenario, "vmax": vmax, "amax": amax}
+    try:
+        exits = optimal_exits(scenario, max(solves, cold), vmax=vmax, amax=amax,
+                              duration=duration)
+    except PlanningError as exc:
+        if exc.kind != "infeasible":
+            raise
+        return {**out, "infeasible": str(exc).splitlines()[0]}
+    # a run's first exit has no last solution of its program yet (the policy starts from the
+    # last solve's point, without multipliers): not a warm solve, counted apart
+    warm_exits = [c for c in exits[:solves] if all("warm" in kw for _, _, kw in c)]
+    warm_ms, warm_wall, iters, fails, statuses = [], [], [], 0, {}
+    for calls in warm_exits:
+        ms = wall = 0.0
+        for prog, args, kw in calls:
+            sol, w = timed(prog.solve, *args, **kw)
+            ms += sol.solve_ms
+            wall += w
+            iters.append(sol.iterations)
+            fails += not sol.success
+            statuses[sol.status] = statuses.get(sol.status, 0) + 1
+        warm_ms.append(ms / 1e3)
+        warm_wall.append(wall)
+    cold_ms, cold_fails = [], 0
+    for calls in exits[:cold]:
+        ms = 0.0
+        for prog, args, kw in calls:
+            kw = {k: v for k, v in kw.items() if k not in ("warm", "guess")}
+            sol, _ = timed(prog.solve, *args, **kw)
+            ms += sol.solve_ms
+            cold_fails += not sol.success
+        cold_ms.append(ms / 1e3)
+    return {**out, "exits": len(exits), "solves": len(warm_ms),
+            "not_warm": len(exits[:solves]) - len(warm_exits),
+            "warm": Timing(tuple(warm_ms)).summary(1e3),
+            "warm_wall": Timing(tuple(warm_wall)).summary(1e3),
+            "cold": Timing(tuple(cold_ms)).summary(1e3), "cold_failures": cold_fails,
+            "iterations_median": float(np.median(iters)), "failures": fails,
+            "warm_statuses": statuses,
+            "programs_per_switch": max(len(c) for c in exits),
+            "n_var": exits[0][0][0].n_var}
+
+
+def replan_optimal_all(*, scenarios=(SCENARIO,) + NEW_SCENARIOS, **sizes) -> dict:
+    """:func:`replan_optimal` on each scenario: ``{scenario: result}``. ``sizes`` maps a
+    scenario to its keyword arguments (``solves``, ``cold``, ``duration``), with ``"*"`` the
+    default."""
+    default = sizes.get("*", {})
+    return {name: replan_optimal(scenario=name, **sizes.get(name, default))
+            for name in scenarios}
+
+
+def offline_optimal(*, cycles=(5, 20), repeats: int = 1, vmax: float = VMAX,
+                    amax: float = AMAX) -> dict:
+    """The optimal family's offline plan (:func:`planner.nlp.plan_offline` with
+    ``transitions="optimal"``) on ``paper-simulation``, per cycle count: ``first_call_s`` (the
+    program built and solved), ``total`` (the whole call with the program built: the solve,
+    the certificate, the reference; s, median of ``repeats``), ``solve_s`` (IPOPT's solve,
+    median), ``iterations``, ``certified``, ``attempts`` (the ladder's rungs)."""
+    pb = _scenario()
+    out = {}
+    for N in cycles:
+        res, first = timed(nlp.plan_offline, pb, cycles=N, options=OPTIMAL, vmax=vmax,
+                           amax=amax)
+        sols, walls = [], []
+        for _ in range(repeats):
+            res, w = timed(nlp.plan_offline, pb, cycles=N, options=OPTIMAL, vmax=vmax,
+                           amax=amax)
+            sols.append(res.solution)
+            walls.append(w)
+        out[N] = {"first_call_s": first, "total": Timing(tuple(walls)).summary(),
+                  "solve_s": float(np.median([s.solve_ms for s in sols])) / 1e3,
+                  "iterations": int(np.median([s.iterations for s in sols])),
+                  "certified": bool(res.certificate.passed),
+                  "attempts": [a.name for a in res.attempts]}
+    return {"per_cycles": out}
+
+
+def peer_states(count: int, *, seed: int = 3) -> list:
+    """Starts of one excursion on ``paper-simulation`` for the rockit peer: ``(t0, E1, E2,
+    start)``, the bound state of :func:`exit_states` and the reference at its depth below the
+    boundary point of ``t0``, leaving it at 0.5 m/s along the outward normal."""
+    from planner.nlp.plane import PlaneStart
+
+    pb = _scenario()
+    pos = list(pb.geometry.position)
+    centre = np.asarray(pb.geometry.members[0].center, float)
+    out = []
+    for t0, E1, E2, depth in exit_states(count, seed=seed):
+        p = np.asarray(pb.point_at_depth(depth, t0, 0)[pos], float)
+        n = (p - centre) / np.linalg.norm(p - centre)
+        out.append((t0, E1, E2, PlaneStart(tuple(p), tuple(0.5 * n))))
+    return out
+
+
+def rockit_peer(*, solves: int = 3, cold: int = 1, vmax: float = VMAX,
+                amax: float = AMAX) -> dict:
+    """One excursion of the ``"optimal"`` family (its program over ``"X"`` on
+    ``paper-simulation``) by ours and by the same program written in rockit
+    (:mod:`benchmarks.rockit_peer`), from the same parameters (:func:`peer_states`): cold
+    from the same initial guess, then warm, each from its own last solution.
+
+    Returns
+    -------
+    dict
+        ``ours_cold``, ``rockit_cold``, ``ours_warm``, ``rockit_warm`` (timing summaries, ms:
+        ours the solve as the program reports it, rockit the whole ``Ocp.solve`` call),
+        ``ours_iterations`` and ``rockit_iterations`` (medians, cold and warm), the optima:
+        ``objective_rel_diff_max`` (``|f_rockit - f_ours| / |f_ours|``), ``share_diff_max``,
+        ``T_diff_max`` (largest difference of ``T1, T2, T3``, s), ``violation_max`` (the
+        largest violation of our program's constraints at rockit's optimum), ``objectives``
+        (per solve, both), ``failures``, ``build_s`` (rockit's OCP).
+    """
+    from planner.nlp import plane
+
+    from .rockit_peer import RockitExcursion, our_objective
+
+    pb = _scenario()
+    prog = plane.program(pb, "X", OPTIMAL)
+    peer, build = timed(RockitExcursion, pb, OPTIMAL)
+    states = peer_states(cold + solves)
+    times = {k: [] for k in ("ours_cold", "rockit_cold", "ours_warm", "rockit_warm")}
+    iters = {k: [] for k in times}
+    rel, share, dT, viol, objectives, fails = [], [], [], [], [], {"ours": 0, "rockit": 0}
+
+    def compare(t0, E1, E2, start, a, b):
+        fails["ours"] += not a.success
+        fails["rockit"] += not b["success"]
+        if not (a.success and b["success"]):
+            return
+        p = prog.parameters(t0, E1, E2, start, vmax, amax)
+        fa, fb = our_objective(prog, a.warm_start.x, p), b["objective"]
+        objectives.append((fa, fb))
+        rel.append(abs(fb - fa) / abs(fa))
+        share.append(abs(a.share - b["share"]))
+        ph = a.phases[0]
+        dT.append(max(abs(x - y) for x, y in zip((ph.T1, ph.T2, ph.T3), b["T"])))
+        g = prog.constraints(peer.as_ours(prog, a.warm_start.x, p), p)
+        viol.append(float(np.max(np.maximum(prog.lbg - g, g - prog.ubg))))
+
+    last = None
+    for k, (t0, E1, E2, start) in enumerate(states):
+        warm = k >= cold and last is not None
+        key = "warm" if warm else "cold"
+        if warm:
+            a = prog.solve(t0, E1, E2, start, vmax=vmax, amax=amax, warm=last)
+            b = peer.solve(t0, E1, E2, start, vmax=vmax, amax=amax, warm=True)
+        else:
+            a = prog.solve(t0, E1, E2, start, vmax=vmax, amax=amax)
+            guess = peer.guess_from(prog, prog.initial_guess(t0, E1, E2, start))
+            b = peer.solve(t0, E1, E2, start, vmax=vmax, amax=amax, guess=guess)
+        last = a.warm_start or last
+        times[f"ours_{key}"].append(a.solve_ms / 1e3)
+        times[f"rockit_{key}"].append(b["wall_ms"] / 1e3)
+        iters[f"ours_{key}"].append(a.iterations)
+        iters[f"rockit_{key}"].append(b["iterations"])
+        compare(t0, E1, E2, start, a, b)
+    res = {k: Timing(tuple(v)).summary(1e3) for k, v in times.items() if v}
+    res["iterations"] = {k: float(np.median(v)) for k, v in iters.items() if v}
+    nan = math.nan
+    res.update(objective_rel_diff_max=max(rel, default=nan),
+               share_diff_max=max(share, default=nan), T_diff_max=max(dT, default=nan),
+               violation_max=max(viol, default=nan), objectives=objectives,
+               compared=len(rel), failures=fails, build_s=build)
+    return res

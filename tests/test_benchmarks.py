@@ -1,5 +1,7 @@
 """The benchmarks' baselines solve the same problems (agreement only, never time)."""
 
+import pytest
+
 from benchmarks import suite
 
 
@@ -13,3 +15,31 @@ def test_slsqp_baseline_finds_the_nlp_optimum():
 def test_solve_ivp_baseline_follows_the_same_closed_loop():
     res = suite.ivp_baseline(duration=0.5)
     assert res["max_state_diff"] < 1e-9
+
+
+def test_rockit_peer_finds_the_optimal_familys_optimum():
+    """One excursion of the optimal family, written again in rockit: the same optimum.
+
+    Both solvers stop at IPOPT's ``tol = 1e-8`` on differently scaled variables: their
+    objectives differ by about 1e-7 relative. A program that is not the same shows at 1e-5
+    and more (the speed limit sampled off the quarter points, in an early version of the peer,
+    moved the optimum by 9e-5), hence the tolerance; and our constraints hold at rockit's
+    optimum."""
+    res = suite.rockit_peer(solves=1, cold=1)
+    assert res["failures"] == {"ours": 0, "rockit": 0} and res["compared"] == 2
+    assert res["objective_rel_diff_max"] < 1e-5
+    assert res["T_diff_max"] < 1e-4 and res["violation_max"] < 1e-6
+
+
+def test_replan_optimal_solves_warm_at_the_closed_loops_exits():
+    res = suite.replan_optimal(solves=3, cold=1, duration=12.0)
+    assert res["solves"] >= 1 and res["failures"] == 0 and res["cold_failures"] == 0
+    assert res["warm"]["n"] == res["solves"] and res["programs_per_switch"] == 1
+    assert res["vmax"] == suite.VMAX and res["amax"] == suite.AMAX
+
+
+@pytest.mark.slow
+def test_replan_optimal_reports_an_infeasible_start():
+    """two-zones starts where no certified plan exists: its typed one-line reason."""
+    res = suite.replan_optimal(scenario="two-zones", solves=1, cold=0, duration=4.0)
+    assert res["infeasible"].startswith("the state cannot be certified inside F")
