@@ -43,7 +43,7 @@ SIZES = {
     # the offline plan, the whole switch, and the rockit peer of one excursion
     "replan_optimal": ({"*": {"solves": 40, "cold": 5},
                         "mocap-rectangle": {"solves": 15, "cold": 3}},
-                       {"*": {"solves": 6, "cold": 2, "duration": 20.0},
+                       {"*": {"solves": 8, "cold": 2, "duration": 30.0},
                         "mocap-rectangle": {"solves": 3, "cold": 1, "duration": 15.0}}),
     "offline_optimal": ({"cycles": (5, 20), "repeats": 3}, {"cycles": (5, 20), "repeats": 1}),
     "switch_optimal": ({"runs": 2, "transitions": "optimal"},

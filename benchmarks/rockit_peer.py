@@ -43,9 +43,8 @@ What differs, and why:
   only: rockit's interface sets no multipliers) with a small initial barrier parameter
   (:data:`MU_INIT`, cold too), ours from its last solution and multipliers with IPOPT's
   warm-start options and an adaptive barrier;
-- ours moves a warm start to the new start time by the circle's symmetry
-  (:meth:`~planner.nlp.plane.PlaneProgram.shifted`); rockit's stage times are relative to
-  ``t0`` and its warm start keeps the last solution's positions as they are;
+- both move a warm start to the new start time by the circle's symmetry (ours:
+  :meth:`~planner.nlp.plane.PlaneProgram.shifted`; here the rotation about the centre);
 - rockit's time is its whole ``Ocp.solve`` (setting parameters and guesses, IPOPT, reading
   the solution); ours the solver calls. rockit's ``Ocp.to_function`` would cut the overhead
   around IPOPT, not IPOPT's iterations;
@@ -222,7 +221,7 @@ class RockitExcursion:
                              "ipopt.mu_init": MU_INIT,
                              **(solver_options or {})})
         self.stages = ((s1, (p1, v1, a1), j1), (s3, (p3, v3, a3), j3))
-        self._last = None
+        self._last, self._last_t0 = None, 0.0
 
     # -- starts --------------------------------------------------------------------------------
     def guess_from(self, prog, x) -> dict:
@@ -258,12 +257,26 @@ class RockitExcursion:
         s3.set_initial(s3.t0, T1 + T2)
         s3.set_initial(s3.T, T3)
 
-    def _set_last(self, sol):
+    def _angle(self, t) -> float:
+        n = self.problem.geometry.frame(np.array([t]), member=0).normal[0]
+        return math.atan2(n[1], n[0])
+
+    def _set_last(self, sol, t0_last, t0):
+        """Start at the last solution, moved to start at ``t0`` as ours moves its warm start
+        (:meth:`~planner.nlp.plane.PlaneProgram.shifted`): the rotation about the disk's
+        centre that carries the path from ``t0_last`` to ``t0`` (the stage times are relative
+        to ``t0``: unchanged)."""
+        da = self._angle(t0) - self._angle(t0_last)
+        c, s = math.cos(da), math.sin(da)
+        rot = np.array([[c, -s], [s, c]])
+        centre = np.asarray(self.problem.geometry.members[0].center, float)[:, None]
         for st, (p, v, a), j in self.stages:
             on = sol(st)
-            for sym in (p, v, a):
-                st.set_initial(sym, on.sample(sym, grid="control")[1].T)
-            st.set_initial(j, on.sample(j, grid="control")[1][:-1].T)
+            val = lambda sym: np.atleast_2d(on.sample(sym, grid="control")[1]).T  # noqa: E731
+            st.set_initial(p, centre + rot @ (val(p) - centre))
+            st.set_initial(v, rot @ val(v))
+            st.set_initial(a, rot @ val(a))
+            st.set_initial(j, (rot @ val(j))[:, :-1])
         s1, s3 = self.stages[0][0], self.stages[1][0]
         s1.set_initial(s1.T, float(sol.value(s1.T)))
         s3.set_initial(s3.t0, float(sol.value(s3.t0)))
@@ -298,8 +311,7 @@ class RockitExcursion:
     def solve(self, t0, E1, E2, start, *, vmax, amax, guess=None, warm=False) -> dict:
         """Solve from ``(t0, E1, E2)`` and the reference's ``start``
         (:class:`planner.nlp.plane.PlaneStart`): from ``guess`` (:meth:`guess_from`), or
-        ``warm`` from the last solution (the times shifted by nothing: rockit's stage times
-        are relative to ``t0``, the positions kept).
+        ``warm`` from the last solution, moved to ``t0`` (:meth:`_set_last`).
 
         Returns
         -------
@@ -316,7 +328,7 @@ class RockitExcursion:
         if guess is not None:
             self._set_guess(guess, t0, z0)
         elif warm and self._last is not None:
-            self._set_last(self._last)
+            self._set_last(self._last, self._last_t0, t0)
         tic = time.perf_counter()
         try:
             sol = ocp.solve()
@@ -326,7 +338,7 @@ class RockitExcursion:
         stats = sol.stats if sol is not None else ocp._method.opti.stats()
         ok = sol is not None and bool(stats.get("success", False))
         if ok:
-            self._last = sol
+            self._last, self._last_t0 = sol, t0
         value = sol.value if ok else (lambda _: math.nan)
         T = tuple(float(value(x)) for x in (self.T1, self.T2, self.T3))
         return {"success": ok, "status": stats.get("return_status", "unknown"),

@@ -775,7 +775,8 @@ def rockit_peer(*, solves: int = 3, cold: int = 1, vmax: float = VMAX,
     """One excursion of the ``"optimal"`` family (its program over ``"X"`` on
     ``paper-simulation``) by ours and by the same program written in rockit
     (:mod:`benchmarks.rockit_peer`), from the same parameters (:func:`peer_states`): cold
-    from the same initial guess, then warm, each from its own last solution.
+    from the same initial guess, then warm, each from its own last solution moved to the new
+    start time by the circle's symmetry.
 
     Returns
     -------
@@ -786,7 +787,9 @@ def rockit_peer(*, solves: int = 3, cold: int = 1, vmax: float = VMAX,
         ``objective_rel_diff_max`` (``|f_rockit - f_ours| / |f_ours|``), ``share_diff_max``,
         ``T_diff_max`` (largest difference of ``T1, T2, T3``, s), ``violation_max`` (the
         largest violation of our program's constraints at rockit's optimum), ``objectives``
-        (per solve, both), ``failures``, ``build_s`` (rockit's OCP).
+        (per solve, both), ``failures``, ``build_s`` (rockit's OCP), ``first_solve_ms``
+        (rockit's first solve, which transcribes the OCP and builds the solver; unmeasured
+        otherwise).
     """
     from planner.nlp import plane
 
@@ -796,6 +799,11 @@ def rockit_peer(*, solves: int = 3, cold: int = 1, vmax: float = VMAX,
     prog = plane.program(pb, "X", OPTIMAL)
     peer, build = timed(RockitExcursion, pb, OPTIMAL)
     states = peer_states(cold + solves)
+    # rockit transcribes the OCP and builds its solver at the first solve: unmeasured (ours
+    # is built by plane.program)
+    t0, E1, E2, start = states[0]
+    first = peer.solve(t0, E1, E2, start, vmax=vmax, amax=amax,
+                       guess=peer.guess_from(prog, prog.initial_guess(t0, E1, E2, start)))
     times = {k: [] for k in ("ours_cold", "rockit_cold", "ours_warm", "rockit_warm")}
     iters = {k: [] for k in times}
     rel, share, dT, viol, objectives, fails = [], [], [], [], [], {"ours": 0, "rockit": 0}
@@ -838,5 +846,6 @@ def rockit_peer(*, solves: int = 3, cold: int = 1, vmax: float = VMAX,
     res.update(objective_rel_diff_max=max(rel, default=nan),
                share_diff_max=max(share, default=nan), T_diff_max=max(dT, default=nan),
                violation_max=max(viol, default=nan), objectives=objectives,
-               compared=len(rel), failures=fails, build_s=build)
+               compared=len(rel), failures=fails, build_s=build,
+               first_solve_ms=first["wall_ms"])
     return res
