@@ -284,7 +284,8 @@ def _optimal_rows(rep: dict, raw: dict, met, switch_rows) -> list:
             note = f"no certified plan (typed infeasible): {r['infeasible']}"
         elif r:
             note = (f"p95 {p95:.3g} ms, {_get(r, 'solves')} warm solves at the closed loop's "
-                    f"exits, {_get(r, 'failures')} failed; median "
+                    f"exits ({_get(r, 'same_as_closed_loop'):.0%} the closed loop's own solve), "
+                    f"{_get(r, 'failures')} failed; median "
                     f"{_get(r, 'iterations_median'):.3g} iterations; limits "
                     f"{_get(r, 'vmax'):.3g} m/s, {_get(r, 'amax'):.3g} m/s^2")
         else:

@@ -603,9 +603,11 @@ def optimal_exits(scenario, count: int, *, vmax: float, amax: float, duration: f
     """The warm solves the optimal family's online policy makes at the exits of its closed
     loop: ``count`` excursion switches (or as many as ``max_runs`` runs of ``duration`` s
     give), each a list (one item per program, a program per choice of the region returned to)
-    of ``(program, args, kwargs)`` of the first solve of the policy's retry ladder (the
+    of ``(program, args, kwargs, iterations)`` of the first solve of the policy's retry ladder
+    (the
     ``"warm"`` rung: the program's last solution and multipliers, its leading phases from the
-    latest solve, :meth:`planner.nlp.plane.PlaneProgram.spliced`).
+    latest solve, :meth:`planner.nlp.plane.PlaneProgram.spliced`) and its IPOPT iterations
+    there.
 
     Raises :class:`~planner.policy.PlanningError` where the closed loop has no certified plan.
     """
@@ -618,9 +620,10 @@ def optimal_exits(scenario, count: int, *, vmax: float, amax: float, duration: f
 
     def solve(prog, *args, **kw):
         calls = current["calls"]
+        sol = inner_solve(prog, *args, **kw)
         if calls is not None and all(c[0] is not prog for c in calls):
-            calls.append((prog, args, dict(kw)))
-        return inner_solve(prog, *args, **kw)
+            calls.append((prog, args, dict(kw), sol.iterations))
+        return sol
 
     def make(s):
         pol = factory(s)
@@ -667,10 +670,11 @@ def replan_optimal(*, scenario: str = SCENARIO, solves: int = 20, cold: int = 3,
         ``scenario``, ``vmax``, ``amax``, ``warm`` and ``cold`` (timing summaries, ms, of the
         solve as the program reports it), ``warm_wall`` (the whole ``solve`` call),
         ``iterations_median``, ``failures`` (warm solves that did not succeed),
-        ``warm_statuses``, ``exits``, ``solves`` (the warm ones), ``not_warm`` (a run's first
-        exit: its program has no last solution yet; left out of ``warm``),
-        ``programs_per_switch``, ``n_var``; or, where the closed loop has no certified plan,
-        ``infeasible`` (the typed error's first line).
+        ``warm_statuses``, ``same_as_closed_loop`` (the share of warm solves that took as
+        many iterations as in the closed loop: the same solve), ``exits``, ``solves`` (the
+        warm ones), ``not_warm`` (a run's first exit: its program has no last solution yet;
+        left out of ``warm``), ``programs_per_switch``, ``n_var``; or, where the closed loop
+        has no certified plan, ``infeasible`` (the typed error's first line).
     """
     from planner.policy import PlanningError
 
@@ -685,12 +689,13 @@ def replan_optimal(*, scenario: str = SCENARIO, solves: int = 20, cold: int = 3,
         return {**out, "infeasible": str(exc).splitlines()[0]}
     # a run's first exit has no last solution of its program yet (the policy starts from the
     # last solve's point, without multipliers): not a warm solve, counted apart
-    warm_exits = [c for c in exits[:solves] if all("warm" in kw for _, _, kw in c)]
-    warm_ms, warm_wall, iters, fails, statuses = [], [], [], 0, {}
+    warm_exits = [c for c in exits[:solves] if all("warm" in kw for _, _, kw, _ in c)]
+    warm_ms, warm_wall, iters, fails, statuses, same = [], [], [], 0, {}, 0
     for calls in warm_exits:
         ms = wall = 0.0
-        for prog, args, kw in calls:
+        for prog, args, kw, loop_iterations in calls:
             sol, w = timed(prog.solve, *args, **kw)
+            same += sol.iterations == loop_iterations
             ms += sol.solve_ms
             wall += w
             iters.append(sol.iterations)
@@ -701,7 +706,7 @@ def replan_optimal(*, scenario: str = SCENARIO, solves: int = 20, cold: int = 3,
     cold_ms, cold_fails = [], 0
     for calls in exits[:cold]:
         ms = 0.0
-        for prog, args, kw in calls:
+        for prog, args, kw, _ in calls:
             kw = {k: v for k, v in kw.items() if k not in ("warm", "guess")}
             sol, _ = timed(prog.solve, *args, **kw)
             ms += sol.solve_ms
@@ -713,7 +718,7 @@ def replan_optimal(*, scenario: str = SCENARIO, solves: int = 20, cold: int = 3,
             "warm_wall": Timing(tuple(warm_wall)).summary(1e3),
             "cold": Timing(tuple(cold_ms)).summary(1e3), "cold_failures": cold_fails,
             "iterations_median": float(np.median(iters)), "failures": fails,
-            "warm_statuses": statuses,
+            "warm_statuses": statuses, "same_as_closed_loop": same / max(1, len(iters)),
             "programs_per_switch": max(len(c) for c in exits),
             "n_var": exits[0][0][0].n_var}
 

@@ -35,6 +35,7 @@ def test_replan_optimal_solves_warm_at_the_closed_loops_exits():
     res = suite.replan_optimal(solves=3, cold=1, duration=12.0)
     assert res["solves"] >= 1 and res["failures"] == 0 and res["cold_failures"] == 0
     assert res["warm"]["n"] == res["solves"] and res["programs_per_switch"] == 1
+    assert res["same_as_closed_loop"] == 1.0      # replayed: the policy's own solves
     assert res["vmax"] == suite.VMAX and res["amax"] == suite.AMAX
 
 
