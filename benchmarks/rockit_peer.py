@@ -13,17 +13,22 @@ interface:
   (the return's start time is free, at least the exit's end);
 - the exit starts at the given state and ends on the path (its position, velocity and
   acceleration at ``t0 + T1``); the return starts on the path at ``t0 + T1 + T2``;
-- the limits: speed at the interval edges and at the quarters of every interval
-  (``refine=4``), acceleration at the interval edges (the state's own knots excluded where they
-  are fixed), with the same back-off;
+- the limits: speed at the interval edges and at the quarters of every interval,
+  acceleration at the interval edges (the state's own knots excluded where they are fixed),
+  with the same back-off;
 - condition 6 (the boundary crossed once, the bound model's growth) at the edges and mid-points
-  of every interval (``refine=2``), with the same model of the boundary normals within the
+  of every interval, with the same model of the boundary normals within the
   reach (a disk's: the normal turned by at most ``asin(min(1, reach kappa))``) and the same
   gate beyond the band;
 - condition 5 (on the path the reach stays off ``F``) at the two ends of the on-path time
   (exact for a circle about the disk's centre, as in ours), conditions 1 and 3 at the end;
 - the objective: ``-T2 / (T1 + T2 + T3)`` and the same ``1e-10`` weight on the integrated
   squared jerk.
+
+The points inside an interval are written as expressions of the interval's start state and
+jerk (exact: the jerk is constant), on rockit's control grid. rockit's own ``refine=`` sampling
+did not give the same constraints: with it, an early version of this peer found an optimum
+9e-5 better than ours that broke our speed limit by 1.3 %.
 
 What differs, and why:
 
@@ -226,8 +231,8 @@ class RockitExcursion:
     # -- starts --------------------------------------------------------------------------------
     def guess_from(self, prog, x) -> dict:
         """The initial guess of rockit's variables from a point ``x`` of our program ``prog``
-        (:class:`planner.nlp.plane.PlaneProgram` over ``"X"``) at the parameters ``p``: the
-        same trajectories, in rockit's variables."""
+        (:class:`planner.nlp.plane.PlaneProgram` over ``"X"``): the same trajectories, in
+        rockit's variables (the knots' states and the durations)."""
         names = prog.names
         idx = lambda name: [i for i, n in enumerate(names) if n == name]  # noqa: E731
         T1, T2, T3 = (float(x[idx(n)[0]]) for n in ("T X0 exit", "T2 X0", "T X0 return"))
