@@ -28,7 +28,7 @@ interface:
 The points inside an interval are written as expressions of the interval's start state and
 jerk (exact: the jerk is constant), on rockit's control grid. rockit's own ``refine=`` sampling
 did not give the same constraints: with it, an early version of this peer found an optimum
-9e-5 better than ours that broke our speed limit by 1.3 %.
+9e-5 better than ours that broke our sampled speed constraint (``|v|^2 / vmax^2`` by 0.013).
 
 What differs, and why:
 
