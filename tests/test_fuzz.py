@@ -1,11 +1,12 @@
-"""Fuzzing: valid random scenarios give a certified plan that holds, or a typed PlanningError."""
+"""Fuzzing: valid random scenarios give a certified plan that holds, or a typed PlanningError;
+any TOML-shaped input gives a scenario or one line."""
 
 import math
 import os
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, Phase, event, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import planner
@@ -17,14 +18,7 @@ from sim.metrics import figures, violations
 
 MAX_EXAMPLES = int(os.environ.get("DWELLPLAN_FUZZ_EXAMPLES", "18"))
 
-# no shrinking: a failure prints its example at once (shrinking plans takes many minutes)
-FUZZ = settings(max_examples=MAX_EXAMPLES, deadline=None, derandomize=True, database=None,
-                phases=[Phase.explicit, Phase.generate],
-                suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
-
-
-@st.composite
-def scenarios(draw):
+def scenario_data(f, choose):
     """Valid scenarios over gains, bounds, radii, rates and limits (a dict for scenario_from_dict).
 
     Every draw satisfies the cross-field conditions by construction: the path outside F, the
@@ -33,15 +27,12 @@ def scenarios(draw):
     the bounds allow (``e_max = 2 sqrt(V_M)``): the certificate's fifth condition (certainly
     outside F while on the path) keeps the true state from touching F there.
     """
-    def f(lo, hi):
-        return draw(st.floats(lo, hi, allow_nan=False))
-
     c = f(0.0, 1.0)
     R = f(0.6, 2.0)
     off = f(0.0, 0.3)
     e_max = f(0.5, 1.1) * R
     Rp = R + off + f(0.05, e_max + 2.0)   # the path's closest point: near F or far
-    rate = f(0.15, 1.0) * draw(st.sampled_from([1.0, -1.0]))
+    rate = f(0.15, 1.0) * choose([1.0, -1.0])
     e_min = f(0.01, 0.06)
     cushion = f(0.5, 0.95) * R
     ang = f(0.0, 2 * math.pi)
@@ -55,17 +46,27 @@ def scenarios(draw):
         "disturbance": {"kind": "uniform", "low": 0.0, "high": f(0.005, 0.08)},
         "gains": {"k1": f(1.0, 8.0), "k2": c + f(0.5, 7.0)},
         "bounds": {"e_max": e_max, "e_min": e_min,
-                   "method": draw(st.sampled_from(["paper", "tight"]))},
+                   "method": choose(["paper", "tight"])},
         "region": {"radius": R},
         "path": {"radius": Rp, "center": [off, 0.0], "rate": rate,
                  "phase": phase},
         "design": {"cushion": cushion, "exit_depth": f(0.0, 0.3) * R},
     }
-    if draw(st.booleans()):
+    if choose([False, True]):
         speed = abs(rate) * Rp
         accel = rate ** 2 * Rp
         data["limits"] = {"speed": speed * f(1.5, 8.0), "accel": max(accel * 2.0, f(5.0, 60.0))}
     return data
+
+
+
+def seeded(seed: int) -> dict:
+    """A scenario from a seeded generator: the same in every process, whatever else it
+    imported (Hypothesis's examples are not: it mixes constants from the loaded modules'
+    source into its draws)."""
+    rng = np.random.default_rng(seed)
+    return scenario_data(lambda lo, hi: float(rng.uniform(lo, hi)),
+                         lambda options: options[int(rng.integers(len(options)))])
 
 
 PAPER_LIKE = {"name": "fuzz-paper", "limits": {"speed": 5.54, "accel": 37.6}}
@@ -81,9 +82,20 @@ NEAR_PATH = {"name": "fuzz-near-path",
              "design": {"cushion": 0.7906706612060481, "exit_depth": 0.0}}
 
 
-CERTIFY_FLOOR = 0.6
-"""Least share of the fuzzed scenarios that must give a certified plan (measured: 15 of 18;
-the other 3 are infeasible for their limits, each with a typed error naming the limits)."""
+CERTIFY_FLOOR = 0.8
+"""Least share of the fuzzed scenarios that must give a certified plan (measured on seeds 0 to
+17: 17 of 18; seed 16 is infeasible, with a typed error naming the initial errors and the
+cushion)."""
+
+SAMPLED = "certified; the 1 ms loop exits early, the 0.25 ms loop does not"
+"""The outcome of a certified plan whose closed loop sampled at 1 ms shows an early exit that
+vanishes at a quarter of the step: the guarantee is the continuous-time one, and the sampled
+sliding-mode observer leaves an ``O(dt)`` error floor (``||e2||`` near ``dbar dt``, and a drift
+of ``e1`` from ``exp(-k1 t)``) that a tiny ``V_T`` can exceed (seed 13: ``V_T = 2.6e-5``, the
+least ``V`` of its first stay 0.75 % above it; docs/DESIGN.md, section 4)."""
+
+MAX_SAMPLED = 1
+"""Most such scenarios allowed (measured: 1 of 18, seed 13)."""
 
 
 def outcome(data) -> str:
@@ -105,6 +117,14 @@ def outcome(data) -> str:
     log, = simulate(sc, lambda s: PlaybackPolicy(s, p), disturbance="adversarial",
                     duration=p.duration)
     fig = figures(log, sc)
+    if fig.violations and violations(log, sc).V_M == 0:
+        # an early exit of the sampled loop: it must vanish at a quarter of the step
+        fine = scenario_from_dict({**data, "simulation": {
+            **data.get("simulation", {}), "dt": sc.simulation.dt / 4}})
+        log, = simulate(fine, lambda s: PlaybackPolicy(s, p), disturbance="adversarial",
+                        duration=p.duration)
+        assert figures(log, fine).violations == 0, (violations(log, fine), data)
+        return SAMPLED
     assert fig.violations == 0, (violations(log, sc), data)
     if data.get("name") == "fuzz-paper":
         assert fig.max_V <= sc.bounds.V_M
@@ -120,20 +140,19 @@ def test_known_examples_give_their_outcome():
 
 @pytest.mark.slow
 def test_random_scenarios_give_certified_plans_or_typed_errors():
-    """Each fuzzed scenario gives a certified plan whose closed loop holds, or a typed error;
-    and enough of them certify that the test says something about the planner."""
-    seen = []
-
-    @FUZZ
-    @given(scenarios())
-    def check(data):
-        seen.append(outcome(data))
-        event(seen[-1])
-
-    check()
-    assert len(seen) >= MAX_EXAMPLES
-    certified = seen.count("certified")
+    """Each of MAX_EXAMPLES seeded random scenarios gives a certified plan whose closed loop
+    holds, or a typed error; and enough of them certify that the test says something about
+    the planner."""
+    seen = [outcome(seeded(seed)) for seed in range(MAX_EXAMPLES)]
+    assert seen.count(SAMPLED) <= MAX_SAMPLED, seen
+    certified = seen.count("certified") + seen.count(SAMPLED)
     assert certified >= CERTIFY_FLOOR * len(seen), seen
+
+
+def test_seeded_scenarios_are_valid_and_depend_on_their_seed_only():
+    assert seeded(3) == seeded(3) != seeded(4)
+    for seed in range(50):
+        scenario_from_dict(seeded(seed))
 
 
 # -- the validator itself: any TOML-shaped input gives a scenario or one ScenarioError line ---

@@ -153,3 +153,17 @@ def test_remeasure_takes_the_optimal_family():
     assert NlpOptions(transitions="optimal", remeasure=0.1).remeasure == 0.1
     with pytest.raises(ValueError, match="free' or 'optimal"):
         NlpOptions(transitions="quintic", remeasure=0.1)
+
+
+def test_the_tracked_objective_is_refused_in_one_line(capsys):
+    """The optimal family maximises the on-path share only: asking it for the tracked
+    objective is one line, exit 2, nothing written (the API: a ValueError with that line)."""
+    from planner.nlp.plane import OPTIMAL_TRACKED, PlaneProgram
+    from planner.scenario import load_scenario
+
+    assert main(["--transitions", "optimal", "--objective", "tracked"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"optimize: {OPTIMAL_TRACKED}"]
+    sc = load_scenario("paper-simulation").replace(design__objective="tracked")
+    with pytest.raises(ValueError, match="maximises the on-path share only"):
+        PlaneProgram(sc, "XS", NlpOptions(transitions="optimal"))

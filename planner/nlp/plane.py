@@ -48,7 +48,8 @@ from .options import NlpOptions
 from .program import Builder, ProgramSolution, WarmStart
 from .unpack import Piece, PlannedExcursion, PlannedStable
 
-__all__ = ["PlaneStart", "PlaneProgram", "program", "PIECES", "quintic_guess"]
+__all__ = ["PlaneStart", "PlaneProgram", "program", "PIECES", "quintic_guess",
+           "OPTIMAL_TRACKED"]
 
 PIECES = {"exit": 8, "return": 8, "brake": 6, "launch": 6}
 """Pieces per transition."""
@@ -296,6 +297,8 @@ class PlaneProgram:
         if not pattern or set(pattern) - {"S", "R", "X"} or "R" in pattern[1:]:
             raise ValueError(f"pattern = {pattern!r}: letters S and X, and R first only")
         self.problem = pb = as_problem(problem)
+        if pb.design.objective == "tracked":
+            raise ValueError(OPTIMAL_TRACKED)
         self.pattern, self.options = pattern, options
         n_members = len(pb.geometry.members)
         self.members = tuple(members) if members is not None else (0,) * len(pattern)
@@ -762,6 +765,11 @@ class PlaneProgram:
                                             tuple(ps)))
         return tuple(out)
 
+
+OPTIMAL_TRACKED = ("design.objective = 'tracked': the optimal family maximises the on-path "
+                   "share only; the tracked objective is in the smootherstep, quintic and free "
+                   "families")
+"""The one line that refuses the tracked objective in this family (not built here yet)."""
 
 _CACHE: OrderedDict = OrderedDict()
 
