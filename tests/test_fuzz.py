@@ -62,8 +62,8 @@ def scenario_data(f, choose):
 
 def seeded(seed: int) -> dict:
     """A scenario from a seeded generator: the same in every process, whatever else it
-    imported (Hypothesis's examples are not: it mixes constants from the loaded modules'
-    source into its draws)."""
+    imported (Hypothesis's derandomized examples were not: they changed with the test
+    modules run before them in the same process)."""
     rng = np.random.default_rng(seed)
     return scenario_data(lambda lo, hi: float(rng.uniform(lo, hi)),
                          lambda options: options[int(rng.integers(len(options)))])
