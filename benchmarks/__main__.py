@@ -290,6 +290,10 @@ def _optimal_rows(rep: dict, raw: dict, met, switch_rows) -> list:
                     f"{_get(r, 'vmax'):.3g} m/s, {_get(r, 'amax'):.3g} m/s^2")
         else:
             note = "not run"
+        if r.get("failed_runs"):
+            seed, msg = r["failed_runs"][0]
+            note += (f"; {len(r['failed_runs'])} closed-loop run(s) found no certified plan at "
+                     f"a switch (seed {seed}: {msg[:120]})")
         out.append(Row(f"optimal family replanning, warm, median, {name}", med, "ms",
                        f"<= {target:g}", met(med, target), note))
         out.append(Row(f"optimal family cold solve, median, {name}", cold, "ms", "<= 100",

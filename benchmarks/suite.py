@@ -599,7 +599,7 @@ def closed_loop_limits(scenario) -> tuple:
 
 
 def optimal_exits(scenario, count: int, *, vmax: float, amax: float, duration: float = 30.0,
-                  seed: int = 0, max_runs: int = 20) -> list:
+                  seed: int = 0, max_runs: int = 20, failed_runs: list | None = None) -> list:
     """The warm solves the optimal family's online policy makes at the exits of its closed
     loop: ``count`` excursion switches (or as many as ``max_runs`` runs of ``duration`` s
     give), each a list (one item per program, a program per choice of the region returned to)
@@ -609,9 +609,13 @@ def optimal_exits(scenario, count: int, *, vmax: float, amax: float, duration: f
     latest solve, :meth:`planner.nlp.plane.PlaneProgram.spliced`) and its IPOPT iterations
     there.
 
-    Raises :class:`~planner.policy.PlanningError` where the closed loop has no certified plan.
+    Raises :class:`~planner.policy.PlanningError` where the closed loop has no certified plan
+    from its start (``kind`` infeasible). A run whose policy fails later (no certified plan
+    found at a switch) keeps the exits it gave; it is recorded in ``failed_runs`` (a list of
+    ``(seed, message)`` passed in, when given) and the next seed runs.
     """
     from planner.nlp.plane import PlaneProgram
+    from planner.policy import PlanningError
 
     pb = as_problem(scenario)
     factory = online_policy("nlp", vmax=vmax, amax=amax, options=OPTIMAL)
@@ -645,7 +649,12 @@ def optimal_exits(scenario, count: int, *, vmax: float, amax: float, duration: f
         for run in range(max_runs):
             if len(exits) >= count:
                 break
-            montecarlo(pb, make, [seed + run], duration=duration, progress=False)
+            try:
+                montecarlo(pb, make, [seed + run], duration=duration, progress=False)
+            except PlanningError as exc:
+                if exc.kind == "infeasible" or failed_runs is None:
+                    raise
+                failed_runs.append((seed + run, str(exc).splitlines()[0][:300]))
     finally:
         PlaneProgram.solve = inner_solve
     return exits[:count]
@@ -674,15 +683,18 @@ def replan_optimal(*, scenario: str = SCENARIO, solves: int = 20, cold: int = 3,
         many iterations as in the closed loop: the same solve), ``exits``, ``solves`` (the
         warm ones), ``not_warm`` (a run's first exit: its program has no last solution yet;
         left out of ``warm``), ``programs_per_switch``, ``n_var``; or, where the closed loop
-        has no certified plan, ``infeasible`` (the typed error's first line).
+        has no certified plan, ``infeasible`` (the typed error's first line); and
+        ``failed_runs``: ``(seed, message)`` of the closed-loop runs whose policy found no
+        certified plan at a switch (their exits before it are kept).
     """
     from planner.policy import PlanningError
 
     vmax, amax = closed_loop_limits(scenario)
-    out = {"scenario": scenario, "vmax": vmax, "amax": amax}
+    failed_runs = []
+    out = {"scenario": scenario, "vmax": vmax, "amax": amax, "failed_runs": failed_runs}
     try:
         exits = optimal_exits(scenario, max(solves, cold), vmax=vmax, amax=amax,
-                              duration=duration)
+                              duration=duration, failed_runs=failed_runs)
     except PlanningError as exc:
         if exc.kind != "infeasible":
             raise
