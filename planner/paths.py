@@ -10,56 +10,15 @@ from typing import ClassVar
 import casadi as ca
 import numpy as np
 
+from .checks import dot, finite, nonzero, pair, positive, set_fields
+
 __all__ = ["CirclePath", "Lemniscate", "WaypointRoute", "PATH_KINDS"]
 
 _EPS = float(np.finfo(float).eps)
 
 
-def _finite(value, name):
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} = {value!r}: must be a finite number") from None
-    if not math.isfinite(x):
-        raise ValueError(f"{name} = {x:g}: must be a finite number")
-    return x
-
-
-def _positive(value, name):
-    x = _finite(value, name)
-    if not x > 0:
-        raise ValueError(f"{name} = {x:g}: must be > 0")
-    return x
-
-
-def _nonzero(value, name):
-    x = _finite(value, name)
-    if x == 0:
-        raise ValueError(f"{name} = 0: must be non-zero (its sign sets the direction)")
-    return x
-
-
-def _pair(value, name):
-    try:
-        a = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} = {value!r}: must be 2 finite numbers") from None
-    if a.shape != (2,) or not np.all(np.isfinite(a)):
-        raise ValueError(f"{name} = {value!r}: must be 2 finite numbers")
-    return a
-
-
-def _set(obj, **kw):
-    for k, v in kw.items():
-        object.__setattr__(obj, k, v)
-
-
 def _cross(a, b):
     return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
-
-
-def _dot(a, b):
-    return np.sum(a * b, axis=-1)
 
 
 class _Path:
@@ -151,11 +110,11 @@ class _Path:
 
     def _heading_derivs(self, t):
         _, v, a, j = self._derivs(t)
-        v2 = _dot(v, v)
+        v2 = dot(v, v)
         ok = v2 > 0
         v2s = np.where(ok, v2, 1.0)
         rate = np.where(ok, _cross(v, a) / v2s, 0.0)
-        accel = np.where(ok, _cross(v, j) / v2s - 2.0 * rate * _dot(v, a) / v2s, 0.0)
+        accel = np.where(ok, _cross(v, j) / v2s - 2.0 * rate * dot(v, a) / v2s, 0.0)
         return rate, accel
 
     def heading_rate(self, t):
@@ -228,10 +187,10 @@ class CirclePath(_Path):
     duration: ClassVar[float] = math.inf
 
     def __post_init__(self):
-        c = _pair(self.center, "center")
-        _set(self, center=(float(c[0]), float(c[1])), radius=_positive(self.radius, "radius"),
-             rate=_nonzero(self.rate, "rate"), phase=_finite(self.phase, "phase"))
-        _set(self, _c=c)
+        c = pair(self.center, "center")
+        set_fields(self, center=(float(c[0]), float(c[1])), radius=positive(self.radius, "radius"),
+             rate=nonzero(self.rate, "rate"), phase=finite(self.phase, "phase"))
+        set_fields(self, _c=c)
 
     def angle(self, t):
         """Polar angle ``phi(t) = phase + rate t`` (continuous), shape ``(...)``."""
@@ -321,12 +280,12 @@ class Lemniscate(_Path):
     duration: ClassVar[float] = math.inf
 
     def __post_init__(self):
-        c = _pair(self.center, "center")
-        th = _finite(self.angle, "angle")
-        _set(self, center=(float(c[0]), float(c[1])),
-             half_width=_positive(self.half_width, "half_width"),
-             rate=_nonzero(self.rate, "rate"), phase=_finite(self.phase, "phase"), angle=th)
-        _set(self, _c=c, _R=np.array([[math.cos(th), -math.sin(th)],
+        c = pair(self.center, "center")
+        th = finite(self.angle, "angle")
+        set_fields(self, center=(float(c[0]), float(c[1])),
+             half_width=positive(self.half_width, "half_width"),
+             rate=nonzero(self.rate, "rate"), phase=finite(self.phase, "phase"), angle=th)
+        set_fields(self, _c=c, _R=np.array([[math.cos(th), -math.sin(th)],
                                       [math.sin(th), math.cos(th)]]))
 
     def parameter(self, t):
@@ -367,7 +326,7 @@ class Lemniscate(_Path):
     @cached_property
     def peak_accel(self) -> float:
         """Largest ``|g''|`` (m/s^2), from dense sampling refined to ~1e-12 relative."""
-        return self._peak(lambda t: np.sqrt(_dot(self.acceleration(t), self.acceleration(t))))
+        return self._peak(lambda t: np.sqrt(dot(self.acceleration(t), self.acceleration(t))))
 
 
 # ----------------------------------------------------------------------------------------------
@@ -426,7 +385,7 @@ class WaypointRoute(_Path):
             P = P[:-1]
         if len(P) < 3:
             raise ValueError(f"points: need at least 3 distinct points, got {len(P)}")
-        speed = _positive(self.speed, "speed")
+        speed = positive(self.speed, "speed")
         Q = np.concatenate([P, P[:1]]) if closed else P
         chord = np.sqrt(np.sum(np.diff(Q, axis=0) ** 2, axis=1))
         scale = max(1.0, float(np.max(np.abs(P))))
@@ -438,13 +397,13 @@ class WaypointRoute(_Path):
         cs = CubicSpline(u, Q, bc_type="periodic" if closed else "not-a-knot")
         c = cs.c                                                     # (4, m, 2)
         h = np.diff(u)
-        _set(self, points=tuple((float(x), float(y)) for x, y in P), speed=speed,
+        set_fields(self, points=tuple((float(x), float(y)) for x, y in P), speed=speed,
              closed=closed)
         A3, B2, C1 = 3 * c[0], 2 * c[1], c[2]
         q = np.stack([np.sum(C1 * C1, -1), 2 * np.sum(B2 * C1, -1),
                       np.sum(B2 * B2, -1) + 2 * np.sum(A3 * C1, -1), 2 * np.sum(A3 * B2, -1),
                       np.sum(A3 * A3, -1)], axis=-1)                 # (m, 5)
-        _set(self, _c=c, _h=h, _q=q)
+        set_fields(self, _c=c, _h=h, _q=q)
         # the spline must not stop (a cusp would make the constant-speed motion singular)
         xs = h[:, None] * np.linspace(0.0, 1.0, 65)[None, :]
         d1 = np.sqrt(np.sum(self._poly(np.repeat(np.arange(len(h)), 65), xs.ravel(), 1) ** 2,
@@ -470,7 +429,7 @@ class WaypointRoute(_Path):
         S = tab_s[::K].copy()
         speed0 = np.sqrt(np.sum(self._poly(ii, x0, 1) ** 2, axis=-1))
         speed1 = np.sqrt(np.sum(self._poly(ii, x1, 1) ** 2, axis=-1))
-        _set(self, _tab=(ii, x0, x1, tab_s, speed0, speed1), _ell=ell, _S=S,
+        set_fields(self, _tab=(ii, x0, x1, tab_s, speed0, speed1), _ell=ell, _S=S,
              length=float(S[-1]))
 
     def _poly(self, i, x, k):
@@ -551,13 +510,13 @@ class WaypointRoute(_Path):
         r1 = (3 * c0 * x + 2 * c1) * x + c2
         r2 = 6 * c0 * x + 2 * c1
         r3 = 6 * c0
-        m2 = _dot(r1, r1)
+        m2 = dot(r1, r1)
         m = np.sqrt(m2)
-        d12 = _dot(r1, r2)[:, None]
+        d12 = dot(r1, r2)[:, None]
         T = r1 / m[:, None]
         K = r2 / m2[:, None] - r1 * d12 / (m2 * m2)[:, None]
         dK = (r3 / m2[:, None] - 3 * r2 * d12 / (m2 * m2)[:, None]
-              - r1 * (_dot(r2, r2) + _dot(r1, r3))[:, None] / (m2 * m2)[:, None]
+              - r1 * (dot(r2, r2) + dot(r1, r3))[:, None] / (m2 * m2)[:, None]
               + 4 * r1 * d12 ** 2 / (m2 ** 3)[:, None]) / m[:, None]
         mv = moving[:, None]
         v = np.where(mv, V * T, 0.0)
@@ -589,7 +548,7 @@ class WaypointRoute(_Path):
     def peak_accel(self) -> float:
         """``speed^2`` times the largest curvature, from dense sampling refined to ~1e-12."""
         n = max(4096, 64 * len(self._h))
-        return self._peak(lambda t: np.sqrt(_dot(self.acceleration(t), self.acceleration(t))), n)
+        return self._peak(lambda t: np.sqrt(dot(self.acceleration(t), self.acceleration(t))), n)
 
 
 PATH_KINDS = {"circle": CirclePath, "lemniscate": Lemniscate, "waypoints": WaypointRoute}

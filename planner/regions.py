@@ -10,6 +10,8 @@ from typing import ClassVar
 import casadi as ca
 import numpy as np
 
+from .checks import dot, finite, pair, positive, set_fields
+
 __all__ = ["BoundaryFrame", "Disk", "Ellipse", "Rectangle", "Polygon", "Union", "REGION_KINDS",
            "is_symbolic"]
 
@@ -25,47 +27,11 @@ _EPS = float(np.finfo(float).eps)
 # small helpers
 
 
-def _dot(a, b):
-    return np.sum(a * b, axis=-1)
-
-
 def _points(p, name="p"):
     p = np.asarray(p, dtype=float)
     if p.ndim == 0 or p.shape[-1] != 2:
         raise ValueError(f"{name}: the last axis must hold the 2 coordinates, got shape {p.shape}")
     return p
-
-
-def _finite(value, name):
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} = {value!r}: must be a finite number") from None
-    if not math.isfinite(x):
-        raise ValueError(f"{name} = {x:g}: must be a finite number")
-    return x
-
-
-def _positive(value, name):
-    x = _finite(value, name)
-    if not x > 0:
-        raise ValueError(f"{name} = {x:g}: must be > 0")
-    return x
-
-
-def _pair(value, name):
-    try:
-        a = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} = {value!r}: must be 2 finite numbers") from None
-    if a.shape != (2,) or not np.all(np.isfinite(a)):
-        raise ValueError(f"{name} = {value!r}: must be 2 finite numbers")
-    return a
-
-
-def _set(obj, **kw):
-    for k, v in kw.items():
-        object.__setattr__(obj, k, v)
 
 
 def _rot(angle):
@@ -139,8 +105,8 @@ def _smooth_frame(xb, n, kappa, kappa_s, d, qd, qdd):
     T = np.stack([n[..., 1], -n[..., 0]], axis=-1)
     den = 1.0 + d * kappa
     with np.errstate(divide="ignore", invalid="ignore"):
-        s1 = _dot(T, qd) / den
-        s2 = (_dot(T, qdd) + 2.0 * kappa * s1 * _dot(n, qd) - d * kappa_s * s1 * s1) / den
+        s1 = dot(T, qd) / den
+        s2 = (dot(T, qdd) + 2.0 * kappa * s1 * dot(n, qd) - d * kappa_s * s1 * s1) / den
     k_s1 = kappa * s1
     v = s1[..., None] * T
     a = s2[..., None] * T + (k_s1 * s1)[..., None] * n
@@ -151,13 +117,13 @@ def _smooth_frame(xb, n, kappa, kappa_s, d, qd, qdd):
 
 def _radial(w, wd, wdd):
     """Unit vector ``u = w/|w|`` with its first two time derivatives (``|w| > 0``)."""
-    r = np.sqrt(_dot(w, w))
+    r = np.sqrt(dot(w, w))
     r = np.where(r > 0, r, 1.0)
     u = w / r[..., None]
-    a = _dot(u, wd)
+    a = dot(u, wd)
     ud = (wd - u * a[..., None]) / r[..., None]
     udd = (wdd - 2.0 * ud * a[..., None]
-           - u * (_dot(ud, wd) + _dot(u, wdd))[..., None]) / r[..., None]
+           - u * (dot(ud, wd) + dot(u, wdd))[..., None]) / r[..., None]
     return u, ud, udd
 
 
@@ -328,13 +294,13 @@ class Disk(_Convex):
     smooth_boundary: ClassVar[bool] = True
 
     def __post_init__(self):
-        c = _pair(self.center, "center")
-        _set(self, center=(float(c[0]), float(c[1])), radius=_positive(self.radius, "radius"))
-        _set(self, _c=c)
+        c = pair(self.center, "center")
+        set_fields(self, center=(float(c[0]), float(c[1])), radius=positive(self.radius, "radius"))
+        set_fields(self, _c=c)
 
     def _project(self, p):
         w = p - self._c
-        r = np.sqrt(_dot(w, w))
+        r = np.sqrt(dot(w, w))
         u = np.where((r > 0)[:, None], w / np.where(r > 0, r, 1.0)[:, None], [1.0, 0.0])
         return r - self.radius, self._c + self.radius * u, -u
 
@@ -373,7 +339,7 @@ class Disk(_Convex):
         return _smooth_frame(xb, n, k, np.zeros_like(d), d, qd, qdd)
 
     def _support(self, u):
-        return u @ self._c + self.radius * np.sqrt(_dot(u, u))
+        return u @ self._c + self.radius * np.sqrt(dot(u, u))
 
     @property
     def curvature_bound(self) -> float:
@@ -474,17 +440,17 @@ class Ellipse(_Convex):
     NEWTON_STEPS: ClassVar[int] = 8
 
     def __post_init__(self):
-        c = _pair(self.center, "center")
+        c = pair(self.center, "center")
         try:
             ax = [float(v) for v in self.semi_axes]
         except (TypeError, ValueError):
             raise ValueError(f"semi_axes = {self.semi_axes!r}: must be 2 numbers > 0") from None
         if len(ax) != 2:
             raise ValueError(f"semi_axes = {self.semi_axes!r}: must be 2 numbers > 0")
-        a, b = (_positive(v, f"semi_axes[{i}]") for i, v in enumerate(ax))
-        th = _finite(self.angle, "angle")
-        _set(self, center=(float(c[0]), float(c[1])), semi_axes=(a, b), angle=th)
-        _set(self, _c=c, _R=_rot(th))
+        a, b = (positive(v, f"semi_axes[{i}]") for i, v in enumerate(ax))
+        th = finite(self.angle, "angle")
+        set_fields(self, center=(float(c[0]), float(c[1])), semi_axes=(a, b), angle=th)
+        set_fields(self, _c=c, _R=_rot(th))
 
     def signed_distance(self, p):
         """Exact signed distance, negative inside; also of a CasADi point (a 2x1 column): the
@@ -544,7 +510,7 @@ class Ellipse(_Convex):
         a, b = self.semi_axes
         y = (p - self._c) @ self._R
         x = self._local_foot(y)
-        dist = np.sqrt(_dot(y - x, y - x))
+        dist = np.sqrt(dot(y - x, y - x))
         g = (y[:, 0] / a) ** 2 + (y[:, 1] / b) ** 2 - 1.0
         sd = np.where(g < 0, -dist, dist)
         c, s = x[:, 0] / a, x[:, 1] / b          # cos and sin of the parameter angle
@@ -636,16 +602,16 @@ class _RoundedPolygon(_Convex):
     def _setup(self, V, rho):
         """``V``: ``(k, 2)`` counter-clockwise vertices, validated; ``rho`` the corner radius."""
         E = np.roll(V, -1, axis=0) - V
-        L = np.sqrt(_dot(E, E))
+        L = np.sqrt(dot(E, E))
         T = E / L[:, None]
         A = np.stack([T[:, 1], -T[:, 0]], axis=-1)                       # outward normals
         Tp = np.roll(T, 1, axis=0)                                        # previous edge
-        tan_half = (Tp[:, 0] * T[:, 1] - Tp[:, 1] * T[:, 0]) / (1.0 + _dot(Tp, T))
+        tan_half = (Tp[:, 0] * T[:, 1] - Tp[:, 1] * T[:, 0]) / (1.0 + dot(Tp, T))
         W = V + rho * (tan_half[:, None] * T - A)                         # arc centres
         Lin = np.maximum(0.0, L - rho * (tan_half + np.roll(tan_half, -1)))
-        b = _dot(A, V)
+        b = dot(A, V)
         c, r = _chebyshev(A, b)
-        _set(self, _V=V, _A=A, _T=T, _W=W, _Lin=Lin, _bin=b - rho, _rho=float(rho),
+        set_fields(self, _V=V, _A=A, _T=T, _W=W, _Lin=Lin, _bin=b - rho, _rho=float(rho),
              _cheb=(c, r))
 
     def _classify(self, p):
@@ -669,7 +635,7 @@ class _RoundedPolygon(_Convex):
         df = diff[rows, e_out]
         a_out = A[e_out]
         edge_out = is_edge[rows, e_out]
-        sgn = np.where(_dot(df, a_out) >= 0, 1.0, -1.0)
+        sgn = np.where(dot(df, a_out) >= 0, 1.0, -1.0)
         safe = np.where(d_out > 0, d_out, 1.0)
         u_out = np.where((edge_out | (d_out <= 0))[:, None], sgn[:, None] * a_out,
                          df / safe[:, None])
@@ -724,8 +690,8 @@ class _RoundedPolygon(_Convex):
     def _frame(self, q, qd, qdd):
         sd, xb, u, vertex, foot = self._classify(q)
         # edge cells (and inside P_in): n constant, x_b moves with the tangential part of q
-        v = qd - _dot(u, qd)[:, None] * u
-        a = qdd - _dot(u, qdd)[:, None] * u
+        v = qd - dot(u, qd)[:, None] * u
+        a = qdd - dot(u, qdd)[:, None] * u
         n = -u
         nd = np.zeros_like(q)
         ndd = np.zeros_like(q)
@@ -738,7 +704,7 @@ class _RoundedPolygon(_Convex):
         return BoundaryFrame(xb, v, a, n, nd, ndd)
 
     def _support(self, u):
-        return np.max(u @ self._W.T, axis=1) + self._rho * np.sqrt(_dot(u, u))
+        return np.max(u @ self._W.T, axis=1) + self._rho * np.sqrt(dot(u, u))
 
     @property
     def max_depth(self) -> float:
@@ -789,7 +755,7 @@ def _check_polygon(V, name="vertices"):
     k = len(V)
     scale = max(1.0, float(np.max(np.abs(V))))
     E = np.roll(V, -1, axis=0) - V
-    L = np.sqrt(_dot(E, E))
+    L = np.sqrt(dot(E, E))
     for i in range(k):
         if L[i] <= 1e-12 * scale:
             raise ValueError(f"{name}: vertices {i} and {(i + 1) % k} coincide")
@@ -820,10 +786,10 @@ def _check_polygon(V, name="vertices"):
 def _max_corner_radius(V):
     """Largest corner radius whose arcs fit on every edge (``V`` counter-clockwise)."""
     E = np.roll(V, -1, axis=0) - V
-    L = np.sqrt(_dot(E, E))
+    L = np.sqrt(dot(E, E))
     T = E / L[:, None]
     Tp = np.roll(T, 1, axis=0)
-    tan_half = (Tp[:, 0] * T[:, 1] - Tp[:, 1] * T[:, 0]) / (1.0 + _dot(Tp, T))
+    tan_half = (Tp[:, 0] * T[:, 1] - Tp[:, 1] * T[:, 0]) / (1.0 + dot(Tp, T))
     return float(np.min(L / (tan_half + np.roll(tan_half, -1))))
 
 
@@ -861,14 +827,14 @@ class Polygon(_RoundedPolygon):
         if not np.all(np.isfinite(V)):
             raise ValueError("vertices: must be finite numbers")
         V = _check_polygon(V)
-        rho = _finite(self.corner_radius, "corner_radius")
+        rho = finite(self.corner_radius, "corner_radius")
         if rho < 0:
             raise ValueError(f"corner_radius = {rho:g}: must be >= 0")
         rmax = _max_corner_radius(V)
         if rho > rmax * (1 + 1e-12):
             raise ValueError(f"corner_radius = {rho:g}: at most {rmax:.6g} for this polygon "
                              f"(larger corner arcs would overrun an edge)")
-        _set(self, vertices=tuple((float(x), float(y)) for x, y in V), corner_radius=rho)
+        set_fields(self, vertices=tuple((float(x), float(y)) for x, y in V), corner_radius=rho)
         self._setup(V, rho)
 
 
@@ -896,22 +862,23 @@ class Rectangle(_RoundedPolygon):
     kind: ClassVar[str] = "rectangle"
 
     def __post_init__(self):
-        c = _pair(self.center, "center")
+        c = pair(self.center, "center")
         try:
             sz = [float(v) for v in self.size]
         except (TypeError, ValueError):
             raise ValueError(f"size = {self.size!r}: must be 2 numbers > 0") from None
         if len(sz) != 2:
             raise ValueError(f"size = {self.size!r}: must be 2 numbers > 0")
-        w, h = (_positive(v, f"size[{i}]") for i, v in enumerate(sz))
-        th = _finite(self.angle, "angle")
-        rho = _finite(self.corner_radius, "corner_radius")
+        w, h = (positive(v, f"size[{i}]") for i, v in enumerate(sz))
+        th = finite(self.angle, "angle")
+        rho = finite(self.corner_radius, "corner_radius")
         if rho < 0:
             raise ValueError(f"corner_radius = {rho:g}: must be >= 0")
         if rho > 0.5 * min(w, h):
             raise ValueError(f"corner_radius = {rho:g}: at most {0.5 * min(w, h):g} for this "
                              f"rectangle (half its smaller side)")
-        _set(self, center=(float(c[0]), float(c[1])), size=(w, h), angle=th, corner_radius=rho)
+        set_fields(self, center=(float(c[0]), float(c[1])), size=(w, h), angle=th,
+                   corner_radius=rho)
         half = np.array([[1, -1], [1, 1], [-1, 1], [-1, -1]]) * np.array([w, h]) / 2
         self._setup(c + half @ _rot(th).T, rho)
 
@@ -984,7 +951,7 @@ class Union(_Region):
         for i, j in itertools.combinations(range(len(regs)), 2):
             if _gap(regs[i], regs[j]) <= 0:
                 raise ValueError(f"regions: regions {i} and {j} overlap")
-        _set(self, regions=regs)
+        set_fields(self, regions=regs)
 
     @property
     def members(self) -> tuple:
