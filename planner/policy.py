@@ -87,6 +87,19 @@ class PhaseRecord:
     replans: tuple = ()
     checks: tuple = ()
 
+    @classmethod
+    def flown_excursion(cls, t0, segments, e1, e2, dwell_bound, cushion) -> "PhaseRecord":
+        """The record of an excursion flown from given segments (a horizon planned earlier):
+        its duration from ``t0`` to the last segment's end, its weights from the time of the
+        segments of each phase (``"exit"``, ``"path"``, ``"return"``)."""
+        T = segments[-1].t1 - t0
+        time_in = {}
+        for s in segments:
+            time_in[s.phase] = time_in.get(s.phase, 0.0) + s.duration
+        return cls("excursion", t0, T, e1, e2, float(dwell_bound),
+                   weights=tuple(time_in.get(k, 0.0) / T for k in ("exit", "path", "return")),
+                   cushion=cushion)
+
 
 class Policy:
     """Base of the online designs: keeps the reference and the schedule.

@@ -50,3 +50,19 @@ def test_the_old_dict_spelling_works_with_a_deprecation_warning(nlp_plan):
 def test_records_are_frozen(nlp_plan):
     with pytest.raises(dataclasses.FrozenInstanceError):
         nlp_plan.cycles[0].stable.duration = 1.0
+
+
+def test_a_flown_excursions_record_has_its_phases_time_shares():
+    """The record of an excursion flown from earlier segments: duration to the last end,
+    weights the time in each phase over it."""
+    from types import SimpleNamespace
+
+    from planner.policy import PhaseRecord
+
+    segs = [SimpleNamespace(phase=ph, duration=d, t1=t1)
+            for ph, d, t1 in (("exit", 0.3, 2.3), ("path", 0.6, 2.9), ("path", 0.4, 3.3),
+                              ("return", 0.2, 3.5))]
+    r = PhaseRecord.flown_excursion(2.0, segs, 0.1, 0.2, 2.8, 0.6)
+    assert r.kind == "excursion" and r.duration == pytest.approx(1.5) and r.cushion == 0.6
+    assert r.dwell_bound == 2.8 and (r.e1, r.e2) == (0.1, 0.2)
+    assert r.weights == pytest.approx((0.2, 1.0 / 1.5, 0.2 / 1.5))

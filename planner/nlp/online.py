@@ -293,15 +293,8 @@ class NlpPolicy(Policy):
         planned = self._plan("X", t, e1, e2)
         if planned is None:
             segs = self._take_rest("excursion")
-            Tx = segs[-1].t1 - t
-            dur = {}
-            for s in segs:
-                dur[s.phase] = dur.get(s.phase, 0.0) + s.duration
-            return segs, PhaseRecord("excursion", t, Tx, e1, e2,
-                                     float(self.cbm.max_dwell(e1, e2)),
-                                     weights=tuple(dur.get(k, 0.0) / Tx
-                                                   for k in ("exit", "path", "return")),
-                                     cushion=self.depth)
+            return segs, PhaseRecord.flown_excursion(t, segs, e1, e2, self.cbm.max_dwell(e1, e2),
+                                                     self.depth)
         sol, segs, _ = planned
         ph = sol.phases[0]
         first, self._rest = self._split(t, segs, 0.0, sol.phases)
