@@ -841,9 +841,10 @@ def nlp_geometry_rows(names, *, seeds=(0,), duration: float | None = None,
     Returns
     -------
     list of dict
-        One row per scenario: ``scenario``, both designs' ``on-path share`` and
-        ``violations``, the NLP's ``certified`` (every plan it flew passed the certificate)
-        and ``solve ms`` (median), and ``infeasible``: the one-line reason when no certified
+        One row per scenario: ``scenario``, both designs' ``on-path share``, ``tracked
+        share`` (the vehicle within ``design.tolerance`` of the path) and ``violations``,
+        the NLP's ``certified`` (every plan it flew passed the certificate) and ``solve ms``
+        (median), and ``infeasible``: the one-line reason when no certified
         plan exists (the typed :class:`~planner.policy.PlanningError`), else ``""``.
 
     Examples
@@ -870,16 +871,20 @@ def nlp_geometry_rows(names, *, seeds=(0,), duration: float | None = None,
                             duration=duration, disturbance=disturbance, progress=False)
             f = ss.average()
             rows.append({**row, "smootherstep on-path share": f.on_path_share,
+                         "smootherstep tracked share": f.tracked_share,
                          "smootherstep violations": f.violations,
-                         "nlp on-path share": math.nan, "nlp violations": math.nan,
+                         "nlp on-path share": math.nan, "nlp tracked share": math.nan,
+                         "nlp violations": math.nan,
                          "certified": False, "solve ms": math.nan,
                          "infeasible": str(exc).split(" [")[0]})
             continue
         fs, fn = cmp.figures["smootherstep"], cmp.figures["nlp"]
         certified = all(c.passed for log in cmp.logs["nlp"] for c in log.policy.certificates)
         rows.append({**row, "smootherstep on-path share": fs.on_path_share,
+                     "smootherstep tracked share": fs.tracked_share,
                      "smootherstep violations": fs.violations,
-                     "nlp on-path share": fn.on_path_share, "nlp violations": fn.violations,
+                     "nlp on-path share": fn.on_path_share,
+                     "nlp tracked share": fn.tracked_share, "nlp violations": fn.violations,
                      "certified": certified, "solve ms": fn.solve_ms_median,
                      "infeasible": ""})
     return rows
