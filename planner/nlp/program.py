@@ -30,6 +30,9 @@ __all__ = ["ExcursionProgram", "ProgramSolution", "WarmStart", "ProgramKinematic
 
 
 PARAMETERS = ("t0", "E1", "E2", "depth", "vmax", "amax", "vr0")
+MU_INIT = 0.01
+"""IPOPT's initial barrier parameter and the cap of its adaptive update (IPOPT's defaults:
+0.1 and 1e5); tests/test_knife_edges.py measures what it keeps from the processor's rounding."""
 """The parameters of a solve, in order (:meth:`ExcursionProgram.parameters`)."""
 
 
@@ -488,10 +491,13 @@ class ExcursionProgram:
         nlp = {"x": W, "p": p, "f": -share, "g": G}
         free = self.options.transitions == "free"
         base = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
-                "ipopt.tol": 1e-8, "ipopt.max_iter": 500,
-                # the free transitions' program is more nonlinear: the adaptive barrier update
-                # wanders there, the monotone one converges (about 10x fewer iterations)
-                "ipopt.mu_strategy": "monotone" if free else "adaptive"}
+                "ipopt.tol": 1e-8, "ipopt.max_iter": 500, "ipopt.mu_strategy": "adaptive",
+                # the barrier parameter starts at, and never rises above, MU_INIT: IPOPT's
+                # adaptive update may raise it to its mu_max (1e5), and against an objective
+                # of order 0.01 (a share's gradient) a barrier of 4 drove the durations to
+                # the centre of their [0.1, 60] s box, where the bounds have decayed to
+                # nothing and the solve wandered (DESIGN "Solving the program")
+                "ipopt.mu_init": MU_INIT, "ipopt.mu_max": MU_INIT}
         base.update(self.options.solver_options)
         self._solver = ca.nlpsol("excursion_program", "ipopt", nlp, base)
         self._warm_solver = self._solver
