@@ -30,6 +30,9 @@ SIZES = {
     "batched": ({"runs": 1000, "duration": 30.0, "repeats": 3}, {"runs": 1000, "duration": 30.0,
                                                                   "repeats": 1}),
     "ivp": ({"duration": 5.0}, {"duration": 2.0}),
+    # the batched closed loop with an expression drift against the linear one (issue 23)
+    "expression": ({"runs": 1000, "duration": 10.0, "repeats": 3},
+                   {"runs": 200, "duration": 5.0, "repeats": 2}),
     # the whole switch in the closed loop, per NLP family (also the extrapolation's input)
     "switch": ({"runs": 20}, {"runs": 4}),
     "switch_quintic": ({"runs": 10, "transitions": "quintic"},
@@ -90,6 +93,8 @@ def run(quick: bool = False, only=None, workers: int = 2) -> dict:
                 raw["batched_workers"] = suite.throughput_batched(**pick(name), workers=workers)
         elif name == "ivp":
             raw[name] = suite.ivp_baseline(**pick(name))
+        elif name == "expression":
+            raw[name] = suite.throughput_expression(**pick(name))
         elif name.startswith("switch"):
             raw[name] = suite.whole_switch(**pick(name))
         elif name == "codegen":
@@ -232,6 +237,7 @@ def report(raw: dict, quick: bool) -> dict:
         "load_average_1min": os.getloadavg()[0] if hasattr(os, "getloadavg") else None,
         "python": platform.python_version(),
     }
+    rep["expression_drift_steps_ratio"] = _get(raw, "expression", "ratio")
     return rep
 
 
@@ -447,6 +453,13 @@ def rows(rep: dict, raw: dict) -> list:
             f"({rep['montecarlo_1000_measured_nlp_violations']} violations), smootherstep "
             f"{rep['montecarlo_1000_measured_smootherstep_s']:.3g} s"),
     ]
+    if "expression" in raw:
+        e = raw["expression"]
+        R.append(Row(f"closed loop, expression drift / linear, {e['runs']} runs",
+                     e["ratio"], "x", ">= 0.5", met(e["ratio"], 0.5, below=False),
+                     f"expression {e['expression_steps_per_s']:.3g} steps/s, linear "
+                     f"{e['linear_steps_per_s']:.3g} steps/s (interleaved, medians of "
+                     f"{e['repeats']})"))
     R += _optimal_rows(rep, raw, met, switch_rows)
     if "mc_dask" in raw:
         R += _dask_rows(rep, raw["mc_dask"])

@@ -311,6 +311,37 @@ def throughput_batched(*, runs: int = 1000, duration: float = 30.0, repeats: int
             "on_path_share": avg.on_path_share}
 
 
+EXPRESSION_DRIFT = ("0.5 * x1", "0.5 * x2", "0.5 * x3")
+"""paper-simulation's drift ``0.5 x`` written as expressions (the same closed loop, through
+the batched RK4 step of :mod:`planner.drift` instead of the exact linear one)."""
+
+
+def throughput_expression(*, runs: int = 1000, duration: float = 10.0, repeats: int = 3) -> dict:
+    """The batched closed loop with the linear drift and with the same drift as expressions,
+    interleaved in this process: system-steps per second of each and their ratio (medians)."""
+    base = _scenario().scenario
+    expr = base.replace(system__drift="expression", system__f=EXPRESSION_DRIFT,
+                        system__lipschitz=0.5, system__mu=0.5)
+    montecarlo(expr, SmootherstepPolicy, range(runs), duration=0.05, progress=False)  # build
+    times = {"linear": [], "expression": []}
+    res = {}
+    for _ in range(repeats):
+        for name, sc in (("linear", base), ("expression", expr)):
+            tic = time.perf_counter()
+            res[name] = montecarlo(sc, SmootherstepPolicy, range(runs), duration=duration,
+                                   progress=False)
+            times[name].append(time.perf_counter() - tic)
+    steps = res["linear"].system_steps
+    med = {k: float(np.median(v)) for k, v in times.items()}
+    return {"runs": runs, "duration_s": duration, "repeats": repeats,
+            "linear_steps_per_s": steps / med["linear"],
+            "expression_steps_per_s": steps / med["expression"],
+            "ratio": med["linear"] / med["expression"],
+            "wall": {k: Timing(tuple(v)).summary() for k, v in times.items()},
+            "same_violations": res["linear"].average().violations
+            == res["expression"].average().violations}
+
+
 def _cpu_s() -> float:
     """CPU time of this process and its finished children (s)."""
     t = os.times()

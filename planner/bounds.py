@@ -18,9 +18,13 @@ import numpy as np
 
 from .roots import bisect, bracket, first_crossing
 
-__all__ = ["BoundModel", "METHODS"]
+__all__ = ["BoundModel", "METHODS", "GROWTHS"]
 
 METHODS = ("paper", "single-integrator", "tight")
+
+GROWTHS = ("lipschitz", "one-sided")
+"""The tight method's rate of ``||e2||``: the Lipschitz constant ``c`` or the one-sided
+Lipschitz constant ``mu <= c`` (docs/DESIGN.md, section 3)."""
 
 
 def _sym(*xs) -> bool:
@@ -66,6 +70,11 @@ class BoundModel:
     observer : {"sliding-mode", "high-gain"}
     eps : float
         High-gain parameter.
+    mu : float or None
+        One-sided Lipschitz constant of the drift (``None``: ``c``).
+    growth : {"lipschitz", "one-sided"}
+        The tight method's rate of ``||e2||``: ``c``, or ``mu``. The paper's and the
+        Appendix's methods always use ``c``.
 
     Examples
     --------
@@ -85,10 +94,35 @@ class BoundModel:
     method: str = "tight"
     observer: str = "sliding-mode"
     eps: float = 0.1
+    mu: float | None = None
+    growth: str = "lipschitz"
 
     def __post_init__(self):
         if self.method not in METHODS:
             raise ValueError(f"method = {self.method!r}: allowed: {', '.join(METHODS)}")
+        if self.growth not in GROWTHS:
+            raise ValueError(f"growth = {self.growth!r}: allowed: {', '.join(GROWTHS)}")
+        if self.mu is not None and self.mu > self.c:
+            raise ValueError(f"mu = {self.mu!r}: must be <= c = {self.c!r}")
+
+    @property
+    def rate(self) -> float:
+        """The rate of the tight ``||e2||`` bound: ``mu`` for the one-sided growth law, else
+        ``c``.
+
+        Examples
+        --------
+        >>> b = BoundModel(3.0, 3.0, 0.4, 0.1, 0.2, 1e-4, mu=0.0, growth="one-sided")
+        >>> b.rate, b.with_growth("lipschitz").rate
+        (0.0, 0.4)
+        """
+        if self.growth == "one-sided" and self.mu is not None:
+            return self.mu
+        return self.c
+
+    def with_growth(self, growth: str) -> "BoundModel":
+        """The same constants with another growth law."""
+        return replace(self, growth=growth)
 
     def with_method(self, method: str) -> "BoundModel":
         """The same constants with another method."""
@@ -112,10 +146,11 @@ class BoundModel:
 
     @property
     def inside_rate(self) -> float:
-        """Decay rate of the tight ``||e2||`` bound inside ``F``."""
+        """Decay rate of the tight ``||e2||`` bound inside ``F``: ``k2 - rate`` (sliding mode),
+        ``k2 - rate + dbar^2/eps`` (high gain)."""
         if self.observer == "high-gain":
-            return self.k2 - self.c + self.dbar ** 2 / self.eps
-        return self.k2 - self.c
+            return self.k2 - self.rate + self.dbar ** 2 / self.eps
+        return self.k2 - self.rate
 
     # -- the tight norm bounds -----------------------------------------------------------------
     def tight_e1(self, E1, s):
@@ -123,8 +158,10 @@ class BoundModel:
         return E1 * _exp(-self.k1 * s)
 
     def tight_e2_out(self, E2, s):
-        """Outside or uncertain: ``E2 exp(c s) + (dbar/c)(exp(c s) - 1)``."""
-        return E2 * _exp(self.c * s) + self.dbar * _expm1_over(self.c, s)
+        """Outside or uncertain: ``E2 exp(r s) + (dbar/r)(exp(r s) - 1)``, ``r`` the
+        :attr:`rate` (``c``, or ``mu`` for the one-sided law; ``E2 + dbar s`` at ``r = 0``)."""
+        r = self.rate
+        return E2 * _exp(r * s) + self.dbar * _expm1_over(r, s)
 
     def tight_e2_in(self, E2, s):
         """Certainly inside: sliding mode ``E2 exp(-(k2-c) s)``; high gain the ODE solution
@@ -186,10 +223,12 @@ class BoundModel:
         sqrt = _sqrt
         fmax = ca.fmax if _sym(E1, E2, level) else np.maximum
         if self.method == "tight":
-            if abs(self.c) < 1e-12:
+            r = self.rate
+            if abs(r) < 1e-12:
                 return (level - E1 - E2) / self.dbar
-            k = self.dbar / self.c
-            return log(fmax(level - E1 + k, 1e-300) / (E2 + k)) / self.c
+            k = self.dbar / r      # negative for r < 0: the bound rises towards dbar/|r|
+            # (a level at or above that asymptote gives a large finite time: a lower bound)
+            return log(fmax((level - E1 + k) / (E2 + k), 1e-300)) / r
         if self.method == "paper":       # reach = 2 sqrt(V), V = V0 g + beta (g - 1)
             V0 = self.V(E1, E2)
             return log(fmax(level * level / 4.0 + self.beta, 1e-300)

@@ -71,7 +71,8 @@ class Problem:
                        sc.path.others, sc.design.anchor_smoothing)
         g = sc.gains
         models = {m: BoundModel(g.k1, g.k2, sc.lipschitz, sc.dbar, sc.bounds.V_M, sc.bounds.V_T,
-                                m, g.observer, g.eps) for m in METHODS}
+                                m, g.observer, g.eps, sc.one_sided, sc.bounds.growth)
+                  for m in METHODS}
         return cls(sc, geo, models[sc.bounds.method], models["tight"], models)
 
     # -- the parts ---------------------------------------------------------------------------
@@ -82,6 +83,12 @@ class Problem:
         if method not in self._models:
             raise ValueError(f"method = {method!r}: allowed: {', '.join(METHODS)}")
         return self._models[method]
+
+    @property
+    def drift(self):
+        """The drift as a :class:`planner.drift.Drift` when it is not linear, else ``None``
+        (the closed loop integrates ``A x`` exactly)."""
+        return None if self.scenario.system.linear else self.scenario.system._drift
 
     @property
     def name(self) -> str:

@@ -15,6 +15,8 @@ import numpy as np
 
 __all__ = [
     "ScenarioError",
+    "DRIFTS",
+    "DriftConstants",
     "System",
     "Disturbance",
     "Gains",
@@ -137,6 +139,12 @@ def _choice(field_name: str, value: Any, allowed: tuple[str, ...]) -> str:
     return value
 
 
+DRIFTS = ("linear", "zero", "expression", "python")
+"""The drift kinds: ``f = A x``, ``f = 0``, expressions in ``x1 .. xn, t`` (``system.f``), an
+importable Python function of CasADi operations (``system.function``); through the API
+``drift`` may also be the function itself."""
+
+
 @dataclass(frozen=True)
 class System:
     """The agent ``x' = f(x, t) + v + d``.
@@ -145,10 +153,32 @@ class System:
     ----------
     dim : int
         State dimension ``n``.
-    drift : {"linear", "zero"}
-        ``f(x) = A x`` or ``f = 0`` (single integrator).
+    drift : {"linear", "zero", "expression", "python"} or callable
+        ``f(x) = A x``; ``f = 0`` (single integrator); one expression per component
+        (``f``, parsed without ``eval``, :mod:`planner.drift`); the function ``function``
+        names. A callable ``drift(x, t)`` of CasADi operations is taken through the API: an
+        importable module-level function is stored as ``drift = "python"`` with its
+        ``"module:function"`` name (so a job carries it as text), any other callable as is
+        (it runs in this process only).
     A : float or tuple of tuples
-        Drift matrix, a scalar meaning ``A I``; ignored for zero drift.
+        Drift matrix, a scalar meaning ``A I``; ignored for the other drifts.
+    f : tuple of str
+        The expressions of ``drift = "expression"``, one per state component, in ``x1 .. xn``,
+        ``t``, ``pi`` and the names of ``parameters``.
+    parameters : dict
+        Named numbers the expressions may use (a sweep varies them:
+        ``"system.parameters.omega"``).
+    function : str or None
+        ``"module:function"`` of ``drift = "python"``.
+    lipschitz : float or None
+        The Lipschitz constant ``c`` of ``f`` in ``x`` (Euclidean). Declared, it is checked by
+        sampling the Jacobian's 2-norm over the states and times the mission reaches; not
+        declared, it is the spectral norm of ``A`` (linear) or estimated by that sampling with
+        a safety factor (labelled *estimated*).
+    mu : float or None
+        The one-sided Lipschitz constant (the largest logarithmic norm of the Jacobian,
+        ``lambda_max((J + J^T)/2)``), declared or found like ``lipschitz``; the tight bound's
+        ``bounds.growth = "one-sided"`` uses it.
     position : tuple of int
         The state components (two) that the region and the path constrain (``P``).
     x0, xhat0 : tuple of float
@@ -156,15 +186,28 @@ class System:
     """
 
     dim: int = 3
-    drift: str = "linear"
+    drift: Any = "linear"
     A: Any = 0.5
+    f: tuple = ()
+    parameters: Any = field(default_factory=dict)
+    function: str | None = None
+    lipschitz: float | None = None
+    mu: float | None = None
     position: tuple[int, ...] = (0, 1)
     x0: tuple[float, ...] = (0.1, 0.2, 0.0)
     xhat0: tuple[float, ...] = (0.2, 0.3, math.pi / 6)
 
     def __post_init__(self):
+        from .drift import function_name
+
         _integer("system.dim", self.dim, 2, 12)
-        _choice("system.drift", self.drift, ("linear", "zero"))
+        if callable(self.drift):
+            name = function_name(self.drift)
+            if name is not None:
+                object.__setattr__(self, "drift", "python")
+                object.__setattr__(self, "function", name)
+        else:
+            _choice("system.drift", self.drift, DRIFTS)
         n = self.dim
         shape = f"must be a number or a {n}x{n} matrix (a list of {n} rows of {n} numbers)"
         if isinstance(self.A, (list, tuple)):  # checked whatever the drift: it is written back
@@ -176,6 +219,38 @@ class System:
             _fail("system.A", self.A, shape)
         else:
             object.__setattr__(self, "A", _finite("system.A", self.A))
+        if isinstance(self.f, list):
+            object.__setattr__(self, "f", tuple(self.f))
+        if self.drift == "expression":
+            if not isinstance(self.f, tuple) or not self.f:
+                _fail("system.f", self.f, f"drift = 'expression' needs a list of {n} strings, "
+                                          f"one expression per state component")
+        elif self.f:
+            _fail("system.f", self.f, "is for system.drift = 'expression' only")
+        if not isinstance(self.parameters, dict):
+            _fail("system.parameters", self.parameters, "must be a table of name = number")
+        params = {}
+        for key, v in self.parameters.items():
+            if (not isinstance(key, str) or not key.isidentifier() or key in ("t", "pi")
+                    or (key.startswith("x") and key[1:].isdigit())):
+                _fail(f"system.parameters.{key}", v, "a parameter name must be an identifier "
+                                                     "other than t, pi, x1 .. xn")
+            params[key] = _finite(f"system.parameters.{key}", v)
+        object.__setattr__(self, "parameters", _Params(params))
+        if self.drift == "python":
+            if not isinstance(self.function, str):
+                _fail("system.function", self.function, "drift = 'python' needs "
+                                                        "'module:function' (importable)")
+        elif self.function is not None:
+            _fail("system.function", self.function, "is for system.drift = 'python' only")
+        for name in ("lipschitz", "mu"):
+            v = getattr(self, name)
+            if v is not None:
+                low = 0.0 if name == "lipschitz" else None
+                object.__setattr__(self, name, _finite(f"system.{name}", v, low=low))
+        if self.lipschitz is not None and self.mu is not None and self.mu > self.lipschitz:
+            _fail("system.mu", self.mu, f"must be <= system.lipschitz = {self.lipschitz:g} "
+                                        f"(the logarithmic norm is at most the 2-norm)")
         pos = self.position
         if (not isinstance(pos, (list, tuple)) or len(pos) != 2
                 or any(isinstance(i, bool) or not isinstance(i, int) for i in pos)
@@ -185,6 +260,33 @@ class System:
         object.__setattr__(self, "position", tuple(pos))
         object.__setattr__(self, "x0", _vector("system.x0", self.x0, self.dim))
         object.__setattr__(self, "xhat0", _vector("system.xhat0", self.xhat0, self.dim))
+        object.__setattr__(self, "_drift", self._build_drift())
+
+    def _build_drift(self):
+        """The :class:`planner.drift.Drift` of a drift that is not linear (else ``None``)."""
+        from .drift import Drift, DriftError, import_function
+
+        try:
+            if self.drift == "expression":
+                return Drift.from_expressions(self.f, self.dim, dict(self.parameters))
+            if self.drift == "python":
+                return Drift.from_callable(import_function(self.function), self.dim)
+            if callable(self.drift):
+                return Drift.from_callable(self.drift, self.dim)
+        except DriftError as exc:
+            raise ScenarioError(str(exc)) from None
+        return None
+
+    @property
+    def linear(self) -> bool:
+        """The drift is ``A x`` or zero."""
+        return self.drift in ("linear", "zero")
+
+    @property
+    def model(self):
+        """The drift as a :class:`planner.drift.Drift` (``A x`` too)."""
+        return self._drift if self._drift is not None else __import__(
+            "planner.drift", fromlist=["Drift"]).Drift.linear(self.matrix)
 
     @property
     def matrix(self) -> np.ndarray:
@@ -196,23 +298,38 @@ class System:
         return self.A * np.eye(self.dim)
 
     @property
-    def lipschitz(self) -> float:
-        """Euclidean Lipschitz constant ``c`` of ``f``: the spectral norm of ``A``.
+    def matrix_constants(self) -> tuple[float, float]:
+        """``(c, mu)`` of a linear drift in closed form: the spectral norm of ``A`` and the
+        largest eigenvalue of its symmetric part.
 
         Examples
         --------
-        >>> System().lipschitz
-        0.5
+        >>> System().matrix_constants
+        (0.5, 0.5)
+        >>> System(A=((0.0, -1.0, 0.0), (1.0, 0.0, 0.0), (0.0, 0.0, 0.0))).matrix_constants
+        (1.0, 0.0)
         """
-        return float(np.linalg.norm(self.matrix, 2))
+        A = self.matrix
+        return (float(np.linalg.norm(A, 2)),
+                float(np.linalg.eigvalsh(0.5 * (A + A.T))[-1]) + 0.0)
 
-    def f(self, x: np.ndarray) -> np.ndarray:
-        """Drift ``f(x)`` for states stacked along the last axis."""
+    def f_values(self, x: np.ndarray, t: float = 0.0) -> np.ndarray:
+        """Drift ``f(x, t)`` for states stacked along the last axis."""
         if self.drift == "zero":
             return np.zeros_like(x)
-        if isinstance(self.A, tuple):
-            return x @ self.matrix.T
-        return self.A * x
+        if self.linear:
+            if isinstance(self.A, tuple):
+                return x @ self.matrix.T
+            return self.A * x
+        x = np.asarray(x, float)
+        return self._drift(x.reshape(-1, self.dim).T, t).T.reshape(x.shape)
+
+
+class _Params(dict):
+    """A dict that hashes (the scenario is a cache key)."""
+
+    def __hash__(self):
+        return hash(tuple(sorted(self.items())))
 
 
 @dataclass(frozen=True)
@@ -305,11 +422,16 @@ class Bounds:
         Maximum of ``V`` and the threshold it must reach before each exit.
     method : {"paper", "single-integrator", "tight"}
         Dwell-time bounds of Theorem 1, of the Appendix, or the tight ones of this project.
+    growth : {"lipschitz", "one-sided"}
+        The tight bounds' rate of ``||e2||`` (the NLP's and the certificate's): the Lipschitz
+        constant ``c`` or the one-sided one ``mu`` (``system.mu``). The paper's and the
+        Appendix's methods use ``c``.
     """
 
     V_M: float = 0.2025
     V_T: float = 1e-4
     method: str = "paper"
+    growth: str = "lipschitz"
 
     def __post_init__(self):
         object.__setattr__(self, "V_M", _finite("bounds.V_M", self.V_M, low=0.0, low_open=True))
@@ -317,6 +439,7 @@ class Bounds:
         if self.V_T >= self.V_M:
             _fail("bounds.V_T", self.V_T, f"must be < bounds.V_M = {self.V_M}")
         _choice("bounds.method", self.method, ("paper", "single-integrator", "tight"))
+        _choice("bounds.growth", self.growth, ("lipschitz", "one-sided"))
 
 
 REGION_KEYS = {"disk": ("center", "radius"),
@@ -751,6 +874,7 @@ class Scenario:
                 _fail(name, value, f"must be a {cls.__name__} (build scenarios from dicts with "
                                    f"scenario_from_dict)")
         object.__setattr__(self, "_shapes", _geometry(self))
+        object.__setattr__(self, "_constants", _drift_constants(self))
         self._check_cross_fields()
 
     @property
@@ -770,8 +894,19 @@ class Scenario:
 
     @property
     def lipschitz(self) -> float:
-        """Lipschitz constant ``c`` of the drift."""
-        return self.system.lipschitz
+        """Lipschitz constant ``c`` of the drift (declared, closed form or estimated)."""
+        return self._constants.c
+
+    @property
+    def one_sided(self) -> float:
+        """One-sided Lipschitz constant ``mu`` of the drift (declared, closed form or
+        estimated)."""
+        return self._constants.mu
+
+    @property
+    def constants(self) -> "DriftConstants":
+        """``c`` and ``mu`` with where each comes from."""
+        return self._constants
 
     def replace(self, **sections) -> Scenario:
         """A copy with whole sections, or ``section__field`` values, replaced.
@@ -801,7 +936,7 @@ class Scenario:
 
     def _check_cross_fields(self):
         sy, g, b, p, d = self.system, self.gains, self.bounds, self.path, self.design
-        c = sy.lipschitz
+        c = self.lipschitz
         if g.k2 <= c:
             _fail("gains.k2", g.k2, f"must exceed the Lipschitz constant c = {c:g}")
         self.disturbance._check_dim(sy.dim)
@@ -945,6 +1080,118 @@ def _geometry(sc) -> Shapes:
     return Shapes(region, path, (t, g, gd, gdd), dist, clear, turn)
 
 
+@dataclass(frozen=True)
+class DriftConstants:
+    """The drift's constants for the bounds.
+
+    Attributes
+    ----------
+    c, mu : float
+        Lipschitz and one-sided Lipschitz constants.
+    c_source, mu_source : {"exact", "declared", "estimated"}
+        Closed form (linear drift), declared and checked by sampling, or estimated by sampling
+        with the safety factor :data:`planner.drift.SAFETY`.
+    sampled_c, sampled_mu : float
+        The largest values over the samples (the closed forms for a linear drift).
+    """
+
+    c: float
+    mu: float
+    c_source: str
+    mu_source: str
+    sampled_c: float
+    sampled_mu: float
+
+    def as_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+DRIFT_SAMPLES = 4096
+"""States and times at which the Jacobian of a drift that is not linear is sampled."""
+
+
+def reachable_samples(sc) -> tuple[np.ndarray, np.ndarray]:
+    """States ``(n, N)`` and times ``(N,)`` the mission can reach, drawn uniformly (seed 0).
+
+    The position components fill the bounding box of ``F``, the path, ``x0`` and ``xhat0``,
+    widened by the error bounds' reach ``2 sqrt(V_M) + ||x0 - xhat0||``; the others fill
+    their range along the reference over the mission (the polar angle, the heading or the
+    constants, and ``x0``, ``xhat0``), widened the same; times fill ``[0, duration]``.
+    """
+    sy, shapes = sc.system, sc.shapes
+    x0, xh0 = np.asarray(sy.x0, float), np.asarray(sy.xhat0, float)
+    reach = 2.0 * math.sqrt(sc.bounds.V_M) + float(np.linalg.norm(x0 - xh0))
+    boxes = [m.bounding_box() for m in shapes.region.members]
+    g = shapes.samples[1]
+    P = list(sy.position)
+    lo = np.minimum.reduce([np.array(b[:2]) for b in boxes] + [g.min(0), x0[P], xh0[P]])
+    hi = np.maximum.reduce([np.array(b[2:]) for b in boxes] + [g.max(0), x0[P], xh0[P]])
+    n = sy.dim
+    low, high = np.zeros(n), np.zeros(n)
+    low[P], high[P] = lo - reach, hi + reach
+    others = [i for i in range(n) if i not in P]
+    if others:
+        T = sc.simulation.duration
+        tt = np.linspace(0.0, T, 2001)
+        path, spec = shapes.path, sc.path
+        if spec.others == "polar-angle":
+            vals = path.angle(tt)[:, None]
+        elif spec.others == "heading":
+            vals = path.heading(tt)[:, None]
+        else:
+            vals = np.broadcast_to(np.asarray(spec.others, float), (tt.size, len(others)))
+        if vals.shape[1] == len(others):
+            vals = np.vstack([vals, x0[others], xh0[others]])
+            low[others], high[others] = vals.min(0) - reach, vals.max(0) + reach
+    rng = np.random.default_rng(0)
+    pts = low[:, None] + (high - low)[:, None] * rng.random((n, DRIFT_SAMPLES))
+    times = sc.simulation.duration * rng.random(DRIFT_SAMPLES)
+    return pts, times
+
+
+def _drift_constants(sc) -> DriftConstants:
+    """``c`` and ``mu``: closed forms for a linear drift, else sampled (docs/DESIGN.md, 3)."""
+    from .drift import SAFETY, DriftError
+
+    sy = sc.system
+    if sy.linear:
+        c_s, mu_s = sy.matrix_constants
+        where_c = where_mu = "for every x (a linear drift)"
+    else:
+        pts, times = reachable_samples(sc)
+        try:
+            c_s, mu_s, (ic, imu) = sy._drift.constants(pts, times)
+        except DriftError as exc:
+            raise ScenarioError(str(exc)) from None
+        at = lambda k: (f"at x = ({', '.join(f'{v:.4g}' for v in pts[:, k])}), "  # noqa: E731
+                        f"t = {times[k]:.4g}")
+        where_c, where_mu = at(ic), at(imu)
+    tol = lambda v: 1e-9 * abs(v) + 1e-12  # noqa: E731
+    if sy.lipschitz is not None:
+        if sy.lipschitz < c_s - tol(c_s):
+            _fail("system.lipschitz", sy.lipschitz,
+                  f"the drift's Jacobian has 2-norm {c_s:.6g} {where_c}: declare at least that "
+                  f"(or leave it out to estimate it)")
+        c, c_src = sy.lipschitz, "declared"
+    elif sy.linear:
+        c, c_src = c_s, "exact"
+    else:
+        c, c_src = SAFETY * c_s, "estimated"
+    if sy.mu is not None:
+        if sy.mu < mu_s - tol(mu_s):
+            _fail("system.mu", sy.mu,
+                  f"the drift's Jacobian has logarithmic norm {mu_s:.6g} {where_mu}: declare "
+                  f"at least that (or leave it out to estimate it)")
+        if sy.mu > c:
+            _fail("system.mu", sy.mu, f"must be <= the Lipschitz constant c = {c:g}")
+        mu, mu_src = sy.mu, "declared"
+    elif sy.linear:
+        mu, mu_src = mu_s, "exact"
+    else:
+        mu, mu_src = min(mu_s + (SAFETY - 1.0) * c_s, c), "estimated"
+    return DriftConstants(float(c), float(mu), c_src, mu_src, float(c_s), float(mu_s))
+
+
 # -- TOML ------------------------------------------------------------------------------------
 
 _CONVERSIONS = {"z_max": ("V_M", lambda z: z * z / 2), "z_min": ("V_T", lambda z: z * z / 2),
@@ -1008,7 +1255,7 @@ def _section(name: str, cls, raw: Any, given: dict | None = None):
     if kinds is not None and isinstance(raw.get("kind"), str) and raw["kind"] in kinds:
         _kind_keys(name, kinds, raw["kind"], {k: raw[k] for k in (given if given is not None
                                                                   else raw)})
-    for key in ("position", "center", "x0", "xhat0", "partition", "semi_axes", "size"):
+    for key in ("position", "center", "x0", "xhat0", "partition", "semi_axes", "size", "f"):
         if key in raw and isinstance(raw[key], list):
             raw[key] = tuple(raw[key])
     if name == "system" and isinstance(raw.get("A"), list):
@@ -1139,6 +1386,14 @@ def _toml_value(v: Any) -> str:
         return repr(v)
     if isinstance(v, (list, tuple)):
         return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{k} = {_toml_value(x)}" for k, x in v.items()) + "}"
+    if callable(v):
+        raise ScenarioError(f"system.drift = {getattr(v, '__qualname__', v)!r}: a Python "
+                            f"function that is not importable by name (a lambda, a closure, "
+                            f"a function of __main__) cannot be written as TOML nor sent to a "
+                            f"worker: define it at module level in an importable module, or "
+                            f"write the drift as expressions (drift = 'expression')")
     raise TypeError(f"cannot write {v!r} as TOML")
 
 
@@ -1174,7 +1429,10 @@ def scenario_to_toml(sc: Scenario) -> str:
             lines += _toml_table("[path]", sc.path.as_dict())
         else:
             sec = getattr(sc, name)
-            lines += _toml_table(f"[{name}]", {f.name: getattr(sec, f.name) for f in fields(sec)})
+            lines += _toml_table(f"[{name}]", {f.name: (dict(getattr(sec, f.name))
+                                                         if f.name == "parameters"
+                                                         else getattr(sec, f.name))
+                                                for f in fields(sec)})
     return "\n".join(lines) + "\n"
 
 
@@ -1247,5 +1505,54 @@ def two_zones() -> Scenario:
     )
 
 
+def double_gyre_drift() -> tuple[str, str, str]:
+    """The classic time-varying double gyre (Shadden, Lekien, Marsden 2005), scaled to gyres
+    ``L`` metres wide, as expressions in the parameters ``A``, ``eps``, ``omega``, ``L``:
+    ``psi = A L sin(pi phi(x1/L, t)) sin(pi x2/L)/pi``, ``phi(X, t) = a X^2 + (1 - 2a) X``,
+    ``a = eps sin(omega t)``; ``f = (-dpsi/dx2, dpsi/dx1, 0)`` (the third component, the
+    heading, does not drift). Incompressible; at ``t = 0`` the Jacobian at a gyre's centre is
+    a rotation at rate ``pi^2 A / L`` and at the corner ``(L, 0)`` a saddle of that rate.
+    """
+    a = "(eps * sin(omega * t))"
+    phi = f"({a} * (x1 / L) ** 2 + (1 - 2 * {a}) * (x1 / L))"
+    dphi = f"(2 * {a} * (x1 / L) + 1 - 2 * {a})"
+    return (f"-pi * A * sin(pi * {phi}) * cos(pi * x2 / L)",
+            f"pi * A * cos(pi * {phi}) * sin(pi * x2 / L) * {dphi}",
+            "0")
+
+
+def rotating_current() -> Scenario:
+    """The simulation's vehicle in a solid-body rotation about the buoy at the origin,
+    ``f = omega e3 x (x - x0)`` in the plane (``omega = 0.4`` rad/s): ``c = omega`` and
+    ``mu = 0`` (declared, checked by sampling); the tight bounds grow with ``mu``
+    (``bounds.growth = "one-sided"``).
+    """
+    return Scenario(
+        name="rotating-current",
+        system=System(drift="expression", f=("-omega * x2", "omega * x1", "0"),
+                      parameters={"omega": 0.4}, lipschitz=0.4, mu=0.0),
+        bounds=Bounds(growth="one-sided"),
+    )
+
+
+def double_gyre() -> Scenario:
+    """An underwater vehicle in the time-varying double gyre (``A = 0.2`` m/s/pi, ``eps =
+    0.25``, ``omega = 2 pi/10`` rad/s, gyres 4 m wide over ``[0, 8] x [0, 4]``); feedback in a
+    disk of 1 m around a buoy at the domain's centre ``(4, 2)``; the path a circle of 2 m about
+    it, through both gyres' centres. ``c`` and ``mu`` estimated by sampling.
+    """
+    return Scenario(
+        name="double-gyre",
+        system=System(drift="expression", f=double_gyre_drift(),
+                      parameters={"A": 0.2, "eps": 0.25, "omega": 2 * math.pi / 10,
+                                  "L": 4.0},
+                      x0=(4.1, 2.2, 0.0), xhat0=(4.2, 2.3, math.pi / 6)),
+        bounds=Bounds(growth="one-sided"),
+        region=Region(center=(4.0, 2.0), radius=1.0),
+        path=PathSpec(center=(4.0, 2.0), radius=2.0),
+    )
+
+
 BUILTIN_SCENARIOS = {"paper-simulation": paper_simulation, "paper-experiment": paper_experiment,
-                     "mocap-rectangle": mocap_rectangle, "two-zones": two_zones}
+                     "mocap-rectangle": mocap_rectangle, "two-zones": two_zones,
+                     "rotating-current": rotating_current, "double-gyre": double_gyre}

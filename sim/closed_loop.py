@@ -265,9 +265,11 @@ class Batch:
         self.geo = pb.geometry
         self.P = list(sc.system.position)
         self.others = [i for i in range(self.n) if i not in self.P]
-        A = sc.system.matrix
+        A = sc.system.matrix if sc.system.linear else np.zeros((self.n, self.n))
         self.A = A
-        self.diagonal = bool(np.all(A == np.diag(np.diag(A))))
+        # a drift that is not linear: its batched RK4 step (planner.drift), held inputs
+        self.nonlinear = None if pb.drift is None else pb.drift.batch(self.R)
+        self.diagonal = bool(np.all(A == np.diag(np.diag(A)))) and self.nonlinear is None
         Phi, Gam = _zoh(A, self.dt)
         self.Phi, self.Gam = Phi, Gam
         if self.diagonal:
@@ -549,6 +551,7 @@ class Batch:
         xpos = np.empty((2, R))
         vp = np.zeros((n, R)) if self.lag > 0 else None
         fast = self.diagonal and vp is None
+        nl = self.nonlinear
         if fast:
             # xhat_{k+1} = c1 xhat + c2 (xbar_{k+1} - xbar_k) + c3 xbar_k: the ZOH of
             # xhat' = A xhat + xbar' - A xhat - k1 (xhat - xbar) with xbar' the increment
@@ -625,6 +628,24 @@ class Batch:
                 # general drift or actuator lag: v = xbar' - f(xhat) - k1 e1 - v_r
                 np.subtract(xr1, xr0, out=w)
                 w /= dt
+                if nl is not None:              # w = xbar' - k1 e1; the step subtracts f
+                    np.subtract(xh, xr0, out=e1)
+                    e1 *= k1
+                    w -= e1
+                    if vp is not None:
+                        nl.f(xh, k * dt, v)
+                        np.subtract(w, v, out=v)
+                        v -= vr
+                        if k == 0:
+                            vp[...] = v
+                        else:
+                            vp *= self.lag
+                            vp += (1.0 - self.lag) * v
+                        tmp += vp
+                        tmp -= v
+                    nl.step(xh, e2, w, tmp, k * dt, dt)
+                    xr0, xr1 = xr1, xr0
+                    continue
                 if self.diagonal:
                     np.multiply(xh, self.a, out=v)
                 else:
