@@ -89,6 +89,8 @@ class Comparison:
             "schema": "dwellplan.report/1",
             "scenario": tomllib.loads(scenario_to_toml(pb.scenario)),
             "disturbance": self.disturbance,
+            "drift_constants": {**pb.scenario.constants.as_dict(),
+                                "growth": pb.scenario.bounds.growth},
             "seeds": list(self.seeds),
             "nlp_limits": {"speed": self.limits.speed, "accel": self.limits.accel},
             "designs": {name: f.as_dict() for name, f in self.figures.items()},

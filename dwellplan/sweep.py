@@ -256,6 +256,15 @@ class SweepSpec:
                     raise SweepError(f"{where}: the scenario has several [[regions]]; a sweep "
                                      f"changes one [region] only")
                 names = [f.name for f in fields(section)]
+                if sec == "system" and name.startswith("parameters."):
+                    par = name.split(".", 1)[1]
+                    known = list(section.parameters)
+                    if par not in known:
+                        raise SweepError(f"{where} = {_show(values)}: unknown drift parameter "
+                                         f"{par!r}{_hint(par, known)} (the scenario's "
+                                         f"system.parameters: {', '.join(known) or 'none'})")
+                    axes.append((key, values, "scenario"))
+                    continue
                 if name not in names:
                     raise SweepError(f"{where} = {_show(values)}: unknown key of [{sec}]"
                                      f"{_hint(name, names)} (allowed: {', '.join(names)})")
@@ -302,7 +311,13 @@ class SweepSpec:
         sc = self.scenario
         try:
             if values:
-                sc = sc.replace(**{k.replace(".", "__", 1): v for k, v in values})
+                fields_ = {k.replace(".", "__", 1): v for k, v in values
+                           if not k.startswith("system.parameters.")}
+                params = {k.split(".", 2)[2]: v for k, v in values
+                          if k.startswith("system.parameters.")}
+                if params:   # a drift parameter: the expressions' names (system.parameters)
+                    fields_["system__parameters"] = {**sc.system.parameters, **params}
+                sc = sc.replace(**fields_)
         except ScenarioError as exc:
             raise SweepError(f"[grid] {exc}{_at(values)}") from None
         if self.disturbance in ("bounded", "adversarial") and sc.dbar <= 0:

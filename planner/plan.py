@@ -120,6 +120,8 @@ class Plan:
             "scenario": tomllib.loads(scenario_to_toml(self.scenario)),
             "design": self.design,
             "bound_method": self.method,
+            "drift_constants": {**self.scenario.constants.as_dict(),
+                                "growth": self.scenario.bounds.growth},
             "duration_s": self.duration,
             "on_path_share": self.on_path_share,
             "certified_tracked_share": self.certified_tracked_share(),

@@ -17,7 +17,8 @@ from .problem import as_problem
 
 __all__ = ["plot_plan", "plot_trajectory", "plot_z", "plot_lyapunov", "plot_errors",
            "plot_timeline", "draw_region", "plot_share_sweep", "plot_tracking_front",
-           "plot_samples", "plot_monte_carlo", "plot_dwell_times", "new_figure", "figure_png"]
+           "plot_samples", "plot_monte_carlo", "plot_dwell_times", "plot_drift_field",
+           "plot_growth_laws", "new_figure", "figure_png"]
 
 COLORS = {"smootherstep": "tab:orange", "nlp": "tab:blue", "nlp-offline": "tab:blue",
           "smootherstep-offline": "tab:orange"}
@@ -305,4 +306,49 @@ def plot_dwell_times(series, ax=None, *, cap=None, cap_label=None, title=None):
     ax.set_ylim(bottom=0)
     ax.set_title(title or "dwell times per cycle")
     ax.legend(loc="center right", fontsize=7)
+    return ax
+
+
+def plot_drift_field(problem, ax=None, *, t: float = 0.0, n: int = 17, margin: float = 0.5):
+    """The drift's position components as arrows on a grid over ``F`` and the path, at time
+    ``t`` (the other state components at the start's values); draw it first, under a
+    trajectory."""
+    pb = as_problem(problem)
+    _, ax = _axes(ax, figsize=(5, 5))
+    sy = pb.scenario.system
+    i, j = pb.geometry.position
+    pts = pb.scenario.shapes.samples[1]
+    boxes = [m.bounding_box() for m in pb.geometry.members]
+    lo = np.minimum(pts.min(0), np.min([b[:2] for b in boxes], 0)) - margin
+    hi = np.maximum(pts.max(0), np.max([b[2:] for b in boxes], 0)) + margin
+    X, Y = np.meshgrid(np.linspace(lo[0], hi[0], n), np.linspace(lo[1], hi[1], n))
+    states = np.tile(np.asarray(sy.x0, float), (X.size, 1))
+    states[:, i], states[:, j] = X.ravel(), Y.ravel()
+    f = sy.f_values(states, t)
+    ax.quiver(X, Y, f[:, i].reshape(X.shape), f[:, j].reshape(X.shape), color="tab:green",
+              alpha=0.45, zorder=0, label=f"drift f(x, t = {t:g} s)")
+    return ax
+
+
+def plot_growth_laws(problem, ax=None, *, horizon: float | None = None):
+    """``Vbar`` outside ``F`` from the exit state under the tight method's two growth laws and
+    the paper's bound, with ``V_M`` and each law's max dwell."""
+    pb = as_problem(problem)
+    _, ax = _axes(ax, figsize=(6, 3.5))
+    E = pb.exit_state()
+    laws = [("tight, one-sided (mu)", pb.tight.with_growth("one-sided")),
+            ("tight, Lipschitz (c)", pb.tight.with_growth("lipschitz")),
+            ("paper (Theorem 1)", pb.bound_model("paper"))]
+    dwells = [float(bm.max_dwell(*E)) for _, bm in laws]
+    s = np.linspace(0.0, horizon or 1.15 * max(dwells), 400)
+    for n, ((label, bm), dw) in enumerate(zip(laws, dwells)):
+        ax.plot(s, bm.V(*bm.grow(E[0], E[1], s)), color=f"C{n}",
+                label=f"{label}: max dwell {dw:.3g} s")
+        ax.axvline(dw, color=f"C{n}", ls=":", lw=1)
+    ax.axhline(pb.V_M, color="r", ls="--", lw=1, label="$V_M$")
+    ax.set_ylim(0, 1.3 * pb.V_M)
+    ax.set_xlabel("time outside F (s)")
+    ax.set_ylabel(r"$\bar V$")
+    ax.set_title(f"{pb.name}: c = {pb.scenario.lipschitz:.3g}, mu = {pb.scenario.one_sided:.3g}")
+    ax.legend(fontsize=7, loc="lower right")
     return ax

@@ -1539,14 +1539,15 @@ def double_gyre() -> Scenario:
     """An underwater vehicle in the time-varying double gyre (``A = 0.2`` m/s/pi, ``eps =
     0.25``, ``omega = 2 pi/10`` rad/s, gyres 4 m wide over ``[0, 8] x [0, 4]``); feedback in a
     disk of 1 m around a buoy at the domain's centre ``(4, 2)``; the path a circle of 2 m about
-    it, through both gyres' centres. ``c`` and ``mu`` estimated by sampling.
+    it, through both gyres' centres. The vehicle starts at the buoy with a fix of 5 cm and
+    0.1 rad. ``c`` and ``mu`` estimated by sampling.
     """
     return Scenario(
         name="double-gyre",
         system=System(drift="expression", f=double_gyre_drift(),
                       parameters={"A": 0.2, "eps": 0.25, "omega": 2 * math.pi / 10,
                                   "L": 4.0},
-                      x0=(4.1, 2.2, 0.0), xhat0=(4.2, 2.3, math.pi / 6)),
+                      x0=(4.0, 2.0, 0.0), xhat0=(4.05, 2.05, 0.1)),
         bounds=Bounds(growth="one-sided"),
         region=Region(center=(4.0, 2.0), radius=1.0),
         path=PathSpec(center=(4.0, 2.0), radius=2.0),

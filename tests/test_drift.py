@@ -218,3 +218,65 @@ def test_declared_constants_are_checked_and_kept():
         SIM.replace(system__drift="expression", system__f=f, system__mu=-0.1)
     with pytest.raises(ScenarioError, match="system.lipschitz = 0.4: .* 2-norm 0.5"):
         SIM.replace(system__lipschitz=0.4)            # the linear drift's closed form
+
+
+# -- everything follows: the TOML, the sweep, the jobs --------------------------------------
+
+def test_show_scenario_round_trips_an_expression_drift(tmp_path, capsys):
+    from dwellplan.cli import main
+    from planner.scenario import load_scenario
+
+    assert main(["double-gyre", "--show-scenario"]) == 0
+    f = tmp_path / "dg.toml"
+    f.write_text(capsys.readouterr().out)
+    back = load_scenario(str(f))
+    assert back == load_scenario("double-gyre")
+    assert back.constants == load_scenario("double-gyre").constants
+
+
+def test_a_sweep_varies_a_drift_parameter(tmp_path, capsys):
+    import csv
+
+    from dwellplan.cli import main
+
+    f = tmp_path / "omega.toml"
+    f.write_text('scenario = "rotating-current"\ndesigns = ["smootherstep"]\nseeds = [0]\n'
+                 'duration = 2.0\n[grid]\n"system.parameters.omega" = [0.2, 0.4]\n')
+    assert main(["--sweep", str(f), "--out", str(tmp_path), "--no-figures"]) == 0
+    head, *rows = list(csv.reader((tmp_path / "omega.csv").read_text().splitlines()))
+    assert head[1] == "system.parameters.omega" and [r[1] for r in rows] == ["0.2", "0.4"]
+    assert all(r[3] == "0" for r in rows)       # no failures
+    f.write_text('scenario = "rotating-current"\n[grid]\n"system.parameters.omga" = [0.2]\n')
+    assert main(["--sweep", str(f), "--out", str(tmp_path)]) == 2
+    assert "unknown drift parameter 'omga'; did you mean 'omega'?" in capsys.readouterr().err
+    # the declared c = 0.4 is checked at each grid point
+    f.write_text('scenario = "rotating-current"\n[grid]\n"system.parameters.omega" = [0.6]\n')
+    assert main(["--sweep", str(f), "--out", str(tmp_path)]) == 2
+    assert "system.lipschitz = 0.4: the drift's Jacobian has 2-norm 0.6" in \
+        capsys.readouterr().err
+
+
+def test_a_job_carries_an_expression_drift_as_text():
+    from sim.jobs import Design, Job, run_job
+    from sim.montecarlo import montecarlo
+
+    job = Job.of("rotating-current", Design("smootherstep"), [3], duration=3.0)
+    assert "drift = \"expression\"" in job.scenario_toml
+    assert job.problem.scenario == BUILTIN_SCENARIOS["rotating-current"]()
+    here = montecarlo("rotating-current", Design("smootherstep"), [3], duration=3.0,
+                      progress=False).figures[0]
+    there = run_job(job).figures[0].as_dict()
+    there.pop("solve_ms_median"), (here := here.as_dict()).pop("solve_ms_median")
+    assert there == here        # bit-identical but the wall-clock solve time
+
+
+def test_a_job_refuses_a_drift_it_cannot_carry():
+    from sim.jobs import Design, Job
+
+    sc = SIM.replace(system=System(drift=lambda x, t: 0.5 * x))
+    with pytest.raises(ScenarioError, match="cannot be written as TOML nor sent to a worker"):
+        Job.of(sc, Design("smootherstep"), [0])
+    # an importable function travels by its name
+    job = Job.of(SIM.replace(system=System(drift=rotation)), Design("smootherstep"), [0])
+    assert "drift = \"python\"" in job.scenario_toml and "test_drift:rotation" in \
+        job.scenario_toml
