@@ -44,3 +44,10 @@ def test_replan_optimal_reports_an_infeasible_start():
     """two-zones starts where no certified plan exists: its typed one-line reason."""
     res = suite.replan_optimal(scenario="two-zones", solves=1, cold=0, duration=4.0)
     assert res["infeasible"].startswith("the state cannot be certified inside F")
+
+
+def test_expression_throughput_runs_the_same_loop():
+    from benchmarks.suite import throughput_expression
+
+    out = throughput_expression(runs=2, duration=0.5, repeats=1)
+    assert out["same_violations"] and out["ratio"] > 0

@@ -280,3 +280,16 @@ def test_a_job_refuses_a_drift_it_cannot_carry():
     job = Job.of(SIM.replace(system=System(drift=rotation)), Design("smootherstep"), [0])
     assert "drift = \"python\"" in job.scenario_toml and "test_drift:rotation" in \
         job.scenario_toml
+
+
+def test_the_docs_example_is_a_valid_scenario():
+    import re
+    import tomllib
+    from pathlib import Path
+
+    from planner.scenario import scenario_from_dict
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "own_dynamics.md").read_text()
+    block = re.findall(r"```toml\n(.*?)```", text, flags=re.S)[0]
+    sc = scenario_from_dict(tomllib.loads(block))
+    assert sc.bounds.growth == "one-sided" and (sc.lipschitz, sc.one_sided) == (0.4, 0.0)

@@ -73,6 +73,7 @@ def growth_ratios(name, disturbance, seeds):
     return np.concatenate(ratios)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["rotating-current", "double-gyre"])
 def test_one_sided_growth_never_violated_in_closed_loop(name):
     for dist in ("uniform", "adversarial"):
