@@ -283,12 +283,6 @@ class System:
         return self.drift in ("linear", "zero")
 
     @property
-    def model(self):
-        """The drift as a :class:`planner.drift.Drift` (``A x`` too)."""
-        return self._drift if self._drift is not None else __import__(
-            "planner.drift", fromlist=["Drift"]).Drift.linear(self.matrix)
-
-    @property
     def matrix(self) -> np.ndarray:
         """The drift matrix ``A`` (zeros for a single integrator)."""
         if self.drift == "zero":
@@ -1507,17 +1501,18 @@ def two_zones() -> Scenario:
 
 def double_gyre_drift() -> tuple[str, str, str]:
     """The classic time-varying double gyre (Shadden, Lekien, Marsden 2005), scaled to gyres
-    ``L`` metres wide, as expressions in the parameters ``A``, ``eps``, ``omega``, ``L``:
-    ``psi = A L sin(pi phi(x1/L, t)) sin(pi x2/L)/pi``, ``phi(X, t) = a X^2 + (1 - 2a) X``,
-    ``a = eps sin(omega t)``; ``f = (-dpsi/dx2, dpsi/dx1, 0)`` (the third component, the
-    heading, does not drift). Incompressible; at ``t = 0`` the Jacobian at a gyre's centre is
-    a rotation at rate ``pi^2 A / L`` and at the corner ``(L, 0)`` a saddle of that rate.
+    ``L`` metres wide, as expressions in the parameters ``amp`` (the classic ``A``), ``eps``,
+    ``omega``, ``L``: ``psi = amp L sin(pi phi(x1/L, t)) sin(pi x2/L)/pi``,
+    ``phi(X, t) = a X^2 + (1 - 2a) X``, ``a = eps sin(omega t)``; ``f = (-dpsi/dx2, dpsi/dx1,
+    0)`` (the third component, the heading, does not drift), speeds up to ``pi amp``.
+    Incompressible; at ``t = 0`` the Jacobian at a gyre's centre is a rotation at rate
+    ``pi^2 amp / L`` and at the corner ``(L, 0)`` a saddle of that rate.
     """
     a = "(eps * sin(omega * t))"
     phi = f"({a} * (x1 / L) ** 2 + (1 - 2 * {a}) * (x1 / L))"
     dphi = f"(2 * {a} * (x1 / L) + 1 - 2 * {a})"
-    return (f"-pi * A * sin(pi * {phi}) * cos(pi * x2 / L)",
-            f"pi * A * cos(pi * {phi}) * sin(pi * x2 / L) * {dphi}",
+    return (f"-pi * amp * sin(pi * {phi}) * cos(pi * x2 / L)",
+            f"pi * amp * cos(pi * {phi}) * sin(pi * x2 / L) * {dphi}",
             "0")
 
 
@@ -1529,23 +1524,24 @@ def rotating_current() -> Scenario:
     """
     return Scenario(
         name="rotating-current",
-        system=System(drift="expression", f=("-omega * x2", "omega * x1", "0"),
+        system=System(drift="expression", A=0.0, f=("-omega * x2", "omega * x1", "0"),
                       parameters={"omega": 0.4}, lipschitz=0.4, mu=0.0),
         bounds=Bounds(growth="one-sided"),
     )
 
 
 def double_gyre() -> Scenario:
-    """An underwater vehicle in the time-varying double gyre (``A = 0.2`` m/s/pi, ``eps =
-    0.25``, ``omega = 2 pi/10`` rad/s, gyres 4 m wide over ``[0, 8] x [0, 4]``); feedback in a
-    disk of 1 m around a buoy at the domain's centre ``(4, 2)``; the path a circle of 2 m about
-    it, through both gyres' centres. The vehicle starts at the buoy with a fix of 5 cm and
+    """An underwater vehicle in the time-varying double gyre, feedback near a buoy between the
+    gyres: ``amp = 0.2`` (m/s, speeds up to ``pi amp``), ``eps = 0.25``, ``omega = 2 pi/10``
+    rad/s, gyres 4 m wide over ``[0, 8] x [0, 4]``; feedback in a disk of 1 m around the buoy at
+    the domain's centre ``(4, 2)``; the path a circle of 2 m about it, through both gyres'
+    centres. The vehicle starts at the buoy with a fix of 5 cm and
     0.1 rad. ``c`` and ``mu`` estimated by sampling.
     """
     return Scenario(
         name="double-gyre",
-        system=System(drift="expression", f=double_gyre_drift(),
-                      parameters={"A": 0.2, "eps": 0.25, "omega": 2 * math.pi / 10,
+        system=System(drift="expression", A=0.0, f=double_gyre_drift(),
+                      parameters={"amp": 0.2, "eps": 0.25, "omega": 2 * math.pi / 10,
                                   "L": 4.0},
                       x0=(4.0, 2.0, 0.0), xhat0=(4.05, 2.05, 0.1)),
         bounds=Bounds(growth="one-sided"),

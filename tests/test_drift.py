@@ -187,7 +187,7 @@ def double_gyre(A=0.2, eps=0.25, omega=2 * math.pi / 10, L=4.0):
     from planner.scenario import double_gyre_drift
 
     return Drift.from_expressions(double_gyre_drift(), 3,
-                                  {"A": A, "eps": eps, "omega": omega, "L": L})
+                                  {"amp": A, "eps": eps, "omega": omega, "L": L})
 
 
 def test_double_gyre_constants_at_known_points():
