@@ -293,3 +293,49 @@ def test_the_docs_example_is_a_valid_scenario():
     block = re.findall(r"```toml\n(.*?)```", text, flags=re.S)[0]
     sc = scenario_from_dict(tomllib.loads(block))
     assert sc.bounds.growth == "one-sided" and (sc.lipschitz, sc.one_sided) == (0.4, 0.0)
+
+
+def test_the_plan_file_labels_estimated_constants():
+    from planner.plan import plan
+
+    d = plan("double-gyre", "smootherstep").to_dict()["drift_constants"]
+    assert (d["c_source"], d["mu_source"], d["growth"]) == ("estimated", "estimated",
+                                                            "one-sided")
+    assert d["c"] == pytest.approx(1.1 * d["sampled_c"], rel=1e-12)
+
+
+def test_the_papers_bound_keeps_c_under_the_one_sided_law():
+    from planner.problem import as_problem
+
+    pb = as_problem("rotating-current")
+    paper = pb.bound_model("paper")
+    assert (paper.lam_u, paper.growth) == (2 * 0.4 + 1, "one-sided")
+    E = pb.exit_state()
+    V0 = paper.V(*E)
+    beta = paper.dbar ** 2 / (2 * paper.lam_u)
+    assert float(paper.max_dwell(*E)) == pytest.approx(
+        math.log((pb.V_M + beta) / (V0 + beta)) / paper.lam_u, rel=1e-14)
+
+
+def test_the_batched_step_without_a_compiler_is_casadis_own(monkeypatch):
+    from planner import ccode
+    from planner.drift import BatchDrift
+
+    d = Drift.from_expressions(("0.3 * sin(x2) - x1 * t", "exp(-x1 ** 2)", "0.1 * x3"), 3)
+    c = BatchDrift(d, 4)
+
+    def no_compiler(*a, **k):
+        raise ccode.CompilerError("no C compiler found")
+
+    monkeypatch.setattr(ccode, "build", no_compiler)
+    v = BatchDrift(d, 4)
+    assert c.compiled and not v.compiled
+    rng = np.random.default_rng(0)
+    args = [rng.normal(size=(3, 4)) for _ in range(4)]
+    out = []
+    for b in (c, v):
+        xh, e2 = args[0].copy(), args[1].copy()
+        b.step(xh, e2, args[2], args[3], 0.3, 1e-3)
+        out.append((xh, e2, b.f(args[0], 0.3, np.empty((3, 4)))))
+    for a, b in zip(*out):
+        assert np.allclose(a, b, rtol=1e-14, atol=1e-15)
