@@ -339,3 +339,15 @@ def test_the_batched_step_without_a_compiler_is_casadis_own(monkeypatch):
         out.append((xh, e2, b.f(args[0], 0.3, np.empty((3, 4)))))
     for a, b in zip(*out):
         assert np.allclose(a, b, rtol=1e-14, atol=1e-15)
+
+
+@pytest.mark.slow
+def test_the_docs_python_example_runs():
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "own_dynamics.md").read_text()
+    code = re.findall(r"```python\n(.*?)```", text, flags=re.S)[0]
+    scope = {"__name__": "docs_example"}
+    exec(compile(code, "docs/own_dynamics.md", "exec"), scope)  # noqa: S102 - our own docs
+    assert scope["p"].certificate.passed and scope["sc"].constants.c_source == "estimated"
