@@ -88,7 +88,7 @@ class Problem:
     def drift(self):
         """The drift as a :class:`planner.drift.Drift` when it is not linear, else ``None``
         (the closed loop integrates ``A x`` exactly)."""
-        return None if self.scenario.system.linear else self.scenario.system._drift
+        return self.scenario.system.drift_function
 
     @property
     def name(self) -> str:

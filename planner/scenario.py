@@ -278,6 +278,11 @@ class System:
         return None
 
     @property
+    def drift_function(self):
+        """The :class:`planner.drift.Drift` of a drift that is not linear, else ``None``."""
+        return self._drift
+
+    @property
     def linear(self) -> bool:
         """The drift is ``A x`` or zero."""
         return self.drift in ("linear", "zero")
