@@ -107,8 +107,10 @@ class BoundModel:
 
     @property
     def rate(self) -> float:
-        """The rate of the tight ``||e2||`` bound: ``mu`` for the one-sided growth law, else
-        ``c``.
+        """The rate of the tight ``||e2||`` bound outside ``F``: ``max(mu, 0)`` for the
+        one-sided growth law, else ``c``. A negative ``mu`` is used as 0 outside: the bound
+        would rise only towards ``dbar/|mu|``, and the dwell times (the longest excursion, the
+        longest fit) could be infinite; ``E2 + dbar s`` always reaches ``V_M``.
 
         Examples
         --------
@@ -116,6 +118,14 @@ class BoundModel:
         >>> b.rate, b.with_growth("lipschitz").rate
         (0.0, 0.4)
         """
+        if self.growth == "one-sided" and self.mu is not None:
+            return max(self.mu, 0.0)
+        return self.c
+
+    @property
+    def inside_mu(self) -> float:
+        """The drift's rate in the tight decay law inside ``F``: ``mu`` itself for the
+        one-sided law (negative too), else ``c``."""
         if self.growth == "one-sided" and self.mu is not None:
             return self.mu
         return self.c
@@ -146,11 +156,11 @@ class BoundModel:
 
     @property
     def inside_rate(self) -> float:
-        """Decay rate of the tight ``||e2||`` bound inside ``F``: ``k2 - rate`` (sliding mode),
-        ``k2 - rate + dbar^2/eps`` (high gain)."""
+        """Decay rate of the tight ``||e2||`` bound inside ``F``: ``k2 - m`` (sliding mode),
+        ``k2 - m + dbar^2/eps`` (high gain), ``m`` = :attr:`inside_mu`."""
         if self.observer == "high-gain":
-            return self.k2 - self.rate + self.dbar ** 2 / self.eps
-        return self.k2 - self.rate
+            return self.k2 - self.inside_mu + self.dbar ** 2 / self.eps
+        return self.k2 - self.inside_mu
 
     # -- the tight norm bounds -----------------------------------------------------------------
     def tight_e1(self, E1, s):

@@ -1016,7 +1016,7 @@ class Scenario:
         if float(region.signed_distance(pos0)) >= 0:
             _fail("system.x0", list(sy.x0), "the initial state must lie inside F (Assumption 1)")
         if g.observer == "high-gain" and b.method == "tight":
-            rate = self.one_sided if b.growth == "one-sided" else c   # BoundModel.rate
+            rate = self.one_sided if b.growth == "one-sided" else c   # BoundModel.inside_mu
             lam = g.k2 - rate + self.dbar ** 2 / g.eps
             floor = self.dbar / lam
             if floor ** 2 / 2 >= b.V_T:

@@ -16,7 +16,12 @@ from sim.closed_loop import simulate
 
 @pytest.mark.parametrize("mu", [-0.3, 0.0, 0.2])
 def test_one_sided_growth_is_the_ode_solution(mu):
+    """The growth law with rate ``max(mu, 0)`` (a negative ``mu`` is used as 0 outside);
+    the decay law inside with ``mu`` itself."""
     bm = BoundModel(3.0, 3.0, 0.5, 0.1, 0.2025, 1e-4, "tight", mu=mu, growth="one-sided")
+    assert bm.inside_rate == 3.0 - mu
+    assert np.isfinite(bm.max_dwell(0.0, 0.02)) and np.isfinite(bm.fit_time(0.0, 0.02, 0.6))
+    mu = max(mu, 0.0)
     sol = solve_ivp(lambda s, E: mu * E + 0.1, (0.0, 4.0), [0.02], rtol=1e-12, atol=1e-14,
                     dense_output=True)
     s = np.linspace(0.0, 4.0, 9)
