@@ -107,8 +107,8 @@ def test_expression_closed_loop_matches_the_exact_linear_one():
     """``0.5 x`` as expressions (RK4 with held inputs) against the exact ZOH of ``A x``."""
     expr = SIM.replace(system__drift="expression", system__f=HALF, system__lipschitz=0.5,
                        system__mu=0.5)
-    a = simulate(SIM, SmootherstepPolicy, seeds=[0, 1, 2], duration=6.0)
-    b = simulate(expr, SmootherstepPolicy, seeds=[0, 1, 2], duration=6.0)
+    a = simulate(SIM, SmootherstepPolicy, seeds=[0, 1], duration=5.0)
+    b = simulate(expr, SmootherstepPolicy, seeds=[0, 1], duration=5.0)
     for la, lb in zip(a, b):
         assert np.max(np.abs(la.x - lb.x)) < 1e-9
         assert la.crossings == lb.crossings

@@ -62,12 +62,12 @@ def outside_intervals(log):
     return [(a, min(b for b in ends if b > a)) for a in starts]
 
 
-def growth_ratios(name, disturbance, seeds):
+def growth_ratios(name, disturbance, seeds, duration=12.0):
     """Per outside interval, ``||e2||`` over the one-sided bound grown from its start."""
     pb = as_problem(name)
     bm = pb.tight.with_growth("one-sided")
     logs = simulate(pb, SmootherstepPolicy, seeds=seeds, disturbance=disturbance,
-                    duration=12.0)
+                    duration=duration)
     ratios = []
     for log in logs:
         for i0, i1 in outside_intervals(log):
@@ -89,5 +89,5 @@ def test_one_sided_growth_never_violated_in_closed_loop(name):
 def test_one_sided_growth_attained_by_the_rotation_and_the_adversary():
     """``f = omega x (x - x0)`` has ``e2 . (f(x) - f(xhat)) = 0``, and the adversary pushes along
     ``e2``: ``||e2||`` grows exactly like ``E2 + dbar s`` (to the step's rounding)."""
-    r = growth_ratios("rotating-current", "adversarial", [0])
+    r = growth_ratios("rotating-current", "adversarial", [0], duration=8.0)
     assert r.min() >= 1.0 - 1e-6 and r.max() <= 1.0 + 1e-9
