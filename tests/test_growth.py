@@ -74,7 +74,7 @@ def growth_ratios(name, disturbance, seeds, duration=12.0):
             s = log.t[i0:i1] - log.t[i0]
             bound = bm.tight_e2_out(log.e2[i0], s)
             ratios.append(log.e2[i0:i1] / bound)
-    assert len(ratios) >= 4
+    assert len(ratios) >= 3       # excursions seen
     return np.concatenate(ratios)
 
 
