@@ -29,6 +29,9 @@ FUNCTIONS = {"sin": (ca.sin, 1), "cos": (ca.cos, 1), "tan": (ca.tan, 1), "exp": 
              "abs": (ca.fabs, 1), "min": (ca.fmin, 2), "max": (ca.fmax, 2)}
 """The calls an expression may make, with their number of arguments."""
 
+MAX_LENGTH = 10000
+"""Longest expression (characters)."""
+
 SAFETY = 1.1
 """Factor on the largest sampled Jacobian norm for an estimated ``c``; an estimated ``mu`` is
 the largest sampled logarithmic norm plus ``(SAFETY - 1) c``."""
@@ -95,8 +98,12 @@ def parse_expression(text, dim: int, field_name: str, x, t, params=None):
                          f"{_names(dim, params)})")
     if not text.strip():
         fail(f"is empty: write an expression in {_names(dim, params)}")
+    if len(text) > MAX_LENGTH:
+        fail(f"is {len(text)} characters long: at most {MAX_LENGTH}")
     try:
         tree = ast.parse(text.strip(), mode="eval")
+    except (RecursionError, MemoryError):
+        fail("is nested too deeply")
     except SyntaxError as exc:
         col = (exc.offset or 1) - 1
         line = text.strip()
@@ -113,7 +120,13 @@ def parse_expression(text, dim: int, field_name: str, x, t, params=None):
         if isinstance(node, ast.Constant):
             if isinstance(node.value, bool) or not isinstance(node.value, (int, float)):
                 fail(f"{seg(node)!r} is not allowed (numbers only)")
-            return float(node.value)
+            try:
+                v = float(node.value)
+            except OverflowError:
+                v = math.inf
+            if not math.isfinite(v):
+                fail(f"{seg(node)[:20]!r} is not a finite number")
+            return v
         if isinstance(node, ast.Name):
             name = node.id
             if name == "pi":
@@ -153,7 +166,10 @@ def parse_expression(text, dim: int, field_name: str, x, t, params=None):
         fail(f"{seg(node)!r} is not allowed (an expression of numbers, {_names(dim, params)}, "
              f"+ - * / ** and {' '.join(FUNCTIONS)})")
 
-    out = walk(tree)
+    try:
+        out = walk(tree)
+    except RecursionError:
+        fail("is nested too deeply")
     return ca.SX(out) if not isinstance(out, ca.SX) else out
 
 

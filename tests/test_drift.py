@@ -79,6 +79,8 @@ def test_parser_agrees_with_python_on_random_expressions():
     ("lambda: 0", "is not allowed"), ("x1 +", "syntax error"), ("", "is empty"),
     ("max(x1)", "max takes 2 arguments"), ("sin(x=1)", "keyword arguments"),
     ("x1 < x2", "is not allowed"), ("(1).__class__", "is not allowed"),
+    ("1e999 * x1", "'1e999' is not a finite number"), ("-" * 5000 + "x1", "nested too deeply"),
+    ("x1 + " * 2500 + "1", "at most 10000"),
 ])
 def test_bad_expressions_are_one_line_naming_the_field_and_token(text, token):
     x, t = ca.SX.sym("x", 3), ca.SX.sym("t")
