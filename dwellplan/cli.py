@@ -31,6 +31,7 @@ def _parser() -> argparse.ArgumentParser:
         "1 internal error. Errors are one line on stderr and leave no files behind."))
     p.add_argument("scenario", nargs="?", default="paper-simulation",
                    help="a TOML file or a built-in name (default: paper-simulation)")
+    p.add_argument("--version", action="version", version=f"optimize (dwellplan) {_version()}")
     p.add_argument("--list-scenarios", action="store_true", help="list the built-in scenarios")
     p.add_argument("--show-scenario", action="store_true",
                    help="print the resolved scenario as TOML and exit")
@@ -83,6 +84,12 @@ def _parser() -> argparse.ArgumentParser:
                         "start one with 'dask scheduler' and workers with 'dask worker "
                         "ADDRESS')")
     return p
+
+
+def _version() -> str:
+    from dwellplan import __version__
+
+    return __version__
 
 
 def _seconds(text: str) -> float:

@@ -21,6 +21,9 @@ from .roots import bisect, bracket, first_crossing
 __all__ = ["BoundModel", "METHODS"]
 
 METHODS = ("paper", "single-integrator", "tight")
+"""The dwell-time bound methods (``bounds.method``, ``NlpOptions.method``): Theorem 1 of the
+paper, its Appendix bound for a single integrator, and the tight bounds of this project
+(docs/DESIGN.md, section 3)."""
 
 
 def _sym(*xs) -> bool:

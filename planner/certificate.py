@@ -23,7 +23,13 @@ __all__ = ["Certificate", "Condition", "Cause", "Failure", "Margins", "certify",
            "crossing_rates", "phase_intervals", "propagate_e2", "propagate_e2_loop"]
 
 class Condition(IntEnum):
-    """The six conditions of a certified plan (docs/DESIGN.md, section 4)."""
+    """The six conditions of a certified plan (docs/DESIGN.md, section 4).
+
+    Examples
+    --------
+    >>> Condition(3).name
+    'CUSHION'
+    """
 
     V_M = 1
     """``Vbar <= V_M`` after the first stable phase."""
@@ -130,6 +136,13 @@ class Certificate:
         The grid and the propagated bounds (``certain``: the state is certainly inside).
     peak_speed, peak_accel : float
         Of the reference's position components.
+
+    Examples
+    --------
+    >>> from planner import plan
+    >>> cert = plan("paper-simulation", design="nlp", cycles=2, vmax=5.5, amax=38.0).certificate
+    >>> cert.passed, cert.failures, cert.margins.V_M > 0
+    (True, (), True)
     """
 
     passed: bool
@@ -341,7 +354,7 @@ def certify(reference: Reference, problem, E1_0: float, E2_0: float, *,
     m1 = grid >= start1 - 1e-12
     if np.any(m1):
         k = int(np.argmax(np.where(m1, Vbar, -np.inf)))
-        m["V_M"] = V_M - Vbar[k]
+        m["V_M"] = float(V_M - Vbar[k])
         if m["V_M"] < -tol:
             failures.append(Failure(Condition.V_M, Cause.V_M_EXCEEDED, float(grid[k]),
                                     f"condition 1: Vbar reaches {Vbar[k]:.4g} > V_M = {V_M:g} "

@@ -55,6 +55,12 @@ class Plan:
         ``(||e1(0)||, ||e2(0)||)``.
     grid : GridChoice or None
         The grid point, for a best smootherstep design.
+
+    Examples
+    --------
+    >>> p = plan("paper-simulation", design="nlp", cycles=2, vmax=5.5, amax=38.0)
+    >>> p.certificate.passed, round(p.on_path_share, 2), p.cycles[1].excursion.weights[1] > 0.5
+    (True, 0.33, True)
     """
 
     problem: Problem = field(repr=False)

@@ -179,7 +179,19 @@ def compile_scenario(sc: Scenario) -> Problem:
 
 
 def as_problem(source) -> Problem:
-    """A :class:`Problem` from a problem, a scenario, a built-in name or a TOML path."""
+    """A :class:`Problem` from a problem, a scenario, a built-in name or a TOML path.
+
+    A scenario is compiled once (geometry, bounds, limits, the exit state) and cached, so
+    every part given the same scenario shares one problem.
+
+    Examples
+    --------
+    >>> pb = as_problem("paper-simulation")
+    >>> as_problem(pb) is pb, as_problem(pb.scenario) is pb
+    (True, True)
+    >>> pb.V_M, pb.nlp_geometry
+    (0.2025, True)
+    """
     if isinstance(source, Problem):
         return source
     if isinstance(source, (str, Path)):

@@ -79,6 +79,15 @@ class NlpOptions:
         With quintic transitions, let the reference also enter ``F`` moving (it then brakes
         in the stable phase). Off by default: in closed loop the stable phase after an
         excursion is short, and braking there costs more than the return saves.
+
+    Examples
+    --------
+    >>> NlpOptions().transitions, NlpOptions(transitions="free", remeasure=0.1).remeasure
+    ('smootherstep', 0.1)
+    >>> NlpOptions(method="exact")
+    Traceback (most recent call last):
+    ...
+    ValueError: method = 'exact': allowed: 'tight', 'paper', 'single-integrator'
     """
 
     method: str = "tight"
