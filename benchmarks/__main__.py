@@ -356,7 +356,7 @@ def rows(rep: dict, raw: dict) -> list:
                     if med else "")]
 
     R = [
-        *switch_rows("switch", "smootherstep (default)", 1.0),
+        *switch_rows("switch", "paper-blends (default)", 1.0),
         *switch_rows("switch_quintic", "quintic", None),
         *switch_rows("switch_free", "free", 5.0),
         Row("whole switch, default family, KKT in generated C, median",

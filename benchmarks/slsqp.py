@@ -5,7 +5,7 @@ partitions ``T1, T2, T3``, cushion depth ``delta``, stable duration ``Ta`` and i
 ``eta``), numpy objective and constraints built from the reference's kinematics
 (:func:`planner.kinematics.blend_state`), the problem's geometry and bounds, gradients by finite
 differences. The constraints are those of :class:`planner.nlp.ExcursionProgram`
-with its default options (smootherstep transitions, no crossing-speed condition), at the same
+with its default options (paper-blends transitions, no crossing-speed condition), at the same
 sample fractions, but for the single-crossing condition (the certificate's condition 6), which
 does not bind at the benchmark's exit states (the optima agree: ``tests/test_benchmarks.py``):
 

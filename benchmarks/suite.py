@@ -57,7 +57,7 @@ def exit_states(count: int, *, seed: int = 0, cycle: float = 2.9):
 
 
 def replan_nlp(*, solves: int = 200, cold: int = 10, pattern: str | None = None,
-               vmax: float = VMAX, amax: float = AMAX, transitions: str = "smootherstep") -> dict:
+               vmax: float = VMAX, amax: float = AMAX, transitions: str = "paper-blends") -> dict:
     """Online replanning latency of the NLP design at an exit.
 
     A program over ``"XS" * horizon`` (built once), solved at ``solves`` successive exits
@@ -332,7 +332,7 @@ def ivp_baseline(*, duration: float = 3.0, seed: int = 0) -> dict:
             "same_crossings": len(ivp["crossings"]) == len(log.crossings)}
 
 
-def whole_switch(*, transitions: str = "smootherstep", runs: int = 10, duration: float = 30.0,
+def whole_switch(*, transitions: str = "paper-blends", runs: int = 10, duration: float = 30.0,
                  vmax: float = VMAX, amax: float = AMAX, codegen: bool = False) -> dict:
     """The whole switch of the NLP design as the closed loop meets it: Monte Carlo runs of
     ``paper-simulation`` (batched, one process) with every call of the policies' ``switch``

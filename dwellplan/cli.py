@@ -16,6 +16,13 @@ __all__ = ["main"]
 
 EXIT_OK, EXIT_BUG, EXIT_INPUT, EXIT_SOLVER = 0, 1, 2, 3
 
+TRANSITIONS = ("paper-blends", "quintic", "free", "optimal")
+"""The NLP's families (``planner.nlp.TRANSITIONS``, written here so that ``--help`` and
+``--version`` import nothing heavy; a test checks they agree)."""
+
+DEPRECATED_TRANSITIONS = {"smootherstep": "paper-blends"}
+"""Old spellings of ``--transitions`` (``planner.nlp.options.DEPRECATED_TRANSITIONS``)."""
+
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line, exit 2
@@ -44,9 +51,10 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--runs", type=int, default=None, help="closed-loop runs per design")
     p.add_argument("--disturbance", choices=("uniform", "bounded", "adversarial", "none"),
                    default=None, help="override the scenario's disturbance process")
-    p.add_argument("--transitions", choices=("smootherstep", "quintic", "free", "optimal"),
-                   default="smootherstep",
-                   help="NLP blends: the paper's smootherstep (like for like, default); "
+    p.add_argument("--transitions", choices=TRANSITIONS + tuple(DEPRECATED_TRANSITIONS),
+                   default="paper-blends", metavar="{" + ",".join(TRANSITIONS) + "}",
+                   help="the NLP's family: paper-blends, the paper's smootherstep blends (like "
+                        "for like, default; the old spelling 'smootherstep' is deprecated); "
                         "quintic blends with free end slopes (keep their speed through the "
                         "exit switch); free: the return in two blends through a via point, "
                         "entering F at speed and braking inside; or optimal: the exit, the "
@@ -167,6 +175,12 @@ def _run(args, client=None) -> int:
     from planner.policy import PlanningError
     from planner.scenario import BUILTIN_SCENARIOS, ScenarioError, load_scenario, scenario_to_toml
 
+    if args.transitions in DEPRECATED_TRANSITIONS:
+        new = DEPRECATED_TRANSITIONS[args.transitions]
+        print(f"optimize: warning: --transitions {args.transitions} is deprecated: use "
+              f"--transitions {new} (the same family; 'smootherstep' names the paper's "
+              f"design, --design smootherstep)", file=sys.stderr)
+        args.transitions = new
     if args.list_scenarios:
         for name, make in BUILTIN_SCENARIOS.items():
             doc = (make.__doc__ or "").strip().splitlines()[0]
@@ -185,11 +199,11 @@ def _run(args, client=None) -> int:
         if args.runs is not None:
             sim["runs"] = args.runs
         if sim:
-            sc = sc.replace(**{f"simulation__{k}": v for k, v in sim.items()})
+            sc = sc.replace({f"simulation.{k}": v for k, v in sim.items()})
         if args.tolerance is not None:
-            sc = sc.replace(design__tolerance=args.tolerance)
+            sc = sc.replace({"design.tolerance": args.tolerance})
         if args.objective is not None:
-            sc = sc.replace(design__objective=args.objective)
+            sc = sc.replace({"design.objective": args.objective})
         if args.disturbance in ("bounded", "adversarial") and sc.dbar <= 0:
             raise ScenarioError(f"--disturbance {args.disturbance}: the scenario's disturbance "
                                 f"bound is 0; set disturbance.bound")

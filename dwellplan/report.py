@@ -10,6 +10,7 @@ import os
 import shutil
 import tempfile
 import tomllib
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -19,6 +20,7 @@ from planner.certificate import phase_intervals
 from planner.nlp import NlpOptions
 from planner.plan import DESIGNS, Plan, PlaybackPolicy, plan
 from planner.plotting import figure_png, new_figure
+from planner.policy import UncertifiedPlanWarning
 from planner.problem import Problem, as_problem
 from planner.reference import PHASES
 from planner.scenario import Limits, scenario_to_toml
@@ -186,7 +188,9 @@ def compare(problem, designs=DESIGNS, *, seeds=None, disturbance=None,
                 progress(f"offline plan: {name}")
             kw = {"vmax": cmp.limits.speed, "amax": cmp.limits.accel,
                   "options": options} if name == "nlp" else {}
-            p = plan(pb, name, **kw)
+            with warnings.catch_warnings():   # thin_margins reports it, with the margins
+                warnings.simplefilter("ignore", UncertifiedPlanWarning)
+                p = plan(pb, name, **kw)
             cmp.plans[name] = p
             cmp.offline_logs[name] = simulate(pb, lambda s, p=p: PlaybackPolicy(s, p),
                                               seeds=[seeds[0]], disturbance="adversarial",

@@ -16,7 +16,7 @@ A sweep file (TOML) names a scenario, the designs, the seeds and a ``[grid]`` of
     [grid]                          # every combination, for every design it applies to
     "limits.speed" = [4.5, 5.54]    # a scenario field: "section.field"
     "bounds.V_M" = [0.15, 0.2025]
-    transitions = ["smootherstep", "quintic"]   # an NLP option (NlpOptions), or vmax, amax
+    transitions = ["paper-blends", "quintic"]   # an NLP option (NlpOptions), or vmax, amax
 
 Scenario fields apply to every design, NLP options to the NLP only (the paper's design runs
 once per combination of scenario fields). Every combination is checked before anything runs
@@ -302,7 +302,7 @@ class SweepSpec:
         sc = self.scenario
         try:
             if values:
-                sc = sc.replace(**{k.replace(".", "__", 1): v for k, v in values})
+                sc = sc.replace(dict(values))
         except ScenarioError as exc:
             raise SweepError(f"[grid] {exc}{_at(values)}") from None
         if self.disturbance in ("bounded", "adversarial") and sc.dbar <= 0:
@@ -388,9 +388,9 @@ def sweep_from_dict(data: dict, *, name: str = "sweep", folder: Path | None = No
     --------
     >>> spec = sweep_from_dict({"designs": ["nlp"], "seeds": [1, 2],
     ...                         "nlp": {"vmax": 5.54, "amax": 37.6},
-    ...                         "grid": {"transitions": ["smootherstep", "quintic"]}})
+    ...                         "grid": {"transitions": ["paper-blends", "quintic"]}})
     >>> [p.policy.options.transitions for p in spec.points], spec.seeds
-    (['smootherstep', 'quintic'], (1, 2))
+    (['paper-blends', 'quintic'], (1, 2))
     >>> sweep_from_dict({"grid": {"transition": ["free"]}})  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...

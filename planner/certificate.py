@@ -87,14 +87,18 @@ class Failure:
 @dataclass(frozen=True)
 class Margins:
     """The certificate's margins, all ``>= 0`` when it passes; ``inf`` where the plan has no
-    such phase or no such limit.
+    such phase or no such limit. Each is in its condition's units, read up to
+    :attr:`Certificate.margins_until`: a failed condition's margin is its value in the phase
+    where it first fails, not where the bounds have diverged afterwards.
 
     Attributes
     ----------
     V_M : float
         ``V_M - max Vbar`` after the first stable phase.
     inside : float
-        Smallest depth of the state's reach while a stable phase must stay inside (m).
+        Smallest depth of the state's reach while a stable phase must stay inside (m); for a
+        stable phase never certainly inside, its largest (negative) depth; ``-inf`` when
+        ``Vbar`` does not fall to ``V_T`` in a stable phase.
     cushion : float
         Smallest depth of the reach at the end of an excursion (m).
     outside : float
@@ -132,6 +136,10 @@ class Certificate:
         The first failures, in time order (the cause before its consequences).
     more_failures : int
         Failures after those listed.
+    margins_until : float
+        The margins are read up to this time (s): the reference's end when it passes, else
+        the end of the phase in which a condition first fails (past it the bounds describe a
+        state the certificate no longer holds, and diverge).
     t, E1, E2, Vbar, certain : numpy arrays
         The grid and the propagated bounds (``certain``: the state is certainly inside).
     peak_speed, peak_accel : float
@@ -156,6 +164,7 @@ class Certificate:
     peak_speed: float = 0.0
     peak_accel: float = 0.0
     more_failures: int = 0
+    margins_until: float = math.inf
 
     def failed(self, *, condition: Condition | None = None, cause: Cause | None = None) -> bool:
         """Whether a listed failure has this condition (and cause)."""
@@ -168,6 +177,7 @@ class Certificate:
         if self.more_failures:
             lines.append(f"... and {self.more_failures} more failures after these")
         return {"passed": bool(self.passed), "margins": self.margins.as_dict(),
+                "margins_until_s": float(self.margins_until),
                 "failures": lines, "peak_speed": float(self.peak_speed),
                 "peak_accel": float(self.peak_accel)}
 
@@ -279,65 +289,11 @@ def phase_intervals(reference: Reference):
     return out
 
 
-def certify(reference: Reference, problem, E1_0: float, E2_0: float, *,
-            t0: float | None = None, t1: float | None = None, limits=None, dt: float = 1e-3,
-            first_stable_relaxed: bool | None = None) -> Certificate:
-    """Check the six conditions of docs/DESIGN.md, section 4, on ``reference`` from the
-    bounds at ``t0``.
-
-    Conditions 1-4 are the paper's; the fifth and sixth are ours: while on the path the state is
-    certainly outside ``F``, and where it may be on the boundary it crosses it once (a state
-    that touches ``F`` and leaves again before ``V`` has fallen to ``V_T`` breaks the min
-    dwell).
-
-    Parameters
-    ----------
-    reference : Reference
-    problem : Problem
-        The compiled scenario (a Scenario is compiled).
-    E1_0, E2_0 : float
-        Bounds on ``||e1(t0)||`` and ``||e2(t0)||``.
-    t0, t1 : float, optional
-        The interval checked (default: the whole reference). An excursion that ends within
-        it, with a phase after it in the reference, is checked for condition 3 (also when
-        the interval stops at its end).
-    limits : Limits, optional
-        Speed and acceleration limits (default: the scenario's).
-    dt : float
-        Grid step (s); the grid also contains every segment end.
-    first_stable_relaxed : bool, optional
-        Conditions 1 and 6 start after the first stable phase (the initial ``V`` may exceed
-        ``V_M``, and the agent starts in ``F``: Assumption 1). Default: when the check starts at
-        the reference's start.
-
-    Examples
-    --------
-    >>> from planner.problem import as_problem
-    >>> from planner.reference import Segment
-    >>> pb = as_problem("paper-simulation")
-    >>> ref = Reference(pb.geometry, [Segment(0.0, 1.0, 0.9, 0.5, "stable")])
-    >>> certify(ref, pb, 0.01, 0.01).passed
-    True
-    """
-    pb = as_problem(problem)
-    bm = pb.tight
-    V_M, V_T = pb.V_M, pb.V_T
-    limits = pb.limits if limits is None else limits
-    t0 = reference.t_start if t0 is None else t0
-    t1 = reference.t_end if t1 is None else t1
-    if first_stable_relaxed is None:
-        first_stable_relaxed = abs(t0 - reference.t_start) < 1e-12
-    knots = [s.t0 for s in reference.segments] + [reference.t_end]
-    n = max(2, int(math.ceil((t1 - t0) / dt)) + 1)
-    grid = np.unique(np.concatenate([np.linspace(t0, t1, n),
-                                     [k for k in knots if t0 <= k <= t1]]))
-    x, xd, xdd, ph = reference.sample(grid)
-    i, j = reference.geometry.position
-    pos = x[:, [i, j]]
-    sd = reference.geometry.region.signed_distance(pos)
-    E1 = bm.tight_e1(E1_0, grid - t0)
-    E2, certain = propagate_e2(bm, grid, sd, E1, E2_0)
-    Vbar = bm.V(E1, E2)
+def _conditions(reference, pb, grid, ph, pos, vel, sd, E1, E2, Vbar, certain, t0, t1,
+                first_stable_relaxed):
+    """Conditions 1, 2, 3, 5 and 6 of :func:`certify` on its grid up to ``t1``: the failures
+    and the margins (``V_M`` in units of ``V``, the others in m and m/s)."""
+    bm, V_M, V_T = pb.tight, pb.V_M, pb.V_T
     depth_margin = -(sd + E1 + E2)
 
     failures = []
@@ -419,7 +375,7 @@ def certify(reference: Reference, problem, E1_0: float, E2_0: float, *,
     # condition 6 (ours), like condition 1, from the first stable phase's end when it starts
     # from the initial errors (Assumption 1: the agent starts in F)
     later = grid >= start1 - 1e-12
-    crossing = crossing_rates(bm, reference.geometry.region, pos[later], xd[later][:, [i, j]],
+    crossing = crossing_rates(bm, reference.geometry.region, pos[later], vel[later],
                               sd[later], E1[later], E2[later], ph[later])
     if crossing is not None:
         crossing = (crossing[0], int(np.flatnonzero(later)[crossing[1]]))
@@ -435,6 +391,81 @@ def certify(reference: Reference, problem, E1_0: float, E2_0: float, *,
                 f"{'back into' if out else 'out of'} F at {-rate:.3g} m/s (reach "
                 f"{E1[k] + E2[k]:.4f} m, the reference {abs(sd[k]):.4f} m "
                 f"{'outside' if sd[k] > 0 else 'inside'} F): it may cross the boundary again"))
+    return failures, m
+
+
+def certify(reference: Reference, problem, E1_0: float, E2_0: float, *,
+            t0: float | None = None, t1: float | None = None, limits=None, dt: float = 1e-3,
+            first_stable_relaxed: bool | None = None) -> Certificate:
+    """Check the six conditions of docs/DESIGN.md, section 4, on ``reference`` from the
+    bounds at ``t0``.
+
+    Conditions 1-4 are the paper's; the fifth and sixth are ours: while on the path the state is
+    certainly outside ``F``, and where it may be on the boundary it crosses it once (a state
+    that touches ``F`` and leaves again before ``V`` has fallen to ``V_T`` breaks the min
+    dwell).
+
+    Parameters
+    ----------
+    reference : Reference
+    problem : Problem
+        The compiled scenario (a Scenario is compiled).
+    E1_0, E2_0 : float
+        Bounds on ``||e1(t0)||`` and ``||e2(t0)||``.
+    t0, t1 : float, optional
+        The interval checked (default: the whole reference). An excursion that ends within
+        it, with a phase after it in the reference, is checked for condition 3 (also when
+        the interval stops at its end).
+    limits : Limits, optional
+        Speed and acceleration limits (default: the scenario's).
+    dt : float
+        Grid step (s); the grid also contains every segment end.
+    first_stable_relaxed : bool, optional
+        Conditions 1 and 6 start after the first stable phase (the initial ``V`` may exceed
+        ``V_M``, and the agent starts in ``F``: Assumption 1). Default: when the check starts at
+        the reference's start.
+
+    Examples
+    --------
+    >>> from planner.problem import as_problem
+    >>> from planner.reference import Segment
+    >>> pb = as_problem("paper-simulation")
+    >>> ref = Reference(pb.geometry, [Segment(0.0, 1.0, 0.9, 0.5, "stable")])
+    >>> certify(ref, pb, 0.01, 0.01).passed
+    True
+    """
+    pb = as_problem(problem)
+    bm = pb.tight
+    V_M, V_T = pb.V_M, pb.V_T
+    limits = pb.limits if limits is None else limits
+    t0 = reference.t_start if t0 is None else t0
+    t1 = reference.t_end if t1 is None else t1
+    if first_stable_relaxed is None:
+        first_stable_relaxed = abs(t0 - reference.t_start) < 1e-12
+    knots = [s.t0 for s in reference.segments] + [reference.t_end]
+    n = max(2, int(math.ceil((t1 - t0) / dt)) + 1)
+    grid = np.unique(np.concatenate([np.linspace(t0, t1, n),
+                                     [k for k in knots if t0 <= k <= t1]]))
+    x, xd, xdd, ph = reference.sample(grid)
+    i, j = reference.geometry.position
+    pos = x[:, [i, j]]
+    sd = reference.geometry.region.signed_distance(pos)
+    E1 = bm.tight_e1(E1_0, grid - t0)
+    E2, certain = propagate_e2(bm, grid, sd, E1, E2_0)
+    Vbar = bm.V(E1, E2)
+    failures, m = _conditions(reference, pb, grid, ph, pos, xd[:, [i, j]], sd, E1, E2, Vbar,
+                              certain, t0, t1, first_stable_relaxed)
+    read_until = float(grid[-1])
+    first = min((f.t for f in failures), default=math.inf)
+    if math.isfinite(first):
+        # past the phase where a condition first fails, the bounds describe a state the
+        # certificate no longer holds and diverge: the margins are read up to that phase's end
+        ends = [b for _, a, b in phase_intervals(reference) if b >= first - 1e-12]
+        read_until = min(t1, ends[0]) if ends else t1
+        keep = grid <= read_until + 1e-12
+        _, m = _conditions(reference, pb, grid[keep], ph[keep], pos[keep], xd[keep][:, [i, j]],
+                           sd[keep], E1[keep], E2[keep], Vbar[keep], certain[keep], t0,
+                           read_until, first_stable_relaxed)
     speed = np.linalg.norm(xd[:, [i, j]], axis=1)
     accel = np.linalg.norm(xdd[:, [i, j]], axis=1)
     peak_v, peak_a = float(speed.max()), float(accel.max())
@@ -451,4 +482,4 @@ def certify(reference: Reference, problem, E1_0: float, E2_0: float, *,
     if len(failures) > 6:   # a failure early in a plan cascades through the later phases
         failures, more = failures[:5], len(failures) - 5
     return Certificate(not failures, Margins(**m), tuple(failures), grid, E1, E2, Vbar,
-                       certain, peak_v, peak_a, more)
+                       certain, peak_v, peak_a, more, read_until)

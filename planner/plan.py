@@ -12,7 +12,7 @@ import numpy as np
 
 from .certificate import Certificate, certify, phase_intervals
 from .nlp import NlpOptions, NlpPolicy, plan_offline
-from .policy import PhaseRecord, PlanningError, PlanningWarning, Policy
+from .policy import PhaseRecord, PlanningError, PlanningWarning, Policy, UncertifiedPlanWarning
 from .problem import Problem, as_problem
 from .records import SolverStats, cycles_of
 from .reference import Reference, Segment
@@ -33,7 +33,7 @@ class GridChoice:
     cushion: float
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class Plan:
     """A planned switching trajectory over several cycles, with its certificate.
 
@@ -47,7 +47,10 @@ class Plan:
         The reference's segments; :meth:`reference` evaluates it.
     cycles : list of Cycle
         Per cycle: the stable phase and the excursion, with switching times, durations,
-        partition weights and cushion depth (:mod:`planner.records`).
+        partition weights and cushion depth (:mod:`planner.records`). A plan of ``N``
+        excursions has ``N + 1`` records: the last holds the final stable phase (the one
+        that follows the last excursion, so that it ends certainly inside) and its
+        ``excursion`` is ``None``.
     certificate : Certificate
         docs/DESIGN.md, section 4, from the initial errors, tight bounds.
     solver : SolverStats
@@ -73,9 +76,24 @@ class Plan:
     initial_errors: tuple
     grid: GridChoice | None = None
 
+    def __repr__(self) -> str:
+        cert = self.certificate
+        verdict = ("certified" if cert.passed
+                   else f"NOT certified: {cert.failures[0] if cert.failures else 'failed'}")
+        return (f"Plan({self.scenario.name!r}, design={self.design!r}, "
+                f"excursions={self.excursions}, duration={self.duration:.4g} s, "
+                f"on_path_share={self.on_path_share:.4f}, {verdict})")
+
     @property
     def scenario(self) -> Scenario:
+        """The scenario it plans for."""
         return self.problem.scenario
+
+    @property
+    def excursions(self) -> int:
+        """Number of excursions (``len(cycles) - 1``: the last record is the final stable
+        phase)."""
+        return sum(1 for c in self.cycles if c.excursion is not None)
 
     @property
     def duration(self) -> float:
@@ -162,7 +180,8 @@ def plan(scenario, design: str = "nlp", *, cycles: int | None = None,
         A compiled problem, a scenario, a built-in name or a TOML path.
     design : {"nlp", "smootherstep"}
     cycles : int, optional
-        Number of excursions (default ``scenario.design.cycles``).
+        Number of excursions (default ``scenario.design.cycles``); the plan ends with the
+        stable phase after the last one, so ``Plan.cycles`` has ``cycles + 1`` records.
     options : NlpOptions, optional
         Bound method, sampling, solver options of the NLP.
     vmax, amax : float, optional
@@ -178,8 +197,18 @@ def plan(scenario, design: str = "nlp", *, cycles: int | None = None,
     Examples
     --------
     >>> p = plan("paper-simulation", design="nlp", cycles=2, vmax=5.5, amax=38.0)
-    >>> p.certificate.passed, p.solver.success, len(p.cycles)
-    (True, True, 3)
+    >>> p.certificate.passed, p.solver.success, p.excursions, len(p.cycles)
+    (True, True, 2, 3)
+
+    A plan that fails its certificate comes with an :class:`UncertifiedPlanWarning`, and its
+    repr says so:
+
+    >>> import warnings
+    >>> with warnings.catch_warnings(record=True) as caught:
+    ...     warnings.simplefilter("always")
+    ...     q = plan("paper-simulation", design="smootherstep", cycles=1)
+    >>> caught[0].category.__name__, "NOT certified: condition 2" in repr(q)
+    ('UncertifiedPlanWarning', True)
     """
     pb = as_problem(scenario)
     if design not in DESIGNS:
@@ -205,7 +234,7 @@ def plan(scenario, design: str = "nlp", *, cycles: int | None = None,
             ref, E = worst_case_plan(pb, N)
             cert = certify(ref, pb, *E, limits=lim)
         stats = SolverStats("closed form", True, 0, (time.perf_counter() - tic) * 1e3)
-        return Plan(pb, design, method, ref, cycles_of(ref), cert, stats, E)
+        return _warned(Plan(pb, design, method, ref, cycles_of(ref), cert, stats, E))
     try:
         off = plan_offline(pb, cycles=N, options=options, vmax=vmax, amax=amax, start=start)
     except PlanningError as exc:
@@ -221,8 +250,18 @@ def plan(scenario, design: str = "nlp", *, cycles: int | None = None,
     sol = off.solution
     stats = SolverStats(sol.status, sol.success, sol.iterations, sol.solve_ms,
                         tuple(str(a) for a in off.attempts))
-    return Plan(pb, design, options.method, off.reference, cycles_of(off.reference),
-                off.certificate, stats, off.initial_errors)
+    return _warned(Plan(pb, design, options.method, off.reference, cycles_of(off.reference),
+                        off.certificate, stats, off.initial_errors))
+
+
+def _warned(p: Plan) -> Plan:
+    """The plan, with an :class:`UncertifiedPlanWarning` when it fails its certificate."""
+    cert = p.certificate
+    if not cert.passed:
+        first = cert.failures[0] if cert.failures else "failed"
+        warnings.warn(f"the {p.design} plan of {p.scenario.name!r} is not certified: {first}",
+                      UncertifiedPlanWarning, stacklevel=3)
+    return p
 
 
 class PlaybackPolicy(Policy):

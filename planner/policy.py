@@ -11,7 +11,8 @@ import numpy as np
 from .problem import as_problem
 from .reference import Reference
 
-__all__ = ["PhaseRecord", "Policy", "PlanningError", "PlanningWarning", "FailureKind"]
+__all__ = ["PhaseRecord", "Policy", "PlanningError", "PlanningWarning", "UncertifiedPlanWarning",
+           "FailureKind"]
 
 
 class FailureKind(str, Enum):
@@ -40,6 +41,11 @@ class PlanningError(RuntimeError):
 
 class PlanningWarning(UserWarning):
     """A planner went on after a failure (``on_failure="warn"``)."""
+
+
+class UncertifiedPlanWarning(PlanningWarning):
+    """:func:`planner.plan` returns a plan that fails its certificate (the paper's design from
+    the initial errors, for example); the message names the first failed condition."""
 
 
 @dataclass(frozen=True)

@@ -773,29 +773,46 @@ class Scenario:
         """Lipschitz constant ``c`` of the drift."""
         return self.system.lipschitz
 
-    def replace(self, **sections) -> Scenario:
-        """A copy with whole sections, or ``section__field`` values, replaced.
+    def replace(self, changes: dict | None = None, /, **sections) -> Scenario:
+        """A copy with whole sections, or single keys, replaced.
+
+        A key is spelled ``"section.field"`` as in sweep files and in the errors (a mapping
+        given first); as a keyword argument the dot is written ``__`` (``design__cushion``).
+        Whole sections are keywords (``limits=Limits(3.0, None)``).
 
         Examples
         --------
         >>> sc = BUILTIN_SCENARIOS["paper-simulation"]()
+        >>> sc.replace({"design.cushion": 0.5}).design.cushion
+        0.5
         >>> sc.replace(limits__speed=3.0).limits.speed
         3.0
+        >>> try:
+        ...     sc.replace({"design.cushon": 0.5})
+        ... except ScenarioError as exc:
+        ...     print(exc)
+        design.cushon = 0.5: unknown key of [design]; did you mean 'cushion'?
         """
-        for key in sections:
-            sec, _, name = key.partition("__")
+        given = {}
+        for key, value in {**(changes or {}), **sections}.items():
+            dotted = str(key).replace("__", ".", 1) if "." not in str(key) else str(key)
+            if dotted in given:
+                _fail(dotted, value, "given twice (as section.field and section__field)")
+            given[dotted] = value
+        for key, value in given.items():
+            sec, _, name = key.partition(".")
             if sec not in _SECTIONS:
-                _fail(key, sections[key], "unknown section" + _hint(sec, list(_SECTIONS)))
+                _fail(key, value, "unknown section" + _hint(sec, list(_SECTIONS)))
             names = [f.name for f in fields(_SECTIONS[sec])]
             if name and name not in names:
-                _fail(key, sections[key], f"unknown key of [{sec}]" + _hint(name, names))
-        direct = {k: v for k, v in sections.items() if "__" not in k}
-        changes: dict = {}  # every field of a section at once: the checks see them together
-        for key, value in sections.items():
-            if "__" in key:
-                sec, name = key.split("__", 1)
-                changes.setdefault(sec, {})[name] = value
-        for sec, kw in changes.items():
+                _fail(key, value, f"unknown key of [{sec}]" + _hint(name, names))
+        direct = {k: v for k, v in given.items() if "." not in k}
+        changes_by: dict = {}  # every field of a section at once: the checks see them together
+        for key, value in given.items():
+            if "." in key:
+                sec, name = key.split(".", 1)
+                changes_by.setdefault(sec, {})[name] = value
+        for sec, kw in changes_by.items():
             direct[sec] = dataclasses.replace(direct.get(sec, getattr(self, sec)), **kw)
         return dataclasses.replace(self, **direct)
 

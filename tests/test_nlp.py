@@ -93,7 +93,7 @@ def test_bound_methods_selectable_and_ordered(paper_sim, method):
         assert tight.on_path_share > p.on_path_share
 
 
-@pytest.mark.parametrize("transitions", ["smootherstep", "free"])
+@pytest.mark.parametrize("transitions", ["paper-blends", "free"])
 def test_crossing_speed_option(paper_sim, transitions):
     sc = paper_sim.replace(design__v_cross=1.0, design__exit_depth=0.05)
     p = planner.plan(sc, "nlp", cycles=2, vmax=VMAX, amax=AMAX, start="exit",

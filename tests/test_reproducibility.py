@@ -19,7 +19,7 @@ def _same(a, b):
 
 
 @pytest.mark.parametrize("options", [NlpOptions(), NlpOptions(transitions="quintic")],
-                         ids=["smootherstep", "quintic"])
+                         ids=["paper-blends", "quintic"])
 def test_an_nlp_run_alone_equals_the_same_seed_in_any_batch(options):
     """The issue's measurement: the seed run alone, and fourth in a batch, gave 0.48138 and
     0.48234. Programs are shared, warm starts are not."""

@@ -29,7 +29,7 @@ GRID = '[grid]\n"bounds.V_M" = [0.15, 0.2025]\n'
     ('[grid]\n"limits.speed" = [-1.0]\n', "[grid] limits.speed = -1.0: must be > 0"),
     ('[grid]\n"bounds.V_T" = [0.3]\n', "[grid] bounds.V_T = 0.3: must be < bounds.V_M = 0.2025"),
     ('[grid]\ntransitions = ["fast"]\n',
-     "[grid] transitions = 'fast': allowed: 'smootherstep', 'quintic', 'free', 'optimal'"),
+     "[grid] transitions = 'fast': allowed: 'paper-blends', 'quintic', 'free', 'optimal'"),
     ('[grid]\ntransition = ["free"]\n',
      '[grid] transition = ["free"]: unknown key; did you mean \'transitions\'? (allowed: a '
      'scenario field as "section.field", or an NLP option: method, samples, backoff, '

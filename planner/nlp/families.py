@@ -1,6 +1,6 @@
 """The program families: how each phase's transitions are shaped, as variables and constraints.
 
-- :class:`BlendFamily` (``"smootherstep"``, ``"quintic"``): the paper's blends between the path
+- :class:`BlendFamily` (``"paper-blends"``, ``"quintic"``): the paper's blends between the path
   and points inside ``F``. Per stable phase the duration ``Ta`` and end depth ``eta``; per
   excursion the partitions ``T1, T2, T3`` and the cushion depth ``delta``. ``"quintic"`` gives
   the blends free end slopes (radial speeds through the switches).
@@ -252,6 +252,6 @@ class FreeFamily:
         return values, (t + Ta, e1, e2, eta)
 
 
-FAMILIES = {"smootherstep": BlendFamily(quintic=False), "quintic": BlendFamily(quintic=True),
+FAMILIES = {"paper-blends": BlendFamily(quintic=False), "quintic": BlendFamily(quintic=True),
             "free": FreeFamily()}
 """The families by name (``NlpOptions.transitions``)."""

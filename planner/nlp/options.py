@@ -2,13 +2,18 @@
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 from numbers import Real
 
-__all__ = ["NlpOptions", "TRANSITIONS"]
+__all__ = ["NlpOptions", "TRANSITIONS", "DEPRECATED_TRANSITIONS"]
 
-TRANSITIONS = ("smootherstep", "quintic", "free", "optimal")
-"""The program families (``NlpOptions.transitions``)."""
+TRANSITIONS = ("paper-blends", "quintic", "free", "optimal")
+"""The program families (``NlpOptions.transitions``); ``"paper-blends"`` is the default."""
+
+DEPRECATED_TRANSITIONS = {"smootherstep": "paper-blends"}
+"""Old spellings of the families, accepted with a :class:`DeprecationWarning` (``"smootherstep"``
+was also the name of the paper's design, ``--design smootherstep``)."""
 
 
 @dataclass(frozen=True)
@@ -43,10 +48,12 @@ class NlpOptions:
         last certified plan: online, the rest of the horizon certified at the previous
         switch (its bounds still hold the measured errors); offline
         (:func:`planner.plan`), the paper's design when it passes the certificate.
-    transitions : {"smootherstep", "quintic", "free", "optimal"}
-        ``"smootherstep"``: the paper's blends, at rest relative to their anchors at every
-        switch (like for like). ``"quintic"``: the same blends with free end slopes
-        (:func:`planner.reference.blend_shape`), so the reference keeps its radial speed
+    transitions : {"paper-blends", "quintic", "free", "optimal"}
+        ``"paper-blends"``: the paper's smootherstep blends, at rest relative to their
+        anchors at every switch (like for like; the old spelling ``"smootherstep"`` is
+        deprecated: it is also the name of the paper's design). ``"quintic"``: the same
+        blends with free end slopes (:func:`planner.reference.blend_shape`), so the
+        reference keeps its radial speed
         through the switches: it accelerates while the stable phase waits for ``V_T`` and
         crosses the boundary moving. ``"free"``: the return in two blends through a free via
         point, entering ``F`` at speed; the stable phase brakes, holds and launches (see the
@@ -83,7 +90,7 @@ class NlpOptions:
     Examples
     --------
     >>> NlpOptions().transitions, NlpOptions(transitions="free", remeasure=0.1).remeasure
-    ('smootherstep', 0.1)
+    ('paper-blends', 0.1)
     >>> NlpOptions(method="exact")
     Traceback (most recent call last):
     ...
@@ -98,7 +105,7 @@ class NlpOptions:
     v_margin: float = 1e-2
     solver_options: dict = field(default_factory=dict)
     on_failure: str = "error"
-    transitions: str = "smootherstep"
+    transitions: str = "paper-blends"
     remeasure: float | None = None
     entry_speed: bool = False
     aggregate: bool = True
@@ -106,6 +113,12 @@ class NlpOptions:
     codegen: bool = False
 
     def __post_init__(self):
+        if self.transitions in DEPRECATED_TRANSITIONS:
+            new = DEPRECATED_TRANSITIONS[self.transitions]
+            warnings.warn(f"transitions = {self.transitions!r} is deprecated: use {new!r} (the "
+                          f"same family; 'smootherstep' names the paper's design)",
+                          DeprecationWarning, stacklevel=3)
+            object.__setattr__(self, "transitions", new)
         for name, allowed in (("method", ("tight", "paper", "single-integrator")),
                               ("on_failure", ("error", "warn")),
                               ("transitions", TRANSITIONS)):

@@ -209,7 +209,7 @@ class Builder:
         self.kin = ProgramKinematics(pb.geometry)
         self.Rmax = float(pb.geometry.region.max_depth)
         M = options.samples
-        clustered = self.kin.polar and options.transitions == "smootherstep"
+        clustered = self.kin.polar and options.transitions == "paper-blends"
         # the peaks of a smootherstep blend between anchors on a turning ray lie near those of
         # S' and S'' (clustered samples); otherwise sample uniformly and densely
         self.rs = limit_samples(M) if clustered else np.linspace(0.0, 1.0, 4 * M + 1)
