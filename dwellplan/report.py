@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import functools
 import io
 import json
 import math
@@ -34,8 +35,9 @@ LOGGED_RUNS = 20
 """Above this many runs per design, :func:`compare` streams the figures (no logs kept) and
 logs only the first ``LOGGED_RUNS`` runs."""
 
-__all__ = ["Comparison", "compare", "fair_limits", "write_outputs", "write_files", "reference_csv",
-           "PlanMargins", "plan_margins", "thin_margins", "THIN_DEPTH_M", "THIN_VM_SHARE"]
+__all__ = ["Comparison", "compare", "fair_limits", "like_for_like_limits", "LIMIT_SEEDS",
+           "write_outputs", "write_files", "reference_csv", "PlanMargins", "plan_margins",
+           "thin_margins", "THIN_DEPTH_M", "THIN_VM_SHARE"]
 
 THIN_DEPTH_M = 5e-3
 """A certificate depth margin (inside or cushion) below this many metres is thin: it is the
@@ -56,8 +58,9 @@ class Comparison:
     problem : Problem
         The compiled scenario.
     limits : Limits
-        The speed and acceleration limits given to the NLP (the smootherstep design's own
-        peaks unless the scenario sets limits).
+        The speed and acceleration limits given to the NLP (:func:`like_for_like_limits`:
+        the scenario's, else the smootherstep design's peaks on the seeds
+        :data:`LIMIT_SEEDS`).
     logs : dict
         Design name -> list of closed-loop ``SimLog`` (online policies).
     figures : dict
@@ -114,8 +117,19 @@ class Comparison:
         return out
 
 
+LIMIT_SEEDS = tuple(range(20))
+"""The seeds whose smootherstep closed loop fixes the NLP's like-for-like limits
+(:func:`like_for_like_limits`), whatever seeds a comparison runs."""
+
+
 def fair_limits(problem, smootherstep_figures: RunFigures | None) -> Limits:
-    """Limits for the NLP: the scenario's, else the smootherstep design's own peaks."""
+    """Limits for the NLP: the scenario's, else the peaks of the given smootherstep figures.
+
+    Examples
+    --------
+    >>> fair_limits("paper-simulation", None)
+    Limits(speed=None, accel=None)
+    """
     lim = as_problem(problem).limits
     speed, accel = lim.speed, lim.accel
     if smootherstep_figures is not None:
@@ -124,13 +138,45 @@ def fair_limits(problem, smootherstep_figures: RunFigures | None) -> Limits:
     return Limits(speed, accel)
 
 
+@functools.lru_cache(maxsize=32)
+def _smootherstep_peaks(pb: Problem, kind: str, duration: float | None) -> RunFigures:
+    res = montecarlo(pb, Design("smootherstep"), list(LIMIT_SEEDS), disturbance=kind,
+                     duration=duration, progress=False)
+    return average(res.figures)
+
+
+def like_for_like_limits(problem, disturbance: str | None = None,
+                         duration: float | None = None) -> Limits:
+    """The NLP's limits in a comparison: the scenario's, else the smootherstep design's peak
+    reference speed and acceleration over its closed loop on the fixed seeds
+    :data:`LIMIT_SEEDS` (0 to 19), under the same disturbance and mission time.
+
+    The rule does not depend on the seeds a comparison runs, so a seed gives the same figures
+    alone or in any batch (``optimize --runs``).
+
+    Examples
+    --------
+    >>> lim = like_for_like_limits("paper-simulation", duration=3.0)
+    >>> lim == like_for_like_limits("paper-simulation", "uniform", 3.0), round(lim.speed, 2)
+    (True, 3.05)
+    """
+    pb = as_problem(problem)
+    lim = pb.limits
+    if lim.speed is not None and lim.accel is not None:
+        return lim
+    kind = disturbance or pb.scenario.disturbance.kind
+    span = float(duration) if duration is not None else None
+    return fair_limits(pb, _smootherstep_peaks(pb, kind, span))
+
+
 def compare(problem, designs=DESIGNS, *, seeds=None, disturbance=None,
             duration=None, offline: bool = True, progress=None,
             options: NlpOptions | None = None, client=None) -> Comparison:
     """Run the designs online in closed loop, plan them offline, and gather the figures.
 
-    The smootherstep design runs first; its peak reference speed and acceleration become the
-    NLP's limits unless the scenario sets limits. ``options`` (:class:`~planner.nlp.NlpOptions`)
+    The NLP's limits are the scenario's, else :func:`like_for_like_limits`: the smootherstep
+    design's peaks over its closed loop on the fixed seeds :data:`LIMIT_SEEDS`, so that each
+    run depends only on the scenario, the options and its seed. ``options`` (:class:`~planner.nlp.NlpOptions`)
     go to the NLP's online policy and offline plan alike (for example solver output with
     ``NlpOptions(solver_options={"ipopt.print_level": 5})``). With a ``client``
     (:func:`sim.distributed.connect`), the streamed runs (more than ``LOGGED_RUNS``) go to its
@@ -150,16 +196,13 @@ def compare(problem, designs=DESIGNS, *, seeds=None, disturbance=None,
     kind = disturbance or sc.disturbance.kind
     cmp = Comparison(pb, fair_limits(pb, None), seeds=seeds, disturbance=kind)
     order = [d for d in ("smootherstep", "nlp") if d in designs]
-    ss_fig = None
-    if "nlp" in order and (sc.limits.speed is None or sc.limits.accel is None):
-        # the fair limits come from the smootherstep design's own closed loop
-        if "smootherstep" not in order:
-            order = ["smootherstep"] + order
     for name in order:
         if progress:
             progress(f"closed loop: {name}, {len(seeds)} runs")
         if name == "nlp":
-            lim = fair_limits(pb, ss_fig)
+            if progress and (sc.limits.speed is None or sc.limits.accel is None):
+                progress(f"like-for-like limits: smootherstep, seeds 0-{len(LIMIT_SEEDS) - 1}")
+            lim = like_for_like_limits(pb, kind, duration)
             cmp.limits = lim
             factory = Design("nlp", options, lim.speed, lim.accel)
         else:
@@ -179,11 +222,8 @@ def compare(problem, designs=DESIGNS, *, seeds=None, disturbance=None,
             logs = simulate(pb, factory, seeds=seeds, disturbance=kind, duration=duration)
             per = [figures(lg, pb) for lg in logs]
         fig = average(per)
-        if name == "smootherstep":
-            ss_fig = fig
-        if name in designs:
-            cmp.logs[name], cmp.per_run[name], cmp.figures[name] = logs, per, fig
-        if offline and name in designs:
+        cmp.logs[name], cmp.per_run[name], cmp.figures[name] = logs, per, fig
+        if offline:
             if progress:
                 progress(f"offline plan: {name}")
             kw = {"vmax": cmp.limits.speed, "amax": cmp.limits.accel,

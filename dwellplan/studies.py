@@ -25,7 +25,7 @@ from sim.metrics import (average, average_figures, crossings_per_cycle, cycle_cr
                          figures, violations, violations_of)
 from sim.montecarlo import montecarlo
 
-from .report import fair_limits
+from .report import like_for_like_limits
 
 __all__ = ["PAPER_RESULTS", "paper_results", "markdown_table", "comparison_rows", "DwellTimes",
            "dwell_times", "stable_end_z", "reproduction_rows", "MinDwellGap", "min_dwell_gap",
@@ -789,8 +789,8 @@ def monte_carlo(problem, designs=DESIGNS, *, seeds=range(6),
     duration, dt : float, optional
     limits : Limits, optional
         Speed and acceleration limits for the NLP; default
-        :func:`dwellplan.report.fair_limits` from the smootherstep runs under the first
-        disturbance.
+        :func:`dwellplan.report.like_for_like_limits` under the first disturbance (the
+        smootherstep design's peaks on the fixed seeds 0 to 19).
 
     Examples
     --------
@@ -803,23 +803,16 @@ def monte_carlo(problem, designs=DESIGNS, *, seeds=range(6),
     designs, disturbances, seeds = tuple(designs), tuple(disturbances), list(seeds)
     mc = MonteCarlo(pb, limits, designs, disturbances)
     order = [d for d in ("smootherstep", "nlp") if d in designs]
-    if "nlp" in order and limits is None and "smootherstep" not in order:
-        order.insert(0, "smootherstep")
-    first = {}
     for name in order:
         for kind in disturbances:
             if name == "nlp":
                 if mc.limits is None:
-                    mc.limits = fair_limits(pb, average(first[("smootherstep",
-                                                               disturbances[0])].figures))
+                    mc.limits = like_for_like_limits(pb, disturbances[0], duration)
                 factory = online_policy("nlp", vmax=mc.limits.speed, amax=mc.limits.accel)
             else:
                 factory = online_policy(name)
             res = montecarlo(pb, factory, seeds, kind, duration=duration, dt=dt,
                              progress=False, keep_policies=True)
-            first[(name, kind)] = res
-            if name not in designs:
-                continue
             T = (res.steps - 1) * res.dt
             for seed, f, pol, ta in zip(res.seeds, res.figures, res.policies, res.tallies):
                 mc.runs.append(RunRecord(
@@ -1088,7 +1081,7 @@ def tracking_front(problem, tolerances=(0.02, 0.05, 0.1, 0.2, 0.3, 0.5), *,
         base = simulate(pb, SmootherstepPolicy, seeds=seeds, disturbance=kind,
                         duration=duration)
         if front.limits is None:
-            front.limits = fair_limits(pb, average([figures(log, pb) for log in base]))
+            front.limits = like_for_like_limits(pb, disturbances[0], duration)
         nlp = online_policy("nlp", vmax=front.limits.speed, amax=front.limits.accel)
         for design, objective in designs:
             if design == "smootherstep":

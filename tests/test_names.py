@@ -66,3 +66,27 @@ def test_a_certified_plan_reads_its_margins_to_its_end_and_does_not_warn():
     assert p.certificate.margins_until == pytest.approx(p.duration)
     assert p.excursions == 2 and len(p.cycles) == 3 and p.cycles[-1].excursion is None
     assert "certified" in repr(p) and "NOT" not in repr(p)
+
+
+@pytest.mark.slow
+def test_the_same_seed_gives_the_same_figures_under_any_runs(tmp_path):
+    """The NLP's like-for-like limits follow a fixed rule (the smootherstep design's peaks on
+    seeds 0 to 19), not the batch: seed 3 alone and fourth of four give the same figures."""
+    import json
+
+    from dwellplan.cli import main
+
+    def report(name, *args):
+        path = tmp_path / f"{name}.json"
+        assert main(["--design", "nlp", "--duration", "4", "--no-figures", "--report",
+                     str(path), *args]) == 0
+        return json.loads(path.read_text())
+
+    alone = report("alone", "--runs", "1", "--seed", "3")
+    batch = report("batch", "--runs", "4", "--seed", "0")
+    assert alone["nlp_limits"] == batch["nlp_limits"]
+    assert alone["seeds"] == [3] and batch["seeds"] == [0, 1, 2, 3]
+    a, b = alone["per_run"]["nlp"][0], batch["per_run"]["nlp"][3]
+    timed = {"solve_ms_median"}
+    assert {k: v for k, v in a.items() if k not in timed} == \
+        {k: v for k, v in b.items() if k not in timed}
