@@ -156,11 +156,27 @@ class Plan:
             out["grid"] = asdict(self.grid)
         return out
 
-    def plot(self, ax=None):
-        """Plan view: ``F`` shaded, the path, the reference. Returns the axes."""
-        from .plotting import plot_plan
+    def plot(self, kind: str = "plan", ax=None):
+        """Draw the plan; returns the axes.
 
-        return plot_plan(self, ax=ax)
+        ``kind``: ``"plan"``, the plan view (``F`` shaded, the path, the reference);
+        ``"V"``, the certificate's worst-case ``Vbar(t)`` with ``V_M`` and ``V_T``; ``"z"``,
+        ``sqrt(2 Vbar(t))``; ``"errors"``, the bounds ``E1(t)``, ``E2(t)``. A closed-loop run
+        draws itself too (:meth:`sim.SimLog.plot`).
+
+        Examples
+        --------
+        >>> import matplotlib
+        >>> matplotlib.use("Agg")
+        >>> p = plan("paper-simulation", design="nlp", cycles=2, vmax=5.5, amax=38.0)
+        >>> [p.plot(k).get_xlabel() for k in ("plan", "V", "errors")]
+        ['x (m)', 't (s)', 't (s)']
+        """
+        from .plotting import plot_plan, plot_plan_bounds
+
+        if kind == "plan":
+            return plot_plan(self, ax=ax)
+        return plot_plan_bounds(self, kind, ax=ax)
 
 
 def _limits(pb: Problem, vmax, amax) -> Limits:

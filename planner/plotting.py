@@ -80,6 +80,59 @@ def plot_plan(plan, ax=None):
     return ax
 
 
+PLAN_KINDS = ("plan", "V", "z", "errors")
+"""What :meth:`planner.Plan.plot` draws: the plan view, or the certificate's worst-case bounds
+over time (``Vbar``, ``sqrt(2 Vbar)``, ``E1`` and ``E2``)."""
+
+
+def plot_plan_bounds(plan, kind: str = "V", ax=None, *, title=None):
+    """A plan's certified worst-case bounds against time: ``Vbar(t)`` with ``V_M`` and
+    ``V_T`` (``kind="V"``), ``sqrt(2 Vbar)`` (``"z"``), or ``E1(t)`` and ``E2(t)``
+    (``"errors"``); the switches dotted."""
+    from .certificate import phase_intervals
+
+    if kind not in PLAN_KINDS[1:]:
+        raise ValueError(f"kind = {kind!r}: allowed: " + ", ".join(map(repr, PLAN_KINDS)))
+    pb, cert = plan.problem, plan.certificate
+    fig, ax = _axes(ax, figsize=(7, 3))
+    if kind == "errors":
+        ax.semilogy(cert.t, np.maximum(cert.E1, 1e-9), label=r"$E_1 \geq \|e_1\|$")
+        ax.semilogy(cert.t, np.maximum(cert.E2, 1e-9), label=r"$E_2 \geq \|e_2\|$")
+        ax.set_ylabel("error bound (m)")
+    else:
+        scale = (lambda v: np.sqrt(2 * v)) if kind == "z" else (lambda v: v)
+        name = r"\sqrt{2\bar V}" if kind == "z" else r"\bar V"
+        ax.semilogy(cert.t, np.maximum(scale(cert.Vbar), 1e-12), color="k", lw=0.8,
+                    label=rf"${name}(t)$")
+        ax.axhline(scale(pb.V_M), color="r", ls="--", lw=1, label="$V_M$" if kind == "V"
+                   else r"$\sqrt{2V_M}$")
+        ax.axhline(scale(pb.V_T), color="g", ls="--", lw=1, label="$V_T$" if kind == "V"
+                   else r"$\sqrt{2V_T}$")
+        ax.set_ylabel(r"$\bar V$ (m$^2$)" if kind == "V" else r"$\sqrt{2\bar V}$ (m)")
+    for _, a, _b in phase_intervals(plan.trajectory)[1:]:
+        ax.axvline(a, color="0.6", lw=0.5, ls=":")
+    ax.set_xlabel("t (s)")
+    verdict = "certified" if cert.passed else "NOT certified"
+    ax.set_title(title or f"{plan.scenario.name}: {plan.design} plan's worst-case bounds "
+                          f"({verdict})")
+    ax.legend(loc="lower right", fontsize=7)
+    return ax
+
+
+LOG_KINDS = ("trajectory", "V", "z", "errors")
+"""What :meth:`sim.SimLog.plot` draws: the planar trajectory over ``F``, ``V(t)``, ``||z(t)||``
+or ``||e1(t)||`` and ``||e2(t)||``."""
+
+
+def plot_log(log, kind: str = "trajectory", ax=None, *, title=None):
+    """One closed-loop run (:class:`sim.SimLog`) by ``kind`` (:data:`LOG_KINDS`)."""
+    draw = {"trajectory": plot_trajectory, "V": plot_lyapunov, "z": plot_z,
+            "errors": plot_errors}
+    if kind not in draw:
+        raise ValueError(f"kind = {kind!r}: allowed: " + ", ".join(map(repr, LOG_KINDS)))
+    return draw[kind](log, log.policy.problem, ax, title=title)
+
+
 def plot_trajectory(log, problem, ax=None, *, title=None):
     """Planar path: ``F`` shaded, the reference and the true state."""
     pb = as_problem(problem)

@@ -448,6 +448,17 @@ class Region:
         """The keys of its kind, as the TOML writes them."""
         return {"kind": self.kind, **{k: _plain(getattr(self, k)) for k in REGION_KEYS[self.kind]}}
 
+    def __repr__(self) -> str:
+        """The keys of its kind only.
+
+        Examples
+        --------
+        >>> Region(kind="ellipse", semi_axes=(1.2, 0.8), angle=0.5)
+        Region(kind='ellipse', center=(0.0, 0.0), semi_axes=(1.2, 0.8), angle=0.5)
+        """
+        keys = ", ".join(f"{k}={getattr(self, k)!r}" for k in REGION_KEYS[self.kind])
+        return f"Region(kind={self.kind!r}, {keys})"
+
 
 @dataclass(frozen=True)
 class PathSpec:
@@ -553,6 +564,11 @@ class PathSpec:
     def as_dict(self) -> dict:
         """The keys of its kind, as the TOML writes them."""
         return {"kind": self.kind, **{k: _plain(getattr(self, k)) for k in PATH_KEYS[self.kind]}}
+
+    def __repr__(self) -> str:
+        """The keys of its kind only."""
+        keys = ", ".join(f"{k}={getattr(self, k)!r}" for k in PATH_KEYS[self.kind])
+        return f"PathSpec(kind={self.kind!r}, {keys})"
 
 
 def _plain(v):
@@ -719,6 +735,10 @@ class Scenario:
     mission. Failures raise :class:`ScenarioError` with one line: the field, its value, what
     is allowed.
 
+    Its fields are the TOML's sections. ``region`` is a :class:`Region` for a ``[region]``
+    table and a tuple of them for ``[[regions]]`` tables, as the file has it; :attr:`regions`
+    is always a tuple, and ``shapes.region`` the region object of ``F`` either way.
+
     Examples
     --------
     >>> sc = BUILTIN_SCENARIOS["paper-simulation"]()
@@ -753,9 +773,23 @@ class Scenario:
         object.__setattr__(self, "_shapes", _geometry(self))
         self._check_cross_fields()
 
+    def __repr__(self) -> str:
+        """One line: the name, ``F``, the path and the bounds (``scenario_to_toml`` has all).
+
+        Examples
+        --------
+        >>> BUILTIN_SCENARIOS["two-zones"]()
+        Scenario('two-zones': F = disk + ellipse, lemniscate path, V_M = 0.045, 30 s)
+        """
+        regions = " + ".join(r.kind for r in self.regions)
+        return (f"Scenario({self.name!r}: F = {regions}, {self.path.kind} path, V_M = "
+                f"{self.bounds.V_M:g}, {self.simulation.duration:g} s)")
+
     @property
     def regions(self) -> tuple:
-        """The regions whose union is ``F`` (one for a ``[region]`` section)."""
+        """The regions whose union is ``F``, always a tuple (one for a ``[region]`` section;
+        :attr:`region` mirrors the TOML: a :class:`Region`, or a tuple for
+        ``[[regions]]``)."""
         return self.region if isinstance(self.region, tuple) else (self.region,)
 
     @property

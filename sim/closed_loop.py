@@ -92,6 +92,32 @@ class SimLog:
         """``||z|| = sqrt(||e1||^2 + ||e2||^2)``."""
         return np.sqrt(2.0 * self.V)
 
+    def __repr__(self) -> str:
+        name = getattr(self.policy, "name", type(self.policy).__name__)
+        return (f"SimLog({name}, seed {self.seed}, {self.disturbance}, 0-{self.t[-1]:.4g} s, "
+                f"{self.t.size} samples, {len(self.switches)} switches, "
+                f"{len(self.crossings)} crossings)")
+
+    def plot(self, kind: str = "trajectory", ax=None, *, title=None):
+        """Draw the run; returns the axes: ``"trajectory"`` (the reference and the true state
+        over ``F``), ``"V"`` (``V(t)`` with ``V_M``, ``V_T``), ``"z"`` (``||z(t)||``) or
+        ``"errors"`` (``||e1(t)||``, ``||e2(t)||``) (:func:`planner.plotting.plot_log`).
+
+        Examples
+        --------
+        >>> import matplotlib
+        >>> matplotlib.use("Agg")
+        >>> from planner import SmootherstepPolicy
+        >>> log, = simulate("paper-simulation", SmootherstepPolicy, seeds=[0], duration=2.0)
+        >>> log
+        SimLog(smootherstep, seed 0, uniform, 0-2 s, 2001 samples, 2 switches, 1 crossings)
+        >>> log.plot("V").get_ylabel()
+        '$V$ (m$^2$)'
+        """
+        from planner.plotting import plot_log
+
+        return plot_log(self, kind, ax, title=title)
+
 
 class Disturbance:
     """The disturbance process, one draw per run and step.
