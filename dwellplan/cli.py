@@ -33,7 +33,8 @@ def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="optimize", description=(
         "Plan switching trajectories for path following with intermittent state feedback, "
         "certify them, and compare the NLP design with the paper's smootherstep design in "
-        "closed loop."), epilog=(
+        "closed loop. It prints a table of both designs' figures; it writes files only with "
+        "--out (or --report): without them nothing is written."), epilog=(
         "Exit status: 0 done; 2 bad input or an infeasible scenario; 3 solver failure; "
         "1 internal error. Errors are one line on stderr and leave no files behind."))
     p.add_argument("scenario", nargs="?", default="paper-simulation",
@@ -42,15 +43,24 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--list-scenarios", action="store_true", help="list the built-in scenarios")
     p.add_argument("--show-scenario", action="store_true",
                    help="print the resolved scenario as TOML and exit")
-    p.add_argument("--design", choices=("nlp", "smootherstep", "both"), default="both")
-    p.add_argument("--out", type=Path, default=None,
-                   help="folder for plan-*.json, reference-*.csv, report.json and figures")
-    p.add_argument("--report", type=Path, default=None, help="write report.json here too")
-    p.add_argument("--duration", type=float, default=None, help="mission time (s)")
-    p.add_argument("--seed", type=int, default=None, help="first seed")
-    p.add_argument("--runs", type=int, default=None, help="closed-loop runs per design")
+    p.add_argument("--design", choices=("nlp", "smootherstep", "both"), default="both",
+                   help="the NLP design, the paper's smootherstep design, or both (default)")
+    p.add_argument("--out", type=Path, default=None, metavar="DIR",
+                   help="folder for plan-*.json, reference-*.csv, report.json and figures "
+                        "(default: none; nothing is written without --out or --report)")
+    p.add_argument("--report", type=Path, default=None, metavar="FILE",
+                   help="write report.json here too (default: none)")
+    p.add_argument("--duration", type=float, default=None, metavar="SECONDS",
+                   help="mission time (s) of each run (default: the scenario's "
+                        "simulation.duration, 30 s for paper-simulation)")
+    p.add_argument("--seed", type=int, default=None,
+                   help="first seed (default: the scenario's simulation.seed, 0)")
+    p.add_argument("--runs", type=int, default=None,
+                   help="closed-loop runs per design, seeds SEED to SEED + RUNS - 1 (default: "
+                        "the scenario's simulation.runs, 5 for paper-simulation)")
     p.add_argument("--disturbance", choices=("uniform", "bounded", "adversarial", "none"),
-                   default=None, help="override the scenario's disturbance process")
+                   default=None, help="override the scenario's disturbance process (default: "
+                                      "the scenario's disturbance.kind, uniform)")
     p.add_argument("--transitions", choices=TRANSITIONS + tuple(DEPRECATED_TRANSITIONS),
                    default="paper-blends", metavar="{" + ",".join(TRANSITIONS) + "}",
                    help="the NLP's family: paper-blends, the paper's smootherstep blends (like "
@@ -98,6 +108,22 @@ def _version() -> str:
     from dwellplan import __version__
 
     return __version__
+
+
+def _first_sentence(doc) -> str:
+    """The first sentence of a docstring, on one line (up to its first ". " or "; ", or its
+    first paragraph).
+
+    Examples
+    --------
+    >>> _first_sentence("A rounded box (3 x 2 m)\n    and a route; more.\n\n    Details.")
+    'A rounded box (3 x 2 m) and a route.'
+    """
+    para = " ".join((doc or "").strip().split("\n\n")[0].split())
+    for stop in (". ", "; "):
+        if stop in para:
+            para = para[:para.index(stop)]
+    return para.rstrip(".;") + "."
 
 
 def _seconds(text: str) -> float:
@@ -183,8 +209,7 @@ def _run(args, client=None) -> int:
         args.transitions = new
     if args.list_scenarios:
         for name, make in BUILTIN_SCENARIOS.items():
-            doc = (make.__doc__ or "").strip().splitlines()[0]
-            print(f"{name:20s} {doc}")
+            print(f"{name:20s} {_first_sentence(make.__doc__)}")
         return EXIT_OK
     if client is None and (args.sweep is not None or args.workers is not None
                            or args.scheduler is not None):
@@ -260,7 +285,9 @@ def _run(args, client=None) -> int:
     chatter = io.StringIO()
     quiet = (contextlib.nullcontext() if args.verbose else
              _both(contextlib.redirect_stdout(chatter), contextlib.redirect_stderr(chatter)))
-    with warnings.catch_warnings(record=True) as caught:
+    from sim.progress import progress_to
+
+    with warnings.catch_warnings(record=True) as caught, progress_to(sys.stderr):
         warnings.simplefilter("default")
         try:
             with quiet:

@@ -217,9 +217,10 @@ def compare(problem, designs=DESIGNS, *, seeds=None, disturbance=None,
             else:
                 per = montecarlo(pb, factory, seeds, disturbance=kind, duration=duration).figures
             logs = simulate(pb, factory, seeds=seeds[:LOGGED_RUNS], disturbance=kind,
-                            duration=duration)
+                            duration=duration, progress=None)
         else:
-            logs = simulate(pb, factory, seeds=seeds, disturbance=kind, duration=duration)
+            logs = simulate(pb, factory, seeds=seeds, disturbance=kind, duration=duration,
+                            progress=None)
             per = [figures(lg, pb) for lg in logs]
         fig = average(per)
         cmp.logs[name], cmp.per_run[name], cmp.figures[name] = logs, per, fig

@@ -27,6 +27,8 @@ from planner.kinematics import blend_position, curve_position, sigma_value
 from planner.problem import as_problem
 from planner.reference import CURVE_DEGREE
 
+from .progress import progress_bar
+
 __all__ = ["SimLog", "simulate", "Disturbance", "SimulationError", "MAX_SAMPLES", "Batch",
            "sqrt_threshold"]
 
@@ -758,7 +760,7 @@ class _LogSink:
 def simulate(problem, make_policy, *, seeds=(0,), disturbance: str | None = None,
              duration: float | None = None, dt: float | None = None,
              disturbance_scale: float = 1.0, actuator_lag: float = 0.0,
-             measurement_noise: float = 0.0):
+             measurement_noise: float = 0.0, progress: bool | None = False):
     """Run the closed loop for several seeds at once.
 
     Parameters
@@ -781,6 +783,9 @@ def simulate(problem, make_policy, *, seeds=(0,), disturbance: str | None = None
     measurement_noise : float
         Standard deviation (per component) of noise on the state measurement the observer
         uses inside ``F`` (unmodelled; 0: none).
+    progress : bool, optional
+        Progress on stderr over the system-steps (:func:`sim.progress.progress_bar`): ``None``
+        a bar on a terminal, else a line at most every few seconds; ``False`` (default) none.
 
     Returns
     -------
@@ -815,4 +820,9 @@ def simulate(problem, make_policy, *, seeds=(0,), disturbance: str | None = None
     b = Batch(pb, make_policy, seeds, disturbance=disturbance, duration=duration, dt=dt,
               disturbance_scale=disturbance_scale, actuator_lag=actuator_lag,
               measurement_noise=measurement_noise)
-    return b.run(_LogSink())
+    bar = progress_bar(R * (N - 1), "step", "closed loop", progress)
+    try:
+        return b.run(_LogSink(), progress=(lambda m: bar.update(m * R)) if bar else None)
+    finally:
+        if bar is not None:
+            bar.close()

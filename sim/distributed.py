@@ -32,6 +32,7 @@ from planner.policy import PlanningError
 from .closed_loop import SimulationError
 from .jobs import Design, JobResult, RunFailure, jobs_for, run_job
 from .metrics import FIGURES, RunFigures
+from .progress import progress_bar
 
 __all__ = ["ClusterError", "connect", "spawn_cluster", "run_jobs", "summarize", "FigureStats",
            "batch_size", "montecarlo_figures", "CONNECT_TIMEOUT_S", "RETRIES", "KEPT_FAILURES"]
@@ -195,14 +196,8 @@ def batch_size(runs: int, client=None, batch: int = 1000) -> int:
 
 
 def _bar(total: int, progress):
-    """A tqdm bar over runs on stderr, or ``None`` (default: only when stderr is a terminal)."""
-    if progress is None:
-        progress = sys.stderr.isatty()
-    if not progress or total <= 0:
-        return None
-    from tqdm import tqdm
-
-    return tqdm(total=total, unit="run", desc="closed-loop runs", leave=False, file=sys.stderr)
+    """Progress over runs (:func:`sim.progress.progress_bar`), or ``None``."""
+    return progress_bar(total, "run", "closed-loop runs", progress)
 
 
 def run_jobs(jobs, *, client=None, retries: int = RETRIES, window: int | None = None,
@@ -220,7 +215,8 @@ def run_jobs(jobs, *, client=None, retries: int = RETRIES, window: int | None = 
         Jobs submitted at a time (default four per worker thread, at least 8): the scheduler
         and this process hold only these, however many jobs there are.
     progress : bool, optional
-        A bar over runs on stderr; default: only when stderr is a terminal.
+        A bar over runs on stderr; default: a bar on a terminal, else a line at most every
+        :data:`sim.progress.EVERY_S` seconds; ``False``: none.
 
     Raises
     ------

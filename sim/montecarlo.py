@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 import os
-import sys
 import time
 from dataclasses import dataclass, field
 
@@ -14,6 +13,7 @@ from planner.problem import as_problem
 
 from .closed_loop import Batch, SimulationError, sqrt_threshold
 from .metrics import RunFigures, Tally, average, figures_from_tally, reference_peaks
+from .progress import progress_bar
 
 __all__ = ["MonteCarloResult", "montecarlo"]
 
@@ -224,17 +224,8 @@ def _worker(seeds):
 
 
 def _progress_bar(total: int, progress):
-    """A tqdm bar over system-steps, or ``None`` (off when stderr is not a terminal)."""
-    if progress is None:
-        progress = sys.stderr.isatty()
-    if not progress:
-        return None
-    try:
-        from tqdm import tqdm
-    except ImportError:   # pragma: no cover - tqdm is a dependency
-        return None
-    return tqdm(total=total, unit="step", unit_scale=True, desc="closed loop", leave=False,
-                file=sys.stderr)
+    """Progress over system-steps (:func:`sim.progress.progress_bar`), or ``None``."""
+    return progress_bar(total, "step", "closed loop", progress)
 
 
 def montecarlo(problem, make_policy, seeds, disturbance: str | None = None, *,
@@ -270,7 +261,8 @@ def montecarlo(problem, make_policy, seeds, disturbance: str | None = None, *,
         Processes sharing the batches (forked, where the platform can fork; the figures are
         the same for any number).
     progress : bool, optional
-        A progress bar on stderr; default: only when stderr is a terminal.
+        A progress bar on stderr; default: a bar on a terminal, else a line at most every
+        :data:`sim.progress.EVERY_S` seconds; ``False``: none.
     keep_policies : bool
         Keep the runs' policies and tallies in the result (one process only).
 

@@ -32,6 +32,14 @@ def _fixed_seed():
     yield
 
 
+@pytest.fixture(autouse=True)
+def _no_progress_lines(monkeypatch):
+    """No progress lines on the captured stderr (tests/test_names.py checks them)."""
+    import sim.progress
+
+    monkeypatch.setattr(sim.progress, "EVERY_S", float("inf"))
+
+
 
 @pytest.fixture(scope="session")
 def dask_scheduler(tmp_path_factory):

@@ -90,3 +90,33 @@ def test_the_same_seed_gives_the_same_figures_under_any_runs(tmp_path):
     timed = {"solve_ms_median"}
     assert {k: v for k, v in a.items() if k not in timed} == \
         {k: v for k, v in b.items() if k not in timed}
+
+
+def test_a_run_on_a_pipe_prints_progress_lines(monkeypatch, capsys, tmp_path):
+    """stderr is not a terminal under pytest: progress comes as lines (here one per update;
+    :data:`sim.progress.EVERY_S` apart otherwise), and nothing is written without --out."""
+    import sim.progress
+    from dwellplan.cli import main
+
+    monkeypatch.setattr(sim.progress, "EVERY_S", 0.0)
+    monkeypatch.chdir(tmp_path)
+    assert main(["--design", "smootherstep", "--runs", "1", "--duration", "2"]) == 0
+    err = capsys.readouterr().err.splitlines()
+    lines = [e for e in err if e.startswith("closed loop: ")]
+    assert lines and lines[-1].startswith("closed loop: 100% (2000 of 2000 steps, ")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_help_gives_the_defaults_and_list_scenarios_whole_sentences():
+    r = subprocess.run([sys.executable, "-m", "dwellplan", "--help"], capture_output=True,
+                       text=True)
+    text = " ".join(r.stdout.split())
+    assert "nothing is written without --out or --report" in text
+    for flag in ("--design", "--duration", "--runs", "--seed", "--disturbance"):
+        after = text[text.index(flag + " ", text.index("options:")):]
+        assert "default" in after[:260], flag
+    r = subprocess.run([sys.executable, "-m", "dwellplan", "--list-scenarios"],
+                       capture_output=True, text=True)
+    lines = r.stdout.splitlines()
+    assert len(lines) == 4 and all(line.endswith(".") for line in lines)
+    assert "lemniscate of Bernoulli that passes around both." in lines[3]
