@@ -1137,10 +1137,93 @@ def scenario_from_dict(data: dict, *, base: Scenario | None = None) -> Scenario:
         raise ScenarioError(f"scenario: {exc}") from None
 
 
+def _fit_defaults(data: dict, base: Scenario) -> Scenario:
+    """The scenario of a file, its missing keys from ``base``; a missing key whose default
+    does not fit the file's geometry is derived from it instead: ``design.cushion`` at 0.9
+    (then 0.8, 0.7, ...) of the shallowest region's depth, ``system.x0`` at ``F``'s deepest
+    point (``xhat0`` moved with it). Any other error on a key the file does not set says that
+    its value is the default."""
+    given = {sec: set(tab) for sec, tab in data.items() if isinstance(tab, dict)}
+    for alias, (target, _) in _CONVERSIONS.items():    # bounds.e_min gives V_T, ...
+        if alias in given.get("bounds", ()):
+            given["bounds"].add(target)
+    if isinstance(data.get("regions"), list):
+        given["region"] = {k for r in data["regions"] if isinstance(r, dict) for k in r}
+    derived: dict = {}
+    for _ in range(12):
+        trial = {k: (dict(v) if isinstance(v, dict) else v) for k, v in data.items()}
+        for (sec, key), value in derived.items():
+            trial.setdefault(sec, {})[key] = value
+        try:
+            return scenario_from_dict(trial, base=base)
+        except ScenarioError as exc:
+            field_name = str(exc).split(" = ")[0].split(": ")[0]
+            sec, _, key = field_name.partition(".")
+            key = key.split("[")[0]
+            if sec not in _SECTIONS or not key or key in given.get(sec, ()):
+                raise
+            fit = _fitting(trial, base, sec, key, derived.get((sec, key)))
+            if fit is None:
+                raise ScenarioError(f"{exc} ({field_name} is not in the file: this is "
+                                    f"paper-simulation's default; set {key} in [{sec}])"
+                                    ) from None
+            derived.update(fit)
+    raise ScenarioError("scenario: the defaults could not be fitted to the geometry")
+
+
+def _fitting(trial: dict, base: Scenario, sec: str, key: str, tried):
+    """The next defaults derived from the file's geometry for ``sec.key`` (``{(section, key):
+    value}``), or ``None``."""
+    members = _trial_regions(trial, base)
+    if not members:
+        return None
+    if (sec, key) == ("design", "cushion"):
+        reach = min(r.shape().max_depth for r in members)
+        fracs = [0.9, 0.8, 0.7, 0.6, 0.5, 0.4, 0.3, 0.2]
+        values = [round(f * reach, 4) for f in fracs]
+        later = [v for v in values if tried is None or v < tried]
+        return {("design", "cushion"): later[0]} if later else None
+    if (sec, key) in (("system", "x0"), ("system", "xhat0")) and tried is None:
+        deep = members[0].shape().deepest_point
+        sy = base.system
+        pos = list(sy.position)
+        x0 = list(trial.get("system", {}).get("x0", sy.x0))
+        xhat0 = list(trial.get("system", {}).get("xhat0", sy.xhat0))
+        shift = [float(deep[0]) - x0[pos[0]], float(deep[1]) - x0[pos[1]]]
+        for vec in (x0, xhat0):
+            vec[pos[0]] += shift[0]
+            vec[pos[1]] += shift[1]
+        out = {("system", "x0"): x0}
+        if "xhat0" not in trial.get("system", {}) or key == "xhat0":
+            out[("system", "xhat0")] = xhat0
+        return out
+    return None
+
+
+def _trial_regions(trial: dict, base: Scenario) -> tuple:
+    """The file's regions as :class:`Region` objects (``()`` when they do not build)."""
+    try:
+        if isinstance(trial.get("regions"), list):
+            return _regions(trial["regions"])
+        raw = trial.get("region")
+        if raw is None:
+            return base.regions
+        own = base.regions[0] if raw.get("kind", base.regions[0].kind) == base.regions[0].kind \
+            else Region()
+        return (_section("region", Region, {**{f.name: getattr(own, f.name)
+                                                for f in fields(Region)}, **raw}, raw),)
+    except (ScenarioError, AttributeError, TypeError):
+        return ()
+
+
 def load_scenario(source: str | FilePath) -> Scenario:
     """A built-in scenario by name, or a TOML file.
 
-    Missing sections and keys take the values of ``paper-simulation``.
+    Missing sections and keys take the values of ``paper-simulation``, unless that value
+    does not fit the file's geometry: ``design.cushion`` is then 0.9 (else 0.8, 0.7, ...) of
+    the shallowest region's depth, ``system.x0`` and ``xhat0`` are moved to ``F``'s deepest
+    point. An error on any other key the file does not set says that its value is the
+    default (docs/scenario-reference.md lists every key with its default).
 
     Examples
     --------
@@ -1175,7 +1258,7 @@ def load_scenario(source: str | FilePath) -> Scenario:
     if "name" not in data:
         stem = "".join(ch if ch.isprintable() else "_" for ch in path.stem)[:100]
         data = {"name": stem or "custom", **data}
-    return scenario_from_dict(data, base=base)
+    return _fit_defaults(data, base)
 
 
 def _toml_value(v: Any) -> str:
@@ -1194,9 +1277,16 @@ def _toml_value(v: Any) -> str:
 
 
 def _toml_table(header: str, table: dict) -> list:
+    from .keys import unit_of
+
+    section = header.strip("[]")
     lines = ["", header]
     for key, v in table.items():
-        lines.append(f"# {key} is not set" if v is None else f"{key} = {_toml_value(v)}")
+        unit = unit_of(section, key)
+        if v is None:
+            lines.append(f"# {key} is not set" + (f" ({unit})" if unit else ""))
+        else:
+            lines.append(f"{key} = {_toml_value(v)}" + (f"  # {unit}" if unit else ""))
     return lines
 
 
@@ -1204,7 +1294,8 @@ def scenario_to_toml(sc: Scenario) -> str:
     """The scenario as TOML that :func:`load_scenario` reads back to an equal scenario.
 
     A region or a path writes the keys of its kind; several regions are ``[[regions]]``
-    tables; a key that is not set is a comment.
+    tables; a key that is not set is a comment. Each key with a unit has it as a comment
+    (``angle = 0.3  # rad``; :mod:`planner.keys`).
 
     Examples
     --------
@@ -1213,7 +1304,8 @@ def scenario_to_toml(sc: Scenario) -> str:
     >>> scenario_from_dict(tomllib.loads(scenario_to_toml(sc))) == sc
     True
     """
-    lines = [f"name = {_toml_value(sc.name)}"]
+    lines = ["# a dwellplan scenario: units in comments; every key in docs/scenario-reference.md",
+             f"name = {_toml_value(sc.name)}"]
     for name in _SECTIONS:
         if name == "region":
             if isinstance(sc.region, tuple):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import os
 import sys
 import time
 
@@ -36,8 +37,9 @@ def progress_to(stream):
     finally:
         _STREAM = old
 
-EVERY_S = 5.0
-"""Least time between two progress lines on a pipe or a file (s); the first comes after it."""
+EVERY_S = float(os.environ.get("DWELLPLAN_PROGRESS_EVERY", "5"))
+"""Least time between two progress lines on a pipe or a file (s); the first comes after it.
+The environment variable ``DWELLPLAN_PROGRESS_EVERY`` sets it (``inf``: no lines)."""
 
 
 class Lines:
@@ -48,7 +50,7 @@ class Lines:
     --------
     >>> import io
     >>> out, now = io.StringIO(), iter([0.0, 1.0, 6.0, 7.0])
-    >>> bar = Lines(100, "run", "closed loop", file=out, clock=lambda: next(now))
+    >>> bar = Lines(100, "run", "closed loop", every=5.0, file=out, clock=lambda: next(now))
     >>> bar.update(10); bar.update(40); bar.update(10)
     >>> out.getvalue()
     'closed loop: 50% (50 of 100 runs, 6 s)\\n'

@@ -1,10 +1,13 @@
 """Shared scenario builders and fixtures for the tests."""
 
+import os
+
 import matplotlib
 import numpy as np
 import pytest
 
 matplotlib.use("Agg")
+os.environ["DWELLPLAN_PROGRESS_EVERY"] = "inf"   # no progress lines in the commands tests run
 
 from planner import load_scenario  # noqa: E402
 
