@@ -42,7 +42,10 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"optimize (dwellplan) {_version()}")
     p.add_argument("--list-scenarios", action="store_true", help="list the built-in scenarios")
     p.add_argument("--show-scenario", action="store_true",
-                   help="print the resolved scenario as TOML and exit")
+                   help="print the resolved scenario as TOML (units in comments) and exit")
+    p.add_argument("--scenario-reference", action="store_true",
+                   help="print the reference of every scenario key (docs/scenario-reference.md: "
+                        "type, unit, default, allowed values, readers, meaning) and exit")
     p.add_argument("--design", choices=("nlp", "smootherstep", "both"), default="both",
                    help="the NLP design, the paper's smootherstep design, or both (default)")
     p.add_argument("--out", type=Path, default=None, metavar="DIR",
@@ -207,6 +210,11 @@ def _run(args, client=None) -> int:
               f"--transitions {new} (the same family; 'smootherstep' names the paper's "
               f"design, --design smootherstep)", file=sys.stderr)
         args.transitions = new
+    if args.scenario_reference:
+        from planner.keys import render_reference
+
+        sys.stdout.write(render_reference())
+        return EXIT_OK
     if args.list_scenarios:
         for name, make in BUILTIN_SCENARIOS.items():
             print(f"{name:20s} {_first_sentence(make.__doc__)}")

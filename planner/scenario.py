@@ -1,4 +1,9 @@
-"""Scenarios: typed, validated settings of one planning problem, read from and written to TOML."""
+"""Scenarios: typed, validated settings of one planning problem, read from and written to TOML.
+
+Every key, with its type, unit, default, allowed values and the designs that read it, is in
+docs/scenario-reference.md (generated from these dataclasses and :mod:`planner.keys` by
+``optimize --scenario-reference``).
+"""
 
 from __future__ import annotations
 
@@ -595,7 +600,8 @@ class Limits:
 
 @dataclass(frozen=True)
 class DesignSettings:
-    """Settings of the switching-trajectory designs.
+    """Settings of the switching-trajectory designs (which design reads each key, with its
+    unit and allowed values: docs/scenario-reference.md).
 
     Attributes
     ----------

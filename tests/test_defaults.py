@@ -72,3 +72,23 @@ def test_every_key_of_every_section_has_its_unit_and_meaning():
 
     for sec, cls in _SECTIONS.items():
         assert [f.name for f in fields(cls)] == list(KEYS[sec]), sec
+
+
+def test_the_committed_scenario_reference_is_the_generated_one():
+    """docs/scenario-reference.md is what ``optimize --scenario-reference`` prints: regenerate
+    it with ``optimize --scenario-reference > docs/scenario-reference.md``."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from planner.keys import render_reference
+
+    page = (Path(__file__).resolve().parents[1] / "docs" / "scenario-reference.md").read_text()
+    assert page == render_reference(), ("docs/scenario-reference.md is stale: run optimize "
+                                        "--scenario-reference > docs/scenario-reference.md")
+    r = subprocess.run([sys.executable, "-m", "dwellplan", "--scenario-reference"],
+                       capture_output=True, text=True)
+    assert r.returncode == 0 and r.stdout == page
+    for sec, keys in KEYS.items():
+        for key in keys:
+            assert f"| `{key}` |" in page, f"{sec}.{key}"
