@@ -211,9 +211,9 @@ def _run(args, client=None) -> int:
               f"design, --design smootherstep)", file=sys.stderr)
         args.transitions = new
     if args.scenario_reference:
-        from planner.keys import render_reference
+        from planner.scenario import scenario_reference
 
-        sys.stdout.write(render_reference())
+        sys.stdout.write(scenario_reference())
         return EXIT_OK
     if args.list_scenarios:
         for name, make in BUILTIN_SCENARIOS.items():

@@ -81,10 +81,10 @@ def test_the_committed_scenario_reference_is_the_generated_one():
     import sys
     from pathlib import Path
 
-    from planner.keys import render_reference
+    from planner.scenario import scenario_reference
 
     page = (Path(__file__).resolve().parents[1] / "docs" / "scenario-reference.md").read_text()
-    assert page == render_reference(), ("docs/scenario-reference.md is stale: run optimize "
+    assert page == scenario_reference(), ("docs/scenario-reference.md is stale: run optimize "
                                         "--scenario-reference > docs/scenario-reference.md")
     r = subprocess.run([sys.executable, "-m", "dwellplan", "--scenario-reference"],
                        capture_output=True, text=True)
