@@ -71,6 +71,13 @@ class Comparison:
         Design name -> offline :class:`~planner.plan.Plan`.
     offline_logs : dict
         Design name -> closed-loop runs following the offline plan (adversarial disturbance).
+
+    Examples
+    --------
+    >>> cmp = compare("paper-simulation", ["smootherstep"], seeds=[0], duration=2.0,
+    ...               offline=False)
+    >>> list(cmp.figures), cmp.report()["schema"]
+    (['smootherstep'], 'dwellplan.report/1')
     """
 
     problem: Problem

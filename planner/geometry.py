@@ -109,6 +109,13 @@ class Geometry:
         The non-position components of the reference.
     smoothing : float
         The half window (s) of the frame of a member whose boundary is not smooth (0: none).
+
+    Examples
+    --------
+    >>> from planner.problem import as_problem
+    >>> geo = as_problem("paper-simulation").geometry
+    >>> geo.position, type(geo.region).__name__, type(geo.path).__name__
+    ((0, 1), 'Disk', 'CirclePath')
     """
 
     region: object

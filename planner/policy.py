@@ -30,6 +30,16 @@ class PlanningError(RuntimeError):
     kind : FailureKind
     attempts : tuple
         The solver attempts that were made (:class:`planner.nlp.Attempt`), when any.
+
+    Examples
+    --------
+    >>> from planner import plan, NlpOptions
+    >>> try:
+    ...     plan("paper-simulation", "nlp", cycles=1, options=NlpOptions(
+    ...         solver_options={"ipopt.max_iter": 1}))
+    ... except PlanningError as exc:
+    ...     exc.kind.value
+    'solver'
     """
 
     def __init__(self, message: str, kind: FailureKind | str = FailureKind.INFEASIBLE,
@@ -40,7 +50,13 @@ class PlanningError(RuntimeError):
 
 
 class PlanningWarning(UserWarning):
-    """A planner went on after a failure (``on_failure="warn"``)."""
+    """A planner went on after a failure (``on_failure="warn"``).
+
+    Examples
+    --------
+    >>> issubclass(PlanningWarning, UserWarning)
+    True
+    """
 
 
 class UncertifiedPlanWarning(PlanningWarning):
@@ -77,6 +93,13 @@ class PhaseRecord:
     checks : tuple of (float, float, float)
         ``(t, ||e1||, ||e2||)`` measured at each checkpoint (``e1``, ``e2`` above are those of
         the phase's first switch).
+
+    Examples
+    --------
+    >>> from planner import SmootherstepPolicy
+    >>> pol = SmootherstepPolicy("paper-simulation")
+    >>> pol.begin(0.0, 0.01, 0.01) > 0, pol.schedule[0].kind
+    (True, 'stable')
     """
 
     kind: str
@@ -122,6 +145,14 @@ class Policy:
     ----------
     problem : Problem
         The compiled scenario (a Scenario, a built-in name or a TOML path is compiled).
+
+    Examples
+    --------
+    >>> from planner import SmootherstepPolicy
+    >>> pol = SmootherstepPolicy("paper-simulation")
+    >>> t = pol.begin(0.0, 0.01, 0.01)
+    >>> [r.kind for r in pol.schedule], pol.reference.segments[0].phase
+    (['stable'], 'stable')
     """
 
     name = "policy"

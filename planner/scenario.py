@@ -39,7 +39,16 @@ __all__ = [
 
 
 class ScenarioError(ValueError):
-    """A scenario that cannot be used; the message is one line naming the field."""
+    """A scenario that cannot be used; the message is one line naming the field.
+
+    Examples
+    --------
+    >>> try:
+    ...     load_scenario("paper-simulaton")
+    ... except ScenarioError as exc:
+    ...     print(str(exc)[:61])
+    scenario = 'paper-simulaton': not a file nor a built-in name;
+    """
 
 
 MAX_MAGNITUDE = 1e9
@@ -1399,6 +1408,8 @@ def two_zones() -> Scenario:
 
 BUILTIN_SCENARIOS = {"paper-simulation": paper_simulation, "paper-experiment": paper_experiment,
                      "mocap-rectangle": mocap_rectangle, "two-zones": two_zones}
+"""The built-in scenarios by name: a function that builds each (``load_scenario(name)`` calls
+it; ``optimize --list-scenarios`` lists them, ``optimize NAME --show-scenario`` prints one)."""
 
 
 def _ref_value(v) -> str:

@@ -47,7 +47,17 @@ _SWITCH_EPS = 1e-9
 
 
 class SimulationError(RuntimeError):
-    """The closed loop cannot run or stopped (non-finite state, too large)."""
+    """The closed loop cannot run or stopped (non-finite state, too large).
+
+    Examples
+    --------
+    >>> from planner import SmootherstepPolicy
+    >>> try:
+    ...     simulate("paper-simulation", SmootherstepPolicy, seeds=range(10**6))
+    ... except SimulationError as exc:
+    ...     print(str(exc)[:26])
+    simulation too large: 1000
+    """
 
 
 @dataclass
@@ -73,6 +83,13 @@ class SimLog:
         The policy, with its reference and schedule.
     seed : int
     disturbance : str
+
+    Examples
+    --------
+    >>> from planner import SmootherstepPolicy
+    >>> log, = simulate("paper-simulation", SmootherstepPolicy, seeds=[0], duration=1.0)
+    >>> log.t.shape, log.x.shape, log.switches[0]
+    ((1001,), (1001, 3), (0.0, 'stable'))
     """
 
     t: np.ndarray
@@ -137,6 +154,12 @@ class Disturbance:
     -----
     The random kinds are drawn from each run's own generator in blocks of steps
     (:meth:`block`); a block of ``K`` uniform steps is the same stream as ``K`` single draws.
+
+    Examples
+    --------
+    >>> d = Disturbance("adversarial", 3, 0.1)
+    >>> d.kind, d.dbar
+    ('adversarial', 0.1)
     """
 
     RANDOM = ("uniform", "bounded")

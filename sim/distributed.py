@@ -50,7 +50,13 @@ counted."""
 
 
 class ClusterError(RuntimeError):
-    """The cluster cannot be reached or was lost; the message is one line."""
+    """The cluster cannot be reached or was lost; the message is one line.
+
+    Examples
+    --------
+    >>> issubclass(ClusterError, RuntimeError)
+    True
+    """
 
 
 def _one_line(exc) -> str:
@@ -363,6 +369,14 @@ class FigureStats:
         Each figure's sample standard deviation over the same runs (``nan`` below two).
     violations : int
         Violations summed over the runs.
+
+    Examples
+    --------
+    >>> from sim.jobs import Job
+    >>> jobs = [Job.of("paper-simulation", Design("smootherstep"), [0, 1], duration=2.0, tag="a")]
+    >>> st = summarize(jobs, progress=False)["a"]
+    >>> st.runs, st.failures, 0 <= st.mean.on_path_share <= 1
+    (2, 0, True)
     """
 
     runs: int

@@ -50,6 +50,15 @@ class RunFigures(ItemAccess):
         Continuous peaks of the reference's position part.
     solve_ms_median : float
         Median planning time of the run's switches (ms).
+
+    Examples
+    --------
+    >>> from planner import SmootherstepPolicy
+    >>> from sim import simulate
+    >>> log, = simulate("paper-simulation", SmootherstepPolicy, duration=3.0)
+    >>> f = figures(log, "paper-simulation")
+    >>> f.violations, 0 < f.on_path_share < 1, f.as_dict()["violations"]
+    (0, True, 0)
     """
 
     on_path_share: float
@@ -93,6 +102,14 @@ class Violations(ItemAccess):
     late_entry : int
         True excursions longer than the max dwell of the tight bound from the errors at the
         true exit (the most permissive valid bound).
+
+    Examples
+    --------
+    >>> from planner import SmootherstepPolicy
+    >>> from sim import simulate
+    >>> log, = simulate("paper-simulation", SmootherstepPolicy, duration=3.0)
+    >>> violations(log, "paper-simulation").total
+    0
     """
 
     V_M: int = 0
@@ -480,6 +497,14 @@ def figures(log, problem, *, tol: float | None = None) -> RunFigures:
     when the state never leaves ``F``). ``peak_speed`` and ``peak_accel`` are the continuous
     peaks of the reference over the mission (:func:`reference_peaks`).
     :func:`sim.montecarlo.montecarlo` gives the same figures without the log.
+
+    Examples
+    --------
+    >>> from planner import SmootherstepPolicy
+    >>> from sim import simulate
+    >>> log, = simulate("paper-simulation", SmootherstepPolicy, duration=3.0)
+    >>> figures(log, "paper-simulation").crossings_per_cycle >= 0
+    True
     """
     pb = as_problem(problem)
     tol = pb.design.tolerance if tol is None else tol
@@ -488,7 +513,18 @@ def figures(log, problem, *, tol: float | None = None) -> RunFigures:
 
 def average(per_run) -> RunFigures:
     """Figures averaged over runs (``violations`` summed, maxima taken as maxima, the rest
-    averaged over the runs where they are defined)."""
+    averaged over the runs where they are defined).
+
+    Examples
+    --------
+    >>> from planner import SmootherstepPolicy
+    >>> from sim import simulate
+    >>> logs = simulate("paper-simulation", SmootherstepPolicy, seeds=[0, 1], duration=3.0)
+    >>> per = [figures(lg, "paper-simulation") for lg in logs]
+    >>> avg = average(per)
+    >>> avg.peak_speed == max(f.peak_speed for f in per)
+    True
+    """
     per = list(per_run)
     out = {}
     for key in FIGURES:
@@ -504,6 +540,15 @@ def average(per_run) -> RunFigures:
 
 
 def average_figures(logs, problem, **kw) -> RunFigures:
-    """Figures of stored runs averaged over runs (see :func:`average`)."""
+    """Figures of stored runs averaged over runs (see :func:`average`).
+
+    Examples
+    --------
+    >>> from planner import SmootherstepPolicy
+    >>> from sim import simulate
+    >>> logs = simulate("paper-simulation", SmootherstepPolicy, seeds=[0, 1], duration=3.0)
+    >>> average_figures(logs, "paper-simulation").violations
+    0
+    """
     pb = as_problem(problem)
     return average(figures(log, pb, **kw) for log in logs)

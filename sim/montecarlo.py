@@ -40,6 +40,14 @@ class MonteCarloResult:
         The runs' policies (schedules, references), when kept.
     tallies : list of Tally or None
         What the runs' states gave (crossing times, exit errors, ...), with the policies.
+
+    Examples
+    --------
+    >>> from planner import SmootherstepPolicy
+    >>> res = montecarlo("paper-simulation", SmootherstepPolicy, [0, 1], duration=2.0,
+    ...                  progress=False)
+    >>> res.seeds, len(res.figures), res.average().violations
+    ([0, 1], 2, 0)
     """
 
     seeds: list
