@@ -183,7 +183,8 @@ def compare(problem, designs=DESIGNS, *, seeds=None, disturbance=None,
 
     The NLP's limits are the scenario's, else :func:`like_for_like_limits`: the smootherstep
     design's peaks over its closed loop on the fixed seeds :data:`LIMIT_SEEDS`, so that each
-    run depends only on the scenario, the options and its seed. ``options`` (:class:`~planner.nlp.NlpOptions`)
+    run depends only on the scenario, the options and its seed. ``options``
+    (:class:`~planner.nlp.NlpOptions`)
     go to the NLP's online policy and offline plan alike (for example solver output with
     ``NlpOptions(solver_options={"ipopt.print_level": 5})``). With a ``client``
     (:func:`sim.distributed.connect`), the streamed runs (more than ``LOGGED_RUNS``) go to its

@@ -6,8 +6,8 @@ unless the cache already holds the library of that very source, and loads it. Ea
 :class:`CFunction` is then called on numpy buffers through ``ctypes``: no conversion to CasADi's
 matrices, a few microseconds a call. The generated functions keep CasADi's calling convention
 (``int f(const double** arg, double** res, long long* iw, double* w, int mem)``, work sizes
-from ``f_work``), so the same source builds for an embedded target (README, "The replanner
-in C").
+from ``f_work``), so the same source builds for an embedded target (docs/usage.md, "The
+replanner in C").
 
 The cache is ``$DWELLPLAN_CACHE``, else ``~/.cache/dwellplan``; a library is named after the
 hash of its source, the compiler and its flags, so a changed program never loads a stale one.

@@ -3,15 +3,15 @@
 The types and defaults come from the settings' dataclasses (:mod:`planner.scenario`); this
 table adds what a dataclass cannot say. ``optimize --show-scenario`` writes the units as
 comments from it, and ``optimize --scenario-reference`` renders docs/scenario-reference.md
-from it and the dataclasses (:func:`planner.scenario.scenario_reference`) (a test checks the committed page is the generated one, and that
-every key of every section is here).
+from it and the dataclasses (:func:`planner.scenario.scenario_reference`; a test checks the
+committed page is the generated one, and that every key of every section is here).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["KeyInfo", "KEYS", "SECTION_INFO", "unit_of"]
+__all__ = ["KeyInfo", "KEYS", "SECTION_INFO", "UNDOCUMENTED", "unit_of"]
 
 BOTH, NLP, PAPER, LOOP, ALL = ("both designs", "nlp", "smootherstep", "closed loop",
                                "everything")
@@ -199,6 +199,11 @@ KEYS = {
     },
 }
 """Every key of every section (``region`` also for each ``[[regions]]`` table)."""
+
+
+UNDOCUMENTED = KeyInfo("?", "see the section's docstring", "?",
+                       "(not in planner/keys.py yet: add it there)")
+"""What the reference shows for a key that :data:`KEYS` lacks (a test fails on it)."""
 
 
 def unit_of(section: str, key: str) -> str:

@@ -1445,7 +1445,7 @@ def scenario_reference() -> str:
     """
     from dataclasses import MISSING
 
-    from .keys import KEYS, SECTION_INFO
+    from .keys import KEYS, SECTION_INFO, UNDOCUMENTED
 
     lines = [
         "# Scenario reference",
@@ -1478,7 +1478,7 @@ def scenario_reference() -> str:
     kinds = {"region": REGION_KEYS, "path": PATH_KEYS}
     for sec, cls in _SECTIONS.items():
         title = "region` / `[[regions]]" if sec == "region" else sec
-        lines += [f"## {sec}", "", f"`[{title}]`: {SECTION_INFO[sec]}", ""]
+        lines += [f"## {sec}", "", f"`[{title}]`: {SECTION_INFO.get(sec, '')}", ""]
         if sec in kinds:
             lines += ["Keys by kind: " + "; ".join(
                 f"`{k}`: " + ", ".join(f"`{x}`" for x in keys)
@@ -1486,12 +1486,13 @@ def scenario_reference() -> str:
         lines += header
         for f in fields(cls):
             default = f.default if f.default is not MISSING else f.default_factory()
-            info = KEYS[sec][f.name]
+            info = KEYS.get(sec, {}).get(f.name, UNDOCUMENTED)
             kind = {("system", "A"): "float or list of lists",
                     ("path", "others"): "str or list of float"}.get((sec, f.name),
                                                                    str(f.type).replace("|", "or"))
             lines.append(f"| `{f.name}` | {_ref_cell(kind)} | {_ref_cell(info.unit)} | "
-                         f"{_ref_cell(_ref_value(default))} | {_ref_cell(info.allowed)} | {info.read_by} | "
+                         f"{_ref_cell(_ref_value(default))} | {_ref_cell(info.allowed)} | "
+                         f"{info.read_by} | "
                          f"{_ref_cell(info.meaning)} |")
         if sec == "bounds":
             for alias, target, rule in (("z_max", "V_M", "V_M = z_max^2 / 2"),

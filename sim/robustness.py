@@ -222,7 +222,8 @@ def as_dicts(rows) -> list[dict]:
 
 
 def main(argv=None) -> int:
-    """``python -m sim.robustness``: the README's table of effects beyond the model.
+    """``python -m sim.robustness``: the table of effects beyond the model (docs/usage.md,
+    "Reliability").
 
     Runs :func:`robustness` on ``paper-simulation`` (3 seeds, the scenario's 30 s) for the NLP
     under the adversarial and the uniform disturbance and the paper's design under the uniform

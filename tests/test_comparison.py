@@ -2,7 +2,7 @@
 
 Two NLP families against the paper's design: the like-for-like smootherstep blends (the
 default), and the free transitions with checkpoints in the stable phases. The issue asks for
-1.8x the smootherstep on-path share; the README explains why neither family reaches it (the
+1.8x the smootherstep on-path share; docs/results.md explains why neither family reaches it (the
 bound's max dwell and min dwell and the speed and acceleration limits leave about 1.8x even to
 time-optimal transitions) and what each reaches, so the thresholds below sit just under the
 measured ratios: a regression fails them.
@@ -43,7 +43,7 @@ def test_nlp_gets_the_smootherstep_peaks_as_limits(comparison):
 
 def test_nlp_on_path_share_gain(comparison):
     # the issue asks for 1.8x; measured: 1.55x / 1.57x (like for like), 1.77x / 1.73x (free
-    # transitions with checkpoints), uniform / adversarial (see README)
+    # transitions with checkpoints), uniform / adversarial (see docs/results.md)
     cmp, floor = comparison
     ratio = cmp.figures["nlp"].on_path_share / cmp.figures["smootherstep"].on_path_share
     assert ratio >= floor

@@ -1,4 +1,5 @@
-"""The README's Python examples run as written (shorter runs: fewer seeds, shorter missions)."""
+"""The README's and the docs pages' examples run as written (shorter runs where they are long:
+fewer seeds, shorter missions), and their links lead somewhere."""
 
 import os
 import re
@@ -6,46 +7,79 @@ from pathlib import Path
 
 import pytest
 
-README = Path(__file__).resolve().parents[1] / "README.md"
+ROOT = Path(__file__).resolve().parents[1]
+README = ROOT / "README.md"
+USAGE = ROOT / "docs" / "usage.md"
 
 
-def _blocks(kind: str) -> list[str]:
-    return re.findall(rf"```{kind}\n(.*?)```", README.read_text(), flags=re.S)
+def _blocks(kind: str, page: Path = README) -> list[str]:
+    return re.findall(rf"```{kind}\n(.*?)```", page.read_text(), flags=re.S)
 
 
 def _shortened(code: str, replacements) -> str:
     for old, new in replacements:
-        assert old in code, f"the README's example no longer has {old!r}"
+        assert old in code, f"the example no longer has {old!r}"
         code = code.replace(old, new)
     return code
 
 
+def test_readme_python_example_runs_as_written():
+    """The front page's API example, whole: a certified plan, its plot, two short runs."""
+    code, = _blocks("python")
+    scope = {}
+    exec(compile(code, str(README), "exec"), scope)
+    assert scope["p"].certificate.passed and "certified" in repr(scope["p"])
+    assert scope["ax"].get_xlabel() == "t (s)"
+    assert scope["f"].violations == 0 and 0 < scope["f"].on_path_share < 1
+
+
+def test_readme_geometry_file_loads_with_a_cushion_fitted_to_it(tmp_path):
+    """The "bring your own geometry" file: a rotated ellipse 0.7 m deep gets the cushion 0.63 m
+    (paper-simulation's 0.9 m does not fit), and its command names the file."""
+    from planner import load_scenario
+
+    text, = _blocks("toml")
+    (tmp_path / "my-ellipse.toml").write_text(text)
+    sc = load_scenario(tmp_path / "my-ellipse.toml")
+    assert sc.name == "my-ellipse" and sc.region.kind == "ellipse"
+    assert sc.design.cushion == pytest.approx(0.63)
+    command = [b for b in _blocks("bash") if "my-ellipse.toml" in b]
+    assert command and command[0].startswith("optimize my-ellipse.toml")
+
+
+def test_readme_links_lead_to_files():
+    for page in (README, *sorted((ROOT / "docs").glob("*.md"))):
+        for target in re.findall(r"\]\(([^)#]+)(?:#[^)]*)?\)", page.read_text()):
+            if not target.startswith("http"):
+                assert (page.parent / target).exists(), f"{page.name}: {target}"
+
+
 @pytest.mark.slow
-def test_readme_python_example_runs():
-    """The API example (the last Python block): one seed of 3 s instead of five of 30 s."""
-    code = _blocks("python")[-1]
+def test_usage_python_example_runs():
+    """docs/usage.md's API example: one seed of 3 s instead of five of 30 s."""
+    code, = [b for b in _blocks("python", USAGE) if "planner.plan(" in b]
     short = code.replace("seeds=range(5))", "seeds=range(1), duration=3.0)")
     assert short.count("duration=3.0") == code.count("seeds=range(5))") >= 1
     scope = {}
-    exec(compile(short, str(README), "exec"), scope)
+    exec(compile(short, str(USAGE), "exec"), scope)
     assert scope["p"].certificate.passed
     assert 0 <= scope["f"].certified_tracked_share <= scope["f"].on_path_share
 
 
 @pytest.mark.slow
-def test_readme_sweep_example_runs(tmp_path):
-    """The sweep file and the sweep's Python block, with 2 seeds of 2 s and 4 runs on the
-    cluster: every grid point has its row, the jobs' summary its runs."""
-    sweep_file, = [b for b in _blocks("toml") if "[grid]" in b]
+def test_usage_sweep_example_runs(tmp_path):
+    """docs/usage.md's sweep file and the sweep's Python block, with 2 seeds of 2 s and 4 runs
+    on the cluster: every grid point has its row, the jobs' summary its runs."""
+    sweep_file, = [b for b in _blocks("toml", USAGE) if "[grid]" in b]
     (tmp_path / "limits.toml").write_text(_shortened(
         sweep_file, [("seeds = 20", "seeds = 2"), ("duration = 10.0", "duration = 2.0")]))
-    code, = [b for b in _blocks("python") if "sweep(" in b]
+    code, = [b for b in _blocks("python", USAGE) if "sweep(" in b]
     short = _shortened(code, [("range(500)", "range(4)"), ("batch=125", "batch=2")])
     here = os.getcwd()
     os.chdir(tmp_path)
     try:
         scope = {}
-        exec(compile(short, str(README), "exec"), scope)
+        exec(compile(short, str(USAGE), "exec"), scope)
     finally:
         os.chdir(here)
     res = scope["res"]
