@@ -114,7 +114,7 @@ def _version() -> str:
 
 
 def _first_sentence(doc) -> str:
-    """The first sentence of a docstring, on one line (up to its first ". " or "; ", or its
+    r"""The first sentence of a docstring, on one line (up to its first ". " or "; ", or its
     first paragraph).
 
     Examples

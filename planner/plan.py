@@ -256,7 +256,9 @@ def plan(scenario, design: str = "nlp", *, cycles: int | None = None,
     except PlanningError as exc:
         if on_failure == "error":
             raise
-        fallback = plan(pb, "smootherstep", cycles=N, vmax=vmax, amax=amax, start=start)
+        with warnings.catch_warnings():   # taken only when certified, else an error below
+            warnings.simplefilter("ignore", UncertifiedPlanWarning)
+            fallback = plan(pb, "smootherstep", cycles=N, vmax=vmax, amax=amax, start=start)
         if not fallback.certificate.passed:
             raise PlanningError(f"{exc}; the smootherstep fallback fails the certificate too: "
                                 f"{fallback.certificate.failures[0]}", exc.kind) from None
