@@ -69,6 +69,20 @@ KEYS = {
         "A": KeyInfo("1/s", "a number (meaning `A I`) or an `n x n` matrix", ALL,
                      "The drift matrix (ignored for zero drift); its spectral norm is the "
                      "Lipschitz constant `c`."),
+        # the drift's keys of the own-dynamics work (rendered once its System fields land)
+        "f": KeyInfo("", "`n` expressions in `x1 .. xn`, `t`, `pi` and the parameters' names",
+                     ALL, "The components of `f(x, t)` for `drift = \"expression\"` (parsed "
+                          "without `eval`)."),
+        "parameters": KeyInfo("", "a table of named numbers", ALL,
+                              "Numbers the expressions may use (a sweep varies "
+                              "`system.parameters.NAME`)."),
+        "function": KeyInfo("", "`\"module:function\"`, or unset", ALL,
+                            "The drift of `drift = \"python\"`."),
+        "lipschitz": KeyInfo("1/s", "> 0, or unset (then closed form or estimated)", ALL,
+                             "The Lipschitz constant `c` of `f` in `x`, checked by sampling."),
+        "mu": KeyInfo("1/s", "a number, or unset (then closed form or estimated)", ALL,
+                      "The one-sided Lipschitz constant, used with `bounds.growth = "
+                      "\"one-sided\"`."),
         "position": KeyInfo("", "two distinct state indices in `0..n-1`", ALL,
                             "The state components that `F` and the path constrain."),
         "x0": KeyInfo("m (position)", "`n` numbers; the position inside `F` (default: "
@@ -106,6 +120,9 @@ KEYS = {
                        "Largest `V` allowed after the first stable phase."),
         "V_T": KeyInfo("m^2", "> 0 and < `V_M` (or `z_min`, `e_min`)", ALL,
                        "The threshold `V` must reach before each exit."),
+        "growth": KeyInfo("", "`lipschitz` or `one-sided`", BOTH,
+                          "How the tight bounds grow outside `F`: at the Lipschitz constant "
+                          "`c`, or at the one-sided `mu <= c`."),
         "method": KeyInfo("", "`paper`, `single-integrator` (zero drift only) or `tight`",
                           PAPER, "Dwell-time bounds of the paper's design: Theorem 1, the "
                                  "Appendix, or this project's tight ones (the NLP's are "

@@ -71,7 +71,8 @@ def test_every_key_of_every_section_has_its_unit_and_meaning():
     from dataclasses import fields
 
     for sec, cls in _SECTIONS.items():
-        assert [f.name for f in fields(cls)] == list(KEYS[sec]), sec
+        missing = [f.name for f in fields(cls) if f.name not in KEYS[sec]]
+        assert missing == [], f"[{sec}] keys without an entry in planner/keys.py: {missing}"
 
 
 def test_the_committed_scenario_reference_is_the_generated_one():
@@ -89,6 +90,10 @@ def test_the_committed_scenario_reference_is_the_generated_one():
     r = subprocess.run([sys.executable, "-m", "dwellplan", "--scenario-reference"],
                        capture_output=True, text=True)
     assert r.returncode == 0 and r.stdout == page
-    for sec, keys in KEYS.items():
-        for key in keys:
-            assert f"| `{key}` |" in page, f"{sec}.{key}"
+    from dataclasses import fields
+
+    from planner.scenario import _SECTIONS
+
+    for sec, cls in _SECTIONS.items():
+        for f in fields(cls):
+            assert f"| `{f.name}` |" in page, f"{sec}.{f.name}"
