@@ -16,6 +16,13 @@ __all__ = ["main"]
 
 EXIT_OK, EXIT_BUG, EXIT_INPUT, EXIT_SOLVER = 0, 1, 2, 3
 
+TRANSITIONS = ("paper-blends", "quintic", "free", "optimal")
+"""The NLP's families (``planner.nlp.TRANSITIONS``, written here so that ``--help`` and
+``--version`` import nothing heavy; a test checks they agree)."""
+
+DEPRECATED_TRANSITIONS = {"smootherstep": "paper-blends"}
+"""Old spellings of ``--transitions`` (``planner.nlp.options.DEPRECATED_TRANSITIONS``)."""
+
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line, exit 2
@@ -26,26 +33,41 @@ def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="optimize", description=(
         "Plan switching trajectories for path following with intermittent state feedback, "
         "certify them, and compare the NLP design with the paper's smootherstep design in "
-        "closed loop."), epilog=(
+        "closed loop. It prints a table of both designs' figures; it writes files only with "
+        "--out (or --report): without them nothing is written."), epilog=(
         "Exit status: 0 done; 2 bad input or an infeasible scenario; 3 solver failure; "
         "1 internal error. Errors are one line on stderr and leave no files behind."))
     p.add_argument("scenario", nargs="?", default="paper-simulation",
                    help="a TOML file or a built-in name (default: paper-simulation)")
+    p.add_argument("--version", action="version", version=f"optimize (dwellplan) {_version()}")
     p.add_argument("--list-scenarios", action="store_true", help="list the built-in scenarios")
     p.add_argument("--show-scenario", action="store_true",
-                   help="print the resolved scenario as TOML and exit")
-    p.add_argument("--design", choices=("nlp", "smootherstep", "both"), default="both")
-    p.add_argument("--out", type=Path, default=None,
-                   help="folder for plan-*.json, reference-*.csv, report.json and figures")
-    p.add_argument("--report", type=Path, default=None, help="write report.json here too")
-    p.add_argument("--duration", type=float, default=None, help="mission time (s)")
-    p.add_argument("--seed", type=int, default=None, help="first seed")
-    p.add_argument("--runs", type=int, default=None, help="closed-loop runs per design")
+                   help="print the resolved scenario as TOML (units in comments) and exit")
+    p.add_argument("--scenario-reference", action="store_true",
+                   help="print the reference of every scenario key (docs/scenario-reference.md: "
+                        "type, unit, default, allowed values, readers, meaning) and exit")
+    p.add_argument("--design", choices=("nlp", "smootherstep", "both"), default="both",
+                   help="the NLP design, the paper's smootherstep design, or both (default)")
+    p.add_argument("--out", type=Path, default=None, metavar="DIR",
+                   help="folder for plan-*.json, reference-*.csv, report.json and figures "
+                        "(default: none; nothing is written without --out or --report)")
+    p.add_argument("--report", type=Path, default=None, metavar="FILE",
+                   help="write report.json here too (default: none)")
+    p.add_argument("--duration", type=float, default=None, metavar="SECONDS",
+                   help="mission time (s) of each run (default: the scenario's "
+                        "simulation.duration, 30 s for paper-simulation)")
+    p.add_argument("--seed", type=int, default=None,
+                   help="first seed (default: the scenario's simulation.seed, 0)")
+    p.add_argument("--runs", type=int, default=None,
+                   help="closed-loop runs per design, seeds SEED to SEED + RUNS - 1 (default: "
+                        "the scenario's simulation.runs, 5 for paper-simulation)")
     p.add_argument("--disturbance", choices=("uniform", "bounded", "adversarial", "none"),
-                   default=None, help="override the scenario's disturbance process")
-    p.add_argument("--transitions", choices=("smootherstep", "quintic", "free", "optimal"),
-                   default="smootherstep",
-                   help="NLP blends: the paper's smootherstep (like for like, default); "
+                   default=None, help="override the scenario's disturbance process (default: "
+                                      "the scenario's disturbance.kind, uniform)")
+    p.add_argument("--transitions", choices=TRANSITIONS + tuple(DEPRECATED_TRANSITIONS),
+                   default="paper-blends", metavar="{" + ",".join(TRANSITIONS) + "}",
+                   help="the NLP's family: paper-blends, the paper's smootherstep blends (like "
+                        "for like, default; the old spelling 'smootherstep' is deprecated); "
                         "quintic blends with free end slopes (keep their speed through the "
                         "exit switch); free: the return in two blends through a via point, "
                         "entering F at speed and braking inside; or optimal: the exit, the "
@@ -83,6 +105,28 @@ def _parser() -> argparse.ArgumentParser:
                         "start one with 'dask scheduler' and workers with 'dask worker "
                         "ADDRESS')")
     return p
+
+
+def _version() -> str:
+    from dwellplan import __version__
+
+    return __version__
+
+
+def _first_sentence(doc) -> str:
+    r"""The first sentence of a docstring, on one line (up to its first ". " or "; ", or its
+    first paragraph).
+
+    Examples
+    --------
+    >>> _first_sentence("A rounded box (3 x 2 m)\n    and a route; more.\n\n    Details.")
+    'A rounded box (3 x 2 m) and a route.'
+    """
+    para = " ".join((doc or "").strip().split("\n\n")[0].split())
+    for stop in (". ", "; "):
+        if stop in para:
+            para = para[:para.index(stop)]
+    return para.rstrip(".;") + "."
 
 
 def _seconds(text: str) -> float:
@@ -160,10 +204,20 @@ def _run(args, client=None) -> int:
     from planner.policy import PlanningError
     from planner.scenario import BUILTIN_SCENARIOS, ScenarioError, load_scenario, scenario_to_toml
 
+    if args.transitions in DEPRECATED_TRANSITIONS:
+        new = DEPRECATED_TRANSITIONS[args.transitions]
+        print(f"optimize: warning: --transitions {args.transitions} is deprecated: use "
+              f"--transitions {new} (the same family; 'smootherstep' names the paper's "
+              f"design, --design smootherstep)", file=sys.stderr)
+        args.transitions = new
+    if args.scenario_reference:
+        from planner.scenario import scenario_reference
+
+        sys.stdout.write(scenario_reference())
+        return EXIT_OK
     if args.list_scenarios:
         for name, make in BUILTIN_SCENARIOS.items():
-            doc = (make.__doc__ or "").strip().splitlines()[0]
-            print(f"{name:20s} {doc}")
+            print(f"{name:20s} {_first_sentence(make.__doc__)}")
         return EXIT_OK
     if client is None and (args.sweep is not None or args.workers is not None
                            or args.scheduler is not None):
@@ -178,11 +232,11 @@ def _run(args, client=None) -> int:
         if args.runs is not None:
             sim["runs"] = args.runs
         if sim:
-            sc = sc.replace(**{f"simulation__{k}": v for k, v in sim.items()})
+            sc = sc.replace({f"simulation.{k}": v for k, v in sim.items()})
         if args.tolerance is not None:
-            sc = sc.replace(design__tolerance=args.tolerance)
+            sc = sc.replace({"design.tolerance": args.tolerance})
         if args.objective is not None:
-            sc = sc.replace(design__objective=args.objective)
+            sc = sc.replace({"design.objective": args.objective})
         if args.disturbance in ("bounded", "adversarial") and sc.dbar <= 0:
             raise ScenarioError(f"--disturbance {args.disturbance}: the scenario's disturbance "
                                 f"bound is 0; set disturbance.bound")
@@ -239,7 +293,9 @@ def _run(args, client=None) -> int:
     chatter = io.StringIO()
     quiet = (contextlib.nullcontext() if args.verbose else
              _both(contextlib.redirect_stdout(chatter), contextlib.redirect_stderr(chatter)))
-    with warnings.catch_warnings(record=True) as caught:
+    from sim.progress import progress_to
+
+    with warnings.catch_warnings(record=True) as caught, progress_to(sys.stderr):
         warnings.simplefilter("default")
         try:
             with quiet:

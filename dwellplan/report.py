@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import functools
 import io
 import json
 import math
@@ -10,6 +11,7 @@ import os
 import shutil
 import tempfile
 import tomllib
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -19,6 +21,7 @@ from planner.certificate import phase_intervals
 from planner.nlp import NlpOptions
 from planner.plan import DESIGNS, Plan, PlaybackPolicy, plan
 from planner.plotting import figure_png, new_figure
+from planner.policy import UncertifiedPlanWarning
 from planner.problem import Problem, as_problem
 from planner.reference import PHASES
 from planner.scenario import Limits, scenario_to_toml
@@ -32,8 +35,9 @@ LOGGED_RUNS = 20
 """Above this many runs per design, :func:`compare` streams the figures (no logs kept) and
 logs only the first ``LOGGED_RUNS`` runs."""
 
-__all__ = ["Comparison", "compare", "fair_limits", "write_outputs", "write_files", "reference_csv",
-           "PlanMargins", "plan_margins", "thin_margins", "THIN_DEPTH_M", "THIN_VM_SHARE"]
+__all__ = ["Comparison", "compare", "fair_limits", "like_for_like_limits", "LIMIT_SEEDS",
+           "write_outputs", "write_files", "reference_csv", "PlanMargins", "plan_margins",
+           "thin_margins", "THIN_DEPTH_M", "THIN_VM_SHARE"]
 
 THIN_DEPTH_M = 5e-3
 """A certificate depth margin (inside or cushion) below this many metres is thin: it is the
@@ -54,8 +58,9 @@ class Comparison:
     problem : Problem
         The compiled scenario.
     limits : Limits
-        The speed and acceleration limits given to the NLP (the smootherstep design's own
-        peaks unless the scenario sets limits).
+        The speed and acceleration limits given to the NLP (:func:`like_for_like_limits`:
+        the scenario's, else the smootherstep design's peaks on the seeds
+        :data:`LIMIT_SEEDS`).
     logs : dict
         Design name -> list of closed-loop ``SimLog`` (online policies).
     figures : dict
@@ -66,6 +71,13 @@ class Comparison:
         Design name -> offline :class:`~planner.plan.Plan`.
     offline_logs : dict
         Design name -> closed-loop runs following the offline plan (adversarial disturbance).
+
+    Examples
+    --------
+    >>> cmp = compare("paper-simulation", ["smootherstep"], seeds=[0], duration=2.0,
+    ...               offline=False)
+    >>> list(cmp.figures), cmp.report()["schema"]
+    (['smootherstep'], 'dwellplan.report/1')
     """
 
     problem: Problem
@@ -114,8 +126,19 @@ class Comparison:
         return out
 
 
+LIMIT_SEEDS = tuple(range(20))
+"""The seeds whose smootherstep closed loop fixes the NLP's like-for-like limits
+(:func:`like_for_like_limits`), whatever seeds a comparison runs."""
+
+
 def fair_limits(problem, smootherstep_figures: RunFigures | None) -> Limits:
-    """Limits for the NLP: the scenario's, else the smootherstep design's own peaks."""
+    """Limits for the NLP: the scenario's, else the peaks of the given smootherstep figures.
+
+    Examples
+    --------
+    >>> fair_limits("paper-simulation", None)
+    Limits(speed=None, accel=None)
+    """
     lim = as_problem(problem).limits
     speed, accel = lim.speed, lim.accel
     if smootherstep_figures is not None:
@@ -124,13 +147,46 @@ def fair_limits(problem, smootherstep_figures: RunFigures | None) -> Limits:
     return Limits(speed, accel)
 
 
+@functools.lru_cache(maxsize=32)
+def _smootherstep_peaks(pb: Problem, kind: str, duration: float | None) -> RunFigures:
+    res = montecarlo(pb, Design("smootherstep"), list(LIMIT_SEEDS), disturbance=kind,
+                     duration=duration, progress=False)
+    return average(res.figures)
+
+
+def like_for_like_limits(problem, disturbance: str | None = None,
+                         duration: float | None = None) -> Limits:
+    """The NLP's limits in a comparison: the scenario's, else the smootherstep design's peak
+    reference speed and acceleration over its closed loop on the fixed seeds
+    :data:`LIMIT_SEEDS` (0 to 19), under the same disturbance and mission time.
+
+    The rule does not depend on the seeds a comparison runs, so a seed gives the same figures
+    alone or in any batch (``optimize --runs``).
+
+    Examples
+    --------
+    >>> lim = like_for_like_limits("paper-simulation", duration=3.0)
+    >>> lim == like_for_like_limits("paper-simulation", "uniform", 3.0), round(lim.speed, 2)
+    (True, 3.05)
+    """
+    pb = as_problem(problem)
+    lim = pb.limits
+    if lim.speed is not None and lim.accel is not None:
+        return lim
+    kind = disturbance or pb.scenario.disturbance.kind
+    span = float(duration) if duration is not None else None
+    return fair_limits(pb, _smootherstep_peaks(pb, kind, span))
+
+
 def compare(problem, designs=DESIGNS, *, seeds=None, disturbance=None,
             duration=None, offline: bool = True, progress=None,
             options: NlpOptions | None = None, client=None) -> Comparison:
     """Run the designs online in closed loop, plan them offline, and gather the figures.
 
-    The smootherstep design runs first; its peak reference speed and acceleration become the
-    NLP's limits unless the scenario sets limits. ``options`` (:class:`~planner.nlp.NlpOptions`)
+    The NLP's limits are the scenario's, else :func:`like_for_like_limits`: the smootherstep
+    design's peaks over its closed loop on the fixed seeds :data:`LIMIT_SEEDS`, so that each
+    run depends only on the scenario, the options and its seed. ``options``
+    (:class:`~planner.nlp.NlpOptions`)
     go to the NLP's online policy and offline plan alike (for example solver output with
     ``NlpOptions(solver_options={"ipopt.print_level": 5})``). With a ``client``
     (:func:`sim.distributed.connect`), the streamed runs (more than ``LOGGED_RUNS``) go to its
@@ -150,16 +206,13 @@ def compare(problem, designs=DESIGNS, *, seeds=None, disturbance=None,
     kind = disturbance or sc.disturbance.kind
     cmp = Comparison(pb, fair_limits(pb, None), seeds=seeds, disturbance=kind)
     order = [d for d in ("smootherstep", "nlp") if d in designs]
-    ss_fig = None
-    if "nlp" in order and (sc.limits.speed is None or sc.limits.accel is None):
-        # the fair limits come from the smootherstep design's own closed loop
-        if "smootherstep" not in order:
-            order = ["smootherstep"] + order
     for name in order:
         if progress:
             progress(f"closed loop: {name}, {len(seeds)} runs")
         if name == "nlp":
-            lim = fair_limits(pb, ss_fig)
+            if progress and (sc.limits.speed is None or sc.limits.accel is None):
+                progress(f"like-for-like limits: smootherstep, seeds 0-{len(LIMIT_SEEDS) - 1}")
+            lim = like_for_like_limits(pb, kind, duration)
             cmp.limits = lim
             factory = Design("nlp", options, lim.speed, lim.accel)
         else:
@@ -174,21 +227,21 @@ def compare(problem, designs=DESIGNS, *, seeds=None, disturbance=None,
             else:
                 per = montecarlo(pb, factory, seeds, disturbance=kind, duration=duration).figures
             logs = simulate(pb, factory, seeds=seeds[:LOGGED_RUNS], disturbance=kind,
-                            duration=duration)
+                            duration=duration, progress=None)
         else:
-            logs = simulate(pb, factory, seeds=seeds, disturbance=kind, duration=duration)
+            logs = simulate(pb, factory, seeds=seeds, disturbance=kind, duration=duration,
+                            progress=None)
             per = [figures(lg, pb) for lg in logs]
         fig = average(per)
-        if name == "smootherstep":
-            ss_fig = fig
-        if name in designs:
-            cmp.logs[name], cmp.per_run[name], cmp.figures[name] = logs, per, fig
-        if offline and name in designs:
+        cmp.logs[name], cmp.per_run[name], cmp.figures[name] = logs, per, fig
+        if offline:
             if progress:
                 progress(f"offline plan: {name}")
             kw = {"vmax": cmp.limits.speed, "amax": cmp.limits.accel,
                   "options": options} if name == "nlp" else {}
-            p = plan(pb, name, **kw)
+            with warnings.catch_warnings():   # thin_margins reports it, with the margins
+                warnings.simplefilter("ignore", UncertifiedPlanWarning)
+                p = plan(pb, name, **kw)
             cmp.plans[name] = p
             cmp.offline_logs[name] = simulate(pb, lambda s, p=p: PlaybackPolicy(s, p),
                                               seeds=[seeds[0]], disturbance="adversarial",

@@ -21,6 +21,9 @@ from .roots import bisect, bracket, first_crossing
 __all__ = ["BoundModel", "METHODS", "GROWTHS"]
 
 METHODS = ("paper", "single-integrator", "tight")
+"""The dwell-time bound methods (``bounds.method``, ``NlpOptions.method``): Theorem 1 of the
+paper, its Appendix bound for a single integrator, and the tight bounds of this project
+(docs/DESIGN.md, section 3)."""
 
 GROWTHS = ("lipschitz", "one-sided")
 """The tight method's rate of ``||e2||``: the Lipschitz constant ``c`` or the one-sided

@@ -1,4 +1,9 @@
-"""Scenarios: typed, validated settings of one planning problem, read from and written to TOML."""
+"""Scenarios: typed, validated settings of one planning problem, read from and written to TOML.
+
+Every key, with its type, unit, default, allowed values and the designs that read it, is in
+docs/scenario-reference.md (generated from these dataclasses and :mod:`planner.keys` by
+:func:`scenario_reference`, ``optimize --scenario-reference``).
+"""
 
 from __future__ import annotations
 
@@ -31,11 +36,21 @@ __all__ = [
     "load_scenario",
     "scenario_from_dict",
     "scenario_to_toml",
+    "scenario_reference",
 ]
 
 
 class ScenarioError(ValueError):
-    """A scenario that cannot be used; the message is one line naming the field."""
+    """A scenario that cannot be used; the message is one line naming the field.
+
+    Examples
+    --------
+    >>> try:
+    ...     load_scenario("paper-simulaton")
+    ... except ScenarioError as exc:
+    ...     print(str(exc)[:61])
+    scenario = 'paper-simulaton': not a file nor a built-in name;
+    """
 
 
 MAX_MAGNITUDE = 1e9
@@ -570,6 +585,17 @@ class Region:
         """The keys of its kind, as the TOML writes them."""
         return {"kind": self.kind, **{k: _plain(getattr(self, k)) for k in REGION_KEYS[self.kind]}}
 
+    def __repr__(self) -> str:
+        """The keys of its kind only.
+
+        Examples
+        --------
+        >>> Region(kind="ellipse", semi_axes=(1.2, 0.8), angle=0.5)
+        Region(kind='ellipse', center=(0.0, 0.0), semi_axes=(1.2, 0.8), angle=0.5)
+        """
+        keys = ", ".join(f"{k}={getattr(self, k)!r}" for k in REGION_KEYS[self.kind])
+        return f"Region(kind={self.kind!r}, {keys})"
+
 
 @dataclass(frozen=True)
 class PathSpec:
@@ -676,6 +702,11 @@ class PathSpec:
         """The keys of its kind, as the TOML writes them."""
         return {"kind": self.kind, **{k: _plain(getattr(self, k)) for k in PATH_KEYS[self.kind]}}
 
+    def __repr__(self) -> str:
+        """The keys of its kind only."""
+        keys = ", ".join(f"{k}={getattr(self, k)!r}" for k in PATH_KEYS[self.kind])
+        return f"PathSpec(kind={self.kind!r}, {keys})"
+
 
 def _plain(v):
     """Tuples as lists (TOML arrays)."""
@@ -701,7 +732,8 @@ class Limits:
 
 @dataclass(frozen=True)
 class DesignSettings:
-    """Settings of the switching-trajectory designs.
+    """Settings of the switching-trajectory designs (which design reads each key, with its
+    unit and allowed values: docs/scenario-reference.md).
 
     Attributes
     ----------
@@ -841,6 +873,10 @@ class Scenario:
     mission. Failures raise :class:`ScenarioError` with one line: the field, its value, what
     is allowed.
 
+    Its fields are the TOML's sections. ``region`` is a :class:`Region` for a ``[region]``
+    table and a tuple of them for ``[[regions]]`` tables, as the file has it; :attr:`regions`
+    is always a tuple, and ``shapes.region`` the region object of ``F`` either way.
+
     Examples
     --------
     >>> sc = BUILTIN_SCENARIOS["paper-simulation"]()
@@ -876,9 +912,23 @@ class Scenario:
         object.__setattr__(self, "_constants", _drift_constants(self))
         self._check_cross_fields()
 
+    def __repr__(self) -> str:
+        """One line: the name, ``F``, the path and the bounds (``scenario_to_toml`` has all).
+
+        Examples
+        --------
+        >>> BUILTIN_SCENARIOS["two-zones"]()
+        Scenario('two-zones': F = disk + ellipse, lemniscate path, V_M = 0.045, 30 s)
+        """
+        regions = " + ".join(r.kind for r in self.regions)
+        return (f"Scenario({self.name!r}: F = {regions}, {self.path.kind} path, V_M = "
+                f"{self.bounds.V_M:g}, {self.simulation.duration:g} s)")
+
     @property
     def regions(self) -> tuple:
-        """The regions whose union is ``F`` (one for a ``[region]`` section)."""
+        """The regions whose union is ``F``, always a tuple (one for a ``[region]`` section;
+        :attr:`region` mirrors the TOML: a :class:`Region`, or a tuple for
+        ``[[regions]]``)."""
         return self.region if isinstance(self.region, tuple) else (self.region,)
 
     @property
@@ -907,29 +957,46 @@ class Scenario:
         """``c`` and ``mu`` with where each comes from."""
         return self._constants
 
-    def replace(self, **sections) -> Scenario:
-        """A copy with whole sections, or ``section__field`` values, replaced.
+    def replace(self, changes: dict | None = None, /, **sections) -> Scenario:
+        """A copy with whole sections, or single keys, replaced.
+
+        A key is spelled ``"section.field"`` as in sweep files and in the errors (a mapping
+        given first); as a keyword argument the dot is written ``__`` (``design__cushion``).
+        Whole sections are keywords (``limits=Limits(3.0, None)``).
 
         Examples
         --------
         >>> sc = BUILTIN_SCENARIOS["paper-simulation"]()
+        >>> sc.replace({"design.cushion": 0.5}).design.cushion
+        0.5
         >>> sc.replace(limits__speed=3.0).limits.speed
         3.0
+        >>> try:
+        ...     sc.replace({"design.cushon": 0.5})
+        ... except ScenarioError as exc:
+        ...     print(exc)
+        design.cushon = 0.5: unknown key of [design]; did you mean 'cushion'?
         """
-        for key in sections:
-            sec, _, name = key.partition("__")
+        given = {}
+        for key, value in {**(changes or {}), **sections}.items():
+            dotted = str(key).replace("__", ".", 1) if "." not in str(key) else str(key)
+            if dotted in given:
+                _fail(dotted, value, "given twice (as section.field and section__field)")
+            given[dotted] = value
+        for key, value in given.items():
+            sec, _, name = key.partition(".")
             if sec not in _SECTIONS:
-                _fail(key, sections[key], "unknown section" + _hint(sec, list(_SECTIONS)))
+                _fail(key, value, "unknown section" + _hint(sec, list(_SECTIONS)))
             names = [f.name for f in fields(_SECTIONS[sec])]
             if name and name not in names:
-                _fail(key, sections[key], f"unknown key of [{sec}]" + _hint(name, names))
-        direct = {k: v for k, v in sections.items() if "__" not in k}
-        changes: dict = {}  # every field of a section at once: the checks see them together
-        for key, value in sections.items():
-            if "__" in key:
-                sec, name = key.split("__", 1)
-                changes.setdefault(sec, {})[name] = value
-        for sec, kw in changes.items():
+                _fail(key, value, f"unknown key of [{sec}]" + _hint(name, names))
+        direct = {k: v for k, v in given.items() if "." not in k}
+        changes_by: dict = {}  # every field of a section at once: the checks see them together
+        for key, value in given.items():
+            if "." in key:
+                sec, name = key.split(".", 1)
+                changes_by.setdefault(sec, {})[name] = value
+        for sec, kw in changes_by.items():
             direct[sec] = dataclasses.replace(direct.get(sec, getattr(self, sec)), **kw)
         return dataclasses.replace(self, **direct)
 
@@ -1333,10 +1400,93 @@ def scenario_from_dict(data: dict, *, base: Scenario | None = None) -> Scenario:
         raise ScenarioError(f"scenario: {exc}") from None
 
 
+def _fit_defaults(data: dict, base: Scenario) -> Scenario:
+    """The scenario of a file, its missing keys from ``base``; a missing key whose default
+    does not fit the file's geometry is derived from it instead: ``design.cushion`` at 0.9
+    (then 0.8, 0.7, ...) of the shallowest region's depth, ``system.x0`` at ``F``'s deepest
+    point (``xhat0`` moved with it). Any other error on a key the file does not set says that
+    its value is the default."""
+    given = {sec: set(tab) for sec, tab in data.items() if isinstance(tab, dict)}
+    for alias, (target, _) in _CONVERSIONS.items():    # bounds.e_min gives V_T, ...
+        if alias in given.get("bounds", ()):
+            given["bounds"].add(target)
+    if isinstance(data.get("regions"), list):
+        given["region"] = {k for r in data["regions"] if isinstance(r, dict) for k in r}
+    derived: dict = {}
+    for _ in range(12):
+        trial = {k: (dict(v) if isinstance(v, dict) else v) for k, v in data.items()}
+        for (sec, key), value in derived.items():
+            trial.setdefault(sec, {})[key] = value
+        try:
+            return scenario_from_dict(trial, base=base)
+        except ScenarioError as exc:
+            field_name = str(exc).split(" = ")[0].split(": ")[0]
+            sec, _, key = field_name.partition(".")
+            key = key.split("[")[0]
+            if sec not in _SECTIONS or not key or key in given.get(sec, ()):
+                raise
+            fit = _fitting(trial, base, sec, key, derived.get((sec, key)))
+            if fit is None:
+                raise ScenarioError(f"{exc} ({field_name} is not in the file: this is "
+                                    f"paper-simulation's default; set {key} in [{sec}])"
+                                    ) from None
+            derived.update(fit)
+    raise ScenarioError("scenario: the defaults could not be fitted to the geometry")
+
+
+def _fitting(trial: dict, base: Scenario, sec: str, key: str, tried):
+    """The next defaults derived from the file's geometry for ``sec.key`` (``{(section, key):
+    value}``), or ``None``."""
+    members = _trial_regions(trial, base)
+    if not members:
+        return None
+    if (sec, key) == ("design", "cushion"):
+        reach = min(r.shape().max_depth for r in members)
+        fracs = [0.9, 0.8, 0.7, 0.6, 0.5, 0.4, 0.3, 0.2]
+        values = [round(f * reach, 4) for f in fracs]
+        later = [v for v in values if tried is None or v < tried]
+        return {("design", "cushion"): later[0]} if later else None
+    if (sec, key) in (("system", "x0"), ("system", "xhat0")) and tried is None:
+        deep = members[0].shape().deepest_point
+        sy = base.system
+        pos = list(sy.position)
+        x0 = list(trial.get("system", {}).get("x0", sy.x0))
+        xhat0 = list(trial.get("system", {}).get("xhat0", sy.xhat0))
+        shift = [float(deep[0]) - x0[pos[0]], float(deep[1]) - x0[pos[1]]]
+        for vec in (x0, xhat0):
+            vec[pos[0]] += shift[0]
+            vec[pos[1]] += shift[1]
+        out = {("system", "x0"): x0}
+        if "xhat0" not in trial.get("system", {}) or key == "xhat0":
+            out[("system", "xhat0")] = xhat0
+        return out
+    return None
+
+
+def _trial_regions(trial: dict, base: Scenario) -> tuple:
+    """The file's regions as :class:`Region` objects (``()`` when they do not build)."""
+    try:
+        if isinstance(trial.get("regions"), list):
+            return _regions(trial["regions"])
+        raw = trial.get("region")
+        if raw is None:
+            return base.regions
+        own = base.regions[0] if raw.get("kind", base.regions[0].kind) == base.regions[0].kind \
+            else Region()
+        return (_section("region", Region, {**{f.name: getattr(own, f.name)
+                                                for f in fields(Region)}, **raw}, raw),)
+    except (ScenarioError, AttributeError, TypeError):
+        return ()
+
+
 def load_scenario(source: str | FilePath) -> Scenario:
     """A built-in scenario by name, or a TOML file.
 
-    Missing sections and keys take the values of ``paper-simulation``.
+    Missing sections and keys take the values of ``paper-simulation``, unless that value
+    does not fit the file's geometry: ``design.cushion`` is then 0.9 (else 0.8, 0.7, ...) of
+    the shallowest region's depth, ``system.x0`` and ``xhat0`` are moved to ``F``'s deepest
+    point. An error on any other key the file does not set says that its value is the
+    default (docs/scenario-reference.md lists every key with its default).
 
     Examples
     --------
@@ -1371,7 +1521,7 @@ def load_scenario(source: str | FilePath) -> Scenario:
     if "name" not in data:
         stem = "".join(ch if ch.isprintable() else "_" for ch in path.stem)[:100]
         data = {"name": stem or "custom", **data}
-    return scenario_from_dict(data, base=base)
+    return _fit_defaults(data, base)
 
 
 def _toml_value(v: Any) -> str:
@@ -1398,9 +1548,16 @@ def _toml_value(v: Any) -> str:
 
 
 def _toml_table(header: str, table: dict) -> list:
+    from .keys import unit_of
+
+    section = header.strip("[]")
     lines = ["", header]
     for key, v in table.items():
-        lines.append(f"# {key} is not set" if v is None else f"{key} = {_toml_value(v)}")
+        unit = unit_of(section, key)
+        if v is None:
+            lines.append(f"# {key} is not set" + (f" ({unit})" if unit else ""))
+        else:
+            lines.append(f"{key} = {_toml_value(v)}" + (f"  # {unit}" if unit else ""))
     return lines
 
 
@@ -1408,7 +1565,8 @@ def scenario_to_toml(sc: Scenario) -> str:
     """The scenario as TOML that :func:`load_scenario` reads back to an equal scenario.
 
     A region or a path writes the keys of its kind; several regions are ``[[regions]]``
-    tables; a key that is not set is a comment.
+    tables; a key that is not set is a comment. Each key with a unit has it as a comment
+    (``angle = 0.3  # rad``; :mod:`planner.keys`).
 
     Examples
     --------
@@ -1417,7 +1575,8 @@ def scenario_to_toml(sc: Scenario) -> str:
     >>> scenario_from_dict(tomllib.loads(scenario_to_toml(sc))) == sc
     True
     """
-    lines = [f"name = {_toml_value(sc.name)}"]
+    lines = ["# a dwellplan scenario: units in comments; every key in docs/scenario-reference.md",
+             f"name = {_toml_value(sc.name)}"]
     for name in _SECTIONS:
         if name == "region":
             if isinstance(sc.region, tuple):
@@ -1559,3 +1718,99 @@ def double_gyre() -> Scenario:
 BUILTIN_SCENARIOS = {"paper-simulation": paper_simulation, "paper-experiment": paper_experiment,
                      "mocap-rectangle": mocap_rectangle, "two-zones": two_zones,
                      "rotating-current": rotating_current, "double-gyre": double_gyre}
+"""The built-in scenarios by name: a function that builds each (``load_scenario(name)`` calls
+it; ``optimize --list-scenarios`` lists them, ``optimize NAME --show-scenario`` prints one)."""
+
+
+def _ref_value(v) -> str:
+    """A default as TOML writes it (``(not set)`` for ``None``)."""
+    if v is None:
+        return "(not set)"
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return f'"{v}"'
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_ref_value(x) for x in v) + "]"
+    return str(v)
+
+
+def _ref_cell(text: str) -> str:
+    return str(text).replace("|", "\\|")
+
+
+def scenario_reference() -> str:
+    """docs/scenario-reference.md: every section and key of a scenario file, with its type,
+    unit, default, allowed values, the designs that read it and its meaning, from the
+    settings' dataclasses and :data:`planner.keys.KEYS` (``optimize --scenario-reference``
+    prints it).
+
+    Examples
+    --------
+    >>> page = scenario_reference()
+    >>> page.startswith("# Scenario reference"), "| `cushion` | float | m | 0.9 |" in page
+    (True, True)
+    """
+    from dataclasses import MISSING
+
+    from .keys import KEYS, SECTION_INFO, UNDOCUMENTED
+
+    lines = [
+        "# Scenario reference",
+        "",
+        "<!-- generated by `optimize --scenario-reference > docs/scenario-reference.md` from",
+        "     planner/scenario.py and planner/keys.py; tests/test_defaults.py checks it -->",
+        "",
+        "A scenario is a TOML file of the sections below (`optimize NAME --show-scenario` "
+        "prints a built-in one: " + ", ".join(f"`{n}`" for n in BUILTIN_SCENARIOS) + "). "
+        "A key or a section the file leaves out takes `paper-simulation`'s value, the "
+        "default column, except `design.cushion` and `system.x0`/`xhat0` when those do not "
+        "fit the file's region (they are then derived from it, see their rows); an error "
+        "on a key the file does not set says so. Unknown keys are refused with the closest "
+        "name. Units: m, s, rad (never degrees), m/s, m/s^2, m^2 for `V`.",
+        "",
+        "Read by: *both designs* (the paper's `smootherstep` and the `nlp`), *nlp* or "
+        "*smootherstep* only, *closed loop* (the simulator: the designs' certificates do "
+        "not depend on it), *everything* (the model that bounds, designs and simulator "
+        "share).",
+        "",
+        "Contents: " + ", ".join(f"[`{s}`](#{s})" for s in ["name", *_SECTIONS]),
+        "",
+    ]
+    header = ["| key | type | unit | default | allowed | read by | meaning |",
+              "|---|---|---|---|---|---|---|"]
+    lines += ["## name", "", SECTION_INFO["name"], ""] + header
+    info = KEYS["name"]["name"]
+    lines += [f"| `name` | str |  | \"custom\" or the file's stem | {_ref_cell(info.allowed)} | "
+              f"{info.read_by} | {_ref_cell(info.meaning)} |", ""]
+    kinds = {"region": REGION_KEYS, "path": PATH_KEYS}
+    for sec, cls in _SECTIONS.items():
+        title = "region` / `[[regions]]" if sec == "region" else sec
+        lines += [f"## {sec}", "", f"`[{title}]`: {SECTION_INFO.get(sec, '')}", ""]
+        if sec in kinds:
+            lines += ["Keys by kind: " + "; ".join(
+                f"`{k}`: " + ", ".join(f"`{x}`" for x in keys)
+                for k, keys in kinds[sec].items()) + ".", ""]
+        lines += header
+        for f in fields(cls):
+            default = f.default if f.default is not MISSING else f.default_factory()
+            info = KEYS.get(sec, {}).get(f.name, UNDOCUMENTED)
+            kind = {("system", "A"): "float or list of lists",
+                    ("path", "others"): "str or list of float"}.get((sec, f.name),
+                                                                   str(f.type).replace("|", "or"))
+            lines.append(f"| `{f.name}` | {_ref_cell(kind)} | {_ref_cell(info.unit)} | "
+                         f"{_ref_cell(_ref_value(default))} | {_ref_cell(info.allowed)} | "
+                         f"{info.read_by} | "
+                         f"{_ref_cell(info.meaning)} |")
+        if sec == "bounds":
+            for alias, target, rule in (("z_max", "V_M", "V_M = z_max^2 / 2"),
+                                        ("z_min", "V_T", "V_T = z_min^2 / 2"),
+                                        ("e_max", "V_M", "V_M = e_max^2 / 4"),
+                                        ("e_min", "V_T", "V_T = e_min^2 / 4")):
+                lines.append(f"| `{alias}` | float | m | (not set) | > 0; instead of "
+                             f"`{target}` | everything | `{rule}` (a bound on "
+                             f"`{'||z||' if alias[0] == 'z' else '||e||'}`). |")
+        lines.append("")
+    return "\n".join(lines)

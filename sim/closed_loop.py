@@ -27,6 +27,8 @@ from planner.kinematics import blend_position, curve_position, sigma_value
 from planner.problem import as_problem
 from planner.reference import CURVE_DEGREE
 
+from .progress import progress_bar
+
 __all__ = ["SimLog", "simulate", "Disturbance", "SimulationError", "MAX_SAMPLES", "Batch",
            "sqrt_threshold"]
 
@@ -45,7 +47,17 @@ _SWITCH_EPS = 1e-9
 
 
 class SimulationError(RuntimeError):
-    """The closed loop cannot run or stopped (non-finite state, too large)."""
+    """The closed loop cannot run or stopped (non-finite state, too large).
+
+    Examples
+    --------
+    >>> from planner import SmootherstepPolicy
+    >>> try:
+    ...     simulate("paper-simulation", SmootherstepPolicy, seeds=range(10**6))
+    ... except SimulationError as exc:
+    ...     print(str(exc)[:26])
+    simulation too large: 1000
+    """
 
 
 @dataclass
@@ -71,6 +83,13 @@ class SimLog:
         The policy, with its reference and schedule.
     seed : int
     disturbance : str
+
+    Examples
+    --------
+    >>> from planner import SmootherstepPolicy
+    >>> log, = simulate("paper-simulation", SmootherstepPolicy, seeds=[0], duration=1.0)
+    >>> log.t.shape, log.x.shape, log.switches[0]
+    ((1001,), (1001, 3), (0.0, 'stable'))
     """
 
     t: np.ndarray
@@ -92,6 +111,32 @@ class SimLog:
         """``||z|| = sqrt(||e1||^2 + ||e2||^2)``."""
         return np.sqrt(2.0 * self.V)
 
+    def __repr__(self) -> str:
+        name = getattr(self.policy, "name", type(self.policy).__name__)
+        return (f"SimLog({name}, seed {self.seed}, {self.disturbance}, 0-{self.t[-1]:.4g} s, "
+                f"{self.t.size} samples, {len(self.switches)} switches, "
+                f"{len(self.crossings)} crossings)")
+
+    def plot(self, kind: str = "trajectory", ax=None, *, title=None):
+        """Draw the run; returns the axes: ``"trajectory"`` (the reference and the true state
+        over ``F``), ``"V"`` (``V(t)`` with ``V_M``, ``V_T``), ``"z"`` (``||z(t)||``) or
+        ``"errors"`` (``||e1(t)||``, ``||e2(t)||``) (:func:`planner.plotting.plot_log`).
+
+        Examples
+        --------
+        >>> import matplotlib
+        >>> matplotlib.use("Agg")
+        >>> from planner import SmootherstepPolicy
+        >>> log, = simulate("paper-simulation", SmootherstepPolicy, seeds=[0], duration=2.0)
+        >>> log
+        SimLog(smootherstep, seed 0, uniform, 0-2 s, 2001 samples, 2 switches, 1 crossings)
+        >>> log.plot("V").get_ylabel()
+        '$V$ (m$^2$)'
+        """
+        from planner.plotting import plot_log
+
+        return plot_log(self, kind, ax, title=title)
+
 
 class Disturbance:
     """The disturbance process, one draw per run and step.
@@ -109,6 +154,12 @@ class Disturbance:
     -----
     The random kinds are drawn from each run's own generator in blocks of steps
     (:meth:`block`); a block of ``K`` uniform steps is the same stream as ``K`` single draws.
+
+    Examples
+    --------
+    >>> d = Disturbance("adversarial", 3, 0.1)
+    >>> d.kind, d.dbar
+    ('adversarial', 0.1)
     """
 
     RANDOM = ("uniform", "bounded")
@@ -753,7 +804,7 @@ class _LogSink:
 def simulate(problem, make_policy, *, seeds=(0,), disturbance: str | None = None,
              duration: float | None = None, dt: float | None = None,
              disturbance_scale: float = 1.0, actuator_lag: float = 0.0,
-             measurement_noise: float = 0.0):
+             measurement_noise: float = 0.0, progress: bool | None = False):
     """Run the closed loop for several seeds at once.
 
     Parameters
@@ -776,6 +827,9 @@ def simulate(problem, make_policy, *, seeds=(0,), disturbance: str | None = None
     measurement_noise : float
         Standard deviation (per component) of noise on the state measurement the observer
         uses inside ``F`` (unmodelled; 0: none).
+    progress : bool, optional
+        Progress on stderr over the system-steps (:func:`sim.progress.progress_bar`): ``None``
+        a bar on a terminal, else a line at most every few seconds; ``False`` (default) none.
 
     Returns
     -------
@@ -810,4 +864,9 @@ def simulate(problem, make_policy, *, seeds=(0,), disturbance: str | None = None
     b = Batch(pb, make_policy, seeds, disturbance=disturbance, duration=duration, dt=dt,
               disturbance_scale=disturbance_scale, actuator_lag=actuator_lag,
               measurement_noise=measurement_noise)
-    return b.run(_LogSink())
+    bar = progress_bar(R * (N - 1), "step", "closed loop", progress)
+    try:
+        return b.run(_LogSink(), progress=(lambda m: bar.update(m * R)) if bar else None)
+    finally:
+        if bar is not None:
+            bar.close()

@@ -1,10 +1,13 @@
 """Shared scenario builders and fixtures for the tests."""
 
+import os
+
 import matplotlib
 import numpy as np
 import pytest
 
 matplotlib.use("Agg")
+os.environ["DWELLPLAN_PROGRESS_EVERY"] = "inf"   # no progress lines in the commands tests run
 
 from planner import load_scenario  # noqa: E402
 
@@ -30,6 +33,14 @@ def pytest_collection_modifyitems(config, items):
 def _fixed_seed():
     np.random.seed(12345)
     yield
+
+
+@pytest.fixture(autouse=True)
+def _no_progress_lines(monkeypatch):
+    """No progress lines on the captured stderr (tests/test_names.py checks them)."""
+    import sim.progress
+
+    monkeypatch.setattr(sim.progress, "EVERY_S", float("inf"))
 
 
 
