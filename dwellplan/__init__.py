@@ -22,8 +22,9 @@ Examples
 True
 >>> dwellplan.DESIGNS, sorted(dwellplan.METHODS)
 (('nlp', 'smootherstep'), ['paper', 'single-integrator', 'tight'])
->>> list(dwellplan.BUILTIN_SCENARIOS)
-['paper-simulation', 'paper-experiment', 'mocap-rectangle', 'two-zones']
+>>> list(dwellplan.BUILTIN_SCENARIOS)  # doctest: +NORMALIZE_WHITESPACE
+['paper-simulation', 'paper-experiment', 'mocap-rectangle', 'two-zones',
+ 'rotating-current', 'double-gyre']
 >>> p = dwellplan.plan("paper-simulation", design="nlp", cycles=2, vmax=5.5, amax=38.0)
 >>> p.certificate.passed
 True
