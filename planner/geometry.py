@@ -128,7 +128,9 @@ class Geometry:
         return self.path.state(t)
 
     def nearest(self, t) -> np.ndarray:
-        """The index of the member nearest to ``g(t)``."""
+        """The index of the member nearest to ``g(t)`` (one region: 0, no path evaluated)."""
+        if len(self.members) == 1:
+            return np.zeros(np.shape(t), dtype=int)
         return self.region.nearest(self.path.position(t))
 
     def smoothed(self, member: int) -> bool:

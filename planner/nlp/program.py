@@ -21,6 +21,7 @@ import numpy as np
 from ..kinematics import blend_state, hermite, radial_blend, radial_norms, sigma
 from ..problem import as_problem
 from .families import FAMILIES
+from .evaluate import BufferedFunction
 from .newton import active_set_newton
 from .options import NlpOptions
 from .unpack import unpack
@@ -516,6 +517,7 @@ class ExcursionProgram:
         self._g_fun = ca.Function("g", [W, p], [G])
         self._symbols = (W, G, p, -share)
         self._kkt = self._c = None     # the fast path's KKT system: built on first use
+        self._solution_eval = None     # _solution_fun on numpy buffers: built on first use
         self.lbw, self.ubw = np.array(b.lbw), np.array(b.ubw)
         self.lbg, self.ubg = np.array(b.lbg), np.array(b.ubg)
         self.var_names, self.tags = b.names, b.tags
@@ -555,8 +557,12 @@ class ExcursionProgram:
         # one dense output (gradient, constraints, Jacobian, Hessian): one conversion a call
         Jg = ca.densify(ca.jacobian(G, W))
         Hl = ca.densify(ca.hessian(lag, W)[0])
+        # common subexpressions evaluated once (the Hessian of a smooth maximum repeats its
+        # terms): the same numbers, about a third fewer instructions
         self._kkt = ca.Function("kkt", [W, lam, p], [ca.vertcat(ca.gradient(lag, W), G,
-                                                                ca.vec(Jg.T), ca.vec(Hl))])
+                                                                ca.vec(Jg.T), ca.vec(Hl))],
+                                {"cse": True})
+        self._kkt_eval = BufferedFunction(self._kkt)   # called on numpy buffers, no DM
         if self.options.codegen:
             self._c = self._compiled_kkt(W, G, p, f)
 
@@ -700,7 +706,9 @@ class ExcursionProgram:
         """The planned phases of a point of the program (:func:`planner.nlp.unpack.unpack`)."""
         # IPOPT may relax bounds by ~1e-8: clamp to them so segments never overlap
         x = np.minimum(np.maximum(xv, self.lbw), self.ubw)
-        return unpack(self._layout, np.array(self._solution_fun(x, p)).ravel())
+        if self._solution_eval is None:
+            self._solution_eval = BufferedFunction(self._solution_fun)
+        return unpack(self._layout, self._solution_eval(x, p)[0])
 
     def kkt(self, x, lam, p):
         """Gradient of the Lagrangian, constraints, Jacobian and Hessian, in one vector."""
@@ -716,7 +724,7 @@ class ExcursionProgram:
         self.prepare_fast_path()
         c = self._c
         if c is None:
-            out = self._kkt(x, lam, p).full().ravel()
+            out = self._kkt_eval(x, lam, p)[0]
             J = out[n + m:n + m + m * n].reshape(m, n)
             return out[:n], out[n:n + m], J[A], out[n + m + m * n:].reshape(n, n)
         gf, gv, hf = c["base"](x, p)
@@ -742,8 +750,7 @@ class ExcursionProgram:
     def newton_parameters(self, p):
         """The parameters as :meth:`kkt_system` and :meth:`constraints` take them in a loop
         (converted once)."""
-        self.prepare_fast_path()
-        return np.asarray(p, float) if self._c is not None else ca.DM(p)
+        return np.asarray(p, float).ravel()
 
     def constraints(self, x, p) -> np.ndarray:
         """The constraint values at ``x``."""
