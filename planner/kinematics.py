@@ -95,23 +95,9 @@ def _is_zero(x) -> bool:
     return isinstance(x, (int, float)) and x == 0
 
 
-def sigma_value(r, s0=0.0, s1=0.0, *, out=None):
+def sigma_value(r, s0=0.0, s1=0.0):
     """The blend weight ``sigma(r) = S(r) + s0 h0(r) + s1 h1(r)`` alone (the closed loop needs
-    no derivative: its feedforward is the reference's increment over a step).
-
-    ``out`` (numpy arrays only): a ``(3, ...)`` buffer; the weight is written into ``out[0]``
-    (returned) by the same operations in the same order, without temporaries (the batched
-    closed loop calls it every step; ``out[1:]`` is scratch).
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> r, buf = np.linspace(0.0, 1.0, 5), np.empty((3, 5))
-    >>> bool(np.array_equal(sigma_value(r, 0.5, 2.0, out=buf), sigma_value(r, 0.5, 2.0)))
-    True
-    """
-    if out is not None:
-        return _sigma_value_into(r, s0, s1, out)
+    no derivative: its feedforward is the reference's increment over a step)."""
     s = _smootherstep_value(r)
     if _is_zero(s0) and _is_zero(s1):
         return s
@@ -158,78 +144,15 @@ def hermite(r, T, a, b, v0=0.0, v1=0.0):
     return x, xd, xdd
 
 
-def blend_position(s, frame_point, normal, path_point, wA, dA, dW, dD, *, out=None,
-                   work=None):
+def blend_position(s, frame_point, normal, path_point, wA, dA, dW, dD):
     """Position of a blend from its weight ``s = sigma(r)``: ``x_b + d n + w (g - x_b)`` with
     ``w = s dW + wA``, ``d = s dD + dA`` (``dW = wB - wA``, ``dD = dB - dA``).
 
-    Evaluated as ``d n + x_b + w (g - x_b)``, in that order, for every caller. ``out`` and
-    ``work`` (numpy arrays only): the position written into ``out`` (returned, the shape of
-    the result) by the same operations, ``work`` a ``(4, ...)`` scratch buffer of the
-    weights' shape.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> s, xb, n, g = np.linspace(0, 1, 4), np.ones((2, 1)), np.zeros((2, 1)), np.zeros((2, 1))
-    >>> n[0] = -1.0
-    >>> args = (s, xb, n, g, np.zeros(4), np.full(4, 0.1), np.ones(4), np.full(4, -0.1))
-    >>> out, work = np.empty((2, 4)), np.empty((4, 4))
-    >>> bool(np.array_equal(blend_position(*args, out=out, work=work), blend_position(*args)))
-    True
+    Evaluated as ``d n + x_b + w (g - x_b)``, in that order, for every caller.
     """
-    if out is not None:
-        return _blend_position_into(s, frame_point, normal, path_point, wA, dA, dW, dD, out,
-                                    work)
     w = s * dW + wA
     d = s * dD + dA
     return d * normal + frame_point + w * (path_point - frame_point)
-
-
-def _sigma_value_into(r, s0, s1, out):
-    """:func:`sigma_value` into ``out[0]``: ``S(r) = ((6 r - 15) r + 10) r^3``, then
-    ``+ h0(r) s0 + h1(r) s1`` with ``h0 = ((-3 r + 8) r - 6) r^3 + r``,
-    ``h1 = ((-3 r + 7) r - 4) r^3`` (the operations of :func:`_smootherstep_value`,
-    :func:`_h0_value`, :func:`_h1_value`, in their order)."""
-    import numpy as np
-
-    s, r3, h = out[0], out[1], out[2]
-    np.multiply(r, 6.0, out=s)
-    s -= 15.0
-    s *= r
-    s += 10.0
-    np.multiply(r, r, out=r3)
-    r3 *= r
-    s *= r3
-    if _is_zero(s0) and _is_zero(s1):
-        return s
-    for c0, c1, slope, plus_r in ((8.0, 6.0, s0, True), (7.0, 4.0, s1, False)):
-        np.multiply(r, -3.0, out=h)
-        h += c0
-        h *= r
-        h -= c1
-        h *= r3
-        if plus_r:
-            h += r
-        h *= slope
-        s += h
-    return s
-
-
-def _blend_position_into(s, frame_point, normal, path_point, wA, dA, dW, dD, out, work):
-    """:func:`blend_position` into ``out``: ``(d n + x_b) + w (g - x_b)``."""
-    import numpy as np
-
-    w, d, tmp = work[0], work[1], work[2:4]
-    np.multiply(s, dW, out=w)
-    w += wA
-    np.multiply(s, dD, out=d)
-    d += dA
-    np.multiply(d, normal, out=out)
-    out += frame_point
-    np.multiply(w, np.subtract(path_point, frame_point), out=tmp)
-    out += tmp
-    return out
 
 
 def blend_state(sig, T, frame, path, A, B):

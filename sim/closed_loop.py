@@ -388,20 +388,15 @@ class Batch:
         np.divide(rb, self.TT, out=rb)
         np.maximum(rb, 0.0, out=rb)
         np.minimum(rb, 1.0, out=rb)
-        # into buffers (no temporaries): the same operations as the plain calls
-        sb = self._sbuf
-        s = (sigma_value(rb, self.S0, self.S1, out=sb) if self._nslope
-             else sigma_value(rb, out=sb))
+        s = sigma_value(rb, self.S0, self.S1) if self._nslope else sigma_value(rb)
         if self._B2.shape[0] == 1:
             xb, nin = self._B2[0, jg], self._N2[0, jg]
         else:       # each run's own region: (2, R) columns
             xb, nin = self._B2[self.MEM, jg, :, 0].T, self._N2[self.MEM, jg, :, 0].T
+        pos = blend_position(s, xb, nin, self._G2[jg], self.WA, self.DA,
+                             self.DW, self.DD)
         i, j = self.P
-        adjacent = j == i + 1
-        pos = blend_position(s, xb, nin, self._G2[jg], self.WA, self.DA, self.DW, self.DD,
-                             out=out[i:i + 2] if adjacent else self._pbuf, work=self._pwork)
-        if not adjacent:
-            out[i], out[j] = pos
+        out[i], out[j] = pos
         if self._ncurve:        # the runs on a trajectory in the plane
             cur = self.CUR
             tc = np.minimum(np.maximum(tau - self.T0[cur], 0.0), self.TT[cur])
@@ -532,7 +527,6 @@ class Batch:
         self._coef = [None] * R
         self._ncurve = 0
         self._rbuf = [np.empty(R)]
-        self._sbuf, self._pbuf, self._pwork = np.empty((3, R)), np.empty((2, R)), np.empty((4, R))
         self._ibuf = [np.empty((2, R)), np.empty(R)]
         self._g0 = self._g1 = -1
         self.next_switch = np.zeros(R)

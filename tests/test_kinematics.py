@@ -117,27 +117,3 @@ def test_program_kinematics_match_the_reference(problem, a, b, s0, s1):
     assert got[:, 0] == pytest.approx(sd, abs=1e-12)
     assert got[:, 1] == pytest.approx(np.sum(xd[:, :2] ** 2, axis=1), rel=1e-10)
     assert got[:, 2] == pytest.approx(np.sum(xdd[:, :2] ** 2, axis=1), rel=1e-9, abs=1e-9)
-
-
-def test_the_buffered_blend_equals_the_plain_one_bit_for_bit():
-    """sigma_value and blend_position into buffers (the batched closed loop) give the plain
-    calls' numbers exactly, with and without end slopes, for one frame and per-run frames."""
-    from planner.kinematics import blend_position, sigma_value
-
-    rng = np.random.default_rng(5)
-    R = 37
-    r = np.clip(rng.uniform(-0.2, 1.2, R), 0.0, 1.0)
-    s0, s1 = rng.normal(size=R), rng.normal(size=R)
-    buf = np.full((3, R), np.nan)
-    for args in ((r,), (r, s0, s1)):
-        want = sigma_value(*args)
-        got = sigma_value(*args, out=buf)
-        assert np.shares_memory(got, buf) and got.tobytes() == want.tobytes()
-    weights = [rng.normal(size=R) for _ in range(4)]
-    for shape in ((2, 1), (2, R)):
-        xb, n, g = (rng.normal(size=shape) for _ in range(3))
-        want = blend_position(want, xb, n, g, *weights)
-        out, work = np.full((2, R), np.nan), np.full((4, R), np.nan)
-        got = blend_position(buf[0], xb, n, g, *weights, out=out, work=work)
-        assert got is out and got.tobytes() == blend_position(buf[0], xb, n, g,
-                                                              *weights).tobytes()
