@@ -2,7 +2,7 @@
 
 from . import need
 
-FAMILIES = ["smootherstep", "quintic", "free", "optimal"]
+FAMILIES = ["smootherstep", "quintic", "free"]
 SIZES = {"smootherstep": {"solves": 100, "cold": 5}, "quintic": {"solves": 60, "cold": 5},
          "free": {"solves": 15, "cold": 3}}
 
@@ -41,3 +41,23 @@ class Replanning:
 
     def track_cold_ms(self, cache, family):
         return cache[family]["cold"]
+
+
+class ReplanningOptimal:
+    """The same figures of the ``"optimal"`` family, at the exits its closed loop meets (its
+    runs are slow: a class of its own, to select or leave out with ``--bench``)."""
+
+    unit = "ms"
+    timeout = 1800
+
+    def setup_cache(self):
+        r = _replan("optimal")
+        if "warm" not in r:
+            raise NotImplementedError(r.get("infeasible", "no warm solves"))
+        return {"warm": r["warm"]["median"], "cold": r["cold"]["median"]}
+
+    def track_warm_ms(self, cache):
+        return cache["warm"]
+
+    def track_cold_ms(self, cache):
+        return cache["cold"]
