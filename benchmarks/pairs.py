@@ -27,9 +27,51 @@ FIGURES = [("warm_cpu_ms", "warm replanning, median CPU per solve (ms)"),
            ("steps_per_s", "batched closed loop (steps per wall s, the suite's figure)")]
 
 
+PARTS = [("sim.closed_loop", "Batch", "_switch"), ("sim.closed_loop", "Batch", "_ref_all"),
+         ("sim.closed_loop", "Batch", "_inside"), ("sim.closed_loop", "Batch", "_draw"),
+         ("sim.montecarlo", "_FigureSink", "step"), ("sim.montecarlo", None, "_figures")]
+"""The closed loop's parts timed by ``--what parts`` (CPU time of each, summed)."""
+
+
+def parts() -> dict:
+    """CPU time (s) of :data:`PARTS` and of the whole 200-run, 30 s batch of the paper's design
+    (``throughput_batched``'s Monte Carlo, once), each method wrapped."""
+    import importlib
+
+    from benchmarks import suite
+    from planner.plan import online_policy
+
+    acc = {}
+
+    def wrap(owner, name):
+        fn = getattr(owner, name)
+
+        def timed_part(*a, **kw):
+            c = time.process_time()
+            try:
+                return fn(*a, **kw)
+            finally:
+                acc[name] = acc.get(name, 0.0) + time.process_time() - c
+        setattr(owner, name, timed_part)
+
+    for module, cls, name in PARTS:
+        mod = importlib.import_module(module)
+        wrap(getattr(mod, cls) if cls else mod, name)
+    mc = importlib.import_module("sim.montecarlo")
+    sc, factory = suite._scenario(), online_policy("smootherstep")
+    mc.montecarlo(sc, factory, range(5), duration=1.0, progress=False)
+    acc.clear()
+    c = time.process_time()
+    mc.montecarlo(sc, factory, range(200), duration=30.0, progress=False)
+    return {"batch_cpu_s": time.process_time() - c, **{f"{k}_cpu_s": v for k, v in acc.items()}}
+
+
 def measure(what: str) -> dict:
     """The figures of the checkout on ``sys.path`` (run in the child process)."""
     from benchmarks import suite
+
+    if what == "parts":
+        return parts()
 
     def timed_cpu(fn, *args, **kw):
         c = time.process_time()
@@ -78,9 +120,10 @@ def main(argv=None) -> int:
     ap.add_argument("old", nargs="?", help="checkout of the reference commit")
     ap.add_argument("new", nargs="?", help="checkout of the commit compared with it")
     ap.add_argument("--pairs", type=int, default=4)
-    ap.add_argument("--what", choices=("both", "replan", "batched"), default="both")
+    ap.add_argument("--what", choices=("both", "replan", "batched", "parts"), default="both")
     ap.add_argument("--json", help="write the pairs here")
-    ap.add_argument("--child", choices=("both", "replan", "batched"), help=argparse.SUPPRESS)
+    ap.add_argument("--child", choices=("both", "replan", "batched", "parts"),
+                    help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.child:
         print(json.dumps(measure(args.child)))
@@ -92,9 +135,10 @@ def main(argv=None) -> int:
         order = (args.old, args.new) if i % 2 == 0 else (args.new, args.old)
         got = {c: _child(c, args.what) for c in order}
         rows.append((got[args.old], got[args.new]))
+        keys = [k for k, _ in FIGURES] if args.what != "parts" else list(got[args.old])
         print(f"pair {i + 1}: " + "; ".join(
-            f"{k} {got[args.old][k]:.4g} -> {got[args.new][k]:.4g}" for k, _ in FIGURES
-            if got[args.old].get(k) is not None), flush=True)
+            f"{k} {got[args.old][k]:.4g} -> {got[args.new].get(k, float('nan')):.4g}"
+            for k in keys if isinstance(got[args.old].get(k), float)), flush=True)
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(rows, fh)
