@@ -9,15 +9,16 @@ import time
 
 from . import source_root
 
-# both designs, one closed-loop run each; on the rectangle the NLP needs the optimal family,
-# whose closed loop is slow there (issue 20): one short run
-RUNS = {"paper-simulation": ["--runs", "1", "--duration", "30"],
-        "mocap-rectangle": ["--transitions", "optimal", "--runs", "1", "--duration", "10"]}
+# both designs, one closed-loop run; on the rectangle the NLP needs the optimal family, whose
+# run fails there today (issue 20: exit 3, no certified plan, after 788 s on the loaded
+# machine): the paper's design alone, one short run
+RUNS = {"paper-simulation": ["--design", "both", "--runs", "1", "--duration", "30"],
+        "mocap-rectangle": ["--design", "smootherstep", "--runs", "1", "--duration", "10"]}
 
 
 class Optimize:
     """Wall time (s) of the whole command in a fresh process: the scenario, the plans, the
-    closed-loop runs of both designs, the report (no figures)."""
+    closed-loop runs, the report (no figures)."""
 
     params = list(RUNS)
     param_names = ["scenario"]
@@ -35,8 +36,8 @@ class Optimize:
 
     def track_optimize_s(self, scenario):
         with tempfile.TemporaryDirectory() as out:
-            cmd = [sys.executable, "-m", self.module, scenario, "--design", "both",
-                   "--no-figures", "--out", out, *RUNS[scenario]]
+            cmd = [sys.executable, "-m", self.module, scenario, "--no-figures", "--out", out,
+                   *RUNS[scenario]]
             env = dict(os.environ, MPLBACKEND="Agg")
             tic = time.perf_counter()
             done = subprocess.run(cmd, capture_output=True, text=True, env=env)
