@@ -63,6 +63,9 @@ _REGULARISE = 1e-10
 _TIE_BREAK = 1e-3
 """Weight of the stable phases' braking and launching time in the objective (per second)."""
 
+PLANE_MU_INIT = 1e-3
+"""IPOPT's initial barrier parameter of a cold solve here (IPOPT's default: 0.1)."""
+
 BRAKE_MARGIN = 2e-2
 """Extra depth margin of a brake's samples (m)."""
 
@@ -509,7 +512,11 @@ class PlaneProgram:
                 "ipopt.tol": 1e-8, "ipopt.max_iter": 1000, "ipopt.mu_strategy": "monotone"}
         opts.update(self.options.solver_options)
         nlp = {"x": W, "p": p, "f": f, "g": G}
-        self._solver = ca.nlpsol("plane_program", "ipopt", nlp, opts)
+        # cold solves (from a guess) start with a small barrier parameter: from IPOPT's 0.1,
+        # starts 1e-9 apart ended differently (Restoration_Failed, or another local optimum;
+        # tests/test_knife_edges.py)
+        cold = {"ipopt.mu_init": PLANE_MU_INIT, **self.options.solver_options}
+        self._solver = ca.nlpsol("plane_program", "ipopt", nlp, {**opts, **cold})
         # warm solves start at the last optimum: the adaptive barrier update stays there
         warm = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_strategy": "adaptive",
                 "ipopt.warm_start_bound_push": 1e-6, "ipopt.warm_start_mult_bound_push": 1e-6}
