@@ -23,6 +23,8 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _parser() -> argparse.ArgumentParser:
+    from planner.scenario import DISTURBANCE_KINDS
+
     p = _Parser(prog="optimize", description=(
         "Plan switching trajectories for path following with intermittent state feedback, "
         "certify them, and compare the NLP design with the paper's smootherstep design in "
@@ -41,7 +43,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--duration", type=float, default=None, help="mission time (s)")
     p.add_argument("--seed", type=int, default=None, help="first seed")
     p.add_argument("--runs", type=int, default=None, help="closed-loop runs per design")
-    p.add_argument("--disturbance", choices=("uniform", "bounded", "adversarial", "none"),
+    p.add_argument("--disturbance", choices=DISTURBANCE_KINDS,
                    default=None, help="override the scenario's disturbance process")
     p.add_argument("--transitions", choices=("smootherstep", "quintic", "free", "optimal"),
                    default="smootherstep",

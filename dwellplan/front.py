@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from planner.scenario import DISTURBANCE_KINDS
+
 from .studies import markdown_table, tracking_front
 
 __all__ = ["main"]
@@ -29,7 +31,7 @@ def main(argv=None) -> int:
     ap.add_argument("--tolerances", type=float, nargs="+", default=[0.1, 0.2],
                     help="distances to the path (m)")
     ap.add_argument("--disturbances", nargs="+", default=["uniform", "adversarial"],
-                    choices=("uniform", "bounded", "adversarial", "none"))
+                    choices=DISTURBANCE_KINDS)
     ap.add_argument("--duration", type=float, default=None, help="mission time (s)")
     args = ap.parse_args(argv)
     front = tracking_front(args.scenario, args.tolerances, disturbances=args.disturbances,

@@ -43,7 +43,7 @@ from planner.nlp import NlpOptions
 from planner.plan import DESIGNS
 from planner.plotting import COLORS, figure_png, new_figure
 from planner.problem import as_problem
-from planner.scenario import Scenario, ScenarioError, load_scenario
+from planner.scenario import DISTURBANCE_KINDS, Scenario, ScenarioError, load_scenario
 from sim.distributed import FigureStats, batch_size, connect, summarize
 from sim.jobs import Design, jobs_for
 from sim.metrics import FIGURES
@@ -59,7 +59,7 @@ fields (``solver_options`` aside) and the NLP's limits."""
 TOP_KEYS = ("scenario", "designs", "seeds", "duration", "disturbance", "batch", "nlp", "grid")
 """Keys of a sweep file."""
 
-DISTURBANCES = ("uniform", "bounded", "adversarial", "none")
+DISTURBANCES = DISTURBANCE_KINDS
 
 MAX_POINTS = 10000
 """Most rows (grid points times designs) a sweep may have."""

@@ -17,6 +17,7 @@ __all__ = [
     "ScenarioError",
     "System",
     "Disturbance",
+    "DISTURBANCE_KINDS",
     "Gains",
     "Bounds",
     "Region",
@@ -215,55 +216,158 @@ class System:
         return self.A * x
 
 
+DISTURBANCE_KINDS = ("uniform", "bounded", "adversarial", "none", "gust", "step")
+"""The disturbance processes (``disturbance.kind``)."""
+
+DISTURBANCE_KEYS = {"uniform": ("low", "high", "bound"), "bounded": ("low", "high", "bound"),
+                    "adversarial": ("low", "high", "bound"), "none": ("low", "high", "bound"),
+                    "gust": ("mean", "sigma", "tau", "bound"),
+                    "step": ("low", "high", "before", "step_time", "bound")}
+"""The keys of each disturbance kind (besides ``kind``)."""
+
+
 @dataclass(frozen=True)
 class Disturbance:
     """The disturbance ``d`` and its Euclidean bound ``dbar``.
 
     Attributes
     ----------
-    kind : {"uniform", "bounded", "adversarial", "none"}
+    kind : {"uniform", "bounded", "adversarial", "none", "gust", "step"}
         ``uniform``: each component uniform on ``[low, high]``, drawn every step (the paper);
         ``bounded``: uniform in the ball of radius ``bound``; ``adversarial``:
-        ``d = dbar e2 / ||e2||``, the worst case for the estimation error; ``none``: ``d = 0``.
+        ``d = dbar e2 / ||e2||``, the worst case for the estimation error; ``none``: ``d = 0``;
+        ``gust``: coloured noise about a mean, ``d = clip(mean + y)`` with ``y`` an
+        Ornstein-Uhlenbeck process per component (stationary standard deviation ``sigma``,
+        correlation time ``tau``; started from its stationary law), clipped to the ball of
+        radius ``dbar``; ``step``: the uniform process on ``[low, high]`` whose mean is
+        ``before`` (each component) until ``step_time`` and ``(low + high)/2`` from then on.
     low, high : float
-        Component range of the uniform kind.
+        Component range of the uniform and step kinds.
+    mean : float or tuple of float
+        Gust: its mean, one number for every component or one per component.
+    sigma : float
+        Gust: stationary standard deviation of each component about the mean (>= 0).
+    tau : float
+        Gust: correlation time (s, > 0): ``E[y(t) y(t+s)] = sigma^2 exp(-s/tau)``.
+    before : float
+        Step: the component mean before ``step_time``.
+    step_time : float
+        Step: when the mean changes (s, >= 0).
     bound : float or None
-        The Euclidean bound ``dbar``; for the uniform kind it defaults to
-        ``sqrt(n) max(|low|, |high|)``.
+        The Euclidean bound ``dbar``; by default ``sqrt(n) max(|low|, |high|)`` for the
+        uniform kind, the same over both ranges for the step kind, and
+        ``sqrt(n) (max |mean| + 3 sigma)`` for the gust kind; required for ``bounded`` and
+        ``adversarial``.
+
+    Keys of another kind are refused when given (:data:`DISTURBANCE_KEYS`); the object keeps
+    its kind's keys only (the others at their defaults).
     """
 
     kind: str = "uniform"
     low: float = 0.0
     high: float = 0.06
     bound: float | None = None
+    mean: Any = 0.0
+    sigma: float = 0.0
+    tau: float = 1.0
+    before: float = 0.0
+    step_time: float = 15.0
 
     def __post_init__(self):
-        _choice("disturbance.kind", self.kind, ("uniform", "bounded", "adversarial", "none"))
+        kind = _choice("disturbance.kind", self.kind, DISTURBANCE_KINDS)
+        keys = DISTURBANCE_KEYS[kind]
+        for f in fields(self):          # the other kinds' keys at their defaults
+            if f.name not in ("kind", "bound") and f.name not in keys:
+                object.__setattr__(self, f.name, f.default)
         object.__setattr__(self, "low", _finite("disturbance.low", self.low))
         object.__setattr__(self, "high", _finite("disturbance.high", self.high))
         if self.high < self.low:
             _fail("disturbance.high", self.high, f"must be >= disturbance.low = {self.low}")
+        if isinstance(self.mean, (list, tuple)):
+            object.__setattr__(self, "mean", _vector("disturbance.mean", self.mean))
+        else:
+            object.__setattr__(self, "mean", _finite("disturbance.mean", self.mean))
+        object.__setattr__(self, "sigma", _finite("disturbance.sigma", self.sigma, low=0.0))
+        object.__setattr__(self, "tau", _finite("disturbance.tau", self.tau, low=0.0,
+                                                low_open=True))
+        object.__setattr__(self, "before", _finite("disturbance.before", self.before))
+        object.__setattr__(self, "step_time", _finite("disturbance.step_time", self.step_time,
+                                                      low=0.0))
         if self.bound is not None:
             object.__setattr__(self, "bound", _finite("disturbance.bound", self.bound, low=0.0))
         elif self.kind in ("bounded", "adversarial"):
             _fail("disturbance.bound", None, f"is required for kind {self.kind!r}")
 
+    def means(self, dim: int) -> np.ndarray:
+        """The gust's mean as ``dim`` components."""
+        if isinstance(self.mean, tuple):
+            return np.array(self.mean, float)
+        return np.full(dim, float(self.mean))
+
     def _check_dim(self, dim: int) -> None:
-        """A uniform process must stay within an explicitly given bound (its largest draw
-        has norm ``sqrt(n) max(|low|, |high|)``)."""
-        if self.kind == "uniform" and self.bound is not None:
-            largest = math.sqrt(dim) * max(abs(self.low), abs(self.high))
+        """A uniform (or step) process must stay within an explicitly given bound (its
+        largest draw has norm ``sqrt(n) max(|low|, |high|)``, over both ranges for a step); a
+        gust's mean must have ``n`` components and lie within the bound."""
+        if self.kind == "gust":
+            if isinstance(self.mean, tuple) and len(self.mean) != dim:
+                _fail("disturbance.mean", list(self.mean),
+                      f"must be one number or {dim} numbers (system.dim)")
+            norm = float(np.linalg.norm(self.means(dim)))
+            if norm > self.dbar(dim) * (1 + 1e-12):
+                _fail("disturbance.mean", _plain(self.mean),
+                      f"its norm {norm:.6g} exceeds the bound dbar = {self.dbar(dim):.6g}: the "
+                      f"clipped process would not have this mean")
+        if self.kind in ("uniform", "step") and self.bound is not None:
+            largest = self._largest(dim)
             if self.bound < largest * (1 - 1e-12):
                 _fail("disturbance.bound", self.bound,
-                      f"the uniform process on [{self.low:g}, {self.high:g}] in {dim} components "
-                      f"reaches norm {largest:.6g}: the bound must be at least that")
+                      f"the {self.kind} process on [{self.low:g}, {self.high:g}] in {dim} "
+                      f"components reaches norm {largest:.6g}: the bound must be at least that")
+
+    def _largest(self, dim: int) -> float:
+        """The largest norm of a uniform (or step) draw."""
+        top = max(abs(self.low), abs(self.high))
+        if self.kind == "step":
+            shift = self.before - 0.5 * (self.low + self.high)
+            top = max(top, abs(self.low + shift), abs(self.high + shift))
+        return math.sqrt(dim) * top
 
     def dbar(self, dim: int) -> float:
         """Euclidean bound ``dbar`` used by the bounds and the observer."""
-        derived = math.sqrt(dim) * max(abs(self.low), abs(self.high))
         if self.bound is not None:
             return self.bound
-        return derived if self.kind == "uniform" else 0.0
+        if self.kind in ("uniform", "step"):
+            return self._largest(dim)
+        if self.kind == "gust":
+            m = self.means(dim) if not isinstance(self.mean, tuple) or len(self.mean) == dim \
+                else np.array(self.mean)
+            return math.sqrt(dim) * (float(np.max(np.abs(m))) + 3.0 * self.sigma)
+        return 0.0
+
+    def as_kind(self, kind: str, dim: int) -> "Disturbance":
+        """The disturbance of another kind with this one's range, for an override
+        (``--disturbance``): a gust with the uniform's mean and standard deviation, clipped
+        to its bound; a step of the uniform's range (mean from ``before`` = 0 at
+        ``step_time`` = 15 s); the other kinds with this range and bound.
+
+        Examples
+        --------
+        >>> g = Disturbance().as_kind("gust", 3)
+        >>> g.mean, round(g.sigma, 5), round(g.bound, 5)
+        (0.03, 0.01732, 0.10392)
+        """
+        if kind == self.kind:
+            return self
+        bound = self.dbar(dim)
+        if kind == "gust":
+            return Disturbance(kind="gust", mean=0.5 * (self.low + self.high),
+                               sigma=(self.high - self.low) / math.sqrt(12.0), bound=bound)
+        return Disturbance(kind=kind, low=self.low, high=self.high, bound=bound)
+
+    def as_dict(self) -> dict:
+        """The keys of its kind, as the TOML writes them."""
+        return {"kind": self.kind, **{k: _plain(getattr(self, k))
+                                      for k in DISTURBANCE_KEYS[self.kind]}}
 
 
 @dataclass(frozen=True)
@@ -1003,8 +1107,8 @@ def _section(name: str, cls, raw: Any, given: dict | None = None):
                 if msg.startswith(f"bounds.{target} "):
                     msg += f" (bounds.{target} is given as {given_as})"
             raise ScenarioError(msg) from None
-    kinds = {"region": REGION_KEYS, "path": PATH_KEYS}.get(name.split("[")[0].replace(
-        "regions", "region"))
+    kinds = {"region": REGION_KEYS, "path": PATH_KEYS, "disturbance": DISTURBANCE_KEYS}.get(
+        name.split("[")[0].replace("regions", "region"))
     if kinds is not None and isinstance(raw.get("kind"), str) and raw["kind"] in kinds:
         _kind_keys(name, kinds, raw["kind"], {k: raw[k] for k in (given if given is not None
                                                                   else raw)})
@@ -1170,8 +1274,8 @@ def scenario_to_toml(sc: Scenario) -> str:
                     lines += _toml_table("[[regions]]", r.as_dict())
             else:
                 lines += _toml_table("[region]", sc.region.as_dict())
-        elif name == "path":
-            lines += _toml_table("[path]", sc.path.as_dict())
+        elif name in ("path", "disturbance"):
+            lines += _toml_table(f"[{name}]", getattr(sc, name).as_dict())
         else:
             sec = getattr(sc, name)
             lines += _toml_table(f"[{name}]", {f.name: getattr(sec, f.name) for f in fields(sec)})

@@ -98,43 +98,90 @@ class Disturbance:
 
     Parameters
     ----------
-    kind : {"uniform", "bounded", "adversarial", "none"}
+    kind : {"uniform", "bounded", "adversarial", "none", "gust", "step"}
     dim : int
     dbar : float
         Euclidean bound.
     low, high : float
-        Component range of the uniform kind.
+        Component range of the uniform and step kinds.
+    spec : planner.scenario.Disturbance, optional
+        The scenario's disturbance (of this kind): the gust's mean, sigma and tau, the step's
+        ``before`` and ``step_time``.
 
     Notes
     -----
     The random kinds are drawn from each run's own generator in blocks of steps
     (:meth:`block`); a block of ``K`` uniform steps is the same stream as ``K`` single draws.
+    A gust keeps its Ornstein-Uhlenbeck state per run between blocks (exact discretisation
+    ``y_{k+1} = a y_k + sigma sqrt(1 - a^2) w_k``, ``a = exp(-dt/tau)``, ``w_k`` standard
+    normal), so its blocks too are the same stream as single steps; a step is the uniform
+    stream shifted by ``before - (low + high)/2`` at the steps that start before
+    ``step_time``.
     """
 
-    RANDOM = ("uniform", "bounded")
+    RANDOM = ("uniform", "bounded", "gust", "step")
 
-    def __init__(self, kind: str, dim: int, dbar: float, low: float = 0.0, high: float = 0.0):
+    def __init__(self, kind: str, dim: int, dbar: float, low: float = 0.0, high: float = 0.0,
+                 spec=None):
         self.kind, self.dim, self.dbar, self.low, self.high = kind, dim, dbar, low, high
+        self.mean = spec.means(dim) if spec is not None else np.zeros(dim)
+        self.sigma = spec.sigma if spec is not None else 0.0
+        self.tau = spec.tau if spec is not None else 1.0
+        self.before = spec.before if spec is not None else 0.0
+        self.step_time = spec.step_time if spec is not None else 0.0
 
     def draw(self, rng: np.random.Generator, e2: np.ndarray) -> np.ndarray:
-        """Disturbance for states with estimation errors ``e2`` (runs x dim)."""
+        """Disturbance for states with estimation errors ``e2`` (runs x dim); not for the
+        gust (its state lives in :class:`Batch`) nor the step (it depends on the time)."""
         R = e2.shape[0]
-        if self.kind in self.RANDOM:
+        if self.kind in ("uniform", "bounded"):
             return np.concatenate([self.block(rng, 1) for _ in range(R)], 0)
         if self.kind == "adversarial":
             n = np.linalg.norm(e2, axis=1, keepdims=True)
             return np.where(n > 0, self.dbar * e2 / np.where(n > 0, n, 1.0), 0.0)
+        if self.kind in ("gust", "step"):
+            raise ValueError(f"disturbance kind {self.kind!r} is drawn by the batch")
         return np.zeros((R, self.dim))
 
     def block(self, rng: np.random.Generator, steps: int) -> np.ndarray:
-        """``steps`` consecutive draws of one run, shape ``(steps, dim)`` (random kinds)."""
+        """``steps`` consecutive draws of one run, shape ``(steps, dim)`` (uniform, bounded)."""
         if self.kind == "uniform":
             return rng.uniform(self.low, self.high, size=(steps, self.dim))
         if self.kind == "bounded":
             g = rng.standard_normal((steps, self.dim))
             g /= np.sqrt(_sum_rows(g * g, axis=1))[:, None]
             return g * (self.dbar * rng.uniform(size=(steps, 1)) ** (1.0 / self.dim))
-        raise ValueError(f"disturbance kind {self.kind!r} is not random")
+        raise ValueError(f"disturbance kind {self.kind!r} is not drawn in blocks")
+
+    def gust_start(self, rng: np.random.Generator) -> np.ndarray:
+        """The gust's Ornstein-Uhlenbeck state at ``t = 0``: from its stationary law."""
+        return self.sigma * rng.standard_normal(self.dim)
+
+    def gust_block(self, rngs, state: np.ndarray, steps: int, dt: float) -> np.ndarray:
+        """``steps`` gust draws of every run, shape ``(R, steps, dim)``; ``state`` (R x dim,
+        the Ornstein-Uhlenbeck part) is advanced in place. Each draw is ``mean + y`` scaled
+        into the ball of radius ``dbar`` when outside it."""
+        R = len(rngs)
+        a = math.exp(-dt / self.tau)
+        b = self.sigma * math.sqrt(max(0.0, 1.0 - a * a))
+        buf = np.empty((R, steps, self.dim))
+        for r, rng in enumerate(rngs):
+            rng.standard_normal(out=buf[r])
+        y = state
+        for j in range(steps):        # elementwise: the same arithmetic for any batch
+            y *= a
+            y += b * buf[:, j]
+            buf[:, j] = y
+        buf += self.mean
+        norm = np.sqrt(_sum_rows(np.moveaxis(buf * buf, 2, 0), 0))
+        over = norm > self.dbar
+        if over.any():
+            buf[over] *= (self.dbar / norm[over])[:, None]
+        return buf
+
+    def steps_before(self, dt: float) -> int:
+        """Steps (from step 0) that start before the step's time."""
+        return max(0, int(math.ceil(self.step_time / dt - 1e-9)))
 
 
 def _sum_rows(a: np.ndarray, axis: int) -> np.ndarray:
@@ -229,7 +276,7 @@ class Batch:
     seeds : sequence of int
         One run per seed (its disturbance and measurement-noise streams).
     disturbance : str, optional
-        Override the scenario's disturbance kind.
+        Override the scenario's disturbance kind (:meth:`planner.scenario.Disturbance.as_kind`).
     duration, dt : float, optional
         Override the scenario's simulation settings.
     disturbance_scale, actuator_lag, measurement_noise : float
@@ -258,8 +305,8 @@ class Batch:
         self.R, self.n = len(self.seeds), sc.system.dim
         self.N = int(round(self.duration / self.dt)) + 1
         self.kind = disturbance or sc.disturbance.kind
-        self.dist = Disturbance(self.kind, self.n, sc.dbar, sc.disturbance.low,
-                                sc.disturbance.high)
+        spec = sc.disturbance.as_kind(self.kind, self.n)
+        self.dist = Disturbance(self.kind, self.n, sc.dbar, spec.low, spec.high, spec)
         self.scale, self.noise = float(disturbance_scale), float(measurement_noise)
         self.lag = math.exp(-self.dt / actuator_lag) if actuator_lag > 0 else 0.0
         self.geo = pb.geometry
@@ -460,7 +507,7 @@ class Batch:
         steps = min(K, self.N - 1 - k)
         n, R = self.n, self.R
         self._blk0 = k
-        if self.dist.kind == "uniform":
+        if self.dist.kind in ("uniform", "step"):
             # rng.uniform(low, high) is low + (high - low) * rng.random(): the same stream,
             # transformed for all runs at once
             buf = np.empty((R, steps, n))
@@ -468,9 +515,16 @@ class Batch:
                 rng.random(out=buf[r])
             D = _transpose(buf, self.dist.high - self.dist.low)
             D += self.dist.low
+            if self.dist.kind == "step":     # the mean before the step
+                m = min(steps, max(0, self.dist.steps_before(self.dt) - k))
+                if m:
+                    D[:m] += self.dist.before - 0.5 * (self.dist.low + self.dist.high)
             if self.scale != 1.0:
                 D *= self.scale
             self._D = D
+        elif self.dist.kind == "gust":
+            buf = self.dist.gust_block(self._rngs, self._gust, steps, self.dt)
+            self._D = _transpose(buf, self.scale)
         elif self.dist.kind in Disturbance.RANDOM:
             buf = np.empty((R, steps, n))
             for r, rng in enumerate(self._rngs):
@@ -515,6 +569,8 @@ class Batch:
         e2 = np.tile((x0 - xh0)[:, None], (1, R))
         self._rngs = [np.random.default_rng(s) for s in self.seeds]
         self._noise_rngs = [np.random.default_rng([7919, s]) for s in self.seeds]
+        if self.dist.kind == "gust":
+            self._gust = np.stack([self.dist.gust_start(rng) for rng in self._rngs])
         self.switches = [[] for _ in range(R)]
         self._segs, self._rows = [None] * R, [None] * R
         self._ptr, self._seen = [0] * R, [0] * R
@@ -744,7 +800,8 @@ def simulate(problem, make_policy, *, seeds=(0,), disturbance: str | None = None
     seeds : sequence of int
         One run per seed (its disturbance and measurement-noise streams).
     disturbance : str, optional
-        Override the scenario's disturbance kind (``"adversarial"``, ...).
+        Override the scenario's disturbance kind (``"adversarial"``, ...; a gust or a step
+        takes the scenario's range, :meth:`planner.scenario.Disturbance.as_kind`).
     duration, dt : float, optional
         Override the scenario's simulation settings.
     disturbance_scale : float
