@@ -63,8 +63,13 @@ def _parser() -> argparse.ArgumentParser:
                         "shares and the tracked objective (design.tolerance, default 0.1)")
     p.add_argument("--objective", choices=("on-path", "tracked"), default=None,
                    help="what the NLP maximises: the reference's time on the path (on-path, "
-                        "default) or the certified tracked time, on the path with the "
-                        "worst-case position error within the tolerance (tracked)")
+                        "default) or the tracked time, on the path with the position error "
+                        "within the tolerance by the error model (tracked)")
+    p.add_argument("--error-model", choices=("learned", "worst-case"), default=None,
+                   help="the tracked objective's model of the position error outside F: a "
+                        "drift rate learned at each re-entry into F (learned, default), or the "
+                        "worst-case bound (design.error_model); the certificate always uses the "
+                        "worst case")
     p.add_argument("--codegen", type=Path, default=None, metavar="DIR",
                    help="write the C of the NLP's online fast path for the scenario (the KKT "
                         "system of each replanning program, with --transitions) and build it "
@@ -185,6 +190,8 @@ def _run(args, client=None) -> int:
             sc = sc.replace(design__tolerance=args.tolerance)
         if args.objective is not None:
             sc = sc.replace(design__objective=args.objective)
+        if args.error_model is not None:
+            sc = sc.replace(design__error_model=args.error_model)
         if args.disturbance in ("bounded", "adversarial") and sc.dbar <= 0:
             raise ScenarioError(f"--disturbance {args.disturbance}: the scenario's disturbance "
                                 f"bound is 0; set disturbance.bound")
@@ -410,7 +417,9 @@ def _table(sc, cmp) -> str:
             "avg_min_dwell_s", "out_in_ratio", "crossings_per_cycle", "max_V", "violations",
             "solve_ms_median"]
     lines = [f"{sc.name}: {len(cmp.seeds)} runs, disturbance {cmp.disturbance}, tolerance "
-             f"{sc.design.tolerance:g} m, objective {sc.design.objective}",
+             f"{sc.design.tolerance:g} m, objective {sc.design.objective}"
+             + (f" ({sc.design.error_model} error model)" if sc.design.objective == "tracked"
+                else ""),
              f"{'figure':24s}" + "".join(f"{n:>14s}" for n in names)]
     for r in rows:
         lines.append(f"{r:24s}" + "".join(f"{rep['designs'][n][r]:14.4g}" for n in names))

@@ -166,10 +166,13 @@ class BoundModel:
         V0 = self.V(E1, E2)
         return 0.0 * E1, _sqrt(2.0 * V0 * _exp(-self.lam_s * s))
 
-    def reach_time(self, E1, E2, level):
+    def reach_time(self, E1, E2, level, rate=None):
         """How long the reach takes to grow to ``level`` outside ``F`` from ``(E1, E2)``: the
         longest ``s`` with ``reach(grow(E1, E2, s)) <= level`` as far as a closed form allows
         (negative when the reach already exceeds ``level``). Numpy and CasADi alike.
+        ``rate``: the same growth law with the disturbance bound ``dbar`` replaced by this
+        drift rate (the learned error model of the tracked objective, :mod:`planner.learning`;
+        ``None``: ``dbar``, the worst case).
 
         Exact for the paper's and the Appendix's methods; for the tight one the ``e1`` term
         ``E1 exp(-k1 s)`` is replaced by its start value ``E1``, so the time is a lower bound
@@ -182,20 +185,23 @@ class BoundModel:
         >>> round(s, 6), round(float(bm.reach(*bm.grow(0.0, 0.01, s))), 12)
         (0.691622, 0.1)
         """
-        log = ca.log if _sym(E1, E2, level) else np.log
+        sym = _sym(E1, E2, level, rate)
+        log = ca.log if sym else np.log
         sqrt = _sqrt
-        fmax = ca.fmax if _sym(E1, E2, level) else np.maximum
+        fmax = ca.fmax if sym else np.maximum
+        d = self.dbar if rate is None else rate
         if self.method == "tight":
             if abs(self.c) < 1e-12:
-                return (level - E1 - E2) / self.dbar
-            k = self.dbar / self.c
+                return (level - E1 - E2) / d
+            k = d / self.c
             return log(fmax(level - E1 + k, 1e-300) / (E2 + k)) / self.c
         if self.method == "paper":       # reach = 2 sqrt(V), V = V0 g + beta (g - 1)
             V0 = self.V(E1, E2)
-            return log(fmax(level * level / 4.0 + self.beta, 1e-300)
-                       / (V0 + self.beta)) / self.lam_u
+            beta = d * d / (2.0 * self.lam_u)
+            return log(fmax(level * level / 4.0 + beta, 1e-300)
+                       / (V0 + beta)) / self.lam_u
         # single-integrator: reach = 2 sqrt(V), 2V = E1^2 + (E2 + dbar s)^2
-        return (sqrt(fmax(level * level / 2.0 - E1 * E1, 0.0)) - E2) / self.dbar
+        return (sqrt(fmax(level * level / 2.0 - E1 * E1, 0.0)) - E2) / d
 
     # -- dwell times -----------------------------------------------------------------------
     def max_dwell(self, E1, E2):

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, replace
 from enum import Enum
 
 import numpy as np
 
+from .learning import RateEstimator
 from .problem import as_problem
 from .reference import Reference
 
@@ -132,6 +134,30 @@ class Policy:
         self.member = pb.start_member   # the region of F that depth refers to
         self.next_kind = "stable"
         self.checkpoint = False
+        self.learner = None     # the tracked objective's learned error model, when it plans
+
+    def make_learner(self):
+        """The learned error model this policy's design asks for
+        (:class:`planner.learning.RateEstimator`: ``design.objective = "tracked"`` with
+        ``design.error_model = "learned"``), else ``None``."""
+        d = self.problem.design
+        if d.objective != "tracked" or d.error_model != "learned":
+            return None
+        bm = self.problem.tight
+        return RateEstimator(bm.dbar, bm.c, math.sqrt(2.0 * self.problem.V_T),
+                             margin=d.error_margin, forgetting=d.error_forgetting)
+
+    def observe_crossing(self, t: float, entering: bool, e_pos: float) -> None:
+        """A boundary crossing of the true state at ``t`` with the position error
+        ``||P e2|| = e_pos`` there (the closed loop calls it): a sample of the learned error
+        model, when the policy has one. Nothing that certifies reads it."""
+        if self.learner is not None:
+            self.learner.crossing(t, entering, e_pos)
+
+    def error_rate(self):
+        """What the tracked objective plans with: ``(drift rate, exit error)`` of the learned
+        model, or ``None`` (the worst case: ``dbar`` from the bound state)."""
+        return None if self.learner is None else (self.learner.rate, self.learner.exit_error)
 
     def start_point(self, t0: float) -> np.ndarray:
         """The reference's full state at ``t0``: the cushion point (paper: both start in F)."""

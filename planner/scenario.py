@@ -709,6 +709,19 @@ class DesignSettings:
         What the NLP maximises: the share of time the reference is on ``x_d``, or the share
         in which it is on ``x_d`` with a worst-case position error within ``tolerance`` (the
         certified tracked share).
+    error_model : {"learned", "worst-case"}
+        The tracked objective's model of the position error outside ``F``: the worst-case
+        bound (the tight growth at ``dbar``), or the growth law at a drift rate learned from
+        the errors measured at each re-entry into ``F`` (:mod:`planner.learning`), starting
+        at ``dbar``. Only the objective reads it: every constraint and the certificate stay
+        on the worst-case bounds.
+    error_margin : float
+        The learned model's confidence margin, in standard deviations of the
+        forgetting-weighted fitted rates (and of the exit errors; >= 0, at most 10; the
+        planned rate never exceeds ``dbar``).
+    error_forgetting : float
+        The learned model's forgetting factor: the weight the older samples keep at each
+        new one, in ``(0, 1]`` (1: no forgetting).
     anchor_smoothing : float
         Where the closest-point map of ``F`` has kinks (rectangles, polygons: corners, and the
         curvature jump between an edge and a corner arc), the paper's anchors ``x_b(t)`` and the
@@ -726,6 +739,9 @@ class DesignSettings:
     horizon: int = 1
     tolerance: float = 0.1
     objective: str = "on-path"
+    error_model: str = "learned"
+    error_margin: float = 1.0
+    error_forgetting: float = 0.3
     anchor_smoothing: float = 0.25
 
     def __post_init__(self):
@@ -751,6 +767,11 @@ class DesignSettings:
         object.__setattr__(self, "tolerance", _finite("design.tolerance", self.tolerance,
                                                       low=0.0, low_open=True, high=100.0))
         _choice("design.objective", self.objective, ("on-path", "tracked"))
+        _choice("design.error_model", self.error_model, ("learned", "worst-case"))
+        object.__setattr__(self, "error_margin", _finite("design.error_margin",
+                                                         self.error_margin, low=0.0, high=10.0))
+        object.__setattr__(self, "error_forgetting", _finite(
+            "design.error_forgetting", self.error_forgetting, low=0.0, low_open=True, high=1.0))
         object.__setattr__(self, "anchor_smoothing", _finite(
             "design.anchor_smoothing", self.anchor_smoothing, low=0.0, high=10.0))
 

@@ -497,6 +497,16 @@ class Batch:
         self._sw_min = float(self.next_switch.min()) - _SWITCH_EPS
         self._nxt_min = float(self.NXT.min())
 
+    def _observe(self, k: int, runs, inside, e2) -> None:
+        """Tell the policies that learn (``policy.learner``) of their run's crossing at step
+        ``k``, with the position error ``||P e2||`` measured there."""
+        i, j = self.P
+        for r in runs.tolist():
+            pol = self._pols[r]
+            if getattr(pol, "learner", None) is not None:
+                a, b = float(e2[i, r]), float(e2[j, r])
+                pol.observe_crossing(k * self.dt, bool(inside[r]), math.sqrt(a * a + b * b))
+
     def _diverged(self, t: float, runs) -> None:
         raise SimulationError(f"non-finite state at t = {t:.4f} s in run seed "
                               f"{self.seeds[runs[0]]}: the closed loop diverged")
@@ -632,7 +642,9 @@ class Batch:
                 if k > 0:
                     np.not_equal(inside, ins[(k - 1) & 1], out=chg)
                     if chg.any():
-                        sink.cross(k, np.flatnonzero(chg), inside)
+                        runs = np.flatnonzero(chg)
+                        sink.cross(k, runs, inside)
+                        self._observe(k, runs, inside, e2)
                 sink.step(k, xh, e2, xr0, inside, xpos)
                 if k == N - 1:
                     break

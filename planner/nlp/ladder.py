@@ -98,7 +98,7 @@ def tightened(cert, vmax, amax):
 
 
 def climb(program, rungs, *, t0, E1, E2, depth, radial_speed=0.0, vmax=None, amax=None,
-          warm=None, start=None, rng=None, segments_of, certify) -> LadderResult:
+          warm=None, start=None, rng=None, segments_of, certify, rate=None) -> LadderResult:
     """Solve ``program`` from each rung in turn until a solution passes the certificate.
 
     Parameters
@@ -122,6 +122,9 @@ def climb(program, rungs, *, t0, E1, E2, depth, radial_speed=0.0, vmax=None, ama
         ``segments_of(solution) -> segments`` to certify.
     certify : callable
         ``certify(segments, limits) -> Certificate``.
+    rate : float, optional
+        The tracked objective's drift rate (:meth:`ExcursionProgram.solve`); the certificate
+        does not see it.
     """
     rungs = list(rungs)
     attempts = []
@@ -140,6 +143,8 @@ def climb(program, rungs, *, t0, E1, E2, depth, radial_speed=0.0, vmax=None, ama
             base = program.initial_guess(t0, E1, E2, depth)
             kw["guess"] = np.clip(base * rng.uniform(0.8, 1.2, base.size), program.lbw,
                                   program.ubw)
+        if rate is not None:
+            kw["rate"] = rate
         sol = program.solve(t0, E1, E2, depth, vmax=vm, amax=am, radial_speed=radial_speed,
                             **kw)
         if not sol.success:

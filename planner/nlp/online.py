@@ -91,6 +91,7 @@ class NlpPolicy(Policy):
         self.certificates = []
         self.radial_speed = 0.0   # of the reference at the end of the applied phases
         self.fallbacks = []       # (time, attempts) of the phases planned by the fallback
+        self.learner = self.make_learner()
         self._rest = []           # the rest of the last certified horizon: (kind, segments)
 
     def _plan(self, start, t, e1, e2):
@@ -125,7 +126,8 @@ class NlpPolicy(Policy):
                     rng=np.random.default_rng(len(self.schedule)),
                     segments_of=lambda sol: phases_to_segments(t, self.depth, sol.phases,
                                                                hold=hold),
-                    certify=lambda segs, lim: self._certify_first(segs, e1, e2, lim, relaxed))
+                    certify=lambda segs, lim: self._certify_first(segs, e1, e2, lim, relaxed),
+                    rate=self.error_rate())
         if res.warm_start is not None and self.schedule:
             # (the mission's first solve starts far from the steady cycles: the next solve
             # of its program starts from the nominal optimum instead)

@@ -29,8 +29,11 @@ __all__ = ["ExcursionProgram", "ProgramSolution", "WarmStart", "ProgramKinematic
            "limit_samples", "PARAMETERS"]
 
 
-PARAMETERS = ("t0", "E1", "E2", "depth", "vmax", "amax", "vr0")
-"""The parameters of a solve, in order (:meth:`ExcursionProgram.parameters`)."""
+PARAMETERS = ("t0", "E1", "E2", "depth", "vmax", "amax", "vr0", "rate", "exit_error")
+"""The parameters of a solve, in order (:meth:`ExcursionProgram.parameters`); ``rate`` and
+``exit_error`` are the tracked objective's error model (the drift rate, ``dbar`` for the worst
+case, and the position error it grows from at an exit when less than the bound state's, ``inf``
+for the worst case), read by the objective only."""
 
 
 def limit_samples(M: int) -> np.ndarray:
@@ -402,10 +405,13 @@ class Builder:
         Tx = T1 + T2 + T3
         design = self.problem.design
         if design.objective == "tracked":
-            # the certified tracked time on the path: until the reach, growing from the
-            # excursion's start, exceeds the tolerance (a closed-form lower bound of that time)
+            # the tracked time on the path: until the reach, growing from the excursion's
+            # start at the error model's rate (dbar: the certified tracked time), exceeds the
+            # tolerance (a closed-form lower bound of that time)
             tracked = self.var(f"tracked {k}", 0.0, ca.inf)
-            limit = self.bm.reach_time(e1, e2, design.tolerance) - T1
+            rate, e_exit = self.params[7], self.params[8]
+            limit = self.bm.reach_time(e1, ca.fmin(e2, e_exit), design.tolerance,
+                                       rate=rate) - T1
             self.con(T2 - tracked, 0.0, ca.inf, f"tracked within the path X{k}")
             self.con(0.5 * (limit + ca.sqrt(limit * limit + 1e-12)) - tracked, 0.0, ca.inf,
                      f"tracked within the tolerance X{k}")
@@ -469,7 +475,7 @@ class ExcursionProgram:
     def _build(self):
         b = Builder(self.problem, self.options)
         self.polar = b.kin.polar
-        t0, E1, E2, depth, vmax, amax, vr0 = b.params
+        t0, E1, E2, depth, vmax, amax, vr0, _rate, _exit = b.params
         state = (t0, E1, E2, depth, vr0)
         for k, kind in enumerate(self.pattern):
             if kind == "X":
@@ -645,24 +651,29 @@ class ExcursionProgram:
         x[-2:] = [on_path, state[0] - t0]
         return np.clip(x, self.lbw, self.ubw)
 
-    def parameters(self, t0, E1, E2, depth, vmax=None, amax=None, radial_speed=0.0):
-        """The parameter vector of a solve (limits default to the scenario's, else none)."""
+    def parameters(self, t0, E1, E2, depth, vmax=None, amax=None, radial_speed=0.0,
+                   rate=None):
+        """The parameter vector of a solve (limits default to the scenario's, else none; the
+        error model ``rate = (drift rate, exit error)`` to the worst case, ``(dbar, inf)``)."""
         lim = self.problem.limits
         vmax = vmax if vmax is not None else (lim.speed if lim.speed is not None else 1e6)
         amax = amax if amax is not None else (lim.accel if lim.accel is not None else 1e6)
-        return np.array([t0, E1, E2, depth, vmax, amax, radial_speed], float)
+        drift, e_exit = (self.bm.dbar, 1e6) if rate is None else rate
+        return np.array([t0, E1, E2, depth, vmax, amax, radial_speed, drift, e_exit], float)
 
     def solve(self, t0: float, E1: float, E2: float, depth: float, *, vmax=None, amax=None,
               warm: WarmStart | None = None, guess=None,
-              radial_speed: float = 0.0) -> ProgramSolution:
+              radial_speed: float = 0.0, rate=None) -> ProgramSolution:
         """Solve from the bound state ``(E1, E2)`` at ``t0``, the reference at ``depth``
-        moving at ``radial_speed`` (outward positive; zero for smootherstep transitions).
+        moving at ``radial_speed`` (outward positive; zero for smootherstep transitions);
+        ``rate``: the tracked objective's error model, ``(drift rate, exit error)`` (default
+        the worst case: ``dbar`` from the bound state).
 
         ``warm``: start from that solution and its multipliers (the fast path first, when
         enabled); ``guess``: start from that point, no multipliers; neither: the paper-like
         :meth:`initial_guess`.
         """
-        p = self.parameters(t0, E1, E2, depth, vmax, amax, radial_speed)
+        p = self.parameters(t0, E1, E2, depth, vmax, amax, radial_speed, rate)
         args = dict(p=p, lbx=self.lbw, ubx=self.ubw, lbg=self.lbg, ubg=self.ubg)
         if guess is not None:
             args["x0"] = guess
@@ -751,9 +762,11 @@ class ExcursionProgram:
             return self._c["base"](x, np.asarray(p, float))[1].copy()
         return np.array(self._g_fun(x, p)).ravel()
 
-    def violation(self, t0, E1, E2, depth, xv, vmax=1e6, amax=1e6, radial_speed=0.0):
+    def violation(self, t0, E1, E2, depth, xv, vmax=1e6, amax=1e6, radial_speed=0.0,
+                  rate=None):
         """Constraint values minus their bounds (positive: violated), with their tags."""
-        gv = self.constraints(xv, self.parameters(t0, E1, E2, depth, vmax, amax, radial_speed))
+        gv = self.constraints(xv, self.parameters(t0, E1, E2, depth, vmax, amax, radial_speed,
+                                                  rate))
         return np.maximum(gv - self.ubg, self.lbg - gv), self.tags
 
 
