@@ -28,7 +28,7 @@ from planner.problem import as_problem
 from planner.reference import CURVE_DEGREE
 
 __all__ = ["SimLog", "simulate", "Disturbance", "SimulationError", "MAX_SAMPLES", "Batch",
-           "sqrt_threshold"]
+           "sqrt_threshold", "disturbance_met"]
 
 MAX_SAMPLES = 4e8
 """Refuse runs whose logs would hold more state samples than this (memory guard)."""
@@ -795,6 +795,29 @@ class _LogSink:
                                self.crossings[r], b.switches[r], b.policies[r], b.seeds[r],
                                b.kind))
         return logs
+
+
+def disturbance_met(log, problem):
+    """The disturbance a run met at its steps outside ``F``: ``(t, d)``, recovered from the
+    log. Outside ``F`` the observer is off and the loop is exact over a step,
+    ``e2_{k+1} = Phi e2_k + Gamma d_k`` (zero-order hold), so ``d_k = Gamma^-1 (e2_{k+1} -
+    Phi e2_k)`` (runs without actuator lag nor measurement noise; ``e2 = x - xhat``).
+
+    Examples
+    --------
+    >>> from planner import SmootherstepPolicy
+    >>> log, = simulate("paper-simulation", SmootherstepPolicy, duration=5.0)
+    >>> t, d = disturbance_met(log, "paper-simulation")
+    >>> bool(d.min() > -1e-9 and d.max() < 0.06 + 1e-9), len(t) > 1000
+    (True, True)
+    """
+    pb = as_problem(problem)
+    dt = float(log.t[1] - log.t[0])
+    Phi, Gam = _zoh(pb.scenario.system.matrix, dt)
+    e2 = log.x - log.xhat
+    out = ~log.inside[:-1]
+    step = e2[1:][out] - e2[:-1][out] @ Phi.T
+    return log.t[:-1][out], np.linalg.solve(Gam, step.T).T
 
 
 def simulate(problem, make_policy, *, seeds=(0,), disturbance: str | None = None,
