@@ -201,7 +201,6 @@ def _run(args, client=None) -> int:
         sys.stdout.write(scenario_to_toml(sc))
         return EXIT_OK
     from planner.nlp import NlpOptions
-    from planner.nlp.plane import OPTIMAL_TRACKED
 
     try:
         if args.out is not None:
@@ -211,8 +210,6 @@ def _run(args, client=None) -> int:
         if args.remeasure is not None and args.transitions not in ("free", "optimal"):
             raise _InputError("--remeasure needs --transitions free or optimal (checkpoints cut "
                               "a stable phase where the reference holds at rest)")
-        if args.transitions == "optimal" and sc.design.objective == "tracked":
-            raise _InputError(OPTIMAL_TRACKED)
         options = NlpOptions(transitions=args.transitions, remeasure=args.remeasure,
                              solver_options=({"ipopt.print_level": 5, "print_time": True}
                                              if args.verbose else {}))

@@ -155,15 +155,18 @@ def test_remeasure_takes_the_optimal_family():
         NlpOptions(transitions="quintic", remeasure=0.1)
 
 
-def test_the_tracked_objective_is_refused_in_one_line(capsys):
-    """The optimal family maximises the on-path share only: asking it for the tracked
-    objective is one line, exit 2, nothing written (the API: a ValueError with that line)."""
-    from planner.nlp.plane import OPTIMAL_TRACKED, PlaneProgram
+def test_the_optimal_family_plans_the_tracked_objective():
+    """The tracked objective in the optimal family: with the learned error model's rate it
+    plans longer on the path than with the worst case (the certificate takes neither)."""
+    from planner.nlp.plane import PlaneProgram, PlaneStart
     from planner.scenario import load_scenario
 
-    assert main(["--transitions", "optimal", "--objective", "tracked"]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert err == [f"optimize: {OPTIMAL_TRACKED}"]
     sc = load_scenario("paper-simulation").replace(design__objective="tracked")
-    with pytest.raises(ValueError, match="maximises the on-path share only"):
-        PlaneProgram(sc, "XS", NlpOptions(transitions="optimal"))
+    prog = PlaneProgram(sc, "XS", NlpOptions(transitions="optimal"))
+    start = PlaneStart((0.976, 0.0), (0.5, 0.0))
+    worst = prog.solve(0.0, 0.0, 0.0139, start, vmax=5.54, amax=37.6)
+    learned = prog.solve(0.0, 0.0, 0.0139, start, vmax=5.54, amax=37.6, rate=(0.03, 1e-3),
+                         warm=worst.warm_start)
+    assert worst.success and learned.success
+    assert learned.phases[0].T2 > worst.phases[0].T2 + 0.2
+    assert learned.share > worst.share

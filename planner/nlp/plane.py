@@ -45,11 +45,10 @@ from ..paths import CirclePath
 from ..problem import as_problem
 from ..regions import Disk
 from .options import NlpOptions
-from .program import Builder, ProgramSolution, WarmStart
+from .program import Builder, ProgramSolution, WarmStart, tracked_time
 from .unpack import Piece, PlannedExcursion, PlannedStable
 
-__all__ = ["PlaneStart", "PlaneProgram", "program", "PIECES", "quintic_guess",
-           "OPTIMAL_TRACKED"]
+__all__ = ["PlaneStart", "PlaneProgram", "program", "PIECES", "quintic_guess"]
 
 PIECES = {"exit": 8, "return": 8, "brake": 6, "launch": 6}
 """Pieces per transition."""
@@ -297,8 +296,6 @@ class PlaneProgram:
         if not pattern or set(pattern) - {"S", "R", "X"} or "R" in pattern[1:]:
             raise ValueError(f"pattern = {pattern!r}: letters S and X, and R first only")
         self.problem = pb = as_problem(problem)
-        if pb.design.objective == "tracked":
-            raise ValueError(OPTIMAL_TRACKED)
         self.pattern, self.options = pattern, options
         n_members = len(pb.geometry.members)
         self.members = tuple(members) if members is not None else (0,) * len(pattern)
@@ -435,13 +432,22 @@ class PlaneProgram:
         self._con(bm.V(e1n, e2n) / pb.V_M, -ca.inf, 1.0 - opt.v_margin, f"V_M {tag}")
         for expr in self.models[m_back].inside(Z3[-1][0:2], bm.reach(e1n, e2n) + opt.margin):
             self._con(expr, -ca.inf, 0.0, f"cushion {tag}")
-        self.on_path = self.on_path + T2
+        self.on_path = self.on_path + self._objective_time(e1, e2, T1, T2)
         self.total = self.total + Tx
         pieces = ([("exit", h1, co, m_out) for co in C1] + [("path", T2, None, m_back)]
                   + [("return", h3, co, m_back) for co in C3])
         self.phases.append(("excursion", [T1, T2, T3], pieces))
         t, e1, e2 = self._lift(k, t + Tx, e1n, e2n)
         return t, e1, e2, Z3[-1]
+
+    def _objective_time(self, e1, e2, T1, T2):
+        """What an excursion adds to the objective: its time on the path, or with
+        ``design.objective = "tracked"`` its tracked time by the error model
+        (:func:`planner.nlp.program.tracked_time`; parameters ``rate``, ``exit_error``)."""
+        d = self.problem.design
+        if d.objective != "tracked":
+            return T2
+        return tracked_time(self.bm, d.tolerance, e1, e2, T1, T2, *self.params[-2:])
 
     def _stable(self, k, kind, state, m):
         t, e1, e2, z = state
@@ -486,7 +492,8 @@ class PlaneProgram:
         self.g, self.lbg, self.ubg, self.tags = [], [], [], []
         self.lifted, self.phases = [], []
         self.on_path, self.total, self._jerk2, self._moving = 0, 0, 0, 0
-        names = ("t0", "E1", "E2", "px", "py", "vx", "vy", "ax", "ay", "vmax", "amax")
+        names = ("t0", "E1", "E2", "px", "py", "vx", "vy", "ax", "ay", "vmax", "amax", "rate",
+                 "exit_error")
         self.params = [ca.SX.sym(n) for n in names]
         t0, E1, E2 = self.params[:3]
         state = (t0, E1, E2, ca.vertcat(*self.params[3:9]))
@@ -550,11 +557,12 @@ class PlaneProgram:
                 i += 1
 
     # -- solving ---------------------------------------------------------------------------
-    def parameters(self, t0, E1, E2, start: PlaneStart, vmax=None, amax=None):
+    def parameters(self, t0, E1, E2, start: PlaneStart, vmax=None, amax=None, rate=None):
         lim = self.problem.limits
         vmax = vmax if vmax is not None else (lim.speed if lim.speed is not None else 1e3)
         amax = amax if amax is not None else (lim.accel if lim.accel is not None else 1e4)
-        return np.concatenate([[t0, E1, E2], start.vector(), [vmax, amax]])
+        drift, e_exit = (self.bm.dbar, 1e6) if rate is None else rate
+        return np.concatenate([[t0, E1, E2], start.vector(), [vmax, amax, drift, e_exit]])
 
     def _frame(self, t, member=None):
         """Origin and angle of a member's boundary frame at the path point ``g(t)``."""
@@ -680,16 +688,17 @@ class PlaneProgram:
         return np.clip(x, self.lbw, self.ubw)
 
     def solve(self, t0, E1, E2, depth: PlaneStart, *, vmax=None, amax=None, warm=None,
-              guess=None, radial_speed: float = 0.0) -> ProgramSolution:
+              guess=None, radial_speed: float = 0.0, rate=None) -> ProgramSolution:
         """Solve from the bound state ``(E1, E2)`` at ``t0``, the reference in the state
         ``depth`` (a :class:`PlaneStart`; the name is the ladder's, which calls every family
         alike; ``radial_speed`` is unused: the start state holds the velocity).
 
         ``warm``: start from that solution (moved by :meth:`shifted`) and its multipliers;
-        ``guess``: from that point; neither: :meth:`initial_guess`.
+        ``guess``: from that point; neither: :meth:`initial_guess`. ``rate``: the tracked
+        objective's error model, as :meth:`planner.nlp.ExcursionProgram.solve`.
         """
         start = depth
-        p = self.parameters(t0, E1, E2, start, vmax, amax)
+        p = self.parameters(t0, E1, E2, start, vmax, amax, rate)
         args = dict(p=p, lbx=self.lbw, ubx=self.ubw, lbg=self.lbg, ubg=self.ubg)
         if guess is not None:
             args["x0"] = guess
@@ -765,11 +774,6 @@ class PlaneProgram:
                                             tuple(ps)))
         return tuple(out)
 
-
-OPTIMAL_TRACKED = ("design.objective = 'tracked': the optimal family maximises the on-path "
-                   "share only; the tracked objective is in the smootherstep, quintic and free "
-                   "families")
-"""The one line that refuses the tracked objective in this family (not built here yet)."""
 
 _CACHE: OrderedDict = OrderedDict()
 

@@ -130,6 +130,7 @@ class PlanePolicy(Policy):
         self.certificates = []
         self.fallbacks = []
         self._rest = []
+        self.learner = self.make_learner()
 
     # -- planning ------------------------------------------------------------------------------
     def _plan(self, kind, t, e1, e2):
@@ -163,7 +164,8 @@ class PlanePolicy(Policy):
                                                                          sol.phases),
                         certify=lambda segs, lim: certify(Reference(self.geometry, list(segs)),
                                                           pb, e1, e2, limits=lim,
-                                                          first_stable_relaxed=relaxed))
+                                                          first_stable_relaxed=relaxed),
+                        rate=self.error_rate())
             if res.warm_start is not None:
                 self.warm[key] = res.warm_start
             attempts += list(res.attempts)

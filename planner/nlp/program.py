@@ -26,7 +26,7 @@ from .options import NlpOptions
 from .unpack import unpack
 
 __all__ = ["ExcursionProgram", "ProgramSolution", "WarmStart", "ProgramKinematics", "Builder",
-           "limit_samples", "PARAMETERS"]
+           "limit_samples", "PARAMETERS", "tracked_limit", "tracked_time", "TIE_BREAK"]
 
 
 PARAMETERS = ("t0", "E1", "E2", "depth", "vmax", "amax", "vr0", "rate", "exit_error")
@@ -34,6 +34,45 @@ PARAMETERS = ("t0", "E1", "E2", "depth", "vmax", "amax", "vr0", "rate", "exit_er
 ``exit_error`` are the tracked objective's error model (the drift rate, ``dbar`` for the worst
 case, and the position error it grows from at an exit when less than the bound state's, ``inf``
 for the worst case), read by the objective only."""
+
+
+TIE_BREAK = 1e-3
+"""Weight of the time on the path in the tracked objective: among plans of equal tracked time
+(none, at a tolerance no plan reaches) the longer time on the path wins."""
+
+
+def tracked_limit(bm, tol, e1, e2, T1, rate, e_exit):
+    """How long the predicted position error stays within ``tol`` on the path after an exit
+    blend of ``T1`` from the bound state ``(e1, e2)``: ``reach_time(e1, min(e2, e_exit), tol,
+    rate) - T1`` (negative: not at all), the tracked objective's error model (docs/DESIGN.md,
+    "The tracked objective"; the worst case is ``rate = dbar``, ``e_exit`` large). CasADi.
+
+    Examples
+    --------
+    >>> from planner.problem import as_problem
+    >>> bm = as_problem("paper-simulation").tight
+    >>> worst = float(tracked_limit(bm, 0.1, 0.0, 0.01, 0.0, bm.dbar, 1e6))
+    >>> learned = float(tracked_limit(bm, 0.1, 0.0, 0.01, 0.0, 0.042, 1e-3))
+    >>> round(worst, 4), round(learned, 4)
+    (0.6916, 1.5446)
+    """
+    return bm.reach_time(e1, ca.fmin(e2, e_exit), tol, rate=rate) - T1
+
+
+SMOOTH = 1e-2
+"""Smoothing (s) of the minimum and maximum in :func:`tracked_time`."""
+
+
+def tracked_time(bm, tol, e1, e2, T1, T2, rate, e_exit):
+    """The tracked time of an excursion as one smooth expression, ``min(T2, max(0, limit))``
+    (:func:`tracked_limit`; both smoothed by ``SMOOTH``: by at most ``SMOOTH / 2`` s), plus
+    the tie-break ``TIE_BREAK T2``:
+    the objective term of a program that adds no variables for it (the optimal family's; the
+    radial families write the same minimum with a variable and two constraints)."""
+    limit = tracked_limit(bm, tol, e1, e2, T1, rate, e_exit)
+    pos = 0.5 * (limit + ca.sqrt(limit * limit + SMOOTH ** 2))
+    low = 0.5 * (T2 + pos - ca.sqrt((T2 - pos) ** 2 + SMOOTH ** 2))
+    return low + TIE_BREAK * T2
 
 
 def limit_samples(M: int) -> np.ndarray:
@@ -272,9 +311,7 @@ class Builder:
         self.lifted.append((n - 3, n - 2, n - 1))
         return tv, e1v, e2v
 
-    TIE_BREAK = 1e-3
-    """Weight of the time on the path in the tracked objective: among plans of equal certified
-    tracked time (none, at a tolerance no plan certifies) the longer time on the path wins."""
+    TIE_BREAK = TIE_BREAK
 
     EXIT_MARGIN = 1e-2
     """How much deeper than the reach a stable phase ends (m): room for the exit to gain speed
@@ -409,9 +446,7 @@ class Builder:
             # start at the error model's rate (dbar: the certified tracked time), exceeds the
             # tolerance (a closed-form lower bound of that time)
             tracked = self.var(f"tracked {k}", 0.0, ca.inf)
-            rate, e_exit = self.params[7], self.params[8]
-            limit = self.bm.reach_time(e1, ca.fmin(e2, e_exit), design.tolerance,
-                                       rate=rate) - T1
+            limit = tracked_limit(self.bm, design.tolerance, e1, e2, T1, *self.params[7:9])
             self.con(T2 - tracked, 0.0, ca.inf, f"tracked within the path X{k}")
             self.con(0.5 * (limit + ca.sqrt(limit * limit + 1e-12)) - tracked, 0.0, ca.inf,
                      f"tracked within the tolerance X{k}")
