@@ -257,6 +257,9 @@ def main(argv=None) -> int:
     ap.add_argument("--transitions", default="smootherstep",
                     choices=("smootherstep", "quintic", "free", "optimal"))
     ap.add_argument("--remeasure", type=float, default=None)
+    ap.add_argument("--on-failure", default="error", choices=("error", "warn"),
+                    help="the NLP's on_failure (warn: fly the rest of the plan certified at "
+                         "the previous switch, counted in the fallbacks column)")
     ap.add_argument("--designs", nargs="+", default=None,
                     choices=("smootherstep", "on-path", "worst-case", "learned"),
                     help="a subset (the smootherstep design first: the ratios need it)")
@@ -264,7 +267,8 @@ def main(argv=None) -> int:
     names = {"smootherstep": DESIGNS[0], "on-path": DESIGNS[1], "worst-case": DESIGNS[2],
              "learned": DESIGNS[3]}
     designs = DESIGNS if args.designs is None else [names[d] for d in args.designs]
-    options = NlpOptions(transitions=args.transitions, remeasure=args.remeasure)
+    options = NlpOptions(transitions=args.transitions, remeasure=args.remeasure,
+                         on_failure=args.on_failure)
     rows, _ = tracking_targets(args.scenario, args.disturbance, seeds=range(args.seeds),
                                designs=designs, tol=args.tolerance, duration=args.duration,
                                options=options)
