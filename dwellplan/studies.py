@@ -996,6 +996,7 @@ class FrontPoint:
     certified_tracked_share: float
     on_path_share: float
     violations: int
+    error_model: str | None = None
 
 
 @dataclass
@@ -1018,23 +1019,31 @@ class TrackingFront:
     points: list = field(default_factory=list)
 
     def curve(self, design: str, objective: str, disturbance: str,
-              figure: str = "tracked_share") -> tuple[np.ndarray, np.ndarray]:
-        """``(tolerances, values)`` of one figure for one design, objective and disturbance."""
+              figure: str = "tracked_share", error_model: str = "worst-case"
+              ) -> tuple[np.ndarray, np.ndarray]:
+        """``(tolerances, values)`` of one figure for one design, objective and disturbance
+        (the tracked objective's: with ``error_model``)."""
         pts = sorted((p for p in self.points if (p.design, p.objective, p.disturbance)
-                      == (design, objective, disturbance)), key=lambda p: p.tolerance)
+                      == (design, objective, disturbance)
+                      and (objective != "tracked" or p.error_model == error_model)),
+                     key=lambda p: p.tolerance)
         return (np.array([p.tolerance for p in pts]),
                 np.array([getattr(p, figure) for p in pts], float))
 
     def rows(self) -> list[dict]:
         """One row per point, for :func:`markdown_table`."""
-        return [{"design": p.design, "objective": p.objective, "disturbance": p.disturbance,
-                 "tolerance (m)": p.tolerance, "tracked share": p.tracked_share,
+        return [{"design": p.design, "objective": p.objective
+                 + (f", {p.error_model}" if p.error_model else ""),
+                 "disturbance": p.disturbance, "tolerance (m)": p.tolerance, "tracked share": p.tracked_share,
                  "certified tracked share": p.certified_tracked_share,
                  "on-path share": p.on_path_share, "violations": p.violations}
                 for p in self.points]
 
 
-FRONT_DESIGNS = (("smootherstep", "on-path"), ("nlp", "on-path"), ("nlp", "tracked"))
+FRONT_DESIGNS = (("smootherstep", "on-path"), ("nlp", "on-path"), ("nlp", "tracked", "worst-case"),
+                 ("nlp", "tracked", "learned"))
+"""The front's designs: ``(design, objective)``, and the tracked objective's error model
+(``(design, "tracked")`` alone: the worst case)."""
 
 
 def tracking_front(problem, tolerances=(0.02, 0.05, 0.1, 0.2, 0.3, 0.5), *,
@@ -1053,8 +1062,9 @@ def tracking_front(problem, tolerances=(0.02, 0.05, 0.1, 0.2, 0.3, 0.5), *,
     problem : Problem
     tolerances : sequence of float
         Distances to the path (m).
-    designs : sequence of (design, objective)
-        Default: the smootherstep design and the NLP with each objective.
+    designs : sequence of (design, objective) or (design, "tracked", error model)
+        Default: the smootherstep design, the NLP with each objective and the tracked one with
+        each error model (:data:`FRONT_DESIGNS`).
     disturbances : sequence of str
     seeds : sequence of int
     duration : float, optional
@@ -1076,13 +1086,13 @@ def tracking_front(problem, tolerances=(0.02, 0.05, 0.1, 0.2, 0.3, 0.5), *,
     tolerances, seeds = tuple(float(t) for t in tolerances), list(seeds)
     front = TrackingFront(pb, limits, tolerances)
 
-    def add(design, objective, kind, logs, tols, problem_at):
+    def add(design, objective, kind, logs, tols, problem_at, model=None):
         for tol in tols:
             fs = [figures(log, problem_at(tol), tol=tol) for log in logs]
             f = average(fs)
             front.points.append(FrontPoint(design, objective, kind, tol, f.tracked_share,
                                            f.certified_tracked_share, f.on_path_share,
-                                           int(sum(x.violations for x in fs))))
+                                           int(sum(x.violations for x in fs)), model))
 
     for kind in disturbances:
         base = simulate(pb, SmootherstepPolicy, seeds=seeds, disturbance=kind,
@@ -1090,7 +1100,8 @@ def tracking_front(problem, tolerances=(0.02, 0.05, 0.1, 0.2, 0.3, 0.5), *,
         if front.limits is None:
             front.limits = fair_limits(pb, average([figures(log, pb) for log in base]))
         nlp = online_policy("nlp", vmax=front.limits.speed, amax=front.limits.accel)
-        for design, objective in designs:
+        for design, objective, *model in designs:
+            model = (model[0] if model else "worst-case") if objective == "tracked" else None
             if design == "smootherstep":
                 add(design, objective, kind, base, tolerances, lambda tol: pb)
             elif objective == "on-path":
@@ -1099,7 +1110,8 @@ def tracking_front(problem, tolerances=(0.02, 0.05, 0.1, 0.2, 0.3, 0.5), *,
             else:
                 for tol in tolerances:
                     at = as_problem(pb.scenario.replace(design__objective="tracked",
-                                                        design__tolerance=tol))
+                                                        design__tolerance=tol,
+                                                        design__error_model=model))
                     logs = simulate(at, nlp, seeds=seeds, disturbance=kind, duration=duration)
-                    add(design, objective, kind, logs, (tol,), lambda _t, at=at: at)
+                    add(design, objective, kind, logs, (tol,), lambda _t, at=at: at, model)
     return front

@@ -17,7 +17,7 @@ from .problem import as_problem
 
 __all__ = ["plot_plan", "plot_trajectory", "plot_z", "plot_lyapunov", "plot_errors",
            "plot_timeline", "draw_region", "plot_share_sweep", "plot_tracking_front",
-           "plot_samples", "plot_monte_carlo", "plot_dwell_times", "new_figure", "figure_png"]
+           "plot_learning", "plot_samples", "plot_monte_carlo", "plot_dwell_times", "new_figure", "figure_png"]
 
 COLORS = {"smootherstep": "tab:orange", "nlp": "tab:blue", "nlp-offline": "tab:blue",
           "smootherstep-offline": "tab:orange"}
@@ -204,14 +204,18 @@ def plot_tracking_front(front, disturbance, ax=None, *, title=None):
     figure)``.
     """
     _, ax = _axes(ax, figsize=(6, 4))
-    keys = dict.fromkeys((p.design, p.objective) for p in front.points
-                         if p.disturbance == disturbance)
+    keys = dict.fromkeys((p.design, p.objective, getattr(p, "error_model", None))
+                         for p in front.points if p.disturbance == disturbance)
     styles = ("o", "s", "^", "v", "D")
-    for (design, objective), marker in zip(keys, styles):
+    for (design, objective, model), marker in zip(keys, styles):
         label = design if design == "smootherstep" else f"{design}, {objective} objective"
-        color = COLORS.get(design) if objective == "on-path" else "tab:green"
-        tol, closed = front.curve(design, objective, disturbance, "tracked_share")
-        _, cert = front.curve(design, objective, disturbance, "certified_tracked_share")
+        if model:
+            label += f" ({model})"
+        color = (COLORS.get(design) if objective == "on-path"
+                 else "tab:red" if model == "learned" else "tab:green")
+        kw = {"error_model": model} if model else {}
+        tol, closed = front.curve(design, objective, disturbance, "tracked_share", **kw)
+        _, cert = front.curve(design, objective, disturbance, "certified_tracked_share", **kw)
         line, = ax.plot(tol, closed, marker + "-", color=color, label=f"{label}: closed loop")
         ax.plot(tol, cert, marker + "--", color=line.get_color(), mfc="none",
                 label=f"{label}: certified")
@@ -220,6 +224,36 @@ def plot_tracking_front(front, disturbance, ax=None, *, title=None):
     ax.set_ylim(0, 1)
     ax.set_title(title or f"tracked share against the tolerance ({disturbance} disturbance)")
     ax.legend(loc="upper left", fontsize=7)
+    return ax
+
+
+def plot_learning(samples, dbar, ax=None, *, met=None, title=None):
+    """The learned error model over a run: the rate fitted at each re-entry (dots), its
+    forgetting-weighted estimate and the rate planned with after it (steps), the worst case
+    ``dbar`` and, if given, the rate the run met (``met``: a number, or ``(t, rate)`` arrays).
+
+    ``samples``: :class:`planner.learning.RateSample` records (``policy.learner.samples``).
+    """
+    _, ax = _axes(ax, figsize=(6, 3.5))
+    t = np.array([s.t_entry for s in samples], float)
+    if len(t):
+        ax.plot(t, [s.rate for s in samples], "o", color="tab:gray", ms=4,
+                label="fitted at a re-entry")
+        ax.step(np.r_[0.0, t], np.r_[dbar, [s.estimate for s in samples]], where="post",
+                color="tab:blue", label="estimate")
+        ax.step(np.r_[0.0, t], np.r_[dbar, [s.planned for s in samples]], where="post",
+                color="tab:red", label="planned (estimate + margin)")
+    ax.axhline(dbar, color="k", ls="--", lw=1, label="worst case dbar")
+    if met is not None:
+        if np.ndim(met) == 0:
+            ax.axhline(float(met), color="tab:green", ls=":", label="met")
+        else:
+            ax.plot(*met, ":", color="tab:green", label="met")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("drift rate (m/s)")
+    ax.set_ylim(bottom=0)
+    ax.set_title(title or "the learned drift rate of the position error")
+    ax.legend(loc="upper right", fontsize=7)
     return ax
 
 
