@@ -129,7 +129,11 @@ class RateEstimator:
       worst the exit condition ``V <= V_T`` allows, ``sqrt(2 V_T)``): the objective grows the
       error from the least of this and the bound state (the worst-case decay inside ``F`` is
       slow next to the observer's, and a longer stable phase must not look like more tracked
-      time).
+      time);
+    - where in the exit blend the state leaves ``F``, as a fraction of the blend (prior 0: at
+      its start, the worst case): the error grows from the crossing, the observer holds it
+      before; planned as the estimate *minus* the margin, within ``[0, 1]``
+      (:meth:`exit_fraction`).
 
     Parameters
     ----------
@@ -163,6 +167,7 @@ class RateEstimator:
         self.margin = float(margin)
         self._rate = Forgetful(self.dbar, forgetting)
         self._exit_err = Forgetful(float(exit_prior), forgetting)
+        self._fraction = Forgetful(0.0, forgetting)
         self.exit_prior = float(exit_prior)
         self.samples: list[RateSample] = []
         self._exit = None
@@ -188,6 +193,22 @@ class RateEstimator:
         """The exit error to plan with: its estimate plus the margin, at most the prior."""
         f = self._exit_err
         return min(self.exit_prior, f.mean + self.margin * f.spread)
+
+    @property
+    def outside(self) -> bool:
+        """An exit is open (the state left ``F`` and has not come back)."""
+        return self._exit is not None
+
+    @property
+    def exit_fraction(self) -> float:
+        """The fraction of the exit blend before the state leaves ``F``, to plan with: the
+        estimate minus the margin, within ``[0, 1]``."""
+        f = self._fraction
+        return min(1.0, max(0.0, f.mean - self.margin * f.spread))
+
+    def exit_at(self, fraction: float) -> None:
+        """Take the fraction of the exit blend flown when the state left ``F``."""
+        self._fraction.add(min(1.0, max(0.0, float(fraction))))
 
     def add(self, rate: float) -> None:
         """Take one fitted rate (clipped to ``[0, dbar]``: the bound holds)."""

@@ -151,13 +151,22 @@ class Policy:
         """A boundary crossing of the true state at ``t`` with the position error
         ``||P e2|| = e_pos`` there (the closed loop calls it): a sample of the learned error
         model, when the policy has one. Nothing that certifies reads it."""
-        if self.learner is not None:
-            self.learner.crossing(t, entering, e_pos)
+        if self.learner is None:
+            return
+        if not entering and not self.learner.outside and self.schedule:
+            rec = self.schedule[-1]      # the excursion flying: where in its exit blend
+            if rec.kind == "excursion" and rec.weights and rec.weights[0] > 0:
+                T1 = rec.weights[0] * rec.duration
+                if 0.0 <= t - rec.t0 <= T1:
+                    self.learner.exit_at((t - rec.t0) / T1)
+        self.learner.crossing(t, entering, e_pos)
 
     def error_rate(self):
-        """What the tracked objective plans with: ``(drift rate, exit error)`` of the learned
-        model, or ``None`` (the worst case: ``dbar`` from the bound state)."""
-        return None if self.learner is None else (self.learner.rate, self.learner.exit_error)
+        """What the tracked objective plans with: ``(drift rate, exit error, exit fraction)``
+        of the learned model, or ``None`` (the worst case: ``dbar`` from the bound state, from
+        the excursion's start)."""
+        L = self.learner
+        return None if L is None else (L.rate, L.exit_error, L.exit_fraction)
 
     def start_point(self, t0: float) -> np.ndarray:
         """The reference's full state at ``t0``: the cushion point (paper: both start in F)."""

@@ -53,6 +53,10 @@ def test_the_estimator_starts_at_the_worst_case_follows_a_change_and_keeps_the_b
     assert est.samples[5].planned == pytest.approx(0.02, abs=2e-3)   # the prior forgotten
     assert est.rate == pytest.approx(0.08, abs=2e-3)                   # and the change followed
     assert est.exit_error == pytest.approx(0.001, abs=1e-4)
+    assert est.exit_fraction == 0.0              # no exit located in a blend yet: from its start
+    for f in (0.2, 0.2, 0.2):
+        est.exit_at(f)
+    assert est.exit_fraction == pytest.approx(0.2 * (1 - 0.3 ** 3) / (1 - 0.3 ** 4), abs=1e-9)
     est.crossing(t, False, 0.001)
     est.crossing(t + MIN_FIT_S / 2, True, 0.5)      # too short a stay: no sample
     assert len(est.samples) == 12
@@ -79,13 +83,15 @@ def test_no_constraint_and_no_certificate_depends_on_the_error_model(paper_sim):
     pb = as_problem(paper_sim.replace(design__objective="tracked"))
     prog = ExcursionProgram(pb, "XS", NlpOptions())
     worst = prog.solve(0.0, 1e-4, 0.005, 0.02, vmax=5.54, amax=39.3)
-    learned = prog.solve(0.0, 1e-4, 0.005, 0.02, vmax=5.54, amax=39.3, rate=(0.03, 1e-3))
+    learned = prog.solve(0.0, 1e-4, 0.005, 0.02, vmax=5.54, amax=39.3,
+                         rate=(0.03, 1e-3, 0.3))
     assert worst.success and learned.success
     # the learned model plans longer on the path
     assert learned.phases[0].T2 > worst.phases[0].T2 + 0.2
     for xv in (worst.warm_start.x, learned.warm_start.x):
         a, tags = prog.violation(0.0, 1e-4, 0.005, 0.02, xv, 5.54, 39.3)
-        b, _ = prog.violation(0.0, 1e-4, 0.005, 0.02, xv, 5.54, 39.3, rate=(0.03, 1e-3))
+        b, _ = prog.violation(0.0, 1e-4, 0.005, 0.02, xv, 5.54, 39.3,
+                              rate=(0.03, 1e-3, 0.3))
         differ = {tags[i] for i in np.flatnonzero(a != b)}
         assert differ and all(t.startswith("tracked within the tolerance") for t in differ)
     # the certificate takes the problem's worst-case bounds whatever the error model says

@@ -165,7 +165,7 @@ def test_the_optimal_family_plans_the_tracked_objective():
     prog = PlaneProgram(sc, "XS", NlpOptions(transitions="optimal"))
     start = PlaneStart((0.976, 0.0), (0.5, 0.0))
     worst = prog.solve(0.0, 0.0, 0.0139, start, vmax=5.54, amax=37.6)
-    learned = prog.solve(0.0, 0.0, 0.0139, start, vmax=5.54, amax=37.6, rate=(0.03, 1e-3),
+    learned = prog.solve(0.0, 0.0, 0.0139, start, vmax=5.54, amax=37.6, rate=(0.03, 1e-3, 0.3),
                          warm=worst.warm_start)
     assert worst.success and learned.success
     assert learned.phases[0].T2 > worst.phases[0].T2 + 0.2

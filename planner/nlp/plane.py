@@ -443,11 +443,12 @@ class PlaneProgram:
     def _objective_time(self, e1, e2, T1, T2):
         """What an excursion adds to the objective: its time on the path, or with
         ``design.objective = "tracked"`` its tracked time by the error model
-        (:func:`planner.nlp.program.tracked_time`; parameters ``rate``, ``exit_error``)."""
+        (:func:`planner.nlp.program.tracked_time`; parameters ``rate``, ``exit_error``,
+        ``exit_fraction``)."""
         d = self.problem.design
         if d.objective != "tracked":
             return T2
-        return tracked_time(self.bm, d.tolerance, e1, e2, T1, T2, *self.params[-2:])
+        return tracked_time(self.bm, d.tolerance, e1, e2, T1, T2, *self.params[-3:])
 
     def _stable(self, k, kind, state, m):
         t, e1, e2, z = state
@@ -493,7 +494,7 @@ class PlaneProgram:
         self.lifted, self.phases = [], []
         self.on_path, self.total, self._jerk2, self._moving = 0, 0, 0, 0
         names = ("t0", "E1", "E2", "px", "py", "vx", "vy", "ax", "ay", "vmax", "amax", "rate",
-                 "exit_error")
+                 "exit_error", "exit_fraction")
         self.params = [ca.SX.sym(n) for n in names]
         t0, E1, E2 = self.params[:3]
         state = (t0, E1, E2, ca.vertcat(*self.params[3:9]))
@@ -561,8 +562,8 @@ class PlaneProgram:
         lim = self.problem.limits
         vmax = vmax if vmax is not None else (lim.speed if lim.speed is not None else 1e3)
         amax = amax if amax is not None else (lim.accel if lim.accel is not None else 1e4)
-        drift, e_exit = (self.bm.dbar, 1e6) if rate is None else rate
-        return np.concatenate([[t0, E1, E2], start.vector(), [vmax, amax, drift, e_exit]])
+        model = (self.bm.dbar, 1e6, 0.0) if rate is None else rate
+        return np.concatenate([[t0, E1, E2], start.vector(), [vmax, amax, *model]])
 
     def _frame(self, t, member=None):
         """Origin and angle of a member's boundary frame at the path point ``g(t)``."""

@@ -29,11 +29,13 @@ __all__ = ["ExcursionProgram", "ProgramSolution", "WarmStart", "ProgramKinematic
            "limit_samples", "PARAMETERS", "tracked_limit", "tracked_time", "TIE_BREAK"]
 
 
-PARAMETERS = ("t0", "E1", "E2", "depth", "vmax", "amax", "vr0", "rate", "exit_error")
-"""The parameters of a solve, in order (:meth:`ExcursionProgram.parameters`); ``rate`` and
-``exit_error`` are the tracked objective's error model (the drift rate, ``dbar`` for the worst
-case, and the position error it grows from at an exit when less than the bound state's, ``inf``
-for the worst case), read by the objective only."""
+PARAMETERS = ("t0", "E1", "E2", "depth", "vmax", "amax", "vr0", "rate", "exit_error",
+              "exit_fraction")
+"""The parameters of a solve, in order (:meth:`ExcursionProgram.parameters`); ``rate``,
+``exit_error`` and ``exit_fraction`` are the tracked objective's error model (the drift rate,
+``dbar`` for the worst case; the position error it grows from at an exit when less than the
+bound state's, ``1e6`` for the worst case; the fraction of the exit blend before the growth
+starts, 0 for the worst case), read by the objective only."""
 
 
 TIE_BREAK = 1e-3
@@ -41,11 +43,13 @@ TIE_BREAK = 1e-3
 (none, at a tolerance no plan reaches) the longer time on the path wins."""
 
 
-def tracked_limit(bm, tol, e1, e2, T1, rate, e_exit):
+def tracked_limit(bm, tol, e1, e2, T1, rate, e_exit, fraction=0.0):
     """How long the predicted position error stays within ``tol`` on the path after an exit
     blend of ``T1`` from the bound state ``(e1, e2)``: ``reach_time(e1, min(e2, e_exit), tol,
-    rate) - T1`` (negative: not at all), the tracked objective's error model (docs/DESIGN.md,
-    "The tracked objective"; the worst case is ``rate = dbar``, ``e_exit`` large). CasADi.
+    rate) - (1 - fraction) T1`` (negative: not at all), the growth starting ``fraction`` of the
+    way through the exit blend; the tracked objective's error model (docs/DESIGN.md, "The
+    tracked objective"; the worst case is ``rate = dbar``, ``e_exit`` large, ``fraction = 0``).
+    CasADi.
 
     Examples
     --------
@@ -56,20 +60,20 @@ def tracked_limit(bm, tol, e1, e2, T1, rate, e_exit):
     >>> round(worst, 4), round(learned, 4)
     (0.6916, 1.5446)
     """
-    return bm.reach_time(e1, ca.fmin(e2, e_exit), tol, rate=rate) - T1
+    return bm.reach_time(e1, ca.fmin(e2, e_exit), tol, rate=rate) - (1.0 - fraction) * T1
 
 
 SMOOTH = 1e-2
 """Smoothing (s) of the minimum and maximum in :func:`tracked_time`."""
 
 
-def tracked_time(bm, tol, e1, e2, T1, T2, rate, e_exit):
+def tracked_time(bm, tol, e1, e2, T1, T2, rate, e_exit, fraction):
     """The tracked time of an excursion as one smooth expression, ``min(T2, max(0, limit))``
     (:func:`tracked_limit`; both smoothed by ``SMOOTH``: by at most ``SMOOTH / 2`` s), plus
     the tie-break ``TIE_BREAK T2``:
     the objective term of a program that adds no variables for it (the optimal family's; the
     radial families write the same minimum with a variable and two constraints)."""
-    limit = tracked_limit(bm, tol, e1, e2, T1, rate, e_exit)
+    limit = tracked_limit(bm, tol, e1, e2, T1, rate, e_exit, fraction)
     pos = 0.5 * (limit + ca.sqrt(limit * limit + SMOOTH ** 2))
     low = 0.5 * (T2 + pos - ca.sqrt((T2 - pos) ** 2 + SMOOTH ** 2))
     return low + TIE_BREAK * T2
@@ -446,7 +450,7 @@ class Builder:
             # start at the error model's rate (dbar: the certified tracked time), exceeds the
             # tolerance (a closed-form lower bound of that time)
             tracked = self.var(f"tracked {k}", 0.0, ca.inf)
-            limit = tracked_limit(self.bm, design.tolerance, e1, e2, T1, *self.params[7:9])
+            limit = tracked_limit(self.bm, design.tolerance, e1, e2, T1, *self.params[7:10])
             self.con(T2 - tracked, 0.0, ca.inf, f"tracked within the path X{k}")
             self.con(0.5 * (limit + ca.sqrt(limit * limit + 1e-12)) - tracked, 0.0, ca.inf,
                      f"tracked within the tolerance X{k}")
@@ -510,7 +514,7 @@ class ExcursionProgram:
     def _build(self):
         b = Builder(self.problem, self.options)
         self.polar = b.kin.polar
-        t0, E1, E2, depth, vmax, amax, vr0, _rate, _exit = b.params
+        t0, E1, E2, depth, vmax, amax, vr0, *_model = b.params
         state = (t0, E1, E2, depth, vr0)
         for k, kind in enumerate(self.pattern):
             if kind == "X":
@@ -689,20 +693,21 @@ class ExcursionProgram:
     def parameters(self, t0, E1, E2, depth, vmax=None, amax=None, radial_speed=0.0,
                    rate=None):
         """The parameter vector of a solve (limits default to the scenario's, else none; the
-        error model ``rate = (drift rate, exit error)`` to the worst case, ``(dbar, inf)``)."""
+        error model ``rate = (drift rate, exit error, exit fraction)`` to the worst case,
+        ``(dbar, 1e6, 0)``)."""
         lim = self.problem.limits
         vmax = vmax if vmax is not None else (lim.speed if lim.speed is not None else 1e6)
         amax = amax if amax is not None else (lim.accel if lim.accel is not None else 1e6)
-        drift, e_exit = (self.bm.dbar, 1e6) if rate is None else rate
-        return np.array([t0, E1, E2, depth, vmax, amax, radial_speed, drift, e_exit], float)
+        model = (self.bm.dbar, 1e6, 0.0) if rate is None else rate
+        return np.array([t0, E1, E2, depth, vmax, amax, radial_speed, *model], float)
 
     def solve(self, t0: float, E1: float, E2: float, depth: float, *, vmax=None, amax=None,
               warm: WarmStart | None = None, guess=None,
               radial_speed: float = 0.0, rate=None) -> ProgramSolution:
         """Solve from the bound state ``(E1, E2)`` at ``t0``, the reference at ``depth``
         moving at ``radial_speed`` (outward positive; zero for smootherstep transitions);
-        ``rate``: the tracked objective's error model, ``(drift rate, exit error)`` (default
-        the worst case: ``dbar`` from the bound state).
+        ``rate``: the tracked objective's error model, ``(drift rate, exit error, exit
+        fraction)`` (default the worst case: ``dbar`` from the bound state, from the start).
 
         ``warm``: start from that solution and its multipliers (the fast path first, when
         enabled); ``guess``: start from that point, no multipliers; neither: the paper-like
