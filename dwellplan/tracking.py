@@ -113,6 +113,8 @@ class TargetRow:
         The rate the last plan of each run used (the learned model's; ``dbar`` for the
         worst case; ``nan`` for the others), the rate the runs met (:func:`met_rates`), means
         over the runs.
+    runs : tuple of (seed, planned, fitted, drift)
+        The same per run.
     """
 
     design: str
@@ -129,6 +131,7 @@ class TargetRow:
     planned_rate: float = math.nan
     fitted_rate: float = math.nan
     drift: float = math.nan
+    runs: tuple = ()
 
     @property
     def label(self) -> str:
@@ -199,6 +202,7 @@ def tracking_targets(problem, disturbance: str = "uniform", *, seeds=range(20),
                                                    if model else {})))
         make = _policy(design, objective, model, options, limits)
         figs, budgets, fall, planned, fitted, drift, cycles = [], [], 0, [], [], [], []
+        per_run = []
         for i in range(0, len(seeds), chunk):
             logs = simulate(at, make, seeds=seeds[i:i + chunk], disturbance=disturbance,
                             duration=duration)
@@ -212,9 +216,11 @@ def tracking_targets(problem, disturbance: str = "uniform", *, seeds=range(20),
                 f, d = met_rates(log, at)
                 fitted.append(f)
                 drift.append(d)
+                rate = log.policy.error_rate() if objective == "tracked" else None
                 if objective == "tracked":
-                    rate = log.policy.error_rate()
                     planned.append(at.tight.dbar if rate is None else rate[0])
+                per_run.append((log.seed, planned[-1] if objective == "tracked" else math.nan,
+                                f, d))
                 if i == 0 and log is logs[0]:
                     lrn = getattr(log.policy, "learner", None)
                     learned[(design, objective, model)] = list(lrn.samples) if lrn else []
@@ -232,7 +238,7 @@ def tracking_targets(problem, disturbance: str = "uniform", *, seeds=range(20),
                               float(np.nanmean(fitted)) if np.any(np.isfinite(fitted))
                               else math.nan,
                               float(np.nanmean(drift)) if np.any(np.isfinite(drift))
-                              else math.nan))
+                              else math.nan, tuple(per_run)))
     return rows, learned
 
 
@@ -260,6 +266,10 @@ def main(argv=None) -> int:
     ap.add_argument("--on-failure", default="error", choices=("error", "warn"),
                     help="the NLP's on_failure (warn: fly the rest of the plan certified at "
                          "the previous switch, counted in the fallbacks column)")
+    ap.add_argument("--per-run", action="store_true",
+                    help="also the rate planned and met in each run of the tracked objective")
+    ap.add_argument("--figure", default=None, metavar="PNG",
+                    help="write the learned model's estimate over the first seed's run here")
     ap.add_argument("--designs", nargs="+", default=None,
                     choices=("smootherstep", "on-path", "worst-case", "learned"),
                     help="a subset (the smootherstep design first: the ratios need it)")
@@ -269,7 +279,7 @@ def main(argv=None) -> int:
     designs = DESIGNS if args.designs is None else [names[d] for d in args.designs]
     options = NlpOptions(transitions=args.transitions, remeasure=args.remeasure,
                          on_failure=args.on_failure)
-    rows, _ = tracking_targets(args.scenario, args.disturbance, seeds=range(args.seeds),
+    rows, learned = tracking_targets(args.scenario, args.disturbance, seeds=range(args.seeds),
                                designs=designs, tol=args.tolerance, duration=args.duration,
                                options=options)
     pb = as_problem(args.scenario)
@@ -281,6 +291,28 @@ def main(argv=None) -> int:
     print("(per cycle: seconds in each phase, tracked seconds in parentheses; rates in m/s: "
           "planned at the last switch / fitted at the re-entries; drift met: ||P mean d|| "
           "outside F)")
+    if args.per_run:
+        for r in rows:
+            if r.objective != "tracked":
+                continue
+            print(f"\n{r.label}, per run (m/s):\n")
+            print(markdown_table([{"seed": s, "planned": p, "fitted (met)": f,
+                                   "drift met": d} for s, p, f, d in r.runs]))
+    if args.figure:
+        from pathlib import Path
+
+        from planner.plotting import figure_png, new_figure, plot_learning
+
+        samples = learned.get(DESIGNS[3], [])
+        fig, axes = new_figure(figsize=(7, 3.5))
+        drift = next((r.runs[0][3] for r in rows if r.error_model == "learned"), None)
+        # a step's drift changes: its fitted rates (the dots) show what each excursion met
+        plot_learning(samples, pb.tight.dbar, axes[0, 0],
+                      met=None if args.disturbance == "step" else drift,
+                      title=f"{args.scenario}, {args.disturbance}: the learned drift rate "
+                            f"(seed 0)")
+        Path(args.figure).write_bytes(figure_png(fig))
+        print(f"\nwrote {args.figure}")
     return 0
 
 
