@@ -113,8 +113,9 @@ class TargetRow:
         The rate the last plan of each run used (the learned model's; ``dbar`` for the
         worst case; ``nan`` for the others), the rate the runs met (:func:`met_rates`), means
         over the runs.
-    runs : tuple of (seed, planned, fitted, drift)
-        The same per run.
+    runs : tuple of (seed, planned, fitted, drift, first stable, paths)
+        The same per run, with the duration of its first stable phase and of its first four
+        path phases (s).
     """
 
     design: str
@@ -219,8 +220,11 @@ def tracking_targets(problem, disturbance: str = "uniform", *, seeds=range(20),
                 rate = log.policy.error_rate() if objective == "tracked" else None
                 if objective == "tracked":
                     planned.append(at.tight.dbar if rate is None else rate[0])
+                sched = log.policy.schedule
+                paths = [s.duration for s in log.policy.reference.segments
+                         if s.phase == "path"][:4]
                 per_run.append((log.seed, planned[-1] if objective == "tracked" else math.nan,
-                                f, d))
+                                f, d, sched[0].duration if sched else math.nan, tuple(paths)))
                 if i == 0 and log is logs[0]:
                     lrn = getattr(log.policy, "learner", None)
                     learned[(design, objective, model)] = list(lrn.samples) if lrn else []
@@ -293,11 +297,11 @@ def main(argv=None) -> int:
           "outside F)")
     if args.per_run:
         for r in rows:
-            if r.objective != "tracked":
-                continue
-            print(f"\n{r.label}, per run (m/s):\n")
-            print(markdown_table([{"seed": s, "planned": p, "fitted (met)": f,
-                                   "drift met": d} for s, p, f, d in r.runs]))
+            print(f"\n{r.label}, per run (rates in m/s, durations in s):\n")
+            print(markdown_table([{"seed": s, "rate planned": p, "fitted (met)": f,
+                                   "drift met": d, "first stable": st,
+                                   "first paths": ", ".join(f"{x:.2f}" for x in ps)}
+                                  for s, p, f, d, st, ps in r.runs]))
     if args.figure:
         from pathlib import Path
 
