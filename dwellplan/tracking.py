@@ -116,6 +116,9 @@ class TargetRow:
     runs : tuple of (seed, planned, fitted, drift, first stable, paths)
         The same per run, with the duration of its first stable phase and of its first four
         path phases (s).
+    failed : tuple of (seed, message)
+        Runs stopped by a :class:`~planner.policy.PlanningError` (no certified plan and no
+        certified rest to fly): left out of the figures.
     """
 
     design: str
@@ -133,6 +136,7 @@ class TargetRow:
     fitted_rate: float = math.nan
     drift: float = math.nan
     runs: tuple = ()
+    failed: tuple = ()
 
     @property
     def label(self) -> str:
@@ -146,7 +150,8 @@ class TargetRow:
         """The row of the Markdown table."""
         row = {"design": self.label, "tracked": self.tracked_share, "ratio": self.ratio,
                "on-path": self.on_path_share, "certified": self.certified_tracked_share,
-               "violations": self.violations, "fallbacks": self.fallbacks}
+               "violations": self.violations, "fallbacks": self.fallbacks,
+               "failed runs": len(self.failed)}
         for k in PHASES:
             sec, tr = self.budget.get(k, (math.nan, math.nan))
             row[f"{k} s (tracked)"] = f"{sec:.2f} ({tr:.2f})"
@@ -203,10 +208,11 @@ def tracking_targets(problem, disturbance: str = "uniform", *, seeds=range(20),
                                                    if model else {})))
         make = _policy(design, objective, model, options, limits)
         figs, budgets, fall, planned, fitted, drift, cycles = [], [], 0, [], [], [], []
-        per_run = []
+        per_run, failed = [], []
         for i in range(0, len(seeds), chunk):
-            logs = simulate(at, make, seeds=seeds[i:i + chunk], disturbance=disturbance,
-                            duration=duration)
+            logs = []
+            for part in _runs(at, make, seeds[i:i + chunk], disturbance, duration, failed):
+                logs += part
             for log in logs:
                 figs.append(figures(log, at, tol=tol))
                 n = max(1, sum(1 for r in log.policy.schedule if r.kind == "excursion"))
@@ -225,7 +231,7 @@ def tracking_targets(problem, disturbance: str = "uniform", *, seeds=range(20),
                          if s.phase == "path"][:4]
                 per_run.append((log.seed, planned[-1] if objective == "tracked" else math.nan,
                                 f, d, sched[0].duration if sched else math.nan, tuple(paths)))
-                if i == 0 and log is logs[0]:
+                if not learned.get((design, objective, model)) and log is logs[0]:
                     lrn = getattr(log.policy, "learner", None)
                     learned[(design, objective, model)] = list(lrn.samples) if lrn else []
             del logs
@@ -242,8 +248,26 @@ def tracking_targets(problem, disturbance: str = "uniform", *, seeds=range(20),
                               float(np.nanmean(fitted)) if np.any(np.isfinite(fitted))
                               else math.nan,
                               float(np.nanmean(drift)) if np.any(np.isfinite(drift))
-                              else math.nan, tuple(per_run)))
+                              else math.nan, tuple(per_run), tuple(failed)))
     return rows, learned
+
+
+def _runs(problem, make, seeds, disturbance, duration, failed):
+    """The logs of ``seeds`` in one batch; when a run raises a PlanningError, the seeds one by
+    one, the failing ones recorded in ``failed`` as ``(seed, message)``."""
+    from planner.policy import PlanningError
+
+    try:
+        yield simulate(problem, make, seeds=seeds, disturbance=disturbance, duration=duration)
+        return
+    except PlanningError:
+        pass
+    for seed in seeds:
+        try:
+            yield simulate(problem, make, seeds=[seed], disturbance=disturbance,
+                           duration=duration)
+        except PlanningError as exc:
+            failed.append((seed, str(exc).splitlines()[0]))
 
 
 def main(argv=None) -> int:
@@ -292,6 +316,9 @@ def main(argv=None) -> int:
           f"{tol:g} m, {args.transitions} family\n")
     print(markdown_table([r.as_row() for r in rows]))
     print()
+    for r in rows:
+        for seed, msg in r.failed:
+            print(f"{r.label}: seed {seed} failed: {msg}")
     print("(per cycle: seconds in each phase, tracked seconds in parentheses; rates in m/s: "
           "planned at the last switch / fitted at the re-entries; drift met: ||P mean d|| "
           "outside F)")
