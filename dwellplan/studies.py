@@ -1034,7 +1034,8 @@ class TrackingFront:
         """One row per point, for :func:`markdown_table`."""
         return [{"design": p.design, "objective": p.objective
                  + (f", {p.error_model}" if p.error_model else ""),
-                 "disturbance": p.disturbance, "tolerance (m)": p.tolerance, "tracked share": p.tracked_share,
+                 "disturbance": p.disturbance, "tolerance (m)": p.tolerance,
+                 "tracked share": p.tracked_share,
                  "certified tracked share": p.certified_tracked_share,
                  "on-path share": p.on_path_share, "violations": p.violations}
                 for p in self.points]

@@ -17,7 +17,8 @@ from .problem import as_problem
 
 __all__ = ["plot_plan", "plot_trajectory", "plot_z", "plot_lyapunov", "plot_errors",
            "plot_timeline", "draw_region", "plot_share_sweep", "plot_tracking_front",
-           "plot_learning", "plot_samples", "plot_monte_carlo", "plot_dwell_times", "new_figure", "figure_png"]
+           "plot_learning", "plot_samples", "plot_monte_carlo", "plot_dwell_times", "new_figure",
+           "figure_png"]
 
 COLORS = {"smootherstep": "tab:orange", "nlp": "tab:blue", "nlp-offline": "tab:blue",
           "smootherstep-offline": "tab:orange"}
