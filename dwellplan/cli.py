@@ -30,6 +30,8 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _parser() -> argparse.ArgumentParser:
+    from planner.scenario import DISTURBANCE_KINDS
+
     p = _Parser(prog="optimize", description=(
         "Plan switching trajectories for path following with intermittent state feedback, "
         "certify them, and compare the NLP design with the paper's smootherstep design in "
@@ -61,7 +63,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--runs", type=int, default=None,
                    help="closed-loop runs per design, seeds SEED to SEED + RUNS - 1 (default: "
                         "the scenario's simulation.runs, 5 for paper-simulation)")
-    p.add_argument("--disturbance", choices=("uniform", "bounded", "adversarial", "none"),
+    p.add_argument("--disturbance", choices=DISTURBANCE_KINDS,
                    default=None, help="override the scenario's disturbance process (default: "
                                       "the scenario's disturbance.kind, uniform)")
     p.add_argument("--transitions", choices=TRANSITIONS + tuple(DEPRECATED_TRANSITIONS),
@@ -83,8 +85,13 @@ def _parser() -> argparse.ArgumentParser:
                         "shares and the tracked objective (design.tolerance, default 0.1)")
     p.add_argument("--objective", choices=("on-path", "tracked"), default=None,
                    help="what the NLP maximises: the reference's time on the path (on-path, "
-                        "default) or the certified tracked time, on the path with the "
-                        "worst-case position error within the tolerance (tracked)")
+                        "default) or the tracked time, on the path with the position error "
+                        "within the tolerance by the error model (tracked)")
+    p.add_argument("--error-model", choices=("learned", "worst-case"), default=None,
+                   help="the tracked objective's model of the position error outside F: a "
+                        "drift rate learned at each re-entry into F (learned, default), or the "
+                        "worst-case bound (design.error_model); the certificate always uses the "
+                        "worst case")
     p.add_argument("--codegen", type=Path, default=None, metavar="DIR",
                    help="write the C of the NLP's online fast path for the scenario (the KKT "
                         "system of each replanning program, with --transitions) and build it "
@@ -237,6 +244,8 @@ def _run(args, client=None) -> int:
             sc = sc.replace({"design.tolerance": args.tolerance})
         if args.objective is not None:
             sc = sc.replace({"design.objective": args.objective})
+        if args.error_model is not None:
+            sc = sc.replace({"design.error_model": args.error_model})
         if args.disturbance in ("bounded", "adversarial") and sc.dbar <= 0:
             raise ScenarioError(f"--disturbance {args.disturbance}: the scenario's disturbance "
                                 f"bound is 0; set disturbance.bound")
@@ -246,7 +255,6 @@ def _run(args, client=None) -> int:
         sys.stdout.write(scenario_to_toml(sc))
         return EXIT_OK
     from planner.nlp import NlpOptions
-    from planner.nlp.plane import OPTIMAL_TRACKED
 
     try:
         if args.out is not None:
@@ -256,8 +264,6 @@ def _run(args, client=None) -> int:
         if args.remeasure is not None and args.transitions not in ("free", "optimal"):
             raise _InputError("--remeasure needs --transitions free or optimal (checkpoints cut "
                               "a stable phase where the reference holds at rest)")
-        if args.transitions == "optimal" and sc.design.objective == "tracked":
-            raise _InputError(OPTIMAL_TRACKED)
         options = NlpOptions(transitions=args.transitions, remeasure=args.remeasure,
                              solver_options=({"ipopt.print_level": 5, "print_time": True}
                                              if args.verbose else {}))
@@ -464,7 +470,9 @@ def _table(sc, cmp) -> str:
             "avg_min_dwell_s", "out_in_ratio", "crossings_per_cycle", "max_V", "violations",
             "solve_ms_median"]
     lines = [f"{sc.name}: {len(cmp.seeds)} runs, disturbance {cmp.disturbance}, tolerance "
-             f"{sc.design.tolerance:g} m, objective {sc.design.objective}",
+             f"{sc.design.tolerance:g} m, objective {sc.design.objective}"
+             + (f" ({sc.design.error_model} error model)" if sc.design.objective == "tracked"
+                else ""),
              f"{'figure':24s}" + "".join(f"{n:>14s}" for n in names)]
     k = sc.constants
     if not sc.system.linear or "exact" not in (k.c_source, k.mu_source):

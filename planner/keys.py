@@ -94,14 +94,28 @@ KEYS = {
                          "with `x0`)", ALL, "Initial state estimate."),
     },
     "disturbance": {
-        "kind": KeyInfo("", "`uniform`, `bounded`, `adversarial` or `none`", LOOP,
+        "kind": KeyInfo("", "`uniform`, `bounded`, `adversarial`, `gust`, `step` or `none`",
+                        LOOP,
                         "`uniform`: each component uniform on `[low, high]` every step (the "
                         "paper); `bounded`: uniform in the ball of radius `bound`; "
-                        "`adversarial`: `dbar e2 / ||e2||`; `none`: `d = 0`."),
+                        "`adversarial`: `dbar e2 / ||e2||`; `gust`: `mean` plus an "
+                        "Ornstein-Uhlenbeck process, clipped to `dbar`; `step`: uniform whose "
+                        "mean is `before` until `step_time`; `none`: `d = 0`."),
         "low": KeyInfo("m/s", "a number <= `high`", ALL,
                        "Lower end of each component (uniform kind)."),
         "high": KeyInfo("m/s", "a number >= `low`", ALL,
                         "Upper end of each component (uniform kind)."),
+        "mean": KeyInfo("m/s", "one number, or `n` numbers; its norm <= `dbar`", LOOP,
+                        "Gust: the mean about which the process varies."),
+        "sigma": KeyInfo("m/s", ">= 0", LOOP,
+                         "Gust: stationary standard deviation of each component about the "
+                         "mean."),
+        "tau": KeyInfo("s", "> 0", LOOP,
+                       "Gust: correlation time, `E[y(t) y(t+s)] = sigma^2 exp(-s/tau)`."),
+        "before": KeyInfo("m/s", "a number", LOOP,
+                          "Step: each component's mean before `step_time` (after it: "
+                          "`(low + high)/2`)."),
+        "step_time": KeyInfo("s", ">= 0", LOOP, "Step: when the mean changes."),
         "bound": KeyInfo("m/s", ">= 0, or unset; required for `bounded` and `adversarial`",
                          ALL, "The Euclidean bound `dbar`; unset for the uniform kind: "
                               "`sqrt(n) max(|low|, |high|)`."),
@@ -200,8 +214,17 @@ KEYS = {
                              "Distance to `x_d(t)` that counts as tracking (the tracked "
                              "shares; the tracked objective)."),
         "objective": KeyInfo("", "`on-path` or `tracked`", NLP,
-                             "What the NLP maximises: time on the path, or certified "
-                             "tracked time within `tolerance`."),
+                             "What the NLP maximises: time on the path, or tracked time "
+                             "within `tolerance` (predicted by `error_model`)."),
+        "error_model": KeyInfo("", "`learned` or `worst-case`", NLP,
+                               "The tracked objective's model of the position error's growth: "
+                               "learned in flight at each re-entry, or the worst-case bound "
+                               "(the certificate always uses the worst case)."),
+        "error_margin": KeyInfo("", ">= 0 and <= 10 (standard deviations)", NLP,
+                                "The learned model's confidence margin."),
+        "error_forgetting": KeyInfo("", "> 0 and <= 1", NLP,
+                                    "The learned model's forgetting factor: the older samples' "
+                                    "weight is multiplied by it at each new sample."),
         "anchor_smoothing": KeyInfo("s", ">= 0 and <= 10", BOTH,
                                     "Window over which the anchors are averaged where `F`'s "
                                     "closest-point map has kinks (corners); 0: none."),

@@ -27,14 +27,61 @@ from .options import NlpOptions
 from .unpack import unpack
 
 __all__ = ["ExcursionProgram", "ProgramSolution", "WarmStart", "ProgramKinematics", "Builder",
-           "limit_samples", "PARAMETERS"]
+           "limit_samples", "PARAMETERS", "tracked_limit", "tracked_time", "TIE_BREAK"]
 
 
-PARAMETERS = ("t0", "E1", "E2", "depth", "vmax", "amax", "vr0")
+PARAMETERS = ("t0", "E1", "E2", "depth", "vmax", "amax", "vr0", "rate", "exit_error",
+              "exit_fraction")
+"""The parameters of a solve, in order (:meth:`ExcursionProgram.parameters`); ``rate``,
+``exit_error`` and ``exit_fraction`` are the tracked objective's error model (the drift rate,
+``dbar`` for the worst case; the position error it grows from at an exit when less than the
+bound state's, ``1e6`` for the worst case; the fraction of the exit blend before the growth
+starts, 0 for the worst case), read by the objective only."""
+
 MU_INIT = 0.01
 """IPOPT's initial barrier parameter and the cap of its adaptive update (IPOPT's defaults:
 0.1 and 1e5); tests/test_knife_edges.py measures what it keeps from the processor's rounding."""
-"""The parameters of a solve, in order (:meth:`ExcursionProgram.parameters`)."""
+
+
+TIE_BREAK = 1e-3
+"""Weight of the time on the path in the tracked objective: among plans of equal tracked time
+(none, at a tolerance no plan reaches) the longer time on the path wins."""
+
+
+def tracked_limit(bm, tol, e1, e2, T1, rate, e_exit, fraction=0.0):
+    """How long the predicted position error stays within ``tol`` on the path after an exit
+    blend of ``T1`` from the bound state ``(e1, e2)``: ``reach_time(e1, min(e2, e_exit), tol,
+    rate) - (1 - fraction) T1`` (negative: not at all), the growth starting ``fraction`` of the
+    way through the exit blend; the tracked objective's error model (docs/DESIGN.md, "The
+    tracked objective"; the worst case is ``rate = dbar``, ``e_exit`` large, ``fraction = 0``).
+    CasADi.
+
+    Examples
+    --------
+    >>> from planner.problem import as_problem
+    >>> bm = as_problem("paper-simulation").tight
+    >>> worst = float(tracked_limit(bm, 0.1, 0.0, 0.01, 0.0, bm.dbar, 1e6))
+    >>> learned = float(tracked_limit(bm, 0.1, 0.0, 0.01, 0.0, 0.042, 1e-3))
+    >>> round(worst, 4), round(learned, 4)
+    (0.6916, 1.5446)
+    """
+    return bm.reach_time(e1, ca.fmin(e2, e_exit), tol, rate=rate) - (1.0 - fraction) * T1
+
+
+SMOOTH = 1e-2
+"""Smoothing (s) of the minimum and maximum in :func:`tracked_time`."""
+
+
+def tracked_time(bm, tol, e1, e2, T1, T2, rate, e_exit, fraction):
+    """The tracked time of an excursion as one smooth expression, ``min(T2, max(0, limit))``
+    (:func:`tracked_limit`; both smoothed by ``SMOOTH``: by at most ``SMOOTH / 2`` s), plus
+    the tie-break ``TIE_BREAK T2``:
+    the objective term of a program that adds no variables for it (the optimal family's; the
+    radial families write the same minimum with a variable and two constraints)."""
+    limit = tracked_limit(bm, tol, e1, e2, T1, rate, e_exit, fraction)
+    pos = 0.5 * (limit + ca.sqrt(limit * limit + SMOOTH ** 2))
+    low = 0.5 * (T2 + pos - ca.sqrt((T2 - pos) ** 2 + SMOOTH ** 2))
+    return low + TIE_BREAK * T2
 
 
 def limit_samples(M: int) -> np.ndarray:
@@ -273,9 +320,7 @@ class Builder:
         self.lifted.append((n - 3, n - 2, n - 1))
         return tv, e1v, e2v
 
-    TIE_BREAK = 1e-3
-    """Weight of the time on the path in the tracked objective: among plans of equal certified
-    tracked time (none, at a tolerance no plan certifies) the longer time on the path wins."""
+    TIE_BREAK = TIE_BREAK
 
     EXIT_MARGIN = 1e-2
     """How much deeper than the reach a stable phase ends (m): room for the exit to gain speed
@@ -406,10 +451,11 @@ class Builder:
         Tx = T1 + T2 + T3
         design = self.problem.design
         if design.objective == "tracked":
-            # the certified tracked time on the path: until the reach, growing from the
-            # excursion's start, exceeds the tolerance (a closed-form lower bound of that time)
+            # the tracked time on the path: until the reach, growing from the excursion's
+            # start at the error model's rate (dbar: the certified tracked time), exceeds the
+            # tolerance (a closed-form lower bound of that time)
             tracked = self.var(f"tracked {k}", 0.0, ca.inf)
-            limit = self.bm.reach_time(e1, e2, design.tolerance) - T1
+            limit = tracked_limit(self.bm, design.tolerance, e1, e2, T1, *self.params[7:10])
             self.con(T2 - tracked, 0.0, ca.inf, f"tracked within the path X{k}")
             self.con(0.5 * (limit + ca.sqrt(limit * limit + 1e-12)) - tracked, 0.0, ca.inf,
                      f"tracked within the tolerance X{k}")
@@ -473,7 +519,7 @@ class ExcursionProgram:
     def _build(self):
         b = Builder(self.problem, self.options)
         self.polar = b.kin.polar
-        t0, E1, E2, depth, vmax, amax, vr0 = b.params
+        t0, E1, E2, depth, vmax, amax, vr0, *_model = b.params
         state = (t0, E1, E2, depth, vr0)
         for k, kind in enumerate(self.pattern):
             if kind == "X":
@@ -657,24 +703,30 @@ class ExcursionProgram:
         x[-2:] = [on_path, state[0] - t0]
         return np.clip(x, self.lbw, self.ubw)
 
-    def parameters(self, t0, E1, E2, depth, vmax=None, amax=None, radial_speed=0.0):
-        """The parameter vector of a solve (limits default to the scenario's, else none)."""
+    def parameters(self, t0, E1, E2, depth, vmax=None, amax=None, radial_speed=0.0,
+                   rate=None):
+        """The parameter vector of a solve (limits default to the scenario's, else none; the
+        error model ``rate = (drift rate, exit error, exit fraction)`` to the worst case,
+        ``(dbar, 1e6, 0)``)."""
         lim = self.problem.limits
         vmax = vmax if vmax is not None else (lim.speed if lim.speed is not None else 1e6)
         amax = amax if amax is not None else (lim.accel if lim.accel is not None else 1e6)
-        return np.array([t0, E1, E2, depth, vmax, amax, radial_speed], float)
+        model = (self.bm.dbar, 1e6, 0.0) if rate is None else rate
+        return np.array([t0, E1, E2, depth, vmax, amax, radial_speed, *model], float)
 
     def solve(self, t0: float, E1: float, E2: float, depth: float, *, vmax=None, amax=None,
               warm: WarmStart | None = None, guess=None,
-              radial_speed: float = 0.0) -> ProgramSolution:
+              radial_speed: float = 0.0, rate=None) -> ProgramSolution:
         """Solve from the bound state ``(E1, E2)`` at ``t0``, the reference at ``depth``
-        moving at ``radial_speed`` (outward positive; zero for smootherstep transitions).
+        moving at ``radial_speed`` (outward positive; zero for smootherstep transitions);
+        ``rate``: the tracked objective's error model, ``(drift rate, exit error, exit
+        fraction)`` (default the worst case: ``dbar`` from the bound state, from the start).
 
         ``warm``: start from that solution and its multipliers (the fast path first, when
         enabled); ``guess``: start from that point, no multipliers; neither: the paper-like
         :meth:`initial_guess`.
         """
-        p = self.parameters(t0, E1, E2, depth, vmax, amax, radial_speed)
+        p = self.parameters(t0, E1, E2, depth, vmax, amax, radial_speed, rate)
         args = dict(p=p, lbx=self.lbw, ubx=self.ubw, lbg=self.lbg, ubg=self.ubg)
         if guess is not None:
             args["x0"] = guess
@@ -764,9 +816,11 @@ class ExcursionProgram:
             return self._c["base"](x, np.asarray(p, float))[1].copy()
         return np.array(self._g_fun(x, p)).ravel()
 
-    def violation(self, t0, E1, E2, depth, xv, vmax=1e6, amax=1e6, radial_speed=0.0):
+    def violation(self, t0, E1, E2, depth, xv, vmax=1e6, amax=1e6, radial_speed=0.0,
+                  rate=None):
         """Constraint values minus their bounds (positive: violated), with their tags."""
-        gv = self.constraints(xv, self.parameters(t0, E1, E2, depth, vmax, amax, radial_speed))
+        gv = self.constraints(xv, self.parameters(t0, E1, E2, depth, vmax, amax, radial_speed,
+                                                  rate))
         return np.maximum(gv - self.ubg, self.lbg - gv), self.tags
 
 
