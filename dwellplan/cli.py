@@ -122,14 +122,16 @@ def _version() -> str:
 
 def _first_sentence(doc) -> str:
     r"""The first sentence of a docstring, on one line (up to its first ". " or "; ", or its
-    first paragraph).
+    first paragraph), without reStructuredText's double backquotes.
 
     Examples
     --------
     >>> _first_sentence("A rounded box (3 x 2 m)\n    and a route; more.\n\n    Details.")
     'A rounded box (3 x 2 m) and a route.'
+    >>> _first_sentence("A drift ``f = omega x``: ``c = omega``.")
+    'A drift f = omega x: c = omega.'
     """
-    para = " ".join((doc or "").strip().split("\n\n")[0].split())
+    para = " ".join((doc or "").strip().split("\n\n")[0].split()).replace("``", "")
     for stop in (". ", "; "):
         if stop in para:
             para = para[:para.index(stop)]

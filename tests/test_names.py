@@ -11,7 +11,7 @@ import pytest
 import planner
 from planner.nlp import NlpOptions
 from planner.policy import UncertifiedPlanWarning
-from planner.scenario import ScenarioError, load_scenario
+from planner.scenario import BUILTIN_SCENARIOS, ScenarioError, load_scenario
 
 
 def test_the_nlp_family_smootherstep_is_a_deprecated_alias_of_paper_blends():
@@ -118,5 +118,5 @@ def test_help_gives_the_defaults_and_list_scenarios_whole_sentences():
     r = subprocess.run([sys.executable, "-m", "dwellplan", "--list-scenarios"],
                        capture_output=True, text=True)
     lines = r.stdout.splitlines()
-    assert len(lines) == 4 and all(line.endswith(".") for line in lines)
+    assert len(lines) == len(BUILTIN_SCENARIOS) and all(line.endswith(".") for line in lines)
     assert "lemniscate of Bernoulli that passes around both." in lines[3]
