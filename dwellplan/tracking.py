@@ -277,7 +277,7 @@ def main(argv=None) -> int:
     --------
     >>> main(["paper-simulation", "--seeds", "1", "--duration", "6", "--designs",
     ...       "smootherstep"])  # doctest: +ELLIPSIS
-    ## paper-simulation, uniform disturbance, 1 seeds, tolerance 0.1 m, smootherstep family
+    ## paper-simulation, uniform disturbance, 1 seeds, tolerance 0.1 m, paper-blends family
     ...
     0
     """
