@@ -755,13 +755,7 @@ class Batch:
                         nl.f(xh, k * dt, v)
                         np.subtract(w, v, out=v)
                         v -= vr
-                        if k == 0:
-                            vp[...] = v
-                        else:
-                            vp *= self.lag
-                            vp += (1.0 - self.lag) * v
-                        tmp += vp
-                        tmp -= v
+                        self._lagged(vp, v, tmp, k)
                     nl.step(xh, e2, w, tmp, k * dt, dt)
                     xr0, xr1 = xr1, xr0
                     continue
@@ -775,13 +769,7 @@ class Batch:
                 w -= e1                         # w = v + v_r
                 if vp is not None:              # applied v lags the commanded one
                     np.subtract(w, vr, out=v)
-                    if k == 0:
-                        vp[...] = v
-                    else:
-                        vp *= self.lag
-                        vp += (1.0 - self.lag) * v
-                    tmp += vp
-                    tmp -= v
+                    self._lagged(vp, v, tmp, k)
                 if self.diagonal:
                     xh *= self.phi
                     w *= self.gam
@@ -801,6 +789,17 @@ class Batch:
         if progress is not None:
             progress(N - 1 - done)
         return sink.finish(self)
+
+    def _lagged(self, vp, v, tmp, k: int) -> None:
+        """The actuator lag: the applied ``vp`` follows the commanded ``v`` (first order, started
+        at it), and the step's input ``tmp`` takes the difference ``vp - v``, in place."""
+        if k == 0:
+            vp[...] = v
+        else:
+            vp *= self.lag
+            vp += (1.0 - self.lag) * v
+        tmp += vp
+        tmp -= v
 
     def _check_finite(self, k: int, xh, e2) -> None:
         ok = np.isfinite(xh).all(0) & np.isfinite(e2).all(0)
