@@ -26,7 +26,8 @@ from .checks import finite, pair
 from .paths import CirclePath, Lemniscate, WaypointRoute
 from .regions import BoundaryFrame, is_symbolic
 
-__all__ = ["RegionMotion", "MovingRegion", "MOTION_KINDS", "region_centre"]
+__all__ = ["RegionMotion", "MovingRegion", "MovingUnion", "CarriedPath", "moving_region",
+           "MOTION_KINDS", "region_centre"]
 
 MOTION_KINDS = ("circle", "lemniscate", "waypoints", "linear")
 """The kinds of a region's motion."""
@@ -352,3 +353,206 @@ def _broadcast(p, t):
     t = np.asarray(t, float)
     shape = np.broadcast_shapes(p.shape[:-1], t.shape)
     return np.broadcast_to(p, shape + (2,)), np.broadcast_to(t, shape)
+
+
+# ----------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class MovingUnion:
+    """Disjoint convex regions, each carried by its own motion (a still one for a static member).
+
+    The signed distance is the least member's; the closest point, normal and frame are those of
+    the nearest member at that time.
+
+    Examples
+    --------
+    >>> from planner.regions import Disk
+    >>> F = MovingUnion((MovingRegion(Disk((0.0, 0.0), 1.0), RegionMotion.linear((1.0, 0.0))),
+    ...                  MovingRegion(Disk((5.0, 0.0), 1.0), RegionMotion.linear((0.0, 0.0)))))
+    >>> F.signed_distance([[3.0, 0.0], [3.0, 0.0]], [0.0, 2.5]).tolist(), F.nearest([3.0, 0.0], 2.5)
+    ([1.0, -0.5], 0)
+    """
+
+    regions: tuple
+
+    kind: ClassVar[str] = "moving union"
+
+    @property
+    def members(self) -> tuple:
+        return tuple(self.regions)
+
+    @property
+    def smooth_boundary(self) -> bool:
+        return all(r.smooth_boundary for r in self.regions)
+
+    def signed_distance(self, p, t):
+        """The least member's signed distance (also of a CasADi point and time)."""
+        if is_symbolic(p) or is_symbolic(t):
+            out = self.regions[0].signed_distance(p, t)
+            for r in self.regions[1:]:
+                out = ca.fmin(out, r.signed_distance(p, t))
+            return out
+        return np.min(np.stack([r.signed_distance(p, t) for r in self.regions]), axis=0)
+
+    def contains(self, p, t):
+        return self.signed_distance(p, t) <= 0
+
+    def nearest(self, p, t):
+        """Index of the nearest member at ``t`` (by signed distance), shape ``(...)``."""
+        out = np.argmin(np.stack([r.signed_distance(p, t) for r in self.regions]), axis=0)
+        return int(out) if np.ndim(out) == 0 else out
+
+    def _choose(self, p, t, what):
+        m = np.asarray(self.nearest(p, t))
+        vals = np.stack([getattr(r, what)(p, t) for r in self.regions])
+        return np.take_along_axis(vals, m[None, ..., None] if vals.ndim > m.ndim + 1
+                                  else m[None], axis=0)[0]
+
+    def closest_point(self, p, t):
+        return self._choose(p, t, "closest_point")
+
+    def inward_normal(self, p, t):
+        return self._choose(p, t, "inward_normal")
+
+    def outward_normal(self, p, t):
+        return -self.inward_normal(p, t)
+
+    def normal_velocity(self, p, t):
+        return self._choose(p, t, "normal_velocity")
+
+    @property
+    def max_depth(self) -> float:
+        return max(r.max_depth for r in self.regions)
+
+    def boundary_points(self, t, n: int = 400) -> list:
+        """One closed ``(n, 2)`` polyline per member at time ``t``."""
+        return [r.boundary_points(t, n) for r in self.regions]
+
+
+def moving_region(members, motions):
+    """The region of ``members`` (convex regions) carried by ``motions`` (one per member, or
+    ``None`` for a static one): a :class:`MovingRegion` for one member, else a
+    :class:`MovingUnion`.
+
+    Examples
+    --------
+    >>> from planner.regions import Disk
+    >>> type(moving_region([Disk((0.0, 0.0), 1.0)], [RegionMotion.linear((1.0, 0.0))])).__name__
+    'MovingRegion'
+    """
+    still = RegionMotion.linear((0.0, 0.0))
+    regs = tuple(MovingRegion(m, still if mo is None else mo) for m, mo in zip(members, motions))
+    return regs[0] if len(regs) == 1 else MovingUnion(regs)
+
+
+@dataclass(frozen=True)
+class CarriedPath:
+    """A path written in a moving region's frame, in the world:
+    ``g_world(t) = o + c(t) + R(theta(t)) (g(t) - o)``.
+
+    It has the interface of :mod:`planner.paths` (``state``, ``position``, ``heading``...). The
+    world path repeats only when the motion and the path share a period, so it is treated as
+    open over ``horizon`` (its peaks are taken over ``[0, horizon]``).
+
+    Examples
+    --------
+    >>> from planner.paths import CirclePath
+    >>> from planner.regions import Disk
+    >>> F = MovingRegion(Disk((0.0, 0.0), 1.0), RegionMotion.linear((0.5, 0.0)))
+    >>> g = CarriedPath(CirclePath((0.0, 0.0), 2.0, 0.25), F, horizon=100.0)
+    >>> g.position(4.0).round(6).tolist(), g.closed     # (2, 0) + 2 (cos 1, sin 1)
+    ([3.080605, 1.682942], False)
+    """
+
+    path: object
+    region: MovingRegion
+    horizon: float
+
+    kind: ClassVar[str] = "carried"
+    closed: ClassVar[bool] = False
+
+    @property
+    def duration(self) -> float:
+        return float(self.horizon)
+
+    @property
+    def period(self) -> float:
+        return math.inf
+
+    def _derivs(self, t):
+        """World position, velocity, acceleration and jerk (the spin is constant:
+        ``p''' = c''' + R(theta)(u''' + 3 w J u'' - 3 w^2 u' - w^3 J u)``)."""
+        t = np.asarray(t, float)
+        u, ud, udd, uddd = self.path._derivs(t)
+        p, v, a = self.region.state_to_world(u, ud, udd, t)
+        m = self.region.motion
+        w = m.spin
+        _, _, _, co, si, _, _ = self.region._pose(t)
+        u0 = u - np.asarray(self.region.centre)
+        cddd = (m.carrier._derivs(t)[3] if m.carrier is not None else np.zeros_like(u))
+        j = cddd + _turn(uddd + 3 * w * _J(udd) - 3 * w * w * ud - w ** 3 * _J(u0), co, si)
+        return p, v, a, j
+
+    def state(self, t):
+        """``(position, velocity, acceleration)``, each ``(..., 2)``."""
+        return self._derivs(t)[:3]
+
+    def position(self, t):
+        return self._derivs(t)[0]
+
+    def velocity(self, t):
+        return self._derivs(t)[1]
+
+    def acceleration(self, t):
+        return self._derivs(t)[2]
+
+    def jerk(self, t):
+        return self._derivs(t)[3]
+
+    def sample(self, n: int = 400) -> np.ndarray:
+        return self.position(np.linspace(0.0, self.horizon, n))
+
+    def heading(self, t):
+        """Tangent angle, unwrapped along ``[0, horizon]`` (a grid of it picks the turn)."""
+        t = np.asarray(t, float)
+        tt, unw = self._heading_table
+        v = self._derivs(t)[1]
+        raw = np.arctan2(v[..., 1], v[..., 0])
+        ref = np.interp(t, tt, unw)
+        return raw + 2 * np.pi * np.round((ref - raw) / (2 * np.pi))
+
+    @cached_property
+    def _heading_table(self):
+        tt = np.linspace(-1.0, self.horizon + 1.0, max(4097, int(self.horizon * 50)))
+        v = self._derivs(tt)[1]
+        return tt, np.unwrap(np.arctan2(v[:, 1], v[:, 0]))
+
+    def _heading_derivs(self, t):
+        _, v, a, j = self._derivs(t)
+        v2 = np.sum(v * v, -1)
+        ok = v2 > 0
+        v2s = np.where(ok, v2, 1.0)
+        cross = lambda x, y: x[..., 0] * y[..., 1] - x[..., 1] * y[..., 0]  # noqa: E731
+        rate = np.where(ok, cross(v, a) / v2s, 0.0)
+        accel = np.where(ok, cross(v, j) / v2s - 2.0 * rate * np.sum(v * a, -1) / v2s, 0.0)
+        return rate, accel
+
+    def heading_rate(self, t):
+        return self._heading_derivs(t)[0]
+
+    def heading_accel(self, t):
+        return self._heading_derivs(t)[1]
+
+    def _peak(self, k):
+        t = np.linspace(0.0, self.horizon, max(8193, int(self.horizon * 200)))
+        x = self._derivs(t)[k]
+        return float(np.max(np.hypot(x[:, 0], x[:, 1])))
+
+    @cached_property
+    def peak_speed(self) -> float:
+        """The largest speed over ``[0, horizon]`` (sampled every 5 ms or finer)."""
+        return self._peak(1)
+
+    @cached_property
+    def peak_accel(self) -> float:
+        """The largest acceleration over ``[0, horizon]`` (sampled every 5 ms or finer)."""
+        return self._peak(2)

@@ -183,3 +183,34 @@ def test_peak_speed_bounds_the_boundary_speed():
 def test_bad_motion_kind_names_the_field():
     with pytest.raises(ValueError, match='motion.kind = "spiral"|motion.kind = \'spiral\''):
         RegionMotion("spiral")
+
+
+def test_carried_path_rates_are_the_derivatives():
+    from planner.motion import CarriedPath
+    from planner.paths import WaypointRoute
+    F = MovingRegion(REGIONS["rectangle"], MOTIONS["circle"])
+    g = CarriedPath(WaypointRoute([(3, 0), (0, 3), (-3, 0), (0, -3.5)], 0.4), F, horizon=80.0)
+    t = np.linspace(1.0, 70.0, 11)
+    h = 1e-5
+    p, v, a, j = g._derivs(t)
+    for k, (x, dx) in enumerate(((p, v), (v, a), (a, j))):
+        fd = (g._derivs(t + h)[k] - g._derivs(t - h)[k]) / (2 * h)
+        np.testing.assert_allclose(dx, fd, atol=2e-6 * 10 ** k)
+    # in the region's frame it is the written path
+    np.testing.assert_allclose(F.to_body(p, t), g.path.position(t), atol=1e-12)
+    fd_heading = (g.heading(t + h) - g.heading(t - h)) / (2 * h)
+    np.testing.assert_allclose(g.heading_rate(t), fd_heading, atol=1e-6)
+    assert g.peak_speed >= np.max(np.hypot(*v.T))
+
+
+def test_union_picks_the_nearest_member_at_each_time():
+    from planner.motion import moving_region
+    A, B = REGIONS["disk"], Rectangle((6.0, 0.0), (1.0, 1.0))
+    F = moving_region([A, B], [RegionMotion.linear((-1.0, 0.0)), None])
+    p = np.array([[3.0, 0.0], [3.0, 0.0]])
+    t = np.array([0.0, 4.0])
+    np.testing.assert_allclose(F.signed_distance(p, t),
+                               [np.hypot(2.6, 0.2) - 1.1, 2.5])
+    assert F.nearest(p, t).tolist() == [0, 1]
+    np.testing.assert_allclose(F.closest_point(p, t)[1], [5.5, 0.0])
+    np.testing.assert_allclose(F.normal_velocity(p, t), [-2.6 / np.hypot(2.6, 0.2), 0.0])
