@@ -239,9 +239,11 @@ def propagate_e2(bm: BoundModel, grid, sd, E1, E2_0, max_runs: int = 200):
     return E2, certain
 
 
-def crossing_rates(bm: BoundModel, region, pos, vel, sd, E1, E2, phase):
+def crossing_rates(bm: BoundModel, region, pos, vel, sd, E1, E2, phase, t=None):
     """The speed at which a state that may be on the boundary crosses it the planned way, at
     each sample where it may be there (``|sd| <= E1 + E2``, off the path); ``nan`` elsewhere.
+    For a moving region (times ``t``), ``nu . xbar'`` is relative to the boundary's own normal
+    velocity (:func:`planner.geometry.normal_speed_range`).
 
     On the boundary at a point ``b`` with outward normal ``nu``, the state moves across at
     ``nu . x'`` with ``x' = xbar' + (f(x) - f(xhat)) - k1 e1 + d`` outside ``F`` and, inside,
@@ -262,7 +264,8 @@ def crossing_rates(bm: BoundModel, region, pos, vel, sd, E1, E2, phase):
     if not np.any(band):
         return None
     idx = np.flatnonzero(band)
-    lo, hi = normal_speed_range(region, pos[idx], vel[idx], (E1 + E2)[idx])
+    lo, hi = normal_speed_range(region, pos[idx], vel[idx], (E1 + E2)[idx],
+                                None if t is None else np.asarray(t)[idx])
     e1, e2 = E1[idx], E2[idx]
     out = phase[idx] == PHASES.index("exit")
     if bm.observer == "high-gain":
@@ -376,7 +379,7 @@ def _conditions(reference, pb, grid, ph, pos, vel, sd, E1, E2, Vbar, certain, t0
     # from the initial errors (Assumption 1: the agent starts in F)
     later = grid >= start1 - 1e-12
     crossing = crossing_rates(bm, reference.geometry.region, pos[later], vel[later],
-                              sd[later], E1[later], E2[later], ph[later])
+                              sd[later], E1[later], E2[later], ph[later], grid[later])
     if crossing is not None:
         crossing = (crossing[0], int(np.flatnonzero(later)[crossing[1]]))
     if crossing is not None:
@@ -449,7 +452,7 @@ def certify(reference: Reference, problem, E1_0: float, E2_0: float, *,
     x, xd, xdd, ph = reference.sample(grid)
     i, j = reference.geometry.position
     pos = x[:, [i, j]]
-    sd = reference.geometry.region.signed_distance(pos)
+    sd = reference.geometry.signed_distance(pos, grid)
     E1 = bm.tight_e1(E1_0, grid - t0)
     E2, certain = propagate_e2(bm, grid, sd, E1, E2_0)
     Vbar = bm.V(E1, E2)

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .motion import MovingRegion, MovingUnion
 from .paths import CirclePath
 from .regions import BoundaryFrame, Disk, is_symbolic
 
@@ -98,7 +99,8 @@ class Geometry:
     Attributes
     ----------
     region
-        The feedback region ``F`` (:mod:`planner.regions`; a ``Union`` for several).
+        The feedback region ``F`` (:mod:`planner.regions`; a ``Union`` for several), or a
+        region that moves (:mod:`planner.motion`): then every query takes the time.
     path
         The desired path ``g(t)`` (:mod:`planner.paths`).
     dim : int
@@ -130,6 +132,31 @@ class Geometry:
         """The convex regions whose union is ``F``."""
         return self.region.members
 
+    @property
+    def moving(self) -> bool:
+        """``F`` moves (:mod:`planner.motion`)."""
+        return isinstance(self.region, (MovingRegion, MovingUnion))
+
+    def signed_distance(self, p, t=None, member: int | None = None):
+        """The signed distance of ``p`` to ``F`` (or to one member) at time(s) ``t``; the
+        time is needed only when ``F`` moves. Also of a CasADi point and time."""
+        shape = self.region if member is None else self.members[member]
+        if self.moving:
+            if t is None:
+                raise ValueError("a moving region's signed distance needs the time")
+            return shape.signed_distance(p, t)
+        return shape.signed_distance(p)
+
+    def contains(self, p, t=None):
+        """``P x`` in ``F(t)``: ``signed_distance(p, t) <= 0``."""
+        return self.signed_distance(p, t) <= 0
+
+    def nearest_member(self, p, t=None):
+        """The index of the member nearest to the point(s) ``p`` (at ``t``)."""
+        if len(self.members) == 1:
+            return np.zeros(np.shape(p)[:-1], dtype=int)
+        return self.region.nearest(p, t) if self.moving else self.region.nearest(p)
+
     def path_state(self, t):
         """``(g, g', g'')`` at time(s) ``t``."""
         return self.path.state(t)
@@ -138,7 +165,7 @@ class Geometry:
         """The index of the member nearest to ``g(t)`` (one region: 0, no path evaluated)."""
         if len(self.members) == 1:
             return np.zeros(np.shape(t), dtype=int)
-        return self.region.nearest(self.path.position(t))
+        return self.nearest_member(self.path.position(t), t)
 
     def smoothed(self, member: int) -> bool:
         """The frame of ``member`` is smoothed (its boundary has kinks)."""
@@ -155,11 +182,14 @@ class Geometry:
                                                       "normal", "normal_rate", "normal_accel")))
         member = 0 if member is None else member
         shape = self.members[member]
+        if self.moving:
+            at = lambda u, g: shape.boundary_frame(*g, u)  # noqa: E731
+        else:
+            at = lambda u, g: shape.boundary_frame(*g)  # noqa: E731
         if self.smoothed(member) and not is_symbolic(t):
-            return smoothed_frame(lambda u: shape.boundary_frame(*self.path_state(u)), t,
-                                  self.smoothing)
+            return smoothed_frame(lambda u: at(u, self.path_state(u)), t, self.smoothing)
         g = self.path_state(t) if path_state is None else path_state
-        return shape.boundary_frame(*g)
+        return at(t, g)
 
     def frames(self, t, members, path_state=None) -> BoundaryFrame:
         """The frame at each time ``t[k]`` of its own member ``members[k]`` (arrays ``(N,)``)."""
@@ -213,10 +243,11 @@ class Geometry:
         return val.copy(), np.zeros_like(val), np.zeros_like(val)
 
 
-def normal_speed_range(region, p, v, radius):
+def normal_speed_range(region, p, v, radius, t=None):
     """The least and the largest ``nu(b) . v`` over the boundary points ``b`` within ``radius``
     of ``p`` (``nu``: the outward unit normal at ``b``); ``(+inf, -inf)`` where no boundary point
-    is that near.
+    is that near. For a moving region (times ``t``) the speed is relative to the boundary's:
+    ``nu(b) . (v - v_b(b))``.
 
     It bounds how fast a point that may be anywhere within ``radius`` of ``p`` and on the
     boundary moves across it when it moves at ``v`` (the certificate's condition 6). For a disk
@@ -228,6 +259,12 @@ def normal_speed_range(region, p, v, radius):
     region : a region of :mod:`planner.regions`
     p, v : (N, 2) arrays
     radius : (N,) array
+    t : (N,) array, optional
+        The times, for a moving region. In the region's frame the boundary stands still and
+        the point moves at its body-frame velocity ``q'`` (:meth:`planner.motion.MovingRegion.
+        state_to_body`); the boundary point ``b`` moves at ``v_b(b) = v_b(p) + theta' J (b -
+        p)``, so ``nu . (v - v_b(b))`` is the body-frame ``nu_0 . q'`` within
+        ``|theta'| |b - p| <= |theta'| radius``: the range widens by that (exact without spin).
 
     Examples
     --------
@@ -239,6 +276,15 @@ def normal_speed_range(region, p, v, radius):
     """
     p, v = np.atleast_2d(p), np.atleast_2d(v)
     radius = np.broadcast_to(np.asarray(radius, float), p.shape[:1])
+    if isinstance(region, (MovingRegion, MovingUnion)):
+        t = np.broadcast_to(np.asarray(t, float), p.shape[:1])
+        lo, hi = np.full(p.shape[0], np.inf), np.full(p.shape[0], -np.inf)
+        for m in region.members:
+            q, qd, _ = m.state_to_body(p, v, np.zeros_like(v), t)
+            a, b = normal_speed_range(m.region, q, qd, radius)
+            w = abs(m.motion.spin) * radius
+            lo, hi = np.minimum(lo, a - w), np.maximum(hi, b + w)
+        return lo, hi
     if isinstance(region, Disk):
         c, R = np.asarray(region.center, float), float(region.radius)
         w = p - c

@@ -28,7 +28,9 @@ CasADi alike.
 
 from __future__ import annotations
 
-__all__ = ["smootherstep", "hermite_basis", "sigma", "sigma_value", "hermite", "blend_state",
+import numpy as np
+
+__all__ = ["smootherstep", "quintic_coefficients", "hermite_basis", "sigma", "sigma_value", "hermite", "blend_state",
            "blend_position", "radial_blend", "radial_norms", "radial_state", "PATH_ANCHOR",
            "depth_anchor", "curve_state", "curve_position", "jerk_piece"]
 
@@ -268,6 +270,29 @@ def curve_position(coeffs, tau):
     for c in reversed(coeffs[:-1]):
         pos = pos * tau + c
     return pos
+
+
+def quintic_coefficients(z0, z1, T):
+    """The quintic from the state ``z0`` to ``z1`` (position, velocity, acceleration, each
+    ``(2,)``: ``z = (px, py, vx, vy, ax, ay)``) over ``T``: its coefficients ``c_0 .. c_5``
+    (``(6, 2)``, lowest degree first, as :func:`curve_state` takes them).
+
+    ``c_0 = p0``, ``c_1 = v0``, ``c_2 = a0 / 2``; ``c_3, c_4, c_5`` solve the three end
+    conditions.
+
+    Examples
+    --------
+    >>> c = quintic_coefficients([0, 0, 0, 0, 0, 0], [1, 0, 0, 0, 0, 0], 1.0)
+    >>> (c[:, 0].round(12) + 0.0).tolist()     # the smootherstep 10 t^3 - 15 t^4 + 6 t^5
+    [0.0, 0.0, 0.0, 10.0, -15.0, 6.0]
+    """
+    z0, z1 = np.asarray(z0, float), np.asarray(z1, float)
+    p0, v0, a0 = z0[:2], z0[2:4], z0[4:]
+    p1, v1, a1 = z1[:2], z1[2:4], z1[4:]
+    M = np.array([[T ** 3, T ** 4, T ** 5], [3 * T ** 2, 4 * T ** 3, 5 * T ** 4],
+                  [6 * T, 12 * T ** 2, 20 * T ** 3]])
+    rhs = np.stack([p1 - p0 - v0 * T - 0.5 * a0 * T * T, v1 - v0 - a0 * T, a1 - a0])
+    return np.vstack([p0, v0, 0.5 * a0, np.linalg.solve(M, rhs)])
 
 
 def jerk_piece(p, v, a, j, h):

@@ -23,6 +23,7 @@ import casadi as ca
 import numpy as np
 
 from .checks import finite, pair
+from .kinematics import quintic_coefficients
 from .paths import CirclePath, Lemniscate, WaypointRoute
 from .regions import BoundaryFrame, is_symbolic
 
@@ -31,6 +32,9 @@ __all__ = ["RegionMotion", "MovingRegion", "MovingUnion", "CarriedPath", "moving
 
 MOTION_KINDS = ("circle", "lemniscate", "waypoints", "linear")
 """The kinds of a region's motion."""
+
+RIDE_PIECE = 0.25
+"""The longest piece (s) of a reference riding in a moving region (:meth:`MovingRegion.ride`)."""
 
 _TABLE_STEP = 4e-3
 """Step (s) of the B-spline table of a lemniscate's or a route's translation (CasADi)."""
@@ -231,6 +235,11 @@ class MovingRegion:
     def smooth_boundary(self) -> bool:
         return self.region.smooth_boundary
 
+    @property
+    def max_depth(self) -> float:
+        """The inradius (the motion is rigid)."""
+        return float(self.region.max_depth)
+
     # -- frames -------------------------------------------------------------------------------
     def _pose(self, t):
         """``(c, c', c'', cos theta, sin theta, theta', theta'')`` at ``t``."""
@@ -336,6 +345,33 @@ class MovingRegion:
         f = self.region.boundary_frame(*body)
         return BoundaryFrame(*self.state_to_world(f.point, f.velocity, f.acceleration, t),
                              *self.vector_to_world(f.normal, f.normal_rate, f.normal_accel, t))
+
+    def ride(self, q, t0: float, t1: float, piece: float = RIDE_PIECE) -> list:
+        """The reference at rest in the region's frame at the body point ``q`` over ``[t0,
+        t1]``, as world curves: per piece of at most ``piece`` seconds the quintic that matches
+        the riding point's position, velocity and acceleration at both ends
+        (:func:`planner.kinematics.quintic_coefficients`), so C2 across the pieces.
+
+        Returns ``[(start, duration, coefficients (6, 2)), ...]``. The quintic's error is at
+        most ``h^6 max |w^(6)| / 46080`` on a piece of ``h`` seconds (``w`` the riding point;
+        Hermite interpolation's remainder): under 1e-9 m for the motions of the built-in
+        scenarios (tested).
+
+        Examples
+        --------
+        >>> from planner.regions import Disk
+        >>> F = MovingRegion(Disk((0.0, 0.0), 1.0), RegionMotion.circle(1.5, 0.2))
+        >>> [(round(a, 3), round(T, 3)) for a, T, _ in F.ride((0.5, 0.0), 0.0, 0.6)]
+        [(0.0, 0.2), (0.2, 0.2), (0.4, 0.2)]
+        """
+        n = max(1, int(math.ceil((t1 - t0) / piece - 1e-9)))
+        knots = np.linspace(t0, t1, n + 1)
+        q = np.broadcast_to(np.asarray(q, float), (n + 1, 2))
+        zero = np.zeros((n + 1, 2))
+        p, v, a = self.state_to_world(q, zero, zero, knots)
+        z = np.hstack([p, v, a])
+        h = (t1 - t0) / n
+        return [(float(knots[k]), h, quintic_coefficients(z[k], z[k + 1], h)) for k in range(n)]
 
     def boundary_points(self, t, n: int = 400) -> np.ndarray:
         """``(n, 2)`` points of the boundary of ``F(t)`` at one time ``t``."""

@@ -128,10 +128,11 @@ class Problem:
 
     @property
     def nlp_geometry(self) -> bool:
-        """The NLP's families apply: a disk and a circle (concentric: the polar program)."""
+        """The NLP's blend families apply: a disk and a circle (concentric: the polar program),
+        standing still (a moving region is the ``"optimal"`` family's)."""
         return self.scenario.path.kind == "circle" and not isinstance(self.scenario.region,
                                                                        tuple) and \
-            self.scenario.region.kind == "disk"
+            self.scenario.region.kind == "disk" and not self.geometry.moving
 
     # -- states the designs start from -------------------------------------------------------
     def point_at_depth(self, depth: float, t0: float = 0.0, member: int | None = None
@@ -150,7 +151,7 @@ class Problem:
     def start_member(self) -> int:
         """The region of ``F`` the initial state is in (Assumption 1: it is in ``F``)."""
         x0 = np.asarray(self.scenario.system.x0, float)[list(self.geometry.position)]
-        return int(self.geometry.region.nearest(x0))
+        return int(self.geometry.nearest_member(x0, 0.0))
 
     def initial_errors(self, start: np.ndarray) -> tuple[float, float]:
         """``(||e1(0)||, ||e2(0)||)`` for a reference starting at ``start``."""

@@ -380,6 +380,9 @@ class Batch:
         self.hg = self.dbar ** 2 / g.eps
         region = self.geo.region
         self.disk = isinstance(region, Disk)
+        if self.geo.moving:     # a disk member needs no rotation: |q - o| = |p - o - c|
+            self._disk_in = [sqrt_threshold(float(m.region.radius))
+                             if isinstance(m.region, Disk) else None for m in self.geo.members]
         if self.disk:
             self.center = tuple(float(c) for c in region.center)
             self._center2 = np.array(self.center, float)[:, None]
@@ -406,6 +409,13 @@ class Batch:
         self._G2 = p[:, :, None].copy()
         self._B2 = np.stack([f.point for f in frames])[..., None]     # (members, steps, 2, 1)
         self._N2 = np.stack([f.normal for f in frames])[..., None]
+        if self.geo.moving:     # per member the pose of its frame: translation, cos, sin
+            self._pose = []
+            for m in self.geo.members:
+                c = m.motion.translation(t)[0]
+                th = m.motion.angle(t)
+                self._pose.append((c[:, 0].tolist(), c[:, 1].tolist(), np.cos(th).tolist(),
+                                   np.sin(th).tolist()))
 
     def shared(self, k: int, member: int = 0):
         """``(gx, gy, bx, by, nx, ny), others`` at step ``k``: path point, boundary point of
@@ -599,8 +609,30 @@ class Batch:
                 buf[r] = rng.standard_normal((steps, n))
             self._W = _transpose(buf, self.noise)
 
-    def _inside(self, p, out):
-        """True state inside ``F``: ``sd_F(P x) <= 0`` for positions ``p`` (2 x R)."""
+    def _inside_moving(self, p, out, k):
+        """True state inside the moving ``F`` at step ``k``: ``P x`` inside a member at its
+        body-frame point ``o + R(-theta)(p - o - c)`` (the pose of the step, shared)."""
+        if not (self._g0 <= k < self._g1):
+            self._geometry(k)
+        j = k - self._g0
+        out[:] = False
+        for m, pose, q_in in zip(self.geo.members, self._pose, self._disk_in):
+            ox, oy = m.centre
+            dx = p[0] - (ox + pose[0][j])
+            dy = p[1] - (oy + pose[1][j])
+            if q_in is not None:
+                out |= dx * dx + dy * dy <= q_in
+                continue
+            co, si = pose[2][j], pose[3][j]
+            body = np.stack([ox + co * dx + si * dy, oy - si * dx + co * dy], axis=-1)
+            out |= m.region.signed_distance(body) <= 0.0
+        return out
+
+    def _inside(self, p, out, k=None):
+        """True state inside ``F``: ``sd_F(P x) <= 0`` for positions ``p`` (2 x R), at step
+        ``k`` when ``F`` moves."""
+        if self.geo.moving:
+            return self._inside_moving(p, out, k)
         if self.disk and self.R <= _SCALAR_RUNS:
             cx, cy = self.center
             for r in range(self.R):
@@ -692,7 +724,7 @@ class Batch:
                     np.add(xh[i:i + 2], e2[i:i + 2], out=xpos)
                 else:
                     np.add(xh[[i, j]], e2[[i, j]], out=xpos)
-                inside = self._inside(xpos, ins[k & 1])
+                inside = self._inside(xpos, ins[k & 1], k)
                 if k > 0:
                     np.not_equal(inside, ins[(k - 1) & 1], out=chg)
                     if chg.any():

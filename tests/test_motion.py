@@ -214,3 +214,27 @@ def test_union_picks_the_nearest_member_at_each_time():
     assert F.nearest(p, t).tolist() == [0, 1]
     np.testing.assert_allclose(F.closest_point(p, t)[1], [5.5, 0.0])
     np.testing.assert_allclose(F.normal_velocity(p, t), [-2.6 / np.hypot(2.6, 0.2), 0.0])
+
+
+@pytest.mark.parametrize("mname", ["circle", "lemniscate", "waypoints", "linear"])
+def test_riding_curves_follow_the_riding_point(mname):
+    """The reference at rest in the region's frame: its quintic pieces are the riding point to
+    1e-9 m and C2 at the knots."""
+    from planner.kinematics import curve_state
+    F = MovingRegion(REGIONS["rectangle"], MOTIONS[mname])
+    q = (0.2, 0.3)
+    pieces = F.ride(q, 2.0, 5.3)
+    assert abs(pieces[-1][0] + pieces[-1][1] - 5.3) < 1e-12
+    prev = None
+    for t0, h, c in pieces:
+        assert h <= 0.25 + 1e-12
+        tau = np.linspace(0.0, h, 11)
+        pos, vel, acc = curve_state(list(c), tau[:, None])
+        want = F.state_to_world(np.broadcast_to(q, (11, 2)), np.zeros((11, 2)),
+                                np.zeros((11, 2)), t0 + tau)
+        np.testing.assert_allclose(pos, want[0], atol=1e-9)
+        np.testing.assert_allclose(vel, want[1], atol=1e-7)
+        if prev is not None:
+            for a, b in zip(prev, (pos[0], vel[0], acc[0])):
+                np.testing.assert_allclose(a, b, atol=1e-12)
+        prev = (pos[-1], vel[-1], acc[-1])

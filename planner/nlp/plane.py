@@ -40,9 +40,10 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..kinematics import curve_state, jerk_piece
+from ..kinematics import curve_state, jerk_piece, quintic_coefficients
 from ..paths import CirclePath
 from ..problem import as_problem
+from ..motion import MovingRegion
 from ..regions import Disk
 from .options import NlpOptions
 from .program import Builder, ProgramSolution, WarmStart, tracked_time
@@ -61,6 +62,9 @@ _REGULARISE = 1e-10
 
 _TIE_BREAK = 1e-3
 """Weight of the stable phases' braking and launching time in the objective (per second)."""
+
+WARM_ITERATIONS = 150
+"""IPOPT's iteration limit of a warm solve in a moving region (the ladder's next rung after)."""
 
 PLANE_MU_INIT = 1e-3
 """IPOPT's initial barrier parameter of a cold solve here (IPOPT's default: 0.1)."""
@@ -85,6 +89,8 @@ class PlaneStart:
     p: tuple
     v: tuple = (0.0, 0.0)
     a: tuple = (0.0, 0.0)
+    rides: bool = False
+    """At rest in a moving region's frame (its velocity and acceleration the region's)."""
 
     @classmethod
     def rest(cls, p) -> "PlaneStart":
@@ -106,14 +112,23 @@ class _PathModel:
     STEP = 4e-3
     """Table step (s)."""
 
-    def __init__(self, geometry):
+    def __init__(self, geometry, horizon: float = 0.0):
         self.geo = geometry
         path, region = geometry.path, geometry.region
         self.exact = isinstance(path, CirclePath)
-        self.exact_sd = self.exact and isinstance(region, Disk)
+        # a moving region whose translation has a closed form (a circle, a constant velocity):
+        # the symbolic path in its symbolic frame
+        closed_form = geometry.moving and all(m.motion.kind in ("circle", "linear")
+                                              for m in geometry.members)
+        self.exact_sd = self.exact and (isinstance(region, Disk) or closed_form)
         if self.exact and self.exact_sd:
             return
-        if path.closed:
+        if geometry.moving:
+            # sd(g(t), t) repeats with neither the path nor the motion alone: one table over
+            # the plans' horizon
+            self.period = None
+            lo, hi = -1.0, float(horizon) + 1.0
+        elif path.closed:
             self.period = float(path.period)
             lo, hi = -0.125 * self.period, 1.125 * self.period
         else:
@@ -123,7 +138,7 @@ class _PathModel:
         n = int(math.ceil((hi - lo) / self.STEP)) + 1
         t = np.linspace(lo, hi, n)
         g, gd, gdd = path.state(t)
-        sd = np.asarray(region.signed_distance(g), float)
+        sd = np.asarray(geometry.signed_distance(g, t), float)
         data = np.column_stack([g, gd, gdd, sd])        # (n, 7)
         self.table = ca.interpolant("path_table", "bspline", [t], data.ravel(order="C"))
 
@@ -141,7 +156,7 @@ class _PathModel:
     def sd(self, t):
         """``sd_F(g(t))``."""
         if self.exact_sd:
-            return self.geo.region.signed_distance(ca.vertcat(*self.geo.path.state(t))[:2])
+            return self.geo.signed_distance(ca.vertcat(*self.geo.path.state(t))[:2], t)
         return self.table(self._local(t))[6]
 
 
@@ -166,10 +181,10 @@ class _MemberModel:
         self.kappa = float(getattr(member, "curvature_bound", math.inf))
         self.edges = member.edges() if hasattr(member, "edges") else None
 
-    def sd(self, p):
+    def sd(self, p, t=None):
         return self.fun(p)[0]
 
-    def inside(self, p, D):
+    def inside(self, p, D, t=None):
         """Constraint expressions, all ``<= 0`` exactly when ``sd(p) <= -D``.
 
         A rounded polygon ``P_in (+) disk(rho)``: ``sd = sd(P_in) - rho``, so ``sd <= -D`` is
@@ -178,7 +193,7 @@ class _MemberModel:
         where the signed distance has kinks along the medial axis. Otherwise ``sd(p) + D``.
         """
         if self.edges is None:
-            return [self.sd(p) + D]
+            return [self.fun(p)[0] + D]
         m = self.member
         rho = m.corner_radius
         h = [ca.dot(ca.DM(a), p) - bi for a, bi in zip(m._A, m._bin)]
@@ -194,7 +209,7 @@ class _MemberModel:
         slack = ca.fmax(rho - D, 0.0)
         return [hi - (rho - D) for hi in h] + [d2 - slack * slack]
 
-    def normal_speeds(self, p, v, reach):
+    def normal_speeds(self, p, v, reach, t=None):
         """``(lo, hi)``: models of the least and largest ``nu(b) . v`` over the boundary
         points ``b`` within ``reach`` of ``p``.
 
@@ -240,6 +255,56 @@ class _MemberModel:
                 ca.logsumexp(k * ca.vertcat(*highs)) / k)
 
 
+class _MovingMemberModel(_MemberModel):
+    """A member that moves (:class:`planner.motion.MovingRegion`): the static model of its
+    region at the body-frame point ``q = o + R(-theta)(p - o - c)`` of each sample's time. The
+    normal speeds are relative to the boundary's (:func:`planner.geometry.normal_speed_range`):
+    the body-frame velocity's, widened by ``|spin| reach``."""
+
+    def __init__(self, member: MovingRegion):
+        super().__init__(member.region)
+        self.moving = member
+
+    def sd(self, p, t=None):
+        return super().sd(self.moving.to_body(p, t))
+
+    def inside(self, p, D, t=None):
+        return super().inside(self.moving.to_body(p, t), D)
+
+    def normal_speeds(self, p, v, reach, t=None):
+        q, qd, _ = self.moving.state_to_body(p, v, ca.DM.zeros(2), t)
+        lo, hi = super().normal_speeds(q, qd, reach)
+        w = abs(self.moving.motion.spin) * reach
+        return lo - w, hi + w
+
+    def riding(self, q, t):
+        """World position, velocity and acceleration of the body point ``q`` at ``t``."""
+        zero = ca.DM.zeros(2)
+        return self.moving.state_to_world(q, zero, zero, t)
+
+
+_PATH_MODELS: OrderedDict = OrderedDict()
+
+
+def _path_model(pb) -> _PathModel:
+    """The path model of a problem, built once (its table is the costly part)."""
+    if pb not in _PATH_MODELS:
+        _PATH_MODELS[pb] = _PathModel(pb.geometry, horizon=_horizon(pb))
+        while len(_PATH_MODELS) > 8:
+            _PATH_MODELS.popitem(last=False)
+    return _PATH_MODELS[pb]
+
+
+def _horizon(pb) -> float:
+    """The times a moving region's program plans over: the mission and a minute more (s)."""
+    return max(float(pb.scenario.simulation.duration), 120.0) + 60.0
+
+
+def _member_model(member):
+    return _MovingMemberModel(member) if isinstance(member, MovingRegion) else \
+        _MemberModel(member)
+
+
 def quintic_guess(z0, z1, T, n):
     """Knot states ``(n + 1, 6)`` and jerks ``(n, 2)`` of the quintic from the state ``z0`` to
     ``z1`` (position, velocity, acceleration) over ``T``: the initial guess of a transition.
@@ -250,19 +315,11 @@ def quintic_guess(z0, z1, T, n):
     >>> (Z[-1].round(12) + 0.0).tolist(), float(Z[2, 0].round(12))
     ([1.0, 0.0, 0.0, 0.0, 0.0, 0.0], 0.5)
     """
-    z0, z1 = np.asarray(z0, float), np.asarray(z1, float)
-    p0, v0, a0 = z0[:2], z0[2:4], z0[4:]
-    p1, v1, a1 = z1[:2], z1[2:4], z1[4:]
-    M = np.array([[T ** 3, T ** 4, T ** 5], [3 * T ** 2, 4 * T ** 3, 5 * T ** 4],
-                  [6 * T, 12 * T ** 2, 20 * T ** 3]])
-    rhs = np.stack([p1 - p0 - v0 * T - 0.5 * a0 * T * T, v1 - v0 - a0 * T, a1 - a0])
-    c3, c4, c5 = np.linalg.solve(M, rhs)
+    c = quintic_coefficients(z0, z1, T)
     tau = np.linspace(0.0, T, n + 1)[:, None]
-    pos = p0 + v0 * tau + 0.5 * a0 * tau ** 2 + c3 * tau ** 3 + c4 * tau ** 4 + c5 * tau ** 5
-    vel = v0 + a0 * tau + 3 * c3 * tau ** 2 + 4 * c4 * tau ** 3 + 5 * c5 * tau ** 4
-    acc = a0 + 6 * c3 * tau + 12 * c4 * tau ** 2 + 20 * c5 * tau ** 3
+    pos, vel, acc = curve_state(list(c), tau)
     mid = (tau[:-1] + tau[1:]) / 2
-    jerk = 6 * c3 + 24 * c4 * mid + 60 * c5 * mid ** 2
+    jerk = 6 * c[3] + 24 * c[4] * mid + 60 * c[5] * mid ** 2
     return np.hstack([pos, vel, acc]), jerk
 
 
@@ -307,8 +364,9 @@ class PlaneProgram:
             raise ValueError(f"members = {members!r}: one index below {n_members} per phase")
         self.start_member = int(start_member)
         self.bm = pb.bound_model(options.method)
-        self.path = _PathModel(pb.geometry)
-        self.models = [_MemberModel(m) for m in pb.geometry.members]
+        self.moving = pb.geometry.moving     # "R": at rest in the moving region's frame
+        self.path = _path_model(pb)
+        self.models = [_member_model(m) for m in pb.geometry.members]
         self._build()
 
     # -- variables and constraints -----------------------------------------------------------
@@ -366,17 +424,17 @@ class PlaneProgram:
         knots = [(k * h, Z[k][0:2], Z[k][2:4]) for k in range(N + 1)]
         return T, h, Z, coeffs, knots + mids
 
-    def _inside(self, member, samples, e1, e2, offset, tag, extra=0.0):
+    def _inside(self, member, samples, e1, e2, offset, tag, extra=0.0, t0=0.0):
         """Condition 2 at samples ``(tau, p, v)``: certainly inside, the bound decaying, by
-        the depth margin (and ``extra``)."""
+        the depth margin (and ``extra``); ``t0 + offset + tau`` is a sample's time."""
         bm, opt = self.bm, self.options
         for tau, p, _ in samples:
             E1s, E2s = bm.decay(e1, e2, offset + tau)
             D = bm.reach(E1s, E2s) + opt.margin + extra
-            for expr in self.models[member].inside(p, D):
+            for expr in self.models[member].inside(p, D, t0 + offset + tau):
                 self._con(expr, -ca.inf, 0.0, f"inside {tag}")
 
-    def _crossing(self, member, samples, e1, e2, offset, outward, tag):
+    def _crossing(self, member, samples, e1, e2, offset, outward, tag, t0=0.0):
         """Condition 6 at samples ``(tau, p, v)`` of a transition: where the state may be on
         the boundary (``|sd| <= reach``), it crosses it the planned way
         (:func:`planner.certificate.crossing_rates`), relieved beyond the band."""
@@ -391,8 +449,9 @@ class PlaneProgram:
         for tau, p, v in samples:
             E1s, E2s = bm.grow(e1, e2, offset + tau)
             reach = bm.reach(E1s, E2s)
-            sd = model.sd(p)
-            lo, hi = model.normal_speeds(p, v, reach)
+            ts = t0 + offset + tau
+            sd = model.sd(p, ts)
+            lo, hi = model.normal_speeds(p, v, reach, ts)
             if outward:
                 rate = lo - bm.c * E2s - bm.k1 * E1s - bm.dbar
             else:       # beyond the band's outer edge the gate outweighs k2 (sd - reach)
@@ -423,17 +482,19 @@ class PlaneProgram:
                                          opt.min_partition)
         Tx = T1 + T2 + T3
         # condition 5: on the path the reach stays off F
-        for r in np.linspace(0.0, 1.0, 2 if path.exact_sd else 9):
+        # (the distance is constant along a circle about a still disk's centre: its ends)
+        for r in np.linspace(0.0, 1.0, 2 if path.exact_sd and not self.moving else 9):
             E1p, E2p = bm.grow(e1, e2, T1 + r * T2)
             self._con(path.sd(t + T1 + r * T2) - bm.reach(E1p, E2p), opt.margin, ca.inf,
                       f"outside {tag}")
         # condition 6 in both transitions
-        self._crossing(m_out, S1, e1, e2, 0.0, True, f"{tag} exit")
-        self._crossing(m_back, S3, e1, e2, T1 + T2, False, f"{tag} return")
+        self._crossing(m_out, S1, e1, e2, 0.0, True, f"{tag} exit", t)
+        self._crossing(m_back, S3, e1, e2, T1 + T2, False, f"{tag} return", t)
         # conditions 1 and 3 at its end
         e1n, e2n = bm.grow(e1, e2, Tx)
         self._con(bm.V(e1n, e2n) / pb.V_M, -ca.inf, 1.0 - opt.v_margin, f"V_M {tag}")
-        for expr in self.models[m_back].inside(Z3[-1][0:2], bm.reach(e1n, e2n) + opt.margin):
+        for expr in self.models[m_back].inside(Z3[-1][0:2], bm.reach(e1n, e2n) + opt.margin,
+                                               t + Tx):
             self._con(expr, -ca.inf, 0.0, f"cushion {tag}")
         self.on_path = self.on_path + self._objective_time(e1, e2, T1, T2)
         self.total = self.total + Tx
@@ -459,16 +520,29 @@ class PlaneProgram:
         tag = f"S{k}"
         zero = ca.DM.zeros(4)
         pieces = []
+        # at rest at q: in the world, or in a moving region's frame (q its body point), riding
+        rest = ((lambda tr: ca.vertcat(*self.models[m].riding(q, tr))) if self.moving
+                else (lambda tr: ca.vertcat(q, zero)))
         if kind == "R":
             Tb, q, brake = 0.0, z[0:2], []
+            if self.moving:     # riding from the start: its body point
+                q = self.models[m].moving.to_body(z[0:2], t)
         else:
             q = self._var(f"rest {tag}", -1e4, 1e4, 2)
             Tb, hb, _, Cb, brake = self._block(f"{tag} brake", z, PIECES["brake"], 0.02,
-                                               end=lambda T: ca.vertcat(q, zero))
+                                               end=lambda T: rest(t + T))
             pieces += [("stable", hb, co, m) for co in Cb]
         Th = self._var(f"hold {tag}", 0.0, 60.0)
         pieces.append(("stable", Th, (q, zero[:2], zero[:2], zero[:2]), m))
-        Tl, hl, Zl, Cl, launch = self._block(f"{tag} launch", ca.vertcat(q, zero),
+        if self.moving:     # the riding point within the limits (at the hold's ends, middle)
+            back2 = (1.0 - opt.backoff) ** 2
+            for f in (0.0, 0.5, 1.0):
+                zr = rest(t + Tb + f * Th)
+                self._con(ca.sumsqr(zr[2:4]) / self.params[9] ** 2, -ca.inf, back2,
+                          f"speed {tag} hold")
+                self._con(ca.sumsqr(zr[4:6]) / self.params[10] ** 2, -ca.inf, back2,
+                          f"accel {tag} hold")
+        Tl, hl, Zl, Cl, launch = self._block(f"{tag} launch", rest(t + Tb + Th),
                                              PIECES["launch"], 0.02)
         pieces += [("stable", hl, co, m) for co in Cl]
         Ta = Tb + Th + Tl
@@ -479,12 +553,12 @@ class PlaneProgram:
         # the brake (after its first knot, the cushion) keeps BRAKE_MARGIN off the reach:
         # its shape is otherwise free, and a brake riding the reach between the samples would
         # leave the certificate's finer grid
-        self._inside(m, brake[1:], e1, e2, 0.0, tag, BRAKE_MARGIN)
-        self._inside(m, launch, e1, e2, Tb + Th, tag)
+        self._inside(m, brake[1:], e1, e2, 0.0, tag, BRAKE_MARGIN, t)
+        self._inside(m, launch, e1, e2, Tb + Th, tag, t0=t)
         e1n, e2n = bm.decay(e1, e2, Ta)
         self._con(bm.V(e1n, e2n) / pb.V_T, -ca.inf, 1.0 - opt.v_margin, f"V_T {tag}")
         for expr in self.models[m].inside(Zl[-1][0:2], bm.reach(e1n, e2n)
-                                          + Builder.EXIT_MARGIN):
+                                          + Builder.EXIT_MARGIN, t + Ta):
             self._con(expr, -ca.inf, 0.0, f"exit room {tag}")
         self.total = self.total + Ta
         self.phases.append(("stable", [Ta], pieces))
@@ -523,11 +597,19 @@ class PlaneProgram:
         # cold solves (from a guess) start with a small barrier parameter: from IPOPT's 0.1,
         # starts 1e-9 apart ended differently (Restoration_Failed, or another local optimum;
         # tests/test_knife_edges.py)
-        cold = {"ipopt.mu_init": PLANE_MU_INIT, **self.options.solver_options}
+        cold = {"ipopt.mu_init": PLANE_MU_INIT}
+        if self.moving:
+            # in a moving region the monotone update took 895 iterations on a relaxed SXS
+            # solve that the adaptive one capped at the same barrier took in tens (a 30 s
+            # mission: 23.7 s of solving against 7.4 s)
+            cold.update({"ipopt.mu_strategy": "adaptive", "ipopt.mu_max": PLANE_MU_INIT})
+        cold.update(self.options.solver_options)
         self._solver = ca.nlpsol("plane_program", "ipopt", nlp, {**opts, **cold})
         # warm solves start at the last optimum: the adaptive barrier update stays there
         warm = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_strategy": "adaptive",
                 "ipopt.warm_start_bound_push": 1e-6, "ipopt.warm_start_mult_bound_push": 1e-6}
+        if self.moving:     # a warm start that does not converge soon is not one: the ladder
+            warm["ipopt.max_iter"] = WARM_ITERATIONS    # goes on to its next rung
         warm.update(self.options.solver_options)
         self._warm_solver = ca.nlpsol("plane_program_warm", "ipopt", nlp, {**opts, **warm})
         self._iP, self._iD = len(self.names) - 2, len(self.names) - 1
@@ -598,6 +680,9 @@ class PlaneProgram:
             rot = np.array([[c, -s], [s, c]])
             for idx, shift in ((P, True), (V, False)):
                 idx = idx[(idx >= ws.start) & (idx < ws.stop)]
+                if self.moving:     # a rest point is a body point: it moves with its region
+                    idx = np.array([i for i in idx if not self.names[i].startswith("rest")],
+                                   int)
                 if idx.size:
                     xy = np.stack([x[idx], x[idx + 1]], axis=-1)
                     xy = ((xy - o0) @ rot.T + o1) if shift else xy @ rot.T
@@ -655,6 +740,13 @@ class PlaneProgram:
         def anchor(t, depth, m):
             return geo.anchor(np.array([t]), depth, m)[0][0]
 
+        def rest(q, t, m):
+            """The state at rest at ``q`` (riding in a moving region: ``q`` its body point)."""
+            if not self.moving:
+                return np.concatenate([q, np.zeros(4)])
+            z = geo.members[m].state_to_world(q, np.zeros(2), np.zeros(2), t)
+            return np.concatenate(z)
+
         t, e1, e2, z = t0, E1, E2, start.vector()
         R = pb.max_depth
         for kind, m in zip(self.pattern, self.members):
@@ -667,22 +759,29 @@ class PlaneProgram:
                 e1n, e2n = (float(v) for v in bm.grow(e1, e2, Tx))
                 depth = min(0.9 * R, float(bm.reach(e1n, e2n)) + 0.05)
                 zend = np.concatenate([anchor(t + Tx, depth, m), np.zeros(4)])
+                if self.moving:     # arriving at the region's own velocity
+                    zend = rest(geo.members[m].to_body(zend[:2], t + Tx), t + Tx, m)
                 block(path6(t + T1 + T2), zend, T3, PIECES["return"], False)
                 t, e1, e2, z = t + Tx, e1n, e2n, zend
             else:
                 Ta = max(pb.design.alpha, float(bm.min_dwell(e1, e2))) * 1.2 + 0.2
                 Tb = 0.0 if kind == "R" else 0.15
                 Tl = 0.2
-                q = z[:2] if kind == "R" else anchor(t, min(0.9 * R, 0.85 * R), m)
-                zq = np.concatenate([q, np.zeros(4)])
+                q = z[:2] if kind == "R" else anchor(t + Tb, min(0.9 * R, 0.85 * R), m)
+                if self.moving:
+                    q = geo.members[m].to_body(q, t + Tb)
+                zq = rest(q, t + Tb, m)
                 if kind != "R":
                     put(q)
                     block(z, zq, Tb, PIECES["brake"], True)
-                put(max(0.0, Ta - Tb - Tl))
+                Th = max(0.0, Ta - Tb - Tl)
+                put(Th)
                 e1n, e2n = (float(v) for v in bm.decay(e1, e2, Ta))
                 depth = min(0.5 * R, float(bm.reach(e1n, e2n)) + 0.02)
                 ze = np.concatenate([anchor(t + Ta, depth, m), np.zeros(4)])
-                block(zq, ze, Tl, PIECES["launch"], False)
+                if self.moving:     # launched from the riding point, leaving at its velocity
+                    ze[2:] = rest(geo.members[m].to_body(ze[:2], t + Ta), t + Ta, m)[2:]
+                block(rest(q, t + Tb + Th, m), ze, Tl, PIECES["launch"], False)
                 t, e1, e2, z = t + Ta, e1n, e2n, ze
             put([t, e1, e2])
         on_path = 0.0
@@ -748,11 +847,12 @@ class PlaneProgram:
         (:class:`~planner.nlp.unpack.Piece` with ``curve``)."""
         x = np.minimum(np.maximum(xv, self.lbw), self.ubw)
         vals = np.array(self._solution_fun(x, p)).ravel()
-        members = self.problem.geometry.members
+        geo = self.problem.geometry
         out, k = [], 0
+        t = float(p[0])
 
-        def depth(m, point):
-            return float(-members[m].signed_distance(point))
+        def depth(m, point, at):
+            return float(-geo.signed_distance(np.asarray(point, float), at, member=m))
 
         for kind, n_sum, pieces in self._layout:
             summary = vals[k:k + n_sum]
@@ -764,16 +864,28 @@ class PlaneProgram:
                 k += 9
                 if on_path:
                     ps.append(Piece("path", None, None, T, member=m))
+                    t += T
+                    continue
+                if self.moving and label == "stable" and not np.any(co[1:]):
+                    # a hold at rest in the moving region: the riding point's quintics
+                    dq = float(-geo.members[m].region.signed_distance(co[0]))
+                    if T > 0:
+                        ps += [Piece(label, dq, dq, h, member=m,
+                                     curve=tuple(tuple(map(float, c)) for c in cc))
+                               for _, h, cc in geo.members[m].ride(co[0], t, t + T)]
+                    t += T
                     continue
                 end, _, _ = curve_state([co[i] for i in range(4)], T)
                 a = None if label == "return" and ps and ps[-1].phase == "path" else \
-                    depth(m, co[0])
-                b = None if label == "exit" and len(ps) == PIECES["exit"] - 1 else depth(m, end)
+                    depth(m, co[0], t)
+                b = None if label == "exit" and len(ps) == PIECES["exit"] - 1 else \
+                    depth(m, end, t + T)
                 ps.append(Piece(label, a, b, T, member=m,
                                 curve=tuple(tuple(map(float, c)) for c in co)))
+                t += T
             last = ps[-1]
             co = np.asarray(last.curve)
-            _, v_end, _ = curve_state([co[i] for i in range(4)], last.duration)
+            _, v_end, _ = curve_state([co[i] for i in range(co.shape[0])], last.duration)
             speed = float(np.hypot(*v_end))
             if kind == "stable":
                 out.append(PlannedStable(float(summary[0]), last.end, speed, tuple(ps)))

@@ -20,7 +20,8 @@ from .options import NlpOptions
 from .plane import PlaneStart, program
 from .unpack import phases_to_segments
 
-__all__ = ["PlanePolicy", "plan_offline_plane", "end_state", "hold_segment", "move_segment"]
+__all__ = ["PlanePolicy", "plan_offline_plane", "end_state", "hold_segment", "move_segment",
+           "rest_segments", "rest_start"]
 
 PEAKS = (1.0, 0.0)
 """The diagnosis's lower bound on a transition's time: the speed limit alone (the program's
@@ -47,6 +48,29 @@ def hold_segment(t0: float, t1: float, point, member: int, depth: float | None =
     """The reference at rest at ``point`` over ``[t0, t1]`` (a constant curve)."""
     x, y = (float(v) for v in point)
     return Segment(t0, t1, depth, depth, phase, member=member, curve=((x, y),))
+
+
+def rest_segments(geometry, t0: float, t1: float, point, member: int,
+                  depth: float | None = None, phase: str = "hold") -> list:
+    """The reference at rest over ``[t0, t1]`` where it is at ``t0``: at ``point`` in the
+    world (:func:`hold_segment`), or in a moving region at rest in its frame, riding
+    (:meth:`planner.motion.MovingRegion.ride`, from the body point of ``point`` at ``t0``)."""
+    if not geometry.moving:
+        return [hold_segment(t0, t1, point, member, depth, phase)]
+    m = geometry.members[member]
+    q = m.to_body(np.asarray(point, float), t0)
+    return [Segment(a, a + h, depth, depth, phase, member=member,
+                    curve=tuple(tuple(map(float, c)) for c in cc))
+            for a, h, cc in m.ride(q, t0, t1)]
+
+
+def rest_start(geometry, point, t: float, member: int) -> PlaneStart:
+    """The state at rest at ``point`` at ``t``: in the world, or riding in a moving region."""
+    if not geometry.moving:
+        return PlaneStart.rest(point)
+    m = geometry.members[member]
+    z = m.state_to_world(m.to_body(np.asarray(point, float), t), np.zeros(2), np.zeros(2), t)
+    return PlaneStart(*(tuple(map(float, v)) for v in z), rides=True)
 
 
 def move_segment(t0: float, a, b, member: int, vmax=None, amax=None) -> Segment:
@@ -123,8 +147,8 @@ class PlanePolicy(Policy):
         self.vmax = vmax if vmax is not None else pb.limits.speed
         self.amax = amax if amax is not None else pb.limits.accel
         self.cbm = pb.bound_model(self.options.method)
-        self.state = PlaneStart.rest(pb.point_at_depth(self.depth, 0.0, self.member)
-                                     [list(pb.geometry.position)])
+        self.state = rest_start(pb.geometry, pb.point_at_depth(self.depth, 0.0, self.member)
+                                [list(pb.geometry.position)], 0.0, self.member)
         self.warm = {}
         self._last = None     # (program, warm start) of the latest certified solve
         self.certificates = []
@@ -139,8 +163,9 @@ class PlanePolicy(Policy):
         H = pb.design.horizon
         if kind == "X":
             pattern = "XS" * H
-        else:
-            pattern = ("R" if self.state.at_rest else "S") + "XS" * H
+        else:       # in a moving region: at rest in its frame
+            rest = self.state.rides if pb.geometry.moving else self.state.at_rest
+            pattern = ("R" if rest else "S") + "XS" * H
         hold, E1, E2, pre = 0.0, e1, e2, []
         if pattern[0] == "R":
             pre, hold = self._settle(t, e1, e2)
@@ -190,11 +215,19 @@ class PlanePolicy(Policy):
         point and a hold there; and their duration."""
         pb, opt, bm = self.problem, self.options, self.cbm
         member = pb.geometry.members[self.member]
-        depth = -float(member.signed_distance(self.state.p))
+        depth = -float(pb.geometry.signed_distance(np.asarray(self.state.p, float), t,
+                                                   member=self.member))
         hold = float(bm.hold_time(e1, e2, depth - opt.margin))
         if math.isfinite(hold):
-            pre = [hold_segment(t, t + hold, self.state.p, self.member, depth)] if hold else []
+            pre = (rest_segments(pb.geometry, t, t + hold, self.state.p, self.member, depth)
+                   if hold else [])
+            if pre and pb.geometry.moving:
+                self.state = end_state(pre[-1])
             return pre, hold
+        if pb.geometry.moving:
+            raise PlanningError(f"the state cannot be certified inside the moving region from "
+                                f"||e1|| = {e1:.4g}, ||e2|| = {e2:.4g} where the reference is "
+                                f"(depth {depth:.3g} m)")
         deep = np.asarray(member.deepest_point, float)
         move = move_segment(t, self.state.p, deep, self.member, self.vmax, self.amax)
         T = move.duration
@@ -229,8 +262,8 @@ class PlanePolicy(Policy):
         """Take the state and region at the end of the flown segments."""
         self.state = end_state(segs[-1])
         self.member = segs[-1].member
-        self.depth = float(-self.problem.geometry.members[self.member].signed_distance(
-            self.state.p))
+        self.depth = float(-self.problem.geometry.signed_distance(
+            np.asarray(self.state.p, float), segs[-1].t1, member=self.member))
 
     def _cut_at_checkpoint(self, first):
         """The segments up to the next checkpoint, when the phase holds long enough, and the
@@ -344,11 +377,14 @@ def plan_offline_plane(problem, *, cycles: int | None = None, options: NlpOption
                                 f"{E1:.4g}, ||e2(0)|| = {E2:.4g}, cushion depth {depth:g} m")
         e1, e2 = ((float(v) for v in bm.grow(E1, E2, hold)) if hold > 0 else (E1, E2))
         pattern = "R" + "XS" * N
-        pre = [hold_segment(0.0, hold, point, member, depth)] if hold > 0 else []
+        pre = rest_segments(pb.geometry, 0.0, hold, point, member, depth) if hold > 0 else []
     members = _offline_members(pb, bm, pattern, hold, e1, e2)
     prog = program(pb, pattern, options, members, member)
+    first = rest_start(pb.geometry, point, 0.0, member)
+    if pre:
+        first = end_state(pre[-1])
     res = climb(prog, ["cold", "perturbed", "perturbed"], t0=hold, E1=e1, E2=e2,
-                depth=PlaneStart.rest(point), vmax=vmax, amax=amax,
+                depth=first, vmax=vmax, amax=amax,
                 rng=np.random.default_rng(0),
                 segments_of=lambda sol: pre + phases_to_segments(hold, 0.0, sol.phases),
                 certify=lambda segs, lim: certify(Reference(pb.geometry, list(segs)), pb, E1, E2,
