@@ -67,9 +67,10 @@ def _parser() -> argparse.ArgumentParser:
                    default=None, help="override the scenario's disturbance process (default: "
                                       "the scenario's disturbance.kind, uniform)")
     p.add_argument("--transitions", choices=TRANSITIONS + tuple(DEPRECATED_TRANSITIONS),
-                   default="paper-blends", metavar="{" + ",".join(TRANSITIONS) + "}",
+                   default=None, metavar="{" + ",".join(TRANSITIONS) + "}",
                    help="the NLP's family: paper-blends, the paper's smootherstep blends (like "
-                        "for like, default; the old spelling 'smootherstep' is deprecated); "
+                        "for like, default; optimal for a moving region; the old spelling "
+                        "'smootherstep' is deprecated); "
                         "quintic blends with free end slopes (keep their speed through the "
                         "exit switch); free: the return in two blends through a via point, "
                         "entering F at speed and braking inside; or optimal: the exit, the "
@@ -257,7 +258,10 @@ def _run(args, client=None) -> int:
         sys.stdout.write(scenario_to_toml(sc))
         return EXIT_OK
     from planner.nlp import NlpOptions
+    from planner.problem import as_problem
 
+    if args.transitions is None:      # a moving region is the optimal family's
+        args.transitions = "optimal" if as_problem(sc).geometry.moving else "paper-blends"
     try:
         if args.out is not None:
             _writable_target(args.out, "--out", folder=True)

@@ -292,7 +292,7 @@ def plan_margins(p: Plan) -> PlanMargins:
     t = cert.t
     x = p.reference(t)[0]
     geo = p.trajectory.geometry
-    sd = geo.region.signed_distance(x[:, list(geo.position)])
+    sd = geo.signed_distance(x[:, list(geo.position)], t)
     depth = -(sd + cert.E1 + cert.E2)
     inside = math.inf
     for kind, a, b in phase_intervals(p.trajectory):

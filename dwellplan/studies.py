@@ -662,7 +662,7 @@ def _stable_margin(ref, pb, t0, t1, e1, e2, dt, relaxed):
         # certain instant (or the start) to the end of the phase
         geo = ref.geometry
         x = ref.sample(c.t)[0][:, list(geo.position)]
-        depth = -(geo.region.signed_distance(x) + c.E1 + c.E2)
+        depth = -(geo.signed_distance(x, c.t) + c.E1 + c.E2)
         k0 = int(np.argmax(c.certain)) if np.any(c.certain) else 0
         inside = float(depth[k0:].min())
     return float(inside), reaches, c.passed

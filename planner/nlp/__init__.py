@@ -22,6 +22,7 @@ from . import offline as _offline
 from .offline import OfflinePlan
 from .online import NlpPolicy
 from .options import TRANSITIONS, NlpOptions
+from ..problem import as_problem
 from .program import ExcursionProgram, ProgramSolution, WarmStart, limit_samples
 from .plane_plans import plan_offline_plane
 from .unpack import Piece, PlannedExcursion, PlannedStable, phases_to_segments
@@ -38,6 +39,8 @@ def plan_offline(problem, *, cycles=None, options=None, vmax=None, amax=None,
     >>> plan_offline("paper-simulation", cycles=2, vmax=5.5, amax=38.0).certificate.passed
     True
     """
+    if options is None and as_problem(problem).geometry.moving:
+        options = NlpOptions(transitions="optimal")     # a moving region's only family
     if options is not None and options.transitions == "optimal":
         return plan_offline_plane(problem, cycles=cycles, options=options, vmax=vmax,
                                   amax=amax, start=start)

@@ -9,6 +9,7 @@ import numpy as np
 
 from ..certificate import certify, phase_intervals
 from ..policy import FailureKind, PhaseRecord, PlanningError, PlanningWarning, Policy
+from ..problem import as_problem
 from ..reference import Reference, Segment
 from .cache import nominal_start, program
 from .diagnose import planning_error
@@ -56,7 +57,11 @@ class NlpPolicy(Policy):
     name = "nlp"
 
     def __new__(cls, problem=None, options: NlpOptions | None = None, **kw):
-        # the "optimal" family plans trajectories in the plane: its own policy
+        # the "optimal" family plans trajectories in the plane: its own policy (and the only
+        # family of a moving region, its default there)
+        if cls is NlpPolicy and options is None and problem is not None and \
+                as_problem(problem).geometry.moving:
+            options = NlpOptions(transitions="optimal")
         if cls is NlpPolicy and options is not None and options.transitions == "optimal":
             from .plane_plans import PlanePolicy
 

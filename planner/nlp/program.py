@@ -255,6 +255,10 @@ class Builder:
 
     def __init__(self, problem, options: NlpOptions):
         pb = problem
+        if pb.geometry.moving:
+            raise ValueError(f"transitions = {options.transitions!r}: the blend families plan "
+                             f"in a region that stands still; a moving region is planned by "
+                             f"transitions = 'optimal'")
         self.problem, self.options = pb, options
         self.bm = pb.bound_model(options.method)
         self.kin = ProgramKinematics(pb.geometry)
