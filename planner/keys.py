@@ -49,6 +49,12 @@ SECTION_INFO = {
               "`V = ||z||^2 / 2`) or on `||e||` (`e_max`, `e_min`; `V = ||e||^2 / 4`).",
     "region": "The feedback region `F` (one `[region]` table), or several disjoint ones as "
               "`[[regions]]` tables with the same keys. Each kind takes its own keys only.",
+    "region.motion": "A region's known rigid motion (a `[region.motion]` table, or a "
+                     "`[regions.motion]` table after its `[[regions]]` table): the translation "
+                     "`c(t)` of its centre `o` (a polygon's: the vertex mean) and the turn "
+                     "`theta(t) = spin t` about it, `F(t) = o + c(t) + R(theta(t)) (F0 - o)`. "
+                     "Without it the region is static. Each kind takes its own keys only; "
+                     "the checks against it sample the whole mission.",
     "path": "The desired path `x_d = g(t)` and its timing law. Each kind takes its own keys "
             "only.",
     "limits": "Limits on the reference's speed and acceleration (position components); "
@@ -159,6 +165,32 @@ KEYS = {
         "corner_radius": KeyInfo("m", ">= 0, fitting every corner", ALL,
                                  "Rectangle, polygon: each corner rounded by an arc of this "
                                  "radius."),
+        "motion": KeyInfo("", "a `[region.motion]` table, or unset", ALL,
+                          "The region's rigid motion (see `region.motion`); unset: static."),
+    },
+    "region.motion": {
+        "kind": KeyInfo("", "`circle`, `lemniscate`, `waypoints` or `linear`", ALL,
+                        "`c(t)`: a circle's or a lemniscate's position about the origin (the "
+                        "region orbits where it is written), a waypoint route's position minus "
+                        "its first point, or `velocity t`."),
+        "radius": KeyInfo("m", "> 0; required", ALL, "Circle: the orbit's radius."),
+        "rate": KeyInfo("rad/s", "non-zero; required", ALL,
+                        "Circle: angular rate; lemniscate: rate of its parameter; the sign "
+                        "gives the direction."),
+        "phase": KeyInfo("rad", "a number", ALL,
+                         "Circle: polar angle of `c(0)`; lemniscate: its parameter at 0."),
+        "half_width": KeyInfo("m", "> 0; required", ALL, "Lemniscate: half its width."),
+        "angle": KeyInfo("rad", "a number", ALL, "Lemniscate: rotation, counter-clockwise."),
+        "points": KeyInfo("m", "at least 3 `[x, y]` pairs, no two consecutive equal; required",
+                          ALL, "Waypoints: a C2 spline through them, followed at constant "
+                               "speed from the first (`c(0) = 0`)."),
+        "speed": KeyInfo("m/s", "> 0; required", ALL, "Waypoints: the constant speed."),
+        "closed": KeyInfo("", "`true` or `false`", ALL,
+                          "Waypoints: lap after lap, or once (then the region stops)."),
+        "velocity": KeyInfo("m/s", "`[vx, vy]`; required", ALL,
+                            "Linear: the constant velocity."),
+        "spin": KeyInfo("rad/s", "a number", ALL,
+                        "Every kind: the turn rate about the moving centre."),
     },
     "path": {
         "kind": KeyInfo("", "`circle`, `lemniscate` or `waypoints`", ALL,
@@ -181,6 +213,9 @@ KEYS = {
         "others": KeyInfo("rad or state units", "`polar-angle` (circle only), `heading`, or "
                           "`n - 2` numbers", ALL,
                           "The non-position components of `g(t)`."),
+        "frame": KeyInfo("", "`world`, or `region` (exactly one region has a motion)", ALL,
+                         "The frame the path is written in: `region` carries it with the "
+                         "moving region, `o + c(t) + R(theta(t)) (g(t) - o)`."),
     },
     "limits": {
         "speed": KeyInfo("m/s", "> the path's own peak speed, or unset", BOTH,
@@ -239,7 +274,8 @@ KEYS = {
                         "Closed-loop runs per design."),
     },
 }
-"""Every key of every section (``region`` also for each ``[[regions]]`` table)."""
+"""Every key of every section (``region`` also for each ``[[regions]]`` table, and
+``region.motion`` for a region's motion table)."""
 
 
 UNDOCUMENTED = KeyInfo("?", "see the section's docstring", "?",
@@ -254,8 +290,10 @@ def unit_of(section: str, key: str) -> str:
     --------
     >>> unit_of("region", "angle"), unit_of("design", "cycles"), unit_of("regions", "center")
     ('rad', '', 'm')
+    >>> unit_of("regions.motion", "spin")
+    'rad/s'
     """
-    section = "region" if section == "regions" else section
+    section = "region" + section[len("regions"):] if section.startswith("regions") else section
     info = KEYS.get(section, {}).get(key)
     return info.unit if info else ""
 

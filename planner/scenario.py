@@ -28,6 +28,8 @@ __all__ = [
     "Gains",
     "Bounds",
     "Region",
+    "Motion",
+    "MOTION_KEYS",
     "PathSpec",
     "Limits",
     "DesignSettings",
@@ -569,7 +571,7 @@ REGION_KEYS = {"disk": ("center", "radius"),
 PATH_KEYS = {"circle": ("center", "radius", "rate", "phase", "others"),
              "lemniscate": ("center", "half_width", "rate", "phase", "angle", "others"),
              "waypoints": ("points", "speed", "closed", "others")}
-"""The keys of each path kind (besides ``kind``)."""
+"""The keys of each path kind (besides ``kind`` and ``frame``, which every kind takes)."""
 
 
 def _kind_keys(section: str, kinds: dict, kind: str, given) -> None:
@@ -600,6 +602,152 @@ def _shape(section: str, build):
         raise ScenarioError(msg if msg.startswith(section) else f"{section}.{msg}") from None
 
 
+MOTION_KEYS = {"circle": ("radius", "rate", "phase", "spin"),
+               "lemniscate": ("half_width", "rate", "phase", "angle", "spin"),
+               "waypoints": ("points", "speed", "closed", "spin"),
+               "linear": ("velocity", "spin")}
+"""The keys of each motion kind (besides ``kind``), ``[region.motion]``."""
+
+MOTION_REQUIRED = {"circle": ("radius", "rate"), "lemniscate": ("half_width", "rate"),
+                   "waypoints": ("points", "speed"), "linear": ("velocity",)}
+"""The keys each motion kind needs (the others default: ``phase``, ``angle``, ``spin`` 0,
+``closed`` true)."""
+
+
+@dataclass(frozen=True)
+class Motion:
+    """A feedback region's known rigid motion (``[region.motion]``, or a ``[[regions]]``
+    table's ``motion``): a translation ``c(t)`` of its centre and a turn ``theta(t) = spin t``
+    about it, ``F(t) = o + c(t) + R(theta(t)) (F0 - o)`` (:mod:`planner.motion`).
+
+    Attributes
+    ----------
+    kind : {"circle", "lemniscate", "waypoints", "linear"}
+        ``c(t)`` a circle's or a lemniscate's position about the origin (the region orbits
+        where it is written), a waypoint route's position minus its first point, or
+        ``velocity t``.
+    radius : float
+        Circle (m, > 0; required).
+    rate : float
+        Circle: angular rate; lemniscate: rate of its parameter (rad/s, non-zero; required).
+    phase : float
+        Circle, lemniscate: as the path kind's (rad, default 0).
+    half_width : float
+        Lemniscate: half its width (m, > 0; required).
+    angle : float
+        Lemniscate: rotation (rad, default 0).
+    points : list of (x, y)
+        Waypoints: at least 3 (required).
+    speed : float
+        Waypoints: constant speed (m/s, > 0; required).
+    closed : bool
+        Waypoints: lap after lap (default) or once.
+    velocity : (vx, vy)
+        Linear: the constant velocity (m/s; required).
+    spin : float
+        Turn rate about the moving centre (rad/s, default 0), every kind.
+
+    A required key left unset, or a key of another kind, is refused; the object keeps its
+    kind's keys only (the others at their defaults, unset).
+
+    Examples
+    --------
+    >>> Motion(kind="circle", radius=1.5, rate=0.2)
+    Motion(kind='circle', radius=1.5, rate=0.2, phase=0.0, spin=0.0)
+    >>> Motion(kind="linear", velocity=(0.2, 0.0)).build().peak_speed(extent=1.0)
+    0.2
+    """
+
+    kind: str = "circle"
+    radius: float | None = None
+    rate: float | None = None
+    phase: float = 0.0
+    half_width: float | None = None
+    angle: float = 0.0
+    points: tuple | None = None
+    speed: float | None = None
+    closed: bool = True
+    velocity: tuple | None = None
+    spin: float = 0.0
+
+    def __post_init__(self):
+        w = "region.motion"
+        kind = _choice(f"{w}.kind", self.kind, tuple(MOTION_KEYS))
+        keys = MOTION_KEYS[kind]
+        for f in fields(self):
+            if f.name != "kind" and f.name not in keys:
+                object.__setattr__(self, f.name, f.default)
+        for name in MOTION_REQUIRED[kind]:
+            if getattr(self, name) is None:
+                _fail(f"{w}.{name}", None, f"required for a {kind!r} motion (its keys: "
+                                           f"{', '.join(keys)})")
+        for name in ("radius", "half_width", "speed"):
+            if name in keys:
+                object.__setattr__(self, name, _finite(f"{w}.{name}", getattr(self, name),
+                                                       low=0.0, low_open=True))
+        for name in ("phase", "angle", "spin"):
+            if name in keys:
+                object.__setattr__(self, name, _finite(f"{w}.{name}", getattr(self, name)))
+        if "rate" in keys:
+            object.__setattr__(self, "rate", _finite(f"{w}.rate", self.rate))
+            if self.rate == 0.0:
+                _fail(f"{w}.rate", self.rate, "must be non-zero (its sign sets the direction)")
+        if kind == "waypoints":
+            object.__setattr__(self, "points", _pairs(f"{w}.points", self.points, 3))
+            if not isinstance(self.closed, bool):
+                _fail(f"{w}.closed", self.closed, f"must be true or false (got "
+                                                  f"{_kind(self.closed)})")
+        if kind == "linear":
+            object.__setattr__(self, "velocity", _vector(f"{w}.velocity", self.velocity, 2))
+        self.build()    # a spline that cannot be built: one line naming the field
+
+    def build(self):
+        """The :class:`planner.motion.RegionMotion`."""
+        from .motion import RegionMotion
+
+        k, s = self.kind, self.spin
+        if k == "circle":
+            build = lambda: RegionMotion.circle(self.radius, self.rate, self.phase, s)  # noqa
+        elif k == "lemniscate":
+            build = lambda: RegionMotion.lemniscate(self.half_width, self.rate,  # noqa: E731
+                                                    self.phase, self.angle, s)
+        elif k == "waypoints":
+            build = lambda: RegionMotion.waypoints(self.points, self.speed,  # noqa: E731
+                                                   self.closed, s)
+        else:
+            build = lambda: RegionMotion.linear(self.velocity, s)  # noqa: E731
+        return _shape("region.motion", build)
+
+    def as_dict(self) -> dict:
+        """The keys of its kind, as the TOML writes them."""
+        return {"kind": self.kind, **{k: _plain(getattr(self, k)) for k in MOTION_KEYS[self.kind]}}
+
+    def __repr__(self) -> str:
+        keys = ", ".join(f"{k}={getattr(self, k)!r}" for k in MOTION_KEYS[self.kind])
+        return f"Motion(kind={self.kind!r}, {keys})"
+
+
+def _motion(value: Any):
+    """``Region.motion`` from a TOML table (its keys checked), a :class:`Motion` or ``None``."""
+    if value is None or isinstance(value, Motion):
+        return value
+    if not isinstance(value, dict):
+        _fail("region.motion", value, "must be a table ([region.motion], or motion = {kind = "
+                                      "..., ...}) of a motion kind and its keys")
+    names = [f.name for f in fields(Motion)]
+    for key in value:
+        if key not in names:
+            _fail(f"region.motion.{key}", value[key], "unknown key" + _hint(key, names)
+                  + f" (allowed: {', '.join(names)})")
+    kind = value.get("kind", Motion.kind)
+    if isinstance(kind, str) and kind in MOTION_KEYS:
+        _kind_keys("region.motion", MOTION_KEYS, kind, value)
+    try:
+        return Motion(**value)
+    except TypeError as exc:  # pragma: no cover - every key is checked above
+        raise ScenarioError(f"region.motion: {exc}") from None
+
+
 @dataclass(frozen=True)
 class Region:
     """One feedback region: a disk, an ellipse, a (rounded) rectangle or a convex polygon.
@@ -623,6 +771,8 @@ class Region:
         Polygon: convex, either orientation, at least 3.
     corner_radius : float
         Rectangle, polygon: each corner replaced by an arc of this radius tangent to both edges.
+    motion : Motion or None
+        Every kind: the region's known rigid motion (``[region.motion]``); ``None``: static.
 
     Keys of another kind are refused when given (:data:`REGION_KEYS`); the object keeps its
     kind's keys only (the others at their defaults).
@@ -636,12 +786,14 @@ class Region:
     angle: float = 0.0
     vertices: tuple = ()
     corner_radius: float = 0.0
+    motion: Motion | None = None
 
     def __post_init__(self):
         kind = _choice("region.kind", self.kind, tuple(REGION_KEYS))
         keys = REGION_KEYS[kind]
+        object.__setattr__(self, "motion", _motion(self.motion))
         for f in fields(self):          # the other kinds' keys at their defaults
-            if f.name != "kind" and f.name not in keys:
+            if f.name not in ("kind", "motion") and f.name not in keys:
                 object.__setattr__(self, f.name, f.default)
         if "center" in keys:
             object.__setattr__(self, "center", _vector("region.center", self.center, 2))
@@ -685,12 +837,18 @@ class Region:
             build = lambda: regions.Polygon(self.vertices, self.corner_radius)  # noqa: E731
         return _shape("region", build)
 
+    def moving(self):
+        """The :class:`planner.motion.MovingRegion` of a region with a motion, else ``None``."""
+        from .motion import MovingRegion
+
+        return None if self.motion is None else MovingRegion(self.shape(), self.motion.build())
+
     def as_dict(self) -> dict:
-        """The keys of its kind, as the TOML writes them."""
+        """The keys of its kind, as the TOML writes them (the motion is its own table)."""
         return {"kind": self.kind, **{k: _plain(getattr(self, k)) for k in REGION_KEYS[self.kind]}}
 
     def __repr__(self) -> str:
-        """The keys of its kind only.
+        """The keys of its kind only (and the motion, when it has one).
 
         Examples
         --------
@@ -698,7 +856,8 @@ class Region:
         Region(kind='ellipse', center=(0.0, 0.0), semi_axes=(1.2, 0.8), angle=0.5)
         """
         keys = ", ".join(f"{k}={getattr(self, k)!r}" for k in REGION_KEYS[self.kind])
-        return f"Region(kind={self.kind!r}, {keys})"
+        motion = "" if self.motion is None else f", motion={self.motion!r}"
+        return f"Region(kind={self.kind!r}, {keys}{motion})"
 
 
 @dataclass(frozen=True)
@@ -736,6 +895,9 @@ class PathSpec:
         The non-position components of ``g(t)``: the polar angle of ``g(t)`` about the circle's
         centre (circle only, one component; the heading of the paper's simulation), the path's
         tangent angle (``heading``, continuous; one component), or constants.
+    frame : {"world", "region"}
+        The frame the path is written in: the world, or the frame of the one moving region
+        (``g_world(t) = o + c(t) + R(theta(t)) (g(t) - o)``, :class:`planner.motion.CarriedPath`).
     """
 
     kind: str = "circle"
@@ -749,12 +911,13 @@ class PathSpec:
     speed: float = 1.0
     closed: bool = True
     others: Any = "polar-angle"
+    frame: str = "world"
 
     def __post_init__(self):
         kind = _choice("path.kind", self.kind, tuple(PATH_KEYS))
         keys = PATH_KEYS[kind]
         for f in fields(self):
-            if f.name != "kind" and f.name not in keys:
+            if f.name not in ("kind", "frame") and f.name not in keys:
                 object.__setattr__(self, f.name, f.default)
         if "center" in keys:
             object.__setattr__(self, "center", _vector("path.center", self.center, 2))
@@ -785,6 +948,11 @@ class PathSpec:
                                                   f"'heading' or constants")
         else:
             object.__setattr__(self, "others", _vector("path.others", self.others))
+        _choice("path.frame", self.frame, ("world", "region"))
+        if self.frame == "region" and self.others == "polar-angle":
+            _fail("path.others", self.others, "'polar-angle' is about a circle's centre in the "
+                                              "world: with path.frame = 'region' use 'heading' "
+                                              "or constants")
         self.shape()
 
     def shape(self):
@@ -803,12 +971,14 @@ class PathSpec:
         return _shape("path", build)
 
     def as_dict(self) -> dict:
-        """The keys of its kind, as the TOML writes them."""
-        return {"kind": self.kind, **{k: _plain(getattr(self, k)) for k in PATH_KEYS[self.kind]}}
+        """The keys of its kind and the frame, as the TOML writes them."""
+        return {"kind": self.kind, **{k: _plain(getattr(self, k)) for k in PATH_KEYS[self.kind]},
+                "frame": self.frame}
 
     def __repr__(self) -> str:
-        """The keys of its kind only."""
-        keys = ", ".join(f"{k}={getattr(self, k)!r}" for k in PATH_KEYS[self.kind])
+        """The keys of its kind only (and the frame when it is the region's)."""
+        keys = ", ".join(f"{k}={getattr(self, k)!r}" for k in PATH_KEYS[self.kind]
+                         + (("frame",) if self.frame != "world" else ()))
         return f"PathSpec(kind={self.kind!r}, {keys})"
 
 
@@ -1045,7 +1215,8 @@ class Scenario:
         >>> BUILTIN_SCENARIOS["two-zones"]()
         Scenario('two-zones': F = disk + ellipse, lemniscate path, V_M = 0.045, 30 s)
         """
-        regions = " + ".join(r.kind for r in self.regions)
+        regions = " + ".join(r.kind + ("" if r.motion is None else f" on a {r.motion.kind}")
+                             for r in self.regions)
         return (f"Scenario({self.name!r}: F = {regions}, {self.path.kind} path, V_M = "
                 f"{self.bounds.V_M:g}, {self.simulation.duration:g} s)")
 
@@ -1096,6 +1267,8 @@ class Scenario:
         0.5
         >>> sc.replace(limits__speed=3.0).limits.speed
         3.0
+        >>> BUILTIN_SCENARIOS["carrier"]().replace({"region.motion.rate": 0.1}).region.motion.rate
+        0.1
         >>> try:
         ...     sc.replace({"design.cushon": 0.5})
         ... except ScenarioError as exc:
@@ -1113,6 +1286,14 @@ class Scenario:
             if sec not in _SECTIONS:
                 _fail(key, value, "unknown section" + _hint(sec, list(_SECTIONS)))
             names = [f.name for f in fields(_SECTIONS[sec])]
+            if sec == "region" and name.startswith("motion."):
+                sub, motion_names = name[len("motion."):], [f.name for f in fields(Motion)]
+                if sub not in motion_names:
+                    _fail(key, value, "unknown key of [region.motion]" + _hint(sub, motion_names))
+                if isinstance(self.region, tuple):
+                    _fail(key, value, "the scenario has several [[regions]]: replace the "
+                                      "region section whole (region = (Region(...), ...))")
+                continue
             if name and name not in names:
                 _fail(key, value, f"unknown key of [{sec}]" + _hint(name, names))
         direct = {k: v for k, v in given.items() if "." not in k}
@@ -1122,8 +1303,31 @@ class Scenario:
                 sec, name = key.split(".", 1)
                 changes_by.setdefault(sec, {})[name] = value
         for sec, kw in changes_by.items():
-            direct[sec] = dataclasses.replace(direct.get(sec, getattr(self, sec)), **kw)
+            current = direct.get(sec, getattr(self, sec))
+            sub = {k[len("motion."):]: kw.pop(k) for k in list(kw) if k.startswith("motion.")}
+            if sub:   # region.motion.rate: the motion's other keys kept
+                was = _motion(kw.get("motion", current.motion))
+                kw["motion"] = Motion(**sub) if was is None else dataclasses.replace(was, **sub)
+            direct[sec] = dataclasses.replace(current, **kw)
         return dataclasses.replace(self, **direct)
+
+    def _check_region_speed(self):
+        """The reference rides in a moving ``F`` in its stable phases: limits set must exceed
+        the speed and acceleration bounds of the region's points (``max |c'| + |spin| r``,
+        ``max |c''| + spin^2 r``, ``r`` the farthest corner of the member's bounding box)."""
+        members = [m for m in self._shapes.region.members if m.motion.carrier is not None
+                   or any(m.motion.velocity) or m.motion.spin]
+        for name, limit, bound, unit in (("speed", self.limits.speed, _member_speed, "m/s"),
+                                         ("accel", self.limits.accel, _member_accel,
+                                          "m/s^2")):
+            if limit is None or not members:
+                continue
+            top = max(bound(m) for m in members)
+            if limit <= top:
+                what = "moves" if name == "speed" else "accelerates"
+                _fail(f"limits.{name}", limit,
+                      f"the moving region's points {what} at up to {top:.4g} {unit} and the "
+                      f"reference rides in it in its stable phases: the limit must exceed that")
 
     def _check_cross_fields(self):
         sy, g, b, p, d = self.system, self.gains, self.bounds, self.path, self.design
@@ -1149,9 +1353,10 @@ class Scenario:
             raise ScenarioError(f"path: turns up to {turn:.3g} rad per simulation step (dt = "
                                 f"{h:g} s); at most {MAX_PATH_STEP:g} rad is allowed: a slower "
                                 f"path or a smaller simulation.dt")
-        if not self._shapes.path.closed and self.simulation.duration > self._shapes.path.duration:
+        own = getattr(self._shapes.path, "path", self._shapes.path)   # a carried path's own
+        if not own.closed and self.simulation.duration > own.duration:
             _fail("simulation.duration", self.simulation.duration,
-                  f"the open route is followed once and takes {self._shapes.path.duration:.6g} "
+                  f"the open route is followed once and takes {own.duration:.6g} "
                   f"s: at most that (or close the route: path.closed = true)")
         if d.alpha >= self.simulation.duration:
             _fail("design.alpha", d.alpha, f"must be < simulation.duration = "
@@ -1167,14 +1372,21 @@ class Scenario:
         elif len(p.others) != n_other:
             _fail("path.others", list(p.others), f"must have {n_other} entries (dim - 2)")
         clear = self._shapes.clearance
+        moving = self._shapes.moving
         if clear <= 0:
             k = int(np.argmax(self._shapes.distances <= 0))
             tk, gk = self._shapes.samples[0][k], self._shapes.samples[1][k]
             raise ScenarioError(f"path: enters F at t = {tk:.3f} s, at ({gk[0]:.3f}, "
                                 f"{gk[1]:.3f}), and goes {-clear:.3g} m deep: the path must lie "
-                                f"entirely outside F")
+                                f"entirely outside F" + (" at every time" if moving else ""))
+        if moving and self._shapes.clearance_bound <= 0:
+            k = int(np.argmin(self._shapes.distances))
+            tk, gk = self._shapes.samples[0][k], self._shapes.samples[1][k]
+            raise ScenarioError(f"path: comes within {clear:.3g} m of the moving F at t = "
+                                f"{tk:.3f} s, at ({gk[0]:.3f}, {gk[1]:.3f}): it may enter F "
+                                f"between the samples; keep it farther from F")
         region, path = self._shapes.region, self._shapes.path
-        reach = min(m.max_depth for m in region.members)
+        reach = min(_still(m).max_depth for m in region.members)
         if d.cushion > reach:
             _fail("design.cushion", d.cushion,
                   f"the cushion point must lie inside F: at most {reach:g} m, the depth of "
@@ -1184,10 +1396,11 @@ class Scenario:
             _fail("design.exit_depth", d.exit_depth, f"must be < {reach:g} m, the depth of "
                                                      f"F's deepest point")
         ts, gp, gv, ga = self._shapes.samples
-        frame = region.boundary_frame(gp, gv, ga)
+        foot, normal = _anchors(region, gp, gv, ga, ts if moving else None)
         for name, depth in (("design.cushion", d.cushion), ("design.exit_depth", d.exit_depth)):
-            pts = frame.point + depth * frame.normal
-            out = region.signed_distance(pts) > 1e-9
+            pts = foot + depth * normal
+            out = (region.signed_distance(pts, ts) if moving
+                   else region.signed_distance(pts)) > 1e-9
             if np.any(out):
                 k = int(np.argmax(out))
                 _fail(name, depth, f"the point {depth:g} m deep along the inward normal leaves "
@@ -1205,8 +1418,12 @@ class Scenario:
                   f"the path itself accelerates at {path.peak_accel:g} m/s^2: the limit must "
                   f"exceed it")
         pos0 = np.array([sy.x0[i] for i in sy.position])
-        if float(region.signed_distance(pos0)) >= 0:
-            _fail("system.x0", list(sy.x0), "the initial state must lie inside F (Assumption 1)")
+        if float(region.signed_distance(pos0, 0.0) if moving
+                 else region.signed_distance(pos0)) >= 0:
+            _fail("system.x0", list(sy.x0), "the initial state must lie inside F (Assumption 1)"
+                  + (" at t = 0" if moving else ""))
+        if moving:
+            self._check_region_speed()
         if g.observer == "high-gain" and b.method == "tight":
             rate = self.one_sided if b.growth == "one-sided" else c   # BoundModel.inside_mu
             lam = g.k2 - rate + self.dbar ** 2 / g.eps
@@ -1234,6 +1451,19 @@ class Shapes:
         least over the samples.
     max_turn_rate : float
         The largest rate at which the path's direction turns (rad/s).
+    horizon : float or None
+        A moving region's (:attr:`moving`): the samples then span ``[0, horizon]``, the
+        simulation's duration, and ``distances`` are ``sd(g(t_k), t_k)`` at their times;
+        ``None`` for a static region.
+    clearance_bound : float or None
+        A moving region's: a lower bound on ``sd(g(t), t)`` over the whole horizon, between
+        the samples too (:func:`sampled_lower_bound`); ``None`` for a static region.
+
+    Examples
+    --------
+    >>> sh = BUILTIN_SCENARIOS["carrier"]().shapes
+    >>> sh.moving, sh.horizon, round(sh.clearance, 6), sh.clearance_bound > 0.99
+    (True, 30.0, 1.0, True)
     """
 
     region: object
@@ -1242,6 +1472,33 @@ class Shapes:
     distances: np.ndarray
     clearance: float
     max_turn_rate: float
+    horizon: float | None = None
+    clearance_bound: float | None = None
+
+    @property
+    def moving(self) -> bool:
+        """Some region has a motion: ``region`` is a ``MovingRegion`` or a ``MovingUnion``
+        (:mod:`planner.motion`), whose every query takes the time."""
+        return self.horizon is not None
+
+
+def _still(member):
+    """The static region of a moving member (its shape in its own frame), else the member."""
+    return member.region if hasattr(member, "motion") else member
+
+
+def _anchors(region, g, gd, gdd, t=None):
+    """The closest boundary points of ``F`` (``F(t)`` at the times ``t``) to the moving point
+    ``g`` and the inward normals there, ``(N, 2)`` each; a union's from its nearest member."""
+    if t is None:
+        frame = region.boundary_frame(g, gd, gdd)
+        return frame.point, frame.normal
+    frames = [m.boundary_frame(g, gd, gdd, t) for m in region.members]
+    if len(frames) == 1:
+        return frames[0].point, frames[0].normal
+    k = np.asarray(region.nearest(g, t))
+    pick = lambda name: np.stack([getattr(f, name) for f in frames])[k, np.arange(k.size)]  # noqa
+    return pick("point"), pick("normal")
 
 
 PATH_SAMPLES = 4000
@@ -1254,6 +1511,12 @@ def _geometry(sc) -> Shapes:
 
     specs = sc.regions
     members = [r.shape() for r in specs]
+    if any(r.motion is not None for r in specs):
+        return _moving_geometry(sc, members)
+    if sc.path.frame == "region":
+        _fail("path.frame", sc.path.frame, "a path in the frame of the one moving region, but "
+                                           "no region has a motion ([region.motion]): use "
+                                           "frame = 'world'")
     if len(members) == 1:
         region = members[0]
     else:
@@ -1270,6 +1533,160 @@ def _geometry(sc) -> Shapes:
     turn = (abs(sc.path.rate) if sc.path.kind == "circle"
             else float(np.max(np.abs(path.heading_rate(t)))))
     return Shapes(region, path, (t, g, gd, gdd), dist, clear, turn)
+
+
+MOVING_RESOLUTION = 1e-3
+"""Largest drop (m) of the path's distance to a moving ``F`` between two samples: it sets the
+time step of the samples (:func:`sampled_lower_bound`)."""
+
+UNION_RESOLUTION = 1e-2
+"""Largest drop (m) of the gap between two moving members between two samples in time, and the
+spacing of the boundary points that sample it."""
+
+MAX_MOVING_SAMPLES = 400_000
+"""At most this many times sample the path against a moving region (a coarser step then
+widens the margin of :func:`sampled_lower_bound`, it never hides a crossing)."""
+
+
+def sampled_lower_bound(values: np.ndarray, step: float, lipschitz: float) -> float:
+    """A lower bound on ``f`` over ``[t_0, t_N]`` from its samples every ``step``, when ``f``
+    changes at most at ``lipschitz`` per second: between ``t_k`` and ``t_k+1``, ``f(t) >=
+    max(f_k - L (t - t_k), f_k+1 - L (t_k+1 - t)) >= (f_k + f_k+1 - L step) / 2``.
+
+    Examples
+    --------
+    >>> sampled_lower_bound(np.array([1.0, 1.0, 3.0]), 0.5, 2.0)
+    0.5
+    >>> sampled_lower_bound(np.abs(np.linspace(-1, 1, 3)), 1.0, 1.0)   # |t| on [-1, 1]: 0
+    0.0
+    """
+    v = np.asarray(values, float)
+    if v.size == 1:
+        return float(v[0])
+    return float(np.min(0.5 * (v[:-1] + v[1:] - lipschitz * step)))
+
+
+def _extent(member) -> float:
+    """An upper bound on the distance of a point of a moving member's ``F0`` from its centre:
+    the farthest corner of its bounding box (m)."""
+    x0, y0, x1, y1 = member.region.bounding_box()
+    o = member.centre
+    return max(math.hypot(x - o[0], y - o[1]) for x in (x0, x1) for y in (y0, y1))
+
+
+def _member_speed(member) -> float:
+    """An upper bound on the speed of a moving member's points: ``max |c'| + |spin| extent``."""
+    return float(member.motion.peak_speed(_extent(member)))
+
+
+def _member_accel(member) -> float:
+    """An upper bound on the acceleration of its points: ``max |c''| + spin^2 extent``."""
+    return float(member.motion.peak_accel(_extent(member)))
+
+
+def _moving_geometry(sc, members) -> Shapes:
+    """A moving ``F`` (``planner.motion.moving_region``) and the path sampled over the mission.
+
+    The path's distance ``s(t) = sd(g(t), t)`` changes at most at ``L = max |g'| + max_i V_i``,
+    ``V_i`` the speed bound of member ``i``'s points (:func:`_member_speed`): at a fixed point
+    ``d sd/dt = -v_n(b)``, the outward normal velocity of the boundary at the closest point
+    ``b`` (a rotation's part along ``p - b`` is tangent), and ``sd`` is 1-Lipschitz in the point.
+    Sampled every ``h <= 2 MOVING_RESOLUTION / L``, ``s(t) >= (s_k + s_k+1 - L h)/2``
+    (:func:`sampled_lower_bound`), so the path stays outside ``F`` at every time when that
+    bound is positive: a crossing between samples cannot be missed.
+    """
+    from .motion import CarriedPath, moving_region
+
+    specs = sc.regions
+    region = moving_region(members, [None if r.motion is None else r.motion.build()
+                                     for r in specs])
+    movers = [m for m, r in zip(region.members, specs) if r.motion is not None]
+    if len(region.members) > 1:
+        _union_in_time(region, sc.simulation.duration)
+    base = sc.path.shape()
+    T = sc.simulation.duration
+    path = base
+    if sc.path.frame == "region":
+        if len(movers) > 1:
+            _fail("path.frame", sc.path.frame,
+                  f"a path in the frame of the one moving region, but {len(movers)} regions "
+                  f"have a motion: write the path in the world (frame = 'world')")
+        path = CarriedPath(base, movers[0], horizon=T)
+    span = T if base.closed else min(T, base.duration)
+    lip = float(path.peak_speed) + max(_member_speed(m) for m in region.members)
+    n = int(min(max(math.ceil(span * lip / (2 * MOVING_RESOLUTION)), PATH_SAMPLES),
+                MAX_MOVING_SAMPLES))
+    t = np.linspace(0.0, span, n + 1)
+    g, gd, gdd = path.state(t)
+    dist = np.asarray(region.signed_distance(g, t), float)
+    bound = sampled_lower_bound(dist, span / n, lip)
+    if sc.path.frame == "region":
+        turn = float(np.max(np.abs(path.heading_rate(t))))
+    elif sc.path.kind == "circle":
+        turn = abs(sc.path.rate)
+    else:
+        lap = base.period if base.closed else base.duration
+        turn = float(np.max(np.abs(base.heading_rate(np.linspace(0.0, lap,
+                                                                 PATH_SAMPLES + 1)))))
+    return Shapes(region, path, (t, g, gd, gdd), dist, float(dist.min()), turn, span, bound)
+
+
+def _union_in_time(region, duration: float) -> None:
+    """Refuse members of a moving union that overlap at some time of ``[0, duration]``.
+
+    For convex members ``A``, ``B`` the gap ``min(min over dB of sd_A, min over dA of sd_B)``
+    is their distance when disjoint and ``<= 0`` when they meet (one inside the other
+    included). It changes at most at ``V_A + V_B`` (the members' speed bounds), and the
+    boundary, sampled at points at most ``s`` apart, lowers it by at most ``s``: the pair is
+    disjoint at every time when :func:`sampled_lower_bound` minus ``s`` is positive.
+    """
+    from . import regions
+    import itertools
+
+    regs = region.members
+    for i, j in itertools.combinations(range(len(regs)), 2):
+        a, b = regs[i], regs[j]
+        lip = _member_speed(a) + _member_speed(b)
+        if lip == 0.0:
+            try:
+                regions.Union((a.region, b.region))
+            except ValueError:
+                raise ScenarioError(f"regions: regions {i} and {j} overlap") from None
+            continue
+        edges = []
+        for m in (a, b):
+            ring = np.asarray(m.region.boundary_points(400), float)
+            length = float(np.sum(np.hypot(*np.diff(ring, axis=0).T)))
+            k = int(min(max(math.ceil(length / UNION_RESOLUTION), 400), 4000))
+            pts = np.asarray(m.region.boundary_points(k), float)
+            closed = np.vstack([pts, pts[:1]])
+            edges.append((pts, float(np.max(np.hypot(*np.diff(closed, axis=0).T)))))
+        spacing = max(e[1] for e in edges)
+        n = int(min(max(math.ceil(duration * lip / (2 * UNION_RESOLUTION)), 200), 20000))
+        t = np.linspace(0.0, duration, n + 1)
+        gap = np.full(t.size, np.inf)
+        where = np.zeros((t.size, 2))
+        for (pts, _), own, other in ((edges[1], b, a), (edges[0], a, b)):
+            for lo in range(0, t.size, 256):
+                tt = t[lo:lo + 256, None] + np.zeros(len(pts))
+                w = own.to_world(np.broadcast_to(pts, tt.shape + (2,)), tt)
+                d = np.asarray(other.signed_distance(w, tt), float)
+                k = np.argmin(d, axis=1)
+                dk = d[np.arange(d.shape[0]), k]
+                better = dk < gap[lo:lo + 256]
+                gap[lo:lo + 256] = np.where(better, dk, gap[lo:lo + 256])
+                where[lo:lo + 256][better] = w[np.arange(d.shape[0]), k][better]
+        k = int(np.argmin(gap))
+        at = f"t = {t[k]:.3f} s, near ({where[k, 0]:.3f}, {where[k, 1]:.3f})"
+        if gap[k] <= 0:
+            raise ScenarioError(f"regions: regions {i} and {j} overlap at {at} (the members of "
+                                f"F must stay disjoint at every time)")
+        low = sampled_lower_bound(gap, duration / n, lip) - spacing
+        if low <= 0:
+            raise ScenarioError(f"regions: regions {i} and {j} come within {gap[k]:.3g} m of "
+                                f"each other at {at}: they may meet between the samples "
+                                f"(every {duration / n:.3g} s, the members moving at up to "
+                                f"{lip:.3g} m/s together); keep them farther apart")
 
 
 @dataclass(frozen=True)
@@ -1313,7 +1730,8 @@ def reachable_samples(sc) -> tuple[np.ndarray, np.ndarray]:
     sy, shapes = sc.system, sc.shapes
     x0, xh0 = np.asarray(sy.x0, float), np.asarray(sy.xhat0, float)
     reach = 2.0 * math.sqrt(sc.bounds.V_M) + float(np.linalg.norm(x0 - xh0))
-    boxes = [m.bounding_box() for m in shapes.region.members]
+    boxes = [_box_in_time(m, shapes.samples[0]) if shapes.moving else m.bounding_box()
+             for m in shapes.region.members]
     g = shapes.samples[1]
     P = list(sy.position)
     lo = np.minimum.reduce([np.array(b[:2]) for b in boxes] + [g.min(0), x0[P], xh0[P]])
@@ -1339,6 +1757,15 @@ def reachable_samples(sc) -> tuple[np.ndarray, np.ndarray]:
     pts = low[:, None] + (high - low)[:, None] * rng.random((n, DRIFT_SAMPLES))
     times = sc.simulation.duration * rng.random(DRIFT_SAMPLES)
     return pts, times
+
+
+def _box_in_time(member, t) -> tuple:
+    """A box holding the moving member at every time of ``[t_0, t_N]``: its centre's track
+    ``o + c(t_k)``, widened by the extent and the distance the centre moves between samples."""
+    c = np.asarray(member.motion.translation(np.asarray(t, float))[0]) + np.asarray(member.centre)
+    step = float(np.max(np.diff(t))) if len(t) > 1 else 0.0
+    pad = _extent(member) + 0.5 * step * float(member.motion.peak_speed(0.0))
+    return (*(c.min(0) - pad), *(c.max(0) + pad))
 
 
 def _drift_constants(sc) -> DriftConstants:
@@ -1500,8 +1927,9 @@ def scenario_from_dict(data: dict, *, base: Scenario | None = None) -> Scenario:
             if key == "region" and isinstance(own, tuple):
                 own = Region()
             merged = {f.name: getattr(own, f.name) for f in fields(_SECTIONS[key])}
-            if (key == "path" and isinstance(raw, dict) and raw.get("kind", own.kind) != own.kind
-                    and "others" not in raw and own.others == "polar-angle"):
+            if (key == "path" and isinstance(raw, dict) and "others" not in raw
+                    and own.others == "polar-angle"
+                    and (raw.get("kind", own.kind) != own.kind or raw.get("frame") == "region")):
                 merged["others"] = "heading"   # the polar angle is the circle's alone
             if isinstance(raw, dict):
                 if key == "bounds" and any(k in raw for k in _CONVERSIONS):
@@ -1573,6 +2001,8 @@ def _fitting(trial: dict, base: Scenario, sec: str, key: str, tried):
         return {("design", "cushion"): later[0]} if later else None
     if (sec, key) in (("system", "x0"), ("system", "xhat0")) and tried is None:
         deep = members[0].shape().deepest_point
+        if members[0].motion is not None:      # where the region is at t = 0
+            deep = members[0].moving().to_world(deep, 0.0)
         sy = base.system
         pos = list(sy.position)
         x0 = list(trial.get("system", {}).get("x0", sy.x0))
@@ -1704,11 +2134,12 @@ def scenario_to_toml(sc: Scenario) -> str:
              f"name = {_toml_value(sc.name)}"]
     for name in _SECTIONS:
         if name == "region":
-            if isinstance(sc.region, tuple):
-                for r in sc.region:
-                    lines += _toml_table("[[regions]]", r.as_dict())
-            else:
-                lines += _toml_table("[region]", sc.region.as_dict())
+            for r in sc.regions:
+                head = "regions" if isinstance(sc.region, tuple) else "region"
+                lines += _toml_table(f"[[{head}]]" if head == "regions" else "[region]",
+                                     r.as_dict())
+                if r.motion is not None:
+                    lines += _toml_table(f"[{head}.motion]", r.motion.as_dict())
         elif name in ("path", "disturbance"):
             lines += _toml_table(f"[{name}]", getattr(sc, name).as_dict())
         else:
@@ -1789,6 +2220,42 @@ def two_zones() -> Scenario:
     )
 
 
+def carrier() -> Scenario:
+    """A ground robot's camera footprint, a disk of 1 m, whose centre orbits the origin on a
+    circle of 1.5 m at 0.2 rad/s (0.3 m/s); the path a circle of 3.5 m about the orbit's
+    centre at pi/9 rad/s (1.22 m/s, the paper-simulation's speed), 1 m from the footprint at
+    every time. The simulation's vehicle, gains and bounds, started in the footprint, where it
+    is at ``t = 0`` (its centre at ``(1.5, 0)``).
+    """
+    return Scenario(
+        name="carrier",
+        system=System(x0=(1.6, 0.2, 0.0), xhat0=(1.7, 0.3, math.pi / 6)),
+        region=Region(kind="disk", center=(0.0, 0.0), radius=1.0,
+                      motion=Motion(kind="circle", radius=1.5, rate=0.2)),
+        path=PathSpec(center=(0.0, 0.0), radius=3.5, rate=math.pi / 9, phase=0.0,
+                      others="polar-angle"),
+    )
+
+
+def convoy() -> Scenario:
+    """A rounded rectangle (3 x 2 m, corners of 0.3 m: a vehicle's deck) translating at
+    0.25 m/s along x, with ``mocap-rectangle``'s closed waypoint route around it at 1.2 m/s
+    written in its frame (``path.frame = "region"``): the route travels with it. The
+    simulation's vehicle, gains and bounds.
+    """
+    return Scenario(
+        name="convoy",
+        system=System(x0=(0.1, 0.2, 0.0), xhat0=(0.2, 0.3, 0.3)),
+        region=Region(kind="rectangle", center=(0.0, 0.0), size=(3.0, 2.0),
+                      corner_radius=0.3, motion=Motion(kind="linear", velocity=(0.25, 0.0))),
+        path=PathSpec(kind="waypoints", points=((-2.6, -2.0), (2.6, -2.0), (2.6, 2.0),
+                                                (-2.6, 2.0)), speed=1.2, closed=True,
+                      others="heading", frame="region"),
+        design=DesignSettings(partition=(0.3, 0.4, 0.3), cushion=0.9, alpha=0.1,
+                              exit_depth=0.0, cycles=6),
+    )
+
+
 def double_gyre_drift() -> tuple[str, str, str]:
     """The classic time-varying double gyre (Shadden, Lekien, Marsden 2005), scaled to gyres
     ``L`` metres wide, as expressions in the parameters ``amp`` (the classic ``A``), ``eps``,
@@ -1842,7 +2309,8 @@ def double_gyre() -> Scenario:
 
 BUILTIN_SCENARIOS = {"paper-simulation": paper_simulation, "paper-experiment": paper_experiment,
                      "mocap-rectangle": mocap_rectangle, "two-zones": two_zones,
-                     "rotating-current": rotating_current, "double-gyre": double_gyre}
+                     "rotating-current": rotating_current, "double-gyre": double_gyre,
+                     "carrier": carrier, "convoy": convoy}
 """The built-in scenarios by name: a function that builds each (``load_scenario(name)`` calls
 it; ``optimize --list-scenarios`` lists them, ``optimize NAME --show-scenario`` prints one)."""
 
@@ -1929,6 +2397,22 @@ def scenario_reference() -> str:
                          f"{_ref_cell(_ref_value(default))} | {_ref_cell(info.allowed)} | "
                          f"{info.read_by} | "
                          f"{_ref_cell(info.meaning)} |")
+        if sec == "region":
+            lines += ["", "### region.motion", "", f"`[region.motion]`: "
+                      f"{SECTION_INFO['region.motion']}", "",
+                      "Keys by kind: " + "; ".join(f"`{k}`: " + ", ".join(f"`{x}`" for x in keys)
+                                                   for k, keys in MOTION_KEYS.items())
+                      + ". Required: " + "; ".join(f"`{k}`: " + ", ".join(f"`{x}`" for x in keys)
+                                                   for k, keys in MOTION_REQUIRED.items())
+                      + ".", ""] + header
+            for mf in fields(Motion):
+                info = KEYS["region.motion"].get(mf.name, UNDOCUMENTED)
+                default = "(required)" if mf.name in {k for ks in MOTION_REQUIRED.values()
+                                                      for k in ks} else _ref_value(mf.default)
+                lines.append(f"| `{mf.name}` | {_ref_cell(str(mf.type).replace('|', 'or'))} | "
+                             f"{_ref_cell(info.unit)} | {_ref_cell(default)} | "
+                             f"{_ref_cell(info.allowed)} | {info.read_by} | "
+                             f"{_ref_cell(info.meaning)} |")
         if sec == "bounds":
             for alias, target, rule in (("z_max", "V_M", "V_M = z_max^2 / 2"),
                                         ("z_min", "V_T", "V_T = z_min^2 / 2"),
