@@ -1322,12 +1322,14 @@ class Scenario:
                                           "m/s^2")):
             if limit is None or not members:
                 continue
-            top = max(bound(m) for m in members)
+            top, m = max((bound(m), m) for m in members)
             if limit <= top:
-                what = "moves" if name == "speed" else "accelerates"
+                what, rule = (("move", "|c'| + |spin| r") if name == "speed"
+                              else ("accelerate", "|c''| + spin^2 r"))
                 _fail(f"limits.{name}", limit,
-                      f"the moving region's points {what} at up to {top:.4g} {unit} and the "
-                      f"reference rides in it in its stable phases: the limit must exceed that")
+                      f"the moving region's points {what} at up to {top:.4g} {unit} ({rule}, "
+                      f"r = {_extent(m):.4g} m its extent) and the reference rides in it in "
+                      f"its stable phases: the limit must exceed that")
 
     def _check_cross_fields(self):
         sy, g, b, p, d = self.system, self.gains, self.bounds, self.path, self.design
@@ -1566,12 +1568,34 @@ def sampled_lower_bound(values: np.ndarray, step: float, lipschitz: float) -> fl
     return float(np.min(0.5 * (v[:-1] + v[1:] - lipschitz * step)))
 
 
+EXTENT_POINTS = 2000
+"""Boundary points behind a moving member's extent (:func:`_extent`)."""
+
+
 def _extent(member) -> float:
-    """An upper bound on the distance of a point of a moving member's ``F0`` from its centre:
-    the farthest corner of its bounding box (m)."""
-    x0, y0, x1, y1 = member.region.bounding_box()
-    o = member.centre
-    return max(math.hypot(x - o[0], y - o[1]) for x in (x0, x1) for y in (y0, y1))
+    """An upper bound on the distance of a point of a moving member's ``F0`` from its centre
+    ``o`` (m): the farthest is on the boundary, within the largest spacing ``s`` of one of
+    ``EXTENT_POINTS`` boundary points, so ``max |x_k - o| + s`` bounds it (a disk's: its
+    radius).
+
+    Examples
+    --------
+    >>> from planner.motion import MovingRegion, RegionMotion
+    >>> from planner.regions import Disk, Rectangle
+    >>> _extent(MovingRegion(Disk((1.0, 0.0), 0.5), RegionMotion.linear((1.0, 0.0))))
+    0.5
+    >>> r = _extent(MovingRegion(Rectangle((0.0, 0.0), (2.0, 2.0)), RegionMotion.linear((1, 0))))
+    >>> math.sqrt(2) <= r < math.sqrt(2) + 0.005
+    True
+    """
+    from .regions import Disk
+
+    if isinstance(member.region, Disk):
+        return float(member.region.radius)
+    pts = np.asarray(member.region.boundary_points(EXTENT_POINTS), float)
+    ring = np.vstack([pts, pts[:1]])
+    spacing = float(np.max(np.hypot(*np.diff(ring, axis=0).T)))
+    return float(np.max(np.hypot(*(pts - np.asarray(member.centre)).T))) + spacing
 
 
 def _member_speed(member) -> float:
@@ -1975,7 +1999,7 @@ def _fit_defaults(data: dict, base: Scenario) -> Scenario:
         except ScenarioError as exc:
             field_name = str(exc).split(" = ")[0].split(": ")[0]
             sec, _, key = field_name.partition(".")
-            key = key.split("[")[0]
+            key = key.split("[")[0].split(".")[0]       # region.motion.rate: the motion
             if sec not in _SECTIONS or not key or key in given.get(sec, ()):
                 raise
             fit = _fitting(trial, base, sec, key, derived.get((sec, key)))
