@@ -43,7 +43,13 @@ from planner.nlp import NlpOptions
 from planner.plan import DESIGNS
 from planner.plotting import COLORS, figure_png, new_figure
 from planner.problem import as_problem
-from planner.scenario import DISTURBANCE_KINDS, Scenario, ScenarioError, load_scenario
+from planner.scenario import (
+    DISTURBANCE_KINDS,
+    MOTION_KEYS,
+    Scenario,
+    ScenarioError,
+    load_scenario,
+)
 from sim.distributed import FigureStats, batch_size, connect, summarize
 from sim.jobs import Design, jobs_for
 from sim.metrics import FIGURES
@@ -263,6 +269,18 @@ class SweepSpec:
                         raise SweepError(f"{where} = {_show(values)}: unknown drift parameter "
                                          f"{par!r}{_hint(par, known)} (the scenario's "
                                          f"system.parameters: {', '.join(known) or 'none'})")
+                    axes.append((key, values, "scenario"))
+                    continue
+                if sec == "region" and name.startswith("motion."):
+                    if section.motion is None:
+                        raise SweepError(f"{where}: the scenario's region has no motion "
+                                         f"([region.motion]) to vary")
+                    known = list(MOTION_KEYS[section.motion.kind])
+                    sub = name.split(".", 1)[1]
+                    if sub not in known:
+                        raise SweepError(f"{where} = {_show(values)}: not a key of the "
+                                         f"region's {section.motion.kind!r} motion"
+                                         f"{_hint(sub, known)} (its keys: {', '.join(known)})")
                     axes.append((key, values, "scenario"))
                     continue
                 if name not in names:

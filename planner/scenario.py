@@ -1700,9 +1700,9 @@ def _union_in_time(region, duration: float) -> None:
                 better = dk < gap[lo:lo + 256]
                 gap[lo:lo + 256] = np.where(better, dk, gap[lo:lo + 256])
                 where[lo:lo + 256][better] = w[np.arange(d.shape[0]), k][better]
-        k = int(np.argmin(gap))
-        at = f"t = {t[k]:.3f} s, near ({where[k, 0]:.3f}, {where[k, 1]:.3f})"
-        if gap[k] <= 0:
+        k = int(np.argmax(gap <= 0)) if np.any(gap <= 0) else int(np.argmin(gap))
+        at = f"t = {t[k]:.3f} s, near ({where[k, 0] + 0.0:.3f}, {where[k, 1] + 0.0:.3f})"
+        if gap[k] <= 0:     # the first sample where they meet
             raise ScenarioError(f"regions: regions {i} and {j} overlap at {at} (the members of "
                                 f"F must stay disjoint at every time)")
         low = sampled_lower_bound(gap, duration / n, lip) - spacing
