@@ -1568,34 +1568,31 @@ def sampled_lower_bound(values: np.ndarray, step: float, lipschitz: float) -> fl
     return float(np.min(0.5 * (v[:-1] + v[1:] - lipschitz * step)))
 
 
-EXTENT_POINTS = 2000
-"""Boundary points behind a moving member's extent (:func:`_extent`)."""
-
-
 def _extent(member) -> float:
     """An upper bound on the distance of a point of a moving member's ``F0`` from its centre
-    ``o`` (m): the farthest is on the boundary, within the largest spacing ``s`` of one of
-    ``EXTENT_POINTS`` boundary points, so ``max |x_k - o| + s`` bounds it (a disk's: its
-    radius).
+    ``o`` (m): a disk's radius, an ellipse's larger semi-axis, and for a (rounded) polygon the
+    farthest vertex of the sharp polygon (the rounded one lies inside it, and a distance is
+    largest over a convex polygon at a vertex).
 
     Examples
     --------
     >>> from planner.motion import MovingRegion, RegionMotion
     >>> from planner.regions import Disk, Rectangle
-    >>> _extent(MovingRegion(Disk((1.0, 0.0), 0.5), RegionMotion.linear((1.0, 0.0))))
+    >>> still = RegionMotion.linear((0.0, 0.0))
+    >>> _extent(MovingRegion(Disk((1.0, 0.0), 0.5), still))
     0.5
-    >>> r = _extent(MovingRegion(Rectangle((0.0, 0.0), (2.0, 2.0)), RegionMotion.linear((1, 0))))
-    >>> math.sqrt(2) <= r < math.sqrt(2) + 0.005
-    True
+    >>> _extent(MovingRegion(Rectangle((1.0, 0.0), (2.0, 2.0), corner_radius=0.5), still))
+    1.4142135623730951
     """
-    from .regions import Disk
+    from .regions import Disk, Ellipse, Rectangle
 
-    if isinstance(member.region, Disk):
-        return float(member.region.radius)
-    pts = np.asarray(member.region.boundary_points(EXTENT_POINTS), float)
-    ring = np.vstack([pts, pts[:1]])
-    spacing = float(np.max(np.hypot(*np.diff(ring, axis=0).T)))
-    return float(np.max(np.hypot(*(pts - np.asarray(member.centre)).T))) + spacing
+    r = member.region
+    if isinstance(r, Disk):
+        return float(r.radius)
+    if isinstance(r, Ellipse):
+        return float(max(r.semi_axes))
+    V = np.asarray((r.as_polygon() if isinstance(r, Rectangle) else r).vertices, float)
+    return float(np.max(np.hypot(*(V - np.asarray(member.centre)).T)))
 
 
 def _member_speed(member) -> float:
@@ -1655,14 +1652,33 @@ def _moving_geometry(sc, members) -> Shapes:
     return Shapes(region, path, (t, g, gd, gdd), dist, float(dist.min()), turn, span, bound)
 
 
+def _outline(member, res: float) -> np.ndarray:
+    """Points of a member's ``F0`` outline at most ``res / 2`` apart: ``boundary_points`` with
+    enough points that a curved part's chords are at most ``res / 2`` (``4 length / res``: an
+    ellipse's perimeter is at least ``4 a``), each segment cut into equal pieces."""
+    ring = np.asarray(member.region.boundary_points(400), float)
+    length = float(np.sum(np.hypot(*np.diff(ring, axis=0).T)))
+    ring = np.asarray(member.region.boundary_points(max(400, math.ceil(4 * length / res))),
+                      float)
+    seg = np.diff(ring, axis=0)
+    pieces = np.maximum(1, np.ceil(np.hypot(*seg.T) / (0.5 * res))).astype(int)
+    out = [ring[i] + np.outer(np.arange(k) / k, seg[i]) for i, k in enumerate(pieces)]
+    return np.concatenate(out)
+
+
 def _union_in_time(region, duration: float) -> None:
     """Refuse members of a moving union that overlap at some time of ``[0, duration]``.
 
     For convex members ``A``, ``B`` the gap ``min(min over dB of sd_A, min over dA of sd_B)``
     is their distance when disjoint and ``<= 0`` when they meet (one inside the other
-    included). It changes at most at ``V_A + V_B`` (the members' speed bounds), and the
-    boundary, sampled at points at most ``s`` apart, lowers it by at most ``s``: the pair is
-    disjoint at every time when :func:`sampled_lower_bound` minus ``s`` is positive.
+    included). It changes at most at ``V_A + V_B`` (the members' speed bounds). Each boundary
+    is sampled by its outline (``boundary_points``: on the boundary, curved parts by chords of
+    at most ``s/2``, ``s = UNION_RESOLUTION``) cut into pieces of at most ``s/2``: the samples
+    lie in the member (convexity), so a sample inside the other member is an overlap, and every
+    boundary point is within ``s`` of a sample (on an edge ``s/4``; on an arc of chord
+    ``c <= s/2`` and turn ``phi``, ``c / (2 cos(phi/2))``), so sampling raises the gap by at
+    most ``s``. The pair is disjoint at every time when :func:`sampled_lower_bound` minus ``s``
+    is positive.
     """
     from . import regions
     import itertools
@@ -1677,15 +1693,8 @@ def _union_in_time(region, duration: float) -> None:
             except ValueError:
                 raise ScenarioError(f"regions: regions {i} and {j} overlap") from None
             continue
-        edges = []
-        for m in (a, b):
-            ring = np.asarray(m.region.boundary_points(400), float)
-            length = float(np.sum(np.hypot(*np.diff(ring, axis=0).T)))
-            k = int(min(max(math.ceil(length / UNION_RESOLUTION), 400), 4000))
-            pts = np.asarray(m.region.boundary_points(k), float)
-            closed = np.vstack([pts, pts[:1]])
-            edges.append((pts, float(np.max(np.hypot(*np.diff(closed, axis=0).T)))))
-        spacing = max(e[1] for e in edges)
+        edges = [(_outline(m, UNION_RESOLUTION), None) for m in (a, b)]
+        spacing = UNION_RESOLUTION
         n = int(min(max(math.ceil(duration * lip / (2 * UNION_RESOLUTION)), 200), 20000))
         t = np.linspace(0.0, duration, n + 1)
         gap = np.full(t.size, np.inf)

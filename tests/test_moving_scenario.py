@@ -13,7 +13,8 @@ import pytest
 import planner.scenario as scenario_module
 from planner.motion import CarriedPath, MovingRegion, MovingUnion
 from planner.paths import WaypointRoute
-from planner.regions import Disk, Union
+from planner.motion import RegionMotion
+from planner.regions import Disk, Ellipse, Polygon, Rectangle, Union
 from planner.scenario import (
     BUILTIN_SCENARIOS,
     Motion,
@@ -327,3 +328,44 @@ def test_the_command_refuses_a_motion_in_one_line(tmp_path):
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert r.stderr.startswith("optimize: path: enters F at t = ") and r.stderr.count("\n") == 1
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("shape", [
+    Disk((0.3, 0.0), 0.8),
+    Ellipse((0.0, 0.0), (1.2, 0.4), angle=0.4),
+    Rectangle((0.0, 0.0), (2.0, 1.0), angle=0.2),
+    Rectangle((0.0, 0.0), (2.0, 1.0), corner_radius=0.3),
+    Polygon(((0.0, 0.0), (2.0, -0.3), (2.4, 1.5), (0.3, 1.9)), corner_radius=0.1)])
+def test_the_outline_covers_the_boundary_within_the_resolution(shape):
+    member = MovingRegion(shape, RegionMotion.linear((0.0, 0.0)))
+    res = scenario_module.UNION_RESOLUTION
+    pts = scenario_module._outline(member, res)
+    assert np.all(shape.signed_distance(pts) <= 1e-12)          # in the member
+    assert np.max(np.hypot(*np.diff(pts, axis=0).T)) <= res / 2 + 1e-12
+    fine = np.asarray(shape.boundary_points(3000), float)
+    fine = np.concatenate([a + np.outer(np.linspace(0, 1, 30), b - a)
+                           for a, b in zip(fine[:-1], fine[1:])])   # edges of a sharp one too
+    fine = fine[np.abs(shape.signed_distance(fine)) < 1e-6]      # on the boundary
+    near = min(len(fine), 4000)
+    fine = fine[np.linspace(0, len(fine) - 1, near).astype(int)]
+    gaps = np.min(np.hypot(*(fine[:, None, :] - pts[None, :, :]).transpose(2, 0, 1)), axis=1)
+    assert np.max(gaps) <= res
+    # the extent bounds every boundary point's distance from the centre, tightly
+    r = np.max(np.hypot(*(fine - np.asarray(member.centre)).T))
+    assert r <= scenario_module._extent(member) + 1e-12
+    if isinstance(shape, (Disk, Ellipse)) or shape.corner_radius == 0:
+        assert scenario_module._extent(member) - r < 1e-3
+
+
+def test_a_sharp_polygon_near_a_moving_member_is_not_refused():
+    sc = scenario_from_dict({
+        "regions": [{"kind": "rectangle", "center": [0.0, 0.0], "size": [1.6, 1.6]},
+                    {"kind": "disk", "center": [0.0, 1.2], "radius": 0.3,
+                     "motion": {"kind": "linear", "velocity": [0.05, 0.0]}}],
+        "path": {"radius": 3.0, "rate": 0.3}, "design": {"cushion": 0.25},
+        "simulation": {"duration": 12.0}})
+    assert sc.shapes.moving         # 0.1 m apart along the whole mission
+    with pytest.raises(ScenarioError, match=r"regions 0 and 1 overlap"):
+        sc.replace({"region": (sc.regions[0], Region(
+            kind="disk", center=(0.0, 1.05), radius=0.3,
+            motion=Motion(kind="linear", velocity=(0.05, 0.0))))})
