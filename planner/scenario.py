@@ -1165,8 +1165,11 @@ class Scenario:
     filling ``dim - 2`` components; a uniform disturbance within an explicit ``bound``; the
     Appendix bound only for zero drift; the high-gain floor below ``V_T`` (tight bounds);
     ``gain x dt <= MAX_GAIN_STEP``, ``|rate| x dt <= MAX_PATH_STEP``, ``alpha`` shorter than the
-    mission. Failures raise :class:`ScenarioError` with one line: the field, its value, what
-    is allowed.
+    mission. With a moving region (``[region.motion]``) these are checked against ``F(t)``
+    over the whole mission, with a margin that no crossing between samples escapes, and so is
+    the union's disjointness; limits that are set must exceed the region's own speed and
+    acceleration. Failures raise :class:`ScenarioError` with one line: the field, its value,
+    what is allowed.
 
     Its fields are the TOML's sections. ``region`` is a :class:`Region` for a ``[region]``
     table and a tuple of them for ``[[regions]]`` tables, as the file has it; :attr:`regions`
@@ -1445,9 +1448,11 @@ class Shapes:
     region : a region of :mod:`planner.regions` (a ``Union`` for several)
     path : a path of :mod:`planner.paths`
     samples : (t, g, g', g'')
-        The path sampled over one lap (or the whole open route).
+        The path sampled over one lap (or the whole open route); for a moving region over the
+        whole mission, every ``h`` with ``L h / 2 <= MOVING_RESOLUTION``
+        (:func:`_moving_geometry`).
     distances : array
-        The signed distance of each sample to ``F``.
+        The signed distance of each sample to ``F`` (to ``F(t_k)`` for a moving region).
     clearance : float
         The least distance from the path to ``F`` (m): exact for a circle and a disk, else the
         least over the samples.
