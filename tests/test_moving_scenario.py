@@ -369,3 +369,43 @@ def test_a_sharp_polygon_near_a_moving_member_is_not_refused():
         sc.replace({"region": (sc.regions[0], Region(
             kind="disk", center=(0.0, 1.05), radius=0.3,
             motion=Motion(kind="linear", velocity=(0.05, 0.0))))})
+
+
+def test_random_motions_build_or_refuse_in_one_line():
+    rng = np.random.default_rng(22)
+    regions = [{"kind": "disk", "radius": 0.8},
+               {"kind": "ellipse", "semi_axes": [1.0, 0.6], "angle": 0.3},
+               {"kind": "rectangle", "size": [1.6, 1.2], "corner_radius": 0.2},
+               {"kind": "polygon", "vertices": [[-0.8, -0.7], [0.9, -0.6], [0.5, 0.9]]}]
+    built = refused = 0
+    for _ in range(12):
+        kind = str(rng.choice(["circle", "lemniscate", "waypoints", "linear"]))
+        motion = {"kind": kind, "spin": float(rng.uniform(-0.3, 0.3))}
+        if kind == "circle":
+            motion.update(radius=float(rng.uniform(0.05, 1.0)), rate=float(rng.uniform(0.05, 0.4)))
+        elif kind == "lemniscate":
+            motion.update(half_width=float(rng.uniform(0.05, 1.0)),
+                          rate=float(rng.uniform(0.05, 0.4)))
+        elif kind == "waypoints":
+            motion.update(points=rng.uniform(-0.5, 0.5, (3, 2)).tolist(),
+                          speed=float(rng.uniform(0.05, 0.3)))
+        else:
+            motion.update(velocity=rng.uniform(-0.1, 0.1, 2).tolist())
+        region = {**regions[int(rng.integers(len(regions)))], "motion": motion}
+        try:
+            sc = scenario_module._fit_defaults(      # as a file: the defaults fitted
+                {"region": region, "simulation": {"duration": 10.0}},
+                BUILTIN_SCENARIOS["paper-simulation"]())
+        except ScenarioError as exc:
+            assert "\n" not in str(exc)
+            assert str(exc).split(" ")[0].rstrip(":") in (
+                "path", "regions", "system.x0", "design.cushion", "design.exit_depth",
+                "region.motion.points")
+            refused += 1
+            continue
+        sh = sc.shapes
+        assert sh.moving and sh.clearance_bound > 0 and sh.clearance >= sh.clearance_bound
+        start = np.array(sc.system.x0[:2])
+        assert float(sh.region.signed_distance(start, 0.0)) < 0
+        built += 1
+    assert built >= 6 and built + refused == 12
