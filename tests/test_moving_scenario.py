@@ -409,3 +409,16 @@ def test_random_motions_build_or_refuse_in_one_line():
         assert float(sh.region.signed_distance(start, 0.0)) < 0
         built += 1
     assert built >= 6 and built + refused == 12
+
+
+def test_every_motion_key_is_documented_in_the_reference():
+    from dataclasses import fields
+
+    from planner.keys import KEYS, unit_of
+    from planner.scenario import scenario_reference
+
+    assert [f.name for f in fields(Motion) if f.name not in KEYS["region.motion"]] == []
+    page = scenario_reference()
+    assert "### region.motion" in page and "(not in planner/keys.py yet" not in page
+    assert "| `radius` | float or None | m | (required) |" in page
+    assert unit_of("regions.motion", "velocity") == "m/s" and "frame" in KEYS["path"]
