@@ -23,7 +23,7 @@ import casadi as ca
 import numpy as np
 
 from .checks import finite, pair
-from .kinematics import quintic_coefficients
+from .kinematics import curve_state, quintic_coefficients
 from .paths import CirclePath, Lemniscate, WaypointRoute
 from .regions import BoundaryFrame, is_symbolic
 
@@ -346,16 +346,27 @@ class MovingRegion:
         return BoundaryFrame(*self.state_to_world(f.point, f.velocity, f.acceleration, t),
                              *self.vector_to_world(f.normal, f.normal_rate, f.normal_accel, t))
 
-    def ride(self, q, t0: float, t1: float, piece: float = RIDE_PIECE) -> list:
-        """The reference at rest in the region's frame at the body point ``q`` over ``[t0,
-        t1]``, as world curves: per piece of at most ``piece`` seconds the quintic that matches
-        the riding point's position, velocity and acceleration at both ends
-        (:func:`planner.kinematics.quintic_coefficients`), so C2 across the pieces.
+    def carry(self, body, t0: float, t1: float, piece: float = RIDE_PIECE) -> list:
+        """A motion written in the region's frame, ``body(t) -> (q, q', q'')`` (``(N, 2)``
+        arrays of times ``(N,)``), as world curves: per piece of at most ``piece`` seconds the
+        quintic that matches the carried point's world position, velocity and acceleration at
+        both ends (:func:`planner.kinematics.quintic_coefficients`), so C2 across the pieces.
 
         Returns ``[(start, duration, coefficients (6, 2)), ...]``. The quintic's error is at
-        most ``h^6 max |w^(6)| / 46080`` on a piece of ``h`` seconds (``w`` the riding point;
+        most ``h^6 max |w^(6)| / 46080`` on a piece of ``h`` seconds (``w`` the carried point;
         Hermite interpolation's remainder): under 1e-9 m for the motions of the built-in
         scenarios (tested).
+        """
+        n = max(1, int(math.ceil((t1 - t0) / piece - 1e-9)))
+        knots = np.linspace(t0, t1, n + 1)
+        q, qd, qdd = (np.broadcast_to(np.asarray(v, float), (n + 1, 2)) for v in body(knots))
+        z = np.hstack(self.state_to_world(q, qd, qdd, knots))
+        h = (t1 - t0) / n
+        return [(float(knots[k]), h, quintic_coefficients(z[k], z[k + 1], h)) for k in range(n)]
+
+    def ride(self, q, t0: float, t1: float, piece: float = RIDE_PIECE) -> list:
+        """The reference at rest in the region's frame at the body point ``q`` over ``[t0,
+        t1]``, as world curves (:meth:`carry`).
 
         Examples
         --------
@@ -364,14 +375,20 @@ class MovingRegion:
         >>> [(round(a, 3), round(T, 3)) for a, T, _ in F.ride((0.5, 0.0), 0.0, 0.6)]
         [(0.0, 0.2), (0.2, 0.2), (0.4, 0.2)]
         """
-        n = max(1, int(math.ceil((t1 - t0) / piece - 1e-9)))
-        knots = np.linspace(t0, t1, n + 1)
-        q = np.broadcast_to(np.asarray(q, float), (n + 1, 2))
-        zero = np.zeros((n + 1, 2))
-        p, v, a = self.state_to_world(q, zero, zero, knots)
-        z = np.hstack([p, v, a])
-        h = (t1 - t0) / n
-        return [(float(knots[k]), h, quintic_coefficients(z[k], z[k + 1], h)) for k in range(n)]
+        q = np.asarray(q, float)
+        return self.carry(lambda t: (q, np.zeros(2), np.zeros(2)), t0, t1, piece)
+
+    def move(self, a, b, t0: float, T: float, piece: float = RIDE_PIECE) -> list:
+        """From rest at the body point ``a`` to rest at ``b`` in the region's frame, the
+        smootherstep along the straight line over ``T`` seconds, as world curves
+        (:meth:`carry`)."""
+        c = quintic_coefficients(np.r_[a, 0, 0, 0, 0], np.r_[b, 0, 0, 0, 0], T)
+
+        def body(t):
+            tau = np.clip(np.asarray(t, float) - t0, 0.0, T)[:, None]
+            return curve_state(list(c), tau)
+
+        return self.carry(body, t0, t0 + T, piece)
 
     def boundary_points(self, t, n: int = 400) -> np.ndarray:
         """``(n, 2)`` points of the boundary of ``F(t)`` at one time ``t``."""

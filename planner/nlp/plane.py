@@ -64,7 +64,8 @@ _TIE_BREAK = 1e-3
 """Weight of the stable phases' braking and launching time in the objective (per second)."""
 
 WARM_ITERATIONS = 150
-"""IPOPT's iteration limit of a warm solve in a moving region (the ladder's next rung after)."""
+"""IPOPT's iteration limit of a warm solve (from a solution and its multipliers) in a moving
+region; the ladder's next rung follows."""
 
 PLANE_MU_INIT = 1e-3
 """IPOPT's initial barrier parameter of a cold solve here (IPOPT's default: 0.1)."""
@@ -608,10 +609,14 @@ class PlaneProgram:
         # warm solves start at the last optimum: the adaptive barrier update stays there
         warm = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_strategy": "adaptive",
                 "ipopt.warm_start_bound_push": 1e-6, "ipopt.warm_start_mult_bound_push": 1e-6}
-        if self.moving:     # a warm start that does not converge soon is not one: the ladder
-            warm["ipopt.max_iter"] = WARM_ITERATIONS    # goes on to its next rung
         warm.update(self.options.solver_options)
         self._warm_solver = ca.nlpsol("plane_program_warm", "ipopt", nlp, {**opts, **warm})
+        self._capped = None
+        if self.moving:     # a warm start that does not converge soon is not one: the ladder
+            # goes on to its next rung (built on first use)
+            capped = {**opts, **warm, "ipopt.max_iter": WARM_ITERATIONS,
+                      **self.options.solver_options}
+            self._capped = lambda: ca.nlpsol("plane_program_capped", "ipopt", nlp, capped)
         self._iP, self._iD = len(self.names) - 2, len(self.names) - 1
         outs, layout = [], []
         for kind, summary, pieces in self.phases:
@@ -811,6 +816,10 @@ class PlaneProgram:
             args["x0"] = guess
         elif warm is not None:
             args.update(x0=self.shifted(warm, t0), lam_x0=warm.lam_x, lam_g0=warm.lam_g)
+            if self._capped is not None:
+                if not isinstance(self._capped, ca.Function):
+                    self._capped = self._capped()
+                solver = self._capped
         else:
             args["x0"] = self.initial_guess(t0, E1, E2, start)
         tic = time.perf_counter()
@@ -823,7 +832,8 @@ class PlaneProgram:
             iters += int(self._solver.stats().get("iter_count", 0))
             if self._solver.stats().get("success", False):
                 args.update(x0=first["x"], lam_x0=first["lam_x"], lam_g0=first["lam_g"])
-        solver = self._warm_solver if "lam_x0" in args else self._solver
+        if warm is None or self._capped is None:
+            solver = self._warm_solver if "lam_x0" in args else self._solver
         sol = solver(**args)
         ms = (time.perf_counter() - tic) * 1e3
         stats = solver.stats()

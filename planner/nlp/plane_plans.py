@@ -222,12 +222,11 @@ class PlanePolicy(Policy):
             pre = (rest_segments(pb.geometry, t, t + hold, self.state.p, self.member, depth)
                    if hold else [])
             if pre and pb.geometry.moving:
-                self.state = end_state(pre[-1])
+                e = end_state(pre[-1])
+                self.state = PlaneStart(e.p, e.v, e.a, rides=True)
             return pre, hold
         if pb.geometry.moving:
-            raise PlanningError(f"the state cannot be certified inside the moving region from "
-                                f"||e1|| = {e1:.4g}, ||e2|| = {e2:.4g} where the reference is "
-                                f"(depth {depth:.3g} m)")
+            return self._settle_moving(t, e1, e2, member)
         deep = np.asarray(member.deepest_point, float)
         move = move_segment(t, self.state.p, deep, self.member, self.vmax, self.amax)
         T = move.duration
@@ -240,6 +239,39 @@ class PlanePolicy(Policy):
         self.state = PlaneStart.rest(tuple(deep))
         pre = [move] + ([hold_segment(t + T, t + T + rest, deep, self.member,
                                       member.max_depth)] if rest else [])
+        return pre, T + rest
+
+    def _settle_moving(self, t, e1, e2, member):
+        """:meth:`_settle` in a moving region: the move to its deepest point and the hold
+        there written in its frame (:meth:`planner.motion.MovingRegion.move`, ``ride``). The
+        move's body-frame speed and acceleration keep under the limits less the region's own
+        (the world's are at most their sum)."""
+        pb, opt, bm = self.problem, self.options, self.cbm
+        a = member.to_body(np.asarray(self.state.p, float), t)
+        deep = np.asarray(member.region.deepest_point, float)
+        ext = member.extent()
+        vmax = None if self.vmax is None else self.vmax - member.motion.peak_speed(ext)
+        amax = None if self.amax is None else self.amax - member.motion.peak_accel(ext)
+        if (vmax is not None and vmax <= 0) or (amax is not None and amax <= 0):
+            raise PlanningError(f"the region moves as fast as the limits allow the reference "
+                                f"(speed {member.motion.peak_speed(ext):.4g} m/s, acceleration "
+                                f"{member.motion.peak_accel(ext):.4g} m/s^2)")
+        T = move_segment(t, a, deep, self.member, vmax, amax).duration
+        e1m, e2m = (float(v) for v in bm.grow(e1, e2, T))
+        depth = member.max_depth
+        rest = float(bm.hold_time(e1m, e2m, depth - opt.margin))
+        if not math.isfinite(rest):
+            raise PlanningError(f"the state cannot be certified inside F from ||e1|| = "
+                                f"{e1:.4g}, ||e2|| = {e2:.4g}, even at the deepest point "
+                                f"(depth {depth:.3g} m)")
+        pre = [Segment(s0, s0 + h, None, None, "hold", member=self.member,
+                       curve=tuple(tuple(map(float, c)) for c in cc))
+               for s0, h, cc in member.move(a, deep, t, T)]
+        if rest:
+            pre += rest_segments(pb.geometry, t + T, t + T + rest,
+                                 end_state(pre[-1]).p, self.member, depth)
+        self.state = end_state(pre[-1])
+        self.state = PlaneStart(self.state.p, self.state.v, self.state.a, rides=True)
         return pre, T + rest
 
     def _split(self, segs, t_first_end):
