@@ -425,14 +425,28 @@ class PlaneProgram:
         knots = [(k * h, Z[k][0:2], Z[k][2:4]) for k in range(N + 1)]
         return T, h, Z, coeffs, knots + mids
 
-    def _inside(self, member, samples, e1, e2, offset, tag, extra=0.0, t0=0.0):
+    def _inside(self, member, samples, e1, e2, offset, tag, extra=0.0, t0=0.0, h=None):
         """Condition 2 at samples ``(tau, p, v)``: certainly inside, the bound decaying, by
-        the depth margin (and ``extra``); ``t0 + offset + tau`` is a sample's time."""
+        the depth margin (and ``extra``); ``t0 + offset + tau`` is a sample's time.
+
+        In a moving region, with the samples (knots and mid-pieces, ``h / 2`` apart) covering
+        the transition: every time is within ``h / 4`` of a sample, where the depth is at most
+        ``|q'| h / 4`` less (``q'`` the body-frame velocity) and the reach at most its value
+        ``h / 4`` earlier (it decays). So the sample is held that much deeper: between samples
+        the reference moves relative to the boundary, and the brake rides the reach (a plan on
+        carrier failed its certificate by 3 cm between samples 60 ms apart without it)."""
         bm, opt = self.bm, self.options
-        for tau, p, _ in samples:
-            E1s, E2s = bm.decay(e1, e2, offset + tau)
-            D = bm.reach(E1s, E2s) + opt.margin + extra
-            for expr in self.models[member].inside(p, D, t0 + offset + tau):
+        for tau, p, v in samples:
+            ts = t0 + offset + tau
+            if self.moving and h is not None:
+                _, qd, _ = self.models[member].moving.state_to_body(p, v, ca.DM.zeros(2), ts)
+                E1s, E2s = bm.decay(e1, e2, offset + ca.fmax(tau - 0.25 * h, 0.0))
+                D = (bm.reach(E1s, E2s) + opt.margin + extra
+                     + 0.25 * h * ca.sqrt(ca.sumsqr(qd) + 1e-6))
+            else:
+                E1s, E2s = bm.decay(e1, e2, offset + tau)
+                D = bm.reach(E1s, E2s) + opt.margin + extra
+            for expr in self.models[member].inside(p, D, ts):
                 self._con(expr, -ca.inf, 0.0, f"inside {tag}")
 
     def _crossing(self, member, samples, e1, e2, offset, outward, tag, t0=0.0):
@@ -554,8 +568,9 @@ class PlaneProgram:
         # the brake (after its first knot, the cushion) keeps BRAKE_MARGIN off the reach:
         # its shape is otherwise free, and a brake riding the reach between the samples would
         # leave the certificate's finer grid
-        self._inside(m, brake[1:], e1, e2, 0.0, tag, BRAKE_MARGIN, t)
-        self._inside(m, launch, e1, e2, Tb + Th, tag, t0=t)
+        self._inside(m, brake[1:], e1, e2, 0.0, tag, BRAKE_MARGIN, t,
+                     None if kind == "R" else hb)
+        self._inside(m, launch, e1, e2, Tb + Th, tag, t0=t, h=hl)
         e1n, e2n = bm.decay(e1, e2, Ta)
         self._con(bm.V(e1n, e2n) / pb.V_T, -ca.inf, 1.0 - opt.v_margin, f"V_T {tag}")
         for expr in self.models[m].inside(Zl[-1][0:2], bm.reach(e1n, e2n)
