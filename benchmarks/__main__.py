@@ -58,6 +58,8 @@ SIZES = {
     "mc_full": ({"runs": 1000, "duration": 30.0}, None),
     # the NLP's runs in this process, on a local cluster and on a scheduler (quick: 50 runs)
     "mc_dask": ({"runs": 1000, "duration": 30.0}, {"runs": 50, "duration": 30.0}),
+    # the command on a moving region (issue 22) against the same on the paper's disk
+    "moving": ({"runs": 5, "repeats": 3}, {"runs": 5, "repeats": 1}),
 }
 BENCHMARKS = tuple(SIZES)
 
@@ -111,6 +113,8 @@ def run(quick: bool = False, only=None, workers: int = 2) -> dict:
             raw[name] = suite.montecarlo_both(**pick(name), workers=workers)
         elif name == "mc_dask":
             raw[name] = suite.montecarlo_distributed(**pick(name), workers=workers)
+        elif name == "moving":
+            raw[name] = suite.moving_command(**pick(name))
         _log(f"{name} done in {time.perf_counter() - tic:.1f} s")
     return {"raw": raw, "report": report(raw, quick)}
 
@@ -461,6 +465,13 @@ def rows(rep: dict, raw: dict) -> list:
                      f"{e['linear_steps_per_s']:.3g} steps/s (interleaved, medians of "
                      f"{e['repeats']})"))
     R += _optimal_rows(rep, raw, met, switch_rows)
+    if "moving" in raw:
+        m = raw["moving"]
+        R.append(Row(f"optimize {m['scenario']} --runs {m['runs']} (a moving region)",
+                     m["moving_s"]["median"], "s", "<= 60", met(m["moving_s"]["median"], 60.0),
+                     f"min {m['moving_s']['min']:.3g}, max {m['moving_s']['max']:.3g} s, n = "
+                     f"{m['moving_s']['n']}; {m['ratio']:.3g} x optimize {m['baseline']} "
+                     f"--runs {m['runs']} ({m['baseline_s']['median']:.3g} s), interleaved"))
     if "mc_dask" in raw:
         R += _dask_rows(rep, raw["mc_dask"])
     return R

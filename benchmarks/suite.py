@@ -897,3 +897,33 @@ def rockit_peer(*, solves: int = 3, cold: int = 1, vmax: float = VMAX,
                compared=len(rel), failures=fails, build_s=build,
                first_solve_ms=first["wall_ms"])
     return res
+
+
+def moving_command(*, runs: int = 5, repeats: int = 3, scenario: str = "carrier",
+                   baseline: str = "paper-simulation") -> dict:
+    """The user's command on a moving region against the same command on the paper's static
+    disk, interleaved (issue 22): ``python -m dwellplan SCENARIO --runs RUNS``, each a fresh
+    process (its programs built, its like-for-like limits run), wall time per repeat.
+
+    The moving region's default NLP family is the optimal one; the static disk's is the
+    paper-blends family: the ratio is what a user of each default waits."""
+    import subprocess
+    import sys
+
+    def once(name):
+        tic = time.perf_counter()
+        out = subprocess.run([sys.executable, "-m", "dwellplan", name, "--runs", str(runs)],
+                             capture_output=True, text=True)
+        if out.returncode != 0:
+            raise RuntimeError(f"dwellplan {name} --runs {runs} exited {out.returncode}: "
+                               f"{out.stderr.strip().splitlines()[-1:]}")
+        return time.perf_counter() - tic
+
+    moving, static = [], []
+    for _ in range(repeats):
+        moving.append(once(scenario))
+        static.append(once(baseline))
+    return {"scenario": scenario, "baseline": baseline, "runs": runs,
+            "moving_s": Timing(tuple(moving)).summary(),
+            "baseline_s": Timing(tuple(static)).summary(),
+            "ratio": float(np.median(moving) / np.median(static))}

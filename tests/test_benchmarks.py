@@ -51,3 +51,15 @@ def test_expression_throughput_runs_the_same_loop():
 
     out = throughput_expression(runs=2, duration=0.5, repeats=1)
     assert out["same_violations"] and out["ratio"] > 0
+
+
+def test_the_moving_region_row_reads_the_commands_timings():
+    from benchmarks.__main__ import report, rows
+
+    summary = lambda m: {"median": m, "p95": m, "min": m - 1, "max": m + 1, "iqr": 0.5, "n": 3}  # noqa: E731
+    raw = {"moving": {"scenario": "carrier", "baseline": "paper-simulation", "runs": 5,
+                      "moving_s": summary(70.0), "baseline_s": summary(20.0), "ratio": 3.5}}
+    row, = [r for r in rows(report(raw, True), raw) if "moving region" in r.name]
+    assert row.name == "optimize carrier --runs 5 (a moving region)"
+    assert row.value == 70.0 and row.ok is False        # 70 s > 60 s
+    assert "3.5 x optimize paper-simulation --runs 5 (20 s)" in row.note
