@@ -24,7 +24,7 @@ True
 (('nlp', 'smootherstep'), ['paper', 'single-integrator', 'tight'])
 >>> list(dwellplan.BUILTIN_SCENARIOS)  # doctest: +NORMALIZE_WHITESPACE
 ['paper-simulation', 'paper-experiment', 'mocap-rectangle', 'two-zones',
- 'rotating-current', 'double-gyre']
+ 'rotating-current', 'double-gyre', 'carrier', 'convoy']
 >>> p = dwellplan.plan("paper-simulation", design="nlp", cycles=2, vmax=5.5, amax=38.0)
 >>> p.certificate.passed
 True
