@@ -17,6 +17,7 @@ def test_solve_ivp_baseline_follows_the_same_closed_loop():
     assert res["max_state_diff"] < 1e-9
 
 
+@pytest.mark.slow   # 7 s (rockit's own build and solve)
 def test_rockit_peer_finds_the_optimal_familys_optimum():
     """One excursion of the optimal family, written again in rockit: the same optimum.
 
@@ -31,6 +32,8 @@ def test_rockit_peer_finds_the_optimal_familys_optimum():
     assert res["T_diff_max"] < 1e-4 and res["violation_max"] < 1e-6
 
 
+@pytest.mark.slow   # 20 s of closed loop and cold solves; benchmarks/suite.py stays in the quick
+                    # tier through the SLSQP, solve_ivp and throughput tests here
 def test_replan_optimal_solves_warm_at_the_closed_loops_exits():
     res = suite.replan_optimal(solves=3, cold=1, duration=12.0)
     assert res["solves"] >= 1 and res["failures"] == 0 and res["cold_failures"] == 0

@@ -26,7 +26,8 @@ def test_nlp_never_worse_than_best_smootherstep_grid(paper_sim):
 
 
 def test_limits_hold_on_a_fine_grid(paper_sim):
-    p = planner.plan(paper_sim, "nlp", cycles=3, vmax=4.0, amax=30.0)
+    # two cycles: the program of the other two-cycle plans here (the limits are parameters)
+    p = planner.plan(paper_sim, "nlp", cycles=2, vmax=4.0, amax=30.0)
     t = np.arange(0.0, p.duration, 1e-4)
     _, xd, xdd, _ = p.reference(t)
     assert np.linalg.norm(xd[:, :2], axis=1).max() <= 4.0 * (1 + 1e-6)
@@ -43,7 +44,8 @@ def test_infeasible_scenario_gives_one_line_reason(paper_sim, vmax, amax):
 
 
 def test_offline_reference_in_closed_loop_adversarial_has_no_violation(paper_sim):
-    p = planner.plan(paper_sim, "nlp", cycles=5, vmax=VMAX, amax=AMAX)
+    # two cycles (the program of the other plans here; five took 7 s more to build)
+    p = planner.plan(paper_sim, "nlp", cycles=2, vmax=VMAX, amax=AMAX)
     assert p.certificate.passed
     log, = simulate(paper_sim, lambda s: PlaybackPolicy(s, p), disturbance="adversarial",
                     duration=p.duration)
@@ -93,7 +95,11 @@ def test_bound_methods_selectable_and_ordered(paper_sim, method):
         assert tight.on_path_share > p.on_path_share
 
 
-@pytest.mark.parametrize("transitions", ["paper-blends", "free"])
+@pytest.mark.parametrize("transitions", [
+    "paper-blends",
+    # its program takes 7 s to build; the free family is planned in the quick tier by
+    # tests/test_free_transitions.py
+    pytest.param("free", marks=pytest.mark.slow)])
 def test_crossing_speed_option(paper_sim, transitions):
     sc = paper_sim.replace(design__v_cross=1.0, design__exit_depth=0.05)
     p = planner.plan(sc, "nlp", cycles=2, vmax=VMAX, amax=AMAX, start="exit",

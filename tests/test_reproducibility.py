@@ -18,8 +18,12 @@ def _same(a, b):
                if k not in TIMED)
 
 
-@pytest.mark.parametrize("options", [NlpOptions(), NlpOptions(transitions="quintic")],
-                         ids=["paper-blends", "quintic"])
+@pytest.mark.parametrize("options", [
+    NlpOptions(),
+    # the quintic programs and their fast path take 10 s to build: the full tier only (the
+    # sharing of programs and the warm starts kept per run are the same code for each family)
+    pytest.param(NlpOptions(transitions="quintic"), marks=pytest.mark.slow)],
+    ids=["paper-blends", "quintic"])
 def test_an_nlp_run_alone_equals_the_same_seed_in_any_batch(options):
     """The issue's measurement: the seed run alone, and fourth in a batch, gave 0.48138 and
     0.48234. Programs are shared, warm starts are not."""
