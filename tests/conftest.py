@@ -22,10 +22,16 @@ def paper_exp():
     return load_scenario("paper-experiment")
 
 
+SLOW_DOCTESTS = {"dwellplan.front.main"}
+"""Doctests of the full tier only, each with a quick test of the same code path
+(tests/test_tracking.py::test_front_command_prints_one_table_per_disturbance)."""
+
+
 def pytest_collection_modifyitems(config, items):
-    """The notebooks run in the full tier only (``-m "not slow"`` is the quick tier)."""
+    """The notebooks and :data:`SLOW_DOCTESTS` run in the full tier only (``-m "not slow"``
+    is the quick tier)."""
     for item in items:
-        if str(item.fspath).endswith(".ipynb"):
+        if str(item.fspath).endswith(".ipynb") or item.name in SLOW_DOCTESTS:
             item.add_marker(pytest.mark.slow)
 
 

@@ -134,6 +134,10 @@ def outcome(data) -> str:
 def test_known_examples_give_their_outcome():
     assert outcome(PAPER_LIKE) == "certified"      # feasible: it must certify
     assert outcome(TIGHT_LIMITS) == "infeasible"   # limits too low: named as infeasible
+
+
+@pytest.mark.slow   # 5 s: its plan and closed loop are the longest of the three
+def test_a_path_nearer_f_than_e_max_gives_its_outcome():
     # a path nearer F than e_max: once certified with 316 early exits
     assert outcome(NEAR_PATH) in ("certified", "infeasible")
 

@@ -156,6 +156,9 @@ def test_cli_figure_bug_exits_1_in_one_line_and_leaves_nothing(tmp_path, monkeyp
     assert not out.exists()
 
 
+@pytest.mark.slow   # 8 s (starved programs of their own); quick: the exit status of a solver
+# PlanningError (test_planning_error_kinds_map_to_exit_statuses) and IPOPT's failure named in
+# it (tests/test_nlp.py::test_solver_options_pass_through_and_failure_policy)
 def test_cli_solver_failure_exits_3(small, tmp_path, monkeypatch, capsys):
     real = report.compare
     starved = NlpOptions(solver_options={"ipopt.max_iter": 1})

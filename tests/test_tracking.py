@@ -174,3 +174,22 @@ def test_front_is_monotone_in_the_tolerance_and_certified_below_on_path():
             assert np.all(np.diff(closed) >= 0) and np.all(np.diff(cert) >= 0)
     assert all(p.violations == 0 for p in front.points)
     assert not math.isnan(front.rows()[0]["tracked share"])
+
+
+def test_front_command_prints_one_table_per_disturbance(monkeypatch, capsys):
+    """``python -m dwellplan.front`` on a front of two designs (its doctest, with each of
+    :data:`~dwellplan.studies.FRONT_DESIGNS`, runs in the full tier: 13 s)."""
+    import dwellplan.front as front
+
+    real = front.tracking_front
+    monkeypatch.setattr(front, "tracking_front", lambda *a, **k: real(
+        *a, designs=[("smootherstep", "on-path"), ("nlp", "on-path")], **k))
+    assert front.main(["paper-simulation", "--seeds", "1", "--duration", "4",
+                       "--tolerances", "0.2", "--disturbances", "uniform"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("## paper-simulation, uniform disturbance, 1 seeds\n")
+    header, _, smooth, nlp = [ln for ln in out.splitlines() if ln.startswith("|")]
+    assert header.split("|")[-2].strip() == "tracked / smootherstep"
+    assert smooth.split("|")[1:3] == [" smootherstep ", " on-path "]
+    assert smooth.split("|")[-2].strip() == "1"         # its own tracked share over itself
+    assert nlp.split("|")[1].strip() == "nlp" and float(nlp.split("|")[-2]) > 0
