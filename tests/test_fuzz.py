@@ -193,9 +193,8 @@ def toml_like(draw):
     return data
 
 
-@settings(max_examples=400, deadline=None, derandomize=True, database=None)
-@given(toml_like())
-def test_validator_never_raises_anything_but_one_line_scenario_errors(data):
+def validated(data) -> None:
+    """A scenario, or one short ScenarioError line."""
     try:
         sc = scenario_from_dict(data)
     except ScenarioError as exc:
@@ -203,3 +202,18 @@ def test_validator_never_raises_anything_but_one_line_scenario_errors(data):
         assert msg and "\n" not in msg and len(msg) < 600, msg
         return
     assert sc.system.dim == len(sc.system.x0)
+
+
+# 400 examples in all: 100 in the quick tier, 300 others in the full one (derandomized: each
+# test draws its own fixed examples, seeded by the test)
+@settings(max_examples=100, deadline=None, derandomize=True, database=None)
+@given(toml_like())
+def test_validator_never_raises_anything_but_one_line_scenario_errors(data):
+    validated(data)
+
+
+@pytest.mark.slow
+@settings(max_examples=300, deadline=None, derandomize=True, database=None)
+@given(toml_like())
+def test_validator_never_raises_anything_but_one_line_scenario_errors_more_inputs(data):
+    validated(data)
