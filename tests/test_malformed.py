@@ -26,7 +26,10 @@ from planner.scenario import (
 CORPUS = Path(__file__).parent / "malformed"
 FILES = sorted(CORPUS.glob("*.toml"))
 SUBPROCESS = ["syntax_unclosed_header.toml", "type_table_for_number.toml",
-              "cross_uniform_bound.toml", "infeasible_limits.toml"]
+              "cross_uniform_bound.toml",
+              # 4 s (the process builds the NLP's programs before it finds no plan): the full
+              # tier; its exit status and line are checked in the quick tier in process
+              pytest.param("infeasible_limits.toml", marks=pytest.mark.slow)]
 
 
 def expectation(path: Path) -> tuple[int, str]:
