@@ -13,6 +13,7 @@ from planner.problem import as_problem
 from planner.reference import Reference
 from planner.scenario import ScenarioError
 from planner.nlp.unpack import phases_to_segments
+from planner.policy import Policy
 from sim import simulate
 
 
@@ -112,7 +113,17 @@ def test_the_settings_are_checked_in_one_line(paper_sim):
         paper_sim.replace(design__error_margin=-1)
     with pytest.raises(ScenarioError, match=r"^design.error_forgetting = 0: must be > 0"):
         paper_sim.replace(design__error_forgetting=0)
-    assert NlpPolicy(paper_sim).learner is None       # the on-path objective learns nothing
+    # which designs learn: the policies' common rule (Policy.make_learner), on the base class
+    # (no program built); the NLP policy's own learner below and in the closed-loop test above
+    tracked = paper_sim.replace(design__objective="tracked")
+    assert Policy(paper_sim).make_learner() is None   # the on-path objective learns nothing
+    assert isinstance(Policy(tracked).make_learner(), RateEstimator)
+    assert Policy(tracked.replace(design__error_model="worst-case")).make_learner() is None
+    assert NlpPolicy(paper_sim).learner is None       # the default programs: shared, quick
+
+
+@pytest.mark.slow   # 7 s: the programs of two tracked problems
+def test_the_nlp_policy_learns_for_the_learned_error_model_only(paper_sim):
     tracked = paper_sim.replace(design__objective="tracked")
     assert NlpPolicy(tracked).learner is not None
     assert NlpPolicy(tracked.replace(design__error_model="worst-case")).learner is None
