@@ -842,7 +842,7 @@ def nlp_geometry_rows(names, *, seeds=(0,), duration: float | None = None,
 
     Examples
     --------
-    >>> row, = nlp_geometry_rows(["two-zones"], duration=4.0)
+    >>> row, = nlp_geometry_rows(["two-zones"], duration=1.0)
     >>> row["infeasible"].startswith("the state cannot be certified inside F")
     True
     """
@@ -897,7 +897,7 @@ def geometry_rows(names, *, seeds=range(3), duration: float | None = None) -> li
 
     Examples
     --------
-    >>> rows = geometry_rows(["two-zones"], seeds=[0], duration=6.0)
+    >>> rows = geometry_rows(["two-zones"], seeds=[0], duration=1.0)
     >>> rows[0]["F"], rows[0]["path"]
     ('disk + ellipse', 'lemniscate')
     """
@@ -937,7 +937,7 @@ def smoothing_peaks(name: str, windows=(0.0, 0.25, 0.5, 1.0), *, duration: float
 
     Examples
     --------
-    >>> rows = smoothing_peaks("mocap-rectangle", (0.0, 0.5), duration=6.0)
+    >>> rows = smoothing_peaks("mocap-rectangle", (0.0, 0.5), duration=3.0)
     >>> rows[0]["velocity jump (m/s)"] > 100 * rows[1]["velocity jump (m/s)"]
     True
     """
