@@ -177,13 +177,16 @@ def test_front_is_monotone_in_the_tolerance_and_certified_below_on_path():
 
 
 def test_front_command_prints_one_table_per_disturbance(monkeypatch, capsys):
-    """``python -m dwellplan.front`` on a front of two designs (its doctest, with each of
-    :data:`~dwellplan.studies.FRONT_DESIGNS`, runs in the full tier: 13 s)."""
+    """``python -m dwellplan.front`` on a front of two designs at given limits (its doctest,
+    with each of :data:`~dwellplan.studies.FRONT_DESIGNS` and the like-for-like limits, runs
+    in the full tier: 13 s)."""
     import dwellplan.front as front
+    from planner.scenario import Limits
 
     real = front.tracking_front
     monkeypatch.setattr(front, "tracking_front", lambda *a, **k: real(
-        *a, designs=[("smootherstep", "on-path"), ("nlp", "on-path")], **k))
+        *a, designs=[("smootherstep", "on-path"), ("nlp", "on-path")],
+        limits=Limits(5.54, 39.3), **k))
     assert front.main(["paper-simulation", "--seeds", "1", "--duration", "4",
                        "--tolerances", "0.2", "--disturbances", "uniform"]) == 0
     out = capsys.readouterr().out
