@@ -22,14 +22,33 @@ FAMILIES = {"like-for-like": (NlpOptions(), 1.5),
             "free+remeasure": (NlpOptions(transitions="free", remeasure=0.1), 1.7)}
 
 
+@pytest.fixture(scope="module")
+def smootherstep_runs():
+    """The smootherstep design's comparison per disturbance, run once for both families (it
+    does not depend on the NLP's options)."""
+    runs = {}
+
+    def get(disturbance):
+        if disturbance not in runs:
+            runs[disturbance] = compare(load_scenario("paper-simulation"), ("smootherstep",),
+                                        seeds=range(20), disturbance=disturbance,
+                                        offline=False)
+        return runs[disturbance]
+    return get
+
+
 @pytest.fixture(scope="module", params=[(f, d) for f in FAMILIES
                                         for d in ("uniform", "adversarial")],
                 ids=lambda p: f"{p[0]}-{p[1]}")
-def comparison(request):
+def comparison(request, smootherstep_runs):
     family, disturbance = request.param
     options, floor = FAMILIES[family]
-    cmp = compare(load_scenario("paper-simulation"), ("nlp", "smootherstep"),
-                  seeds=range(20), disturbance=disturbance, offline=False, options=options)
+    cmp = compare(load_scenario("paper-simulation"), ("nlp",), seeds=range(20),
+                  disturbance=disturbance, offline=False, options=options)
+    ss = smootherstep_runs(disturbance)
+    cmp.logs["smootherstep"] = ss.logs["smootherstep"]
+    cmp.per_run["smootherstep"] = ss.per_run["smootherstep"]
+    cmp.figures["smootherstep"] = ss.figures["smootherstep"]
     return cmp, floor
 
 
