@@ -219,10 +219,14 @@ def test_unusable_output_paths_are_refused_before_running(tmp_path, monkeypatch,
     assert called == [] and tree(tmp_path) == before
 
 
-def test_solver_output_only_with_verbose(small, tmp_path, capfd):
+def test_no_solver_output_without_verbose(small, tmp_path, capfd):
     assert main([str(small), "--design", "nlp", "--out", str(tmp_path / "a"), *RUN]) == 0
     quiet = capfd.readouterr()
     assert "EXIT:" not in quiet.out + quiet.err and quiet.err == ""
+
+
+@pytest.mark.slow   # 4-8 s: the verbose solver options are programs of their own
+def test_solver_output_with_verbose(small, tmp_path, capfd):
     assert main([str(small), "--design", "nlp", "--out", str(tmp_path / "b"), *RUN,
                  "--verbose"]) == 0
     loud = capfd.readouterr()
