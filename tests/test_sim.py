@@ -31,7 +31,9 @@ def test_tight_bound_attained_in_closed_loop(paper_sim):
     assert log.e2[k0:k1] == pytest.approx(bm.tight_e2_out(log.e2[k0], s), rel=2e-3)
 
 
-@pytest.mark.parametrize("kind", ["adversarial", "none"])
+@pytest.mark.parametrize("kind", [
+    "adversarial",                                   # the sliding mode's switching: quick
+    pytest.param("none", marks=pytest.mark.slow)])   # the same code, no disturbance: 2-4 s
 def test_halving_the_step_moves_figures_by_less_than_one_percent(paper_sim, kind):
     f = [figures(simulate(paper_sim, SmootherstepPolicy, duration=12.0, dt=dt,
                           disturbance=kind)[0], paper_sim) for dt in (1e-3, 5e-4)]
