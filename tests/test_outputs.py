@@ -156,6 +156,9 @@ def test_cli_figure_bug_exits_1_in_one_line_and_leaves_nothing(tmp_path, monkeyp
     assert not out.exists()
 
 
+@pytest.mark.slow   # 8 s (starved programs of their own); quick: the exit status of a solver
+# PlanningError (test_planning_error_kinds_map_to_exit_statuses) and IPOPT's failure named in
+# it (tests/test_nlp.py::test_solver_options_pass_through_and_failure_policy)
 def test_cli_solver_failure_exits_3(small, tmp_path, monkeypatch, capsys):
     real = report.compare
     starved = NlpOptions(solver_options={"ipopt.max_iter": 1})
@@ -216,10 +219,14 @@ def test_unusable_output_paths_are_refused_before_running(tmp_path, monkeypatch,
     assert called == [] and tree(tmp_path) == before
 
 
-def test_solver_output_only_with_verbose(small, tmp_path, capfd):
+def test_no_solver_output_without_verbose(small, tmp_path, capfd):
     assert main([str(small), "--design", "nlp", "--out", str(tmp_path / "a"), *RUN]) == 0
     quiet = capfd.readouterr()
     assert "EXIT:" not in quiet.out + quiet.err and quiet.err == ""
+
+
+@pytest.mark.slow   # 4-8 s: the verbose solver options are programs of their own
+def test_solver_output_with_verbose(small, tmp_path, capfd):
     assert main([str(small), "--design", "nlp", "--out", str(tmp_path / "b"), *RUN,
                  "--verbose"]) == 0
     loud = capfd.readouterr()
