@@ -16,7 +16,8 @@ import numpy as np
 from .problem import as_problem
 
 __all__ = ["plot_plan", "plot_trajectory", "plot_z", "plot_lyapunov", "plot_errors",
-           "plot_timeline", "draw_region", "plot_share_sweep", "plot_tracking_front",
+           "plot_timeline", "draw_region", "region_times", "time_colors", "plot_moving_region",
+           "region_boundaries", "path_trace", "plot_share_sweep", "plot_tracking_front",
            "plot_learning", "plot_samples", "plot_monte_carlo", "plot_dwell_times",
            "plot_drift_field", "plot_growth_laws", "new_figure", "figure_png"]
 
@@ -51,32 +52,189 @@ def _axes(ax, **kw):
     return plt.subplots(**kw)
 
 
-def draw_region(ax, problem):
-    """Shade ``F`` (every region of it) and draw the desired path ``x_d``."""
+REGION_TIMES = 5
+"""How many times a figure draws a moving ``F`` at (:func:`region_times`)."""
+
+
+def region_times(problem, t_end: float | None = None, n: int = REGION_TIMES) -> np.ndarray:
+    """``n`` times at which to draw ``F``: through one lap of a moving region's motion when
+    the lap ends by ``t_end`` (the lap's end left out: ``F`` is there as at 0), else evenly
+    over ``[0, t_end]`` (``t_end`` defaults to the scenario's mission time).
+
+    Examples
+    --------
+    >>> region_times("carrier").round(2).tolist()      # its disk orbits in 31.4 s > 30 s
+    [0.0, 7.5, 15.0, 22.5, 30.0]
+    >>> region_times("carrier", 60.0, n=4).round(2).tolist()
+    [0.0, 7.85, 15.71, 23.56]
+    """
+    pb = as_problem(problem)
+    t_end = float(pb.scenario.simulation.duration if t_end is None else t_end)
+    laps = [m.motion.period for m in pb.geometry.members if hasattr(m, "motion")]
+    lap = min(laps, default=np.inf)
+    if lap <= t_end:
+        return np.linspace(0.0, lap, n + 1)[:-1]
+    return np.linspace(0.0, t_end, n)
+
+
+def time_colors(times, cmap: str = "viridis") -> list:
+    """One colour per time, early to late along ``cmap`` (the figures' key to the times)."""
+    from matplotlib import colormaps
+
+    times = np.asarray(times, float)
+    span = float(np.ptp(times)) if times.size > 1 else 1.0
+    frac = (times - times.min()) / span if span > 0 else np.zeros_like(times)
+    return [colormaps[cmap](0.1 + 0.75 * f) for f in frac]
+
+
+def region_boundaries(geo, t=None) -> list:
+    """One closed ``(n, 2)`` polyline per member of ``F`` (at time ``t`` if it moves)."""
+    if geo.moving:
+        return [m.boundary_points(t, 400) for m in geo.members]
+    return [m.boundary_points(400) for m in geo.members]
+
+
+def path_trace(geo, t_end: float) -> np.ndarray:
+    """The desired path's trace: one lap of a closed world path, else ``[0, t_end]``."""
+    if getattr(geo.path, "closed", False):
+        return geo.path.sample(2000)
+    return geo.path.position(np.linspace(0.0, t_end, 2000))
+
+
+def draw_region(ax, problem, times=None, *, t_end: float | None = None):
+    """Shade ``F`` (every region of it) and draw the desired path ``x_d``.
+
+    A moving ``F`` is drawn at each of ``times`` (default :func:`region_times` over
+    ``[0, t_end]``): faded, its edge in the time's colour (:func:`time_colors`) and labelled
+    with the time. A static ``F`` ignores ``times``. Returns the times drawn (``None`` for a
+    static ``F``).
+    """
     from matplotlib.patches import Polygon as Patch
 
     pb = as_problem(problem)
     geo = pb.geometry
-    for k, m in enumerate(geo.members):
-        ax.add_patch(Patch(m.boundary_points(400), closed=True, color="0.85", zorder=0,
-                           label="feedback region F" if k == 0 else None))
-    pts = geo.path.sample(2000)
+    t_end = float(pb.scenario.simulation.duration if t_end is None else t_end)
+    if not geo.moving:
+        for k, pts in enumerate(region_boundaries(geo)):
+            ax.add_patch(Patch(pts, closed=True, color="0.85", zorder=0,
+                               label="feedback region F" if k == 0 else None))
+        times = None
+    else:
+        times = region_times(pb, t_end) if times is None else np.asarray(times, float)
+        for n, (tk, col) in enumerate(zip(times, time_colors(times))):
+            for k, pts in enumerate(region_boundaries(geo, tk)):
+                ax.add_patch(Patch(pts, closed=True, facecolor=(*col[:3], 0.10),
+                                   edgecolor=col, lw=1.0, zorder=0,
+                                   label="feedback region F(t)" if n == k == 0 else None))
+                top = pts[np.argmax(pts[:, 1])]
+                ax.annotate(f"t = {tk:.3g} s", top, xytext=(0, 2), textcoords="offset points",
+                            ha="center", va="bottom", fontsize=6, color=col)
+    pts = path_trace(geo, t_end)
     ax.plot(pts[:, 0], pts[:, 1], "k--", lw=0.8, label="desired path $x_d$")
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
+    return times
+
+
+MOVING_FRAMES = ("world", "region")
+"""The frames :func:`plot_moving_region` draws in."""
+
+
+def _run_series(run, problem):
+    """``(problem, t, reference positions, vehicle positions or None, design name)`` of a
+    closed-loop log or a plan, on the run's own time grid."""
+    if hasattr(run, "xbar"):                       # a SimLog
+        pb = as_problem(problem if problem is not None else run.policy.problem)
+        i, j = pb.geometry.position
+        return (pb, np.asarray(run.t, float), run.xbar[:, [i, j]], run.x[:, [i, j]],
+                getattr(run.policy, "name", ""))
+    pb = as_problem(problem if problem is not None else run.problem)   # a Plan
+    i, j = pb.geometry.position
+    t = np.linspace(0.0, run.duration, 4000)
+    return pb, t, run.reference(t)[0][:, [i, j]], None, run.design
+
+
+def plot_moving_region(run, problem=None, times=None, ax=None, *, frame: str = "world",
+                       title=None):
+    """``F`` at several times with the reference and the vehicle at those same times.
+
+    ``run`` is a closed-loop run (the fields of ``sim.SimLog``: the reference ``xbar`` and the
+    true state ``x``) or a :class:`planner.Plan` (its reference only). ``F`` is drawn at
+    each of ``times`` (default :func:`region_times` over the run), faded and labelled; the
+    reference's and the vehicle's trajectories are drawn whole, and their positions at those
+    times marked in the time's colour (circle: the reference; triangle: the vehicle).
+    ``frame="region"`` draws the same in the frame of a single moving region, where ``F``
+    stands still (``F0``) and a world path moves. A static ``F`` is drawn as by
+    :func:`draw_region`, with the times marked. Returns the axes.
+
+    Examples
+    --------
+    >>> import warnings
+    >>> from planner import plan
+    >>> with warnings.catch_warnings():    # the paper's plan is not certified on carrier
+    ...     warnings.simplefilter("ignore")
+    ...     p = plan("carrier", design="smootherstep", cycles=1)
+    >>> ax = plot_moving_region(p, ax=new_figure()[1][0, 0])
+    >>> [t.get_text() for t in ax.texts][:2], len(ax.texts)
+    (['t = 0 s', 't = 1.32 s'], 5)
+    """
+    if frame not in MOVING_FRAMES:
+        raise ValueError(f"frame = {frame!r}: allowed: "
+                         + ", ".join(map(repr, MOVING_FRAMES)))
+    pb, t, ref, veh, name = _run_series(run, problem)
+    geo = pb.geometry
+    times = region_times(pb, float(t[-1])) if times is None else np.asarray(times, float)
+    fig, ax = _axes(ax, figsize=(5.5, 5.5))
+    if frame == "region":
+        from matplotlib.patches import Polygon as Patch
+
+        if not geo.moving or len(geo.members) != 1:
+            raise ValueError("frame = 'region' needs a single moving region: this scenario's "
+                             f"F is {'static' if not geo.moving else 'a moving union'}")
+        F = geo.region
+        to_body = lambda p, tt: F.to_body(p, tt)  # noqa: E731
+        ax.add_patch(Patch(F.region.boundary_points(400), closed=True, color="0.85", zorder=0,
+                           label="feedback region F (its own frame)"))
+        g = to_body(geo.path.position(t), t)
+        ax.plot(g[:, 0], g[:, 1], "k--", lw=0.6, alpha=0.6, label="desired path $x_d$")
+        ref = to_body(ref, t)
+        veh = None if veh is None else to_body(veh, t)
+        ax.set_aspect("equal")
+        ax.set_xlabel("x in F's frame (m)")
+        ax.set_ylabel("y in F's frame (m)")
+    else:
+        draw_region(ax, pb, times, t_end=float(t[-1]))
+    ax.plot(ref[:, 0], ref[:, 1], color=COLORS.get(name, "C0"), lw=1.0,
+            label=rf"reference $\bar x_d$ ({name})" if name else r"reference $\bar x_d$")
+    if veh is not None:
+        ax.plot(veh[:, 0], veh[:, 1], color="k", lw=0.6, alpha=0.7, label="vehicle $x$")
+    k = np.clip(np.searchsorted(t, times), 0, t.size - 1)
+    for n, col in zip(k, time_colors(times)):
+        ax.plot(*ref[n], "o", ms=6, mfc=col, mec="k", mew=0.6, zorder=5)
+        if veh is not None:
+            ax.plot(*veh[n], "^", ms=6, mfc=col, mec="k", mew=0.6, zorder=5)
+    ax.plot([], [], "o", mfc="w", mec="k", label="reference at the times of F")
+    if veh is not None:
+        ax.plot([], [], "^", mfc="w", mec="k", label="vehicle at the times of F")
+    ax.set_title(title or f"{pb.name}: {name}" + (" in F's frame" if frame == "region" else ""))
+    ax.legend(loc="upper right", fontsize=6)
+    return ax
 
 
 def plot_plan(plan, ax=None):
     """A plan's reference over ``F`` and the path."""
+    title = (f"{plan.scenario.name}: {plan.design} plan, on path "
+             f"{100 * plan.on_path_share:.0f}%")
+    if plan.problem.geometry.moving:
+        return plot_moving_region(plan, ax=ax, title=title)
     fig, ax = _axes(ax, figsize=(5, 5))
     draw_region(ax, plan.problem)
     t = np.linspace(0.0, plan.duration, 4000)
     pos = plan.trajectory.position(t)
     ax.plot(pos[:, 0], pos[:, 1], color=COLORS.get(plan.design, "C0"), lw=1.2,
             label=rf"reference $\bar x_d$ ({plan.design})")
-    ax.set_title(f"{plan.scenario.name}: {plan.design} plan, on path "
-                 f"{100 * plan.on_path_share:.0f}%")
+    ax.set_title(title)
     ax.legend(loc="upper right", fontsize=7)
     return ax
 
@@ -135,8 +293,12 @@ def plot_log(log, kind: str = "trajectory", ax=None, *, title=None):
 
 
 def plot_trajectory(log, problem, ax=None, *, title=None):
-    """Planar path: ``F`` shaded, the reference and the true state."""
+    """Planar path: ``F`` shaded, the reference and the true state (a moving ``F``:
+    :func:`plot_moving_region`)."""
     pb = as_problem(problem)
+    if pb.geometry.moving:
+        return plot_moving_region(log, pb, ax=ax,
+                                  title=title or f"{pb.name}: {getattr(log.policy, 'name', '')}")
     fig, ax = _axes(ax, figsize=(5, 5))
     draw_region(ax, pb)
     i, j = pb.geometry.position
@@ -405,7 +567,12 @@ def plot_drift_field(problem, ax=None, *, t: float = 0.0, n: int = 17, margin: f
     sy = pb.scenario.system
     i, j = pb.geometry.position
     pts = pb.scenario.shapes.samples[1]
-    boxes = [m.bounding_box() for m in pb.geometry.members]
+    if pb.geometry.moving:     # the box of F at the times a figure draws it, and the path's
+        edge = np.vstack([b for tk in region_times(pb) for b in region_boundaries(pb.geometry, tk)]
+                         + [path_trace(pb.geometry, pb.scenario.simulation.duration)])
+        boxes = [np.r_[edge.min(0), edge.max(0)]]
+    else:
+        boxes = [m.bounding_box() for m in pb.geometry.members]
     lo = np.minimum(pts.min(0), np.min([b[:2] for b in boxes], 0)) - margin
     hi = np.maximum(pts.max(0), np.max([b[2:] for b in boxes], 0)) + margin
     X, Y = np.meshgrid(np.linspace(lo[0], hi[0], n), np.linspace(lo[1], hi[1], n))
