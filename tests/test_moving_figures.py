@@ -179,3 +179,20 @@ def test_animation_refuses_bad_options_and_leaves_no_partial_file(carrier, tmp_p
     with pytest.raises(OSError, match="disk full"):
         anim.animate_moving_region(log, path=tmp_path / "run.gif", fps=5, dpi=30)
     assert not list(tmp_path.iterdir()) and not os.path.exists(tmp_path / "run.gif")
+
+
+def test_the_figures_command_writes_the_moving_figure_with_moving(tmp_path, monkeypatch,
+                                                                  capsys):
+    import importlib
+
+    figures = importlib.import_module("dwellplan.figures")
+    made = []
+    fake = lambda name: (lambda **kw: (made.append(name) or new_figure()[0], None))  # noqa
+    monkeypatch.setattr(figures, "moving_region", fake("moving"))
+    monkeypatch.setattr(figures, "both_designs", fake("both"))
+    assert figures.main(["--moving", str(tmp_path / "m.png")]) == 0
+    assert figures.main([str(tmp_path / "b.png")]) == 0
+    assert made == ["moving", "both"]
+    assert (tmp_path / "m.png").read_bytes()[:4] == b"\x89PNG"
+    assert figures.MOVING_FILE.as_posix() == "docs/moving-region.png"
+    assert "wrote" in capsys.readouterr().out
