@@ -196,3 +196,21 @@ def test_the_figures_command_writes_the_moving_figure_with_moving(tmp_path, monk
     assert (tmp_path / "m.png").read_bytes()[:4] == b"\x89PNG"
     assert figures.MOVING_FILE.as_posix() == "docs/moving-region.png"
     assert "wrote" in capsys.readouterr().out
+
+
+def test_plan_plot_and_log_plot_of_real_runs_draw_f_where_it_is(carrier):
+    """The objects users hold: a plan and a closed-loop run on carrier (2 s)."""
+    import warnings
+
+    from planner import SmootherstepPolicy, plan
+    from sim import simulate
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")          # the paper's plan is not certified here
+        p = plan(carrier, design="smootherstep", cycles=1)
+    log, = simulate(carrier, SmootherstepPolicy, seeds=[0], duration=2.0)
+    for obj, t_end in ((p, p.duration), (log, 2.0)):
+        ax = obj.plot(ax=_ax())
+        assert len(ax.patches) == plotting.REGION_TIMES
+        ends = ax.patches[-1].get_xy()[:-1].mean(0)
+        assert np.allclose(ends, _orbit(t_end), atol=1e-3)
