@@ -231,7 +231,8 @@ def plan(scenario, design: str = "nlp", *, cycles: int | None = None,
     pb = as_problem(scenario)
     if design not in DESIGNS:
         raise ValueError(f"design = {design!r}: allowed: {', '.join(DESIGNS)}")
-    options = options or NlpOptions()
+    if options is None:        # a moving region is the optimal family's (planner.nlp)
+        options = NlpOptions(transitions="optimal") if pb.geometry.moving else NlpOptions()
     on_failure = options.on_failure if on_failure is None else on_failure
     if on_failure not in ("error", "warn"):
         raise ValueError(f"on_failure = {on_failure!r}: allowed: 'error', 'warn'")

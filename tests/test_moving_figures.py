@@ -214,3 +214,23 @@ def test_plan_plot_and_log_plot_of_real_runs_draw_f_where_it_is(carrier):
         assert len(ax.patches) == plotting.REGION_TIMES
         ends = ax.patches[-1].get_xy()[:-1].mean(0)
         assert np.allclose(ends, _orbit(t_end), atol=1e-3)
+
+
+@pytest.mark.parametrize("name, family", [("carrier", "optimal"),
+                                          ("paper-simulation", "paper-blends")])
+def test_the_api_plans_a_moving_region_with_the_optimal_family(name, family, monkeypatch):
+    """``planner.plan(..., design="nlp")`` without options: a moving region's default family is
+    the optimal one (the blend families refuse it), a static one's is unchanged."""
+    import importlib
+
+    plan_module = importlib.import_module("planner.plan")
+
+    seen = []
+
+    def stop(pb, **kw):
+        seen.append(kw["options"].transitions)
+        raise RuntimeError("stop here")
+    monkeypatch.setattr(plan_module, "plan_offline", stop)
+    with pytest.raises(RuntimeError, match="stop here"):
+        plan_module.plan(name, design="nlp", cycles=1)
+    assert seen == [family]
