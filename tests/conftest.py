@@ -22,10 +22,15 @@ def paper_exp():
     return load_scenario("paper-experiment")
 
 
+SLOW_DOCTESTS = {"dwellplan.figures.moving_region"}
+"""Doctests that run closed loops of both designs (tens of seconds): the full tier only."""
+
+
 def pytest_collection_modifyitems(config, items):
-    """The notebooks run in the full tier only (``-m "not slow"`` is the quick tier)."""
+    """The notebooks and :data:`SLOW_DOCTESTS` run in the full tier only (``-m "not slow"`` is
+    the quick tier)."""
     for item in items:
-        if str(item.fspath).endswith(".ipynb"):
+        if str(item.fspath).endswith(".ipynb") or item.name in SLOW_DOCTESTS:
             item.add_marker(pytest.mark.slow)
 
 
