@@ -60,8 +60,9 @@ def moving_region(scenario="carrier", *, seed: int = 0, duration: float | None =
     Examples
     --------
     >>> fig, cmp = moving_region(duration=2.0)
-    >>> [ax.get_title().split(":")[0] for ax in fig.axes]
-    ['smootherstep', 'nlp', "smootherstep in F's frame (F stands still)", "nlp in F's frame (F stands still)"]
+    >>> [ax.get_title().split(":")[0] for ax in fig.axes]  # doctest: +NORMALIZE_WHITESPACE
+    ['smootherstep', 'nlp', "smootherstep in F's frame (F stands still)",
+     "nlp in F's frame (F stands still)"]
     """
     from planner.plotting import new_figure, plot_moving_region
 
