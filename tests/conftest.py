@@ -22,9 +22,10 @@ def paper_exp():
     return load_scenario("paper-experiment")
 
 
-SLOW_DOCTESTS = {"dwellplan.front.main"}
-"""Doctests of the full tier only, each with a quick test of the same code path
-(tests/test_tracking.py::test_front_command_prints_one_table_per_disturbance)."""
+SLOW_DOCTESTS = {"dwellplan.front.main", "dwellplan.figures.moving_region"}
+"""Doctests of the full tier only: ``dwellplan.front.main`` has a quick test of the same code
+path (tests/test_tracking.py::test_front_command_prints_one_table_per_disturbance);
+``dwellplan.figures.moving_region`` runs closed loops of both designs (tens of seconds)."""
 
 
 def pytest_collection_modifyitems(config, items):
