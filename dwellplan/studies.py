@@ -33,7 +33,8 @@ __all__ = ["PAPER_RESULTS", "paper_results", "markdown_table", "comparison_rows"
            "transition_gap", "share_upper_bound", "Sweep", "speed_sweep", "PhaseMargins",
            "switch_margins", "RunRecord", "MonteCarlo", "monte_carlo", "geometry_rows",
            "nlp_geometry_rows",
-           "smoothing_peaks", "FrontPoint", "TrackingFront", "tracking_front"]
+           "smoothing_peaks", "FrontPoint", "TrackingFront", "tracking_front",
+           "online_certificates"]
 
 PAPER_RESULTS = (Path(planner.__file__).resolve().parents[2] / "shared" / "reference"
                  / "paper_results.json")
@@ -1171,3 +1172,31 @@ def own_dynamics_rows(names, *, seeds=range(10), disturbances=("uniform", "adver
                          "certified": certified, "plans": sum(len(p.certificates) for p in pols),
                          "solve ms": fn.solve_ms_median})
     return rows
+
+
+def online_certificates(problem, seeds, disturbance: str | None = None,
+                        duration: float | None = None) -> dict:
+    """The certificates of every plan the NLP design flew online, over closed-loop runs at the
+    like-for-like limits (:func:`dwellplan.report.like_for_like_limits`): how many plans, how
+    many certified, the fallbacks, and the least margin of each kind over all of them.
+
+    Examples
+    --------
+    >>> row = online_certificates("carrier", [0], duration=6.0)
+    >>> row["plans"] > 0, row["certified"] == row["plans"], row["fallbacks"]
+    (True, True, 0)
+    """
+    from sim import simulate
+
+    pb = as_problem(problem)
+    lim = like_for_like_limits(pb, disturbance, duration)
+    logs = simulate(pb, online_policy("nlp", vmax=lim.speed, amax=lim.accel),
+                    seeds=list(seeds), disturbance=disturbance, duration=duration)
+    certs = [c for lg in logs for c in lg.policy.certificates]
+    low = lambda name: min((getattr(c.margins, name) for c in certs), default=math.nan)  # noqa
+    return {"scenario": pb.name, "runs": len(logs), "plans": len(certs),
+            "certified": sum(c.passed for c in certs),
+            "fallbacks": sum(len(lg.policy.fallbacks) for lg in logs),
+            "V_M margin / V_M": low("V_M") / pb.V_M, "inside margin (m)": low("inside"),
+            "cushion margin (m)": low("cushion"), "outside margin (m)": low("outside"),
+            "crossing margin (m/s)": low("crossing")}
