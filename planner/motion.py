@@ -24,7 +24,7 @@ import numpy as np
 
 from .checks import finite, pair
 from .kinematics import curve_state, quintic_coefficients
-from .paths import CirclePath, Lemniscate, WaypointRoute
+from .paths import CirclePath, Lemniscate, WaypointRoute, heading_rates
 from .regions import BoundaryFrame, is_symbolic
 
 __all__ = ["RegionMotion", "MovingRegion", "MovingUnion", "CarriedPath", "moving_region",
@@ -580,14 +580,7 @@ class CarriedPath:
         return tt, np.unwrap(np.arctan2(v[:, 1], v[:, 0]))
 
     def _heading_derivs(self, t):
-        _, v, a, j = self._derivs(t)
-        v2 = np.sum(v * v, -1)
-        ok = v2 > 0
-        v2s = np.where(ok, v2, 1.0)
-        cross = lambda x, y: x[..., 0] * y[..., 1] - x[..., 1] * y[..., 0]  # noqa: E731
-        rate = np.where(ok, cross(v, a) / v2s, 0.0)
-        accel = np.where(ok, cross(v, j) / v2s - 2.0 * rate * np.sum(v * a, -1) / v2s, 0.0)
-        return rate, accel
+        return heading_rates(*self._derivs(t)[1:])
 
     def heading_rate(self, t):
         return self._heading_derivs(t)[0]

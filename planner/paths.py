@@ -12,13 +12,31 @@ import numpy as np
 
 from .checks import dot, finite, nonzero, pair, positive, set_fields
 
-__all__ = ["CirclePath", "Lemniscate", "WaypointRoute", "PATH_KINDS"]
+__all__ = ["CirclePath", "Lemniscate", "WaypointRoute", "PATH_KINDS", "heading_rates"]
 
 _EPS = float(np.finfo(float).eps)
 
 
 def _cross(a, b):
     return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+
+
+def heading_rates(v, a, j):
+    """The tangent angle's rate ``(v x a) / |v|^2`` and acceleration ``(v x j)/|v|^2 - 2 (v x
+    a)(v . a)/|v|^4`` of a motion's velocity, acceleration and jerk (0 where it stands).
+
+    Examples
+    --------
+    >>> [float(x) for x in heading_rates(np.array([1.0, 0.0]), np.array([0.0, 2.0]),
+    ...                                  np.zeros(2))]
+    [2.0, 0.0]
+    """
+    v2 = dot(v, v)
+    ok = v2 > 0
+    v2s = np.where(ok, v2, 1.0)
+    rate = np.where(ok, _cross(v, a) / v2s, 0.0)
+    accel = np.where(ok, _cross(v, j) / v2s - 2.0 * rate * dot(v, a) / v2s, 0.0)
+    return rate, accel
 
 
 class _Path:
@@ -109,13 +127,7 @@ class _Path:
         return raw + 2 * np.pi * np.round((ref - raw) / (2 * np.pi)) + k * (unw[-1] - unw[0])
 
     def _heading_derivs(self, t):
-        _, v, a, j = self._derivs(t)
-        v2 = dot(v, v)
-        ok = v2 > 0
-        v2s = np.where(ok, v2, 1.0)
-        rate = np.where(ok, _cross(v, a) / v2s, 0.0)
-        accel = np.where(ok, _cross(v, j) / v2s - 2.0 * rate * dot(v, a) / v2s, 0.0)
-        return rate, accel
+        return heading_rates(*self._derivs(t)[1:])
 
     def heading_rate(self, t):
         """``d heading/dt = (v x a) / |v|^2``, exact, shape ``(...)`` (0 where the path stands).
