@@ -787,9 +787,15 @@ class PlaneProgram:
                 Ta = max(pb.design.alpha, float(bm.min_dwell(e1, e2))) * 1.2 + 0.2
                 Tb = 0.0 if kind == "R" else 0.15
                 Tl = 0.2
-                q = z[:2] if kind == "R" else anchor(t + Tb, min(0.9 * R, 0.85 * R), m)
-                if self.moving:
-                    q = geo.members[m].to_body(q, t + Tb)
+                if kind == "R":
+                    q = z[:2]
+                elif self.moving:   # the body point of the anchor where the brake ends
+                    q = geo.members[m].to_body(anchor(t + Tb, min(0.9 * R, 0.85 * R), m),
+                                               t + Tb)
+                else:
+                    q = anchor(t, min(0.9 * R, 0.85 * R), m)
+                if self.moving and kind == "R":
+                    q = geo.members[m].to_body(q, t)
                 zq = rest(q, t + Tb, m)
                 if kind != "R":
                     put(q)
