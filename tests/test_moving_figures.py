@@ -142,11 +142,15 @@ def test_animation_writes_a_gif_with_one_frame_per_step(carrier, tmp_path):
 
 
 def test_animation_writes_an_mp4_when_ffmpeg_is_found(carrier, tmp_path):
+    """With ffmpeg on the PATH an MP4; without it (this machine) the one-line error of the real
+    environment, nothing written: the test runs either way."""
+    path = tmp_path / "run.mp4"
     if not matplotlib.animation.writers.is_available("ffmpeg"):
-        pytest.skip("ffmpeg is not on the PATH: matplotlib's MP4 writer is unavailable here "
-                    "(the unavailable case is tested below)")
-    out = anim.animate_moving_region(_fake_log(carrier, t_end=2.0), path=tmp_path / "run.mp4",
-                                     fps=5, dpi=40)
+        with pytest.raises(anim.WriterUnavailable, match="not available"):
+            anim.animate_moving_region(_fake_log(carrier, t_end=2.0), path=path, fps=5, dpi=40)
+        assert not path.exists()
+        return
+    out = anim.animate_moving_region(_fake_log(carrier, t_end=2.0), path=path, fps=5, dpi=40)
     assert b"ftyp" in out.read_bytes()[:32]
 
 
