@@ -5,7 +5,7 @@ import tomllib
 import pytest
 
 from planner.keys import KEYS
-from planner.scenario import (_SECTIONS, BUILTIN_SCENARIOS, ScenarioError, load_scenario,
+from planner.scenario import (SECTIONS, BUILTIN_SCENARIOS, ScenarioError, load_scenario,
                               scenario_to_toml)
 
 ELLIPSE = """
@@ -70,7 +70,7 @@ def test_show_scenario_marks_the_units_and_reads_back(name):
 def test_every_key_of_every_section_has_its_unit_and_meaning():
     from dataclasses import fields
 
-    for sec, cls in _SECTIONS.items():
+    for sec, cls in SECTIONS.items():
         missing = [f.name for f in fields(cls) if f.name not in KEYS[sec]]
         assert missing == [], f"[{sec}] keys without an entry in planner/keys.py: {missing}"
 
@@ -92,8 +92,8 @@ def test_the_committed_scenario_reference_is_the_generated_one():
     assert r.returncode == 0 and r.stdout == page
     from dataclasses import fields
 
-    from planner.scenario import _SECTIONS
+    from planner.scenario import SECTIONS
 
-    for sec, cls in _SECTIONS.items():
+    for sec, cls in SECTIONS.items():
         for f in fields(cls):
             assert f"| `{f.name}` |" in page, f"{sec}.{f.name}"

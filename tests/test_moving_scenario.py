@@ -10,7 +10,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import planner.reachable as reachable_module
 import planner.scenario as scenario_module
+import planner.scenario.files as scenario_files
+import planner.shapes as shapes_module
 from planner.motion import CarriedPath, MovingRegion, MovingUnion
 from planner.paths import WaypointRoute
 from planner.motion import RegionMotion
@@ -35,7 +38,7 @@ def _disk_crossing(depth, *, resolution=None, monkeypatch=None):
     falling disk's centre is at (2.3 - depth, 0): the path is ``depth`` inside it for a few ms
     (``depth < 0``: that far outside)."""
     if monkeypatch is not None:
-        monkeypatch.setattr(scenario_module, "MOVING_RESOLUTION", resolution)
+        monkeypatch.setattr(shapes_module, "MOVING_RESOLUTION", resolution)
     return scenario_from_dict({
         "regions": [{"kind": "disk", "center": [0.0, 0.0], "radius": 1.0},
                     {"kind": "disk", "center": [2.3 - depth, 30.0], "radius": 0.3,
@@ -55,7 +58,7 @@ def _true_path_distance(sc, step=1e-5):
 def test_a_static_scenario_compiles_as_before():
     sh = BUILTIN_SCENARIOS["paper-simulation"]().shapes
     assert not sh.moving and sh.horizon is None and sh.clearance_bound is None
-    assert isinstance(sh.region, Disk) and len(sh.samples[0]) == scenario_module.PATH_SAMPLES + 1
+    assert isinstance(sh.region, Disk) and len(sh.samples[0]) == shapes_module.PATH_SAMPLES + 1
 
 
 def test_motion_keeps_its_kind_keys_and_needs_the_required_ones():
@@ -155,10 +158,10 @@ def test_carrier_distances_are_the_closed_form_at_each_sample_time():
     assert abs(sh.clearance - 1.0) < 1e-12
     lip = 3.5 * w + 0.3                     # the path's speed plus the disk's
     h = t[1] - t[0]
-    assert lip * h / 2 <= scenario_module.MOVING_RESOLUTION
+    assert lip * h / 2 <= shapes_module.MOVING_RESOLUTION
     assert sh.clearance_bound == pytest.approx(sampled_lower_bound(sh.distances, h, lip),
                                                abs=1e-12)
-    assert 1.0 - scenario_module.MOVING_RESOLUTION <= sh.clearance_bound < 1.0
+    assert 1.0 - shapes_module.MOVING_RESOLUTION <= sh.clearance_bound < 1.0
 
 
 def test_convoy_path_is_the_route_carried_by_the_translation():
@@ -192,7 +195,7 @@ def test_anchors_of_a_moving_union_are_the_nearest_placed_members():
     region = sc.shapes.region
     t = np.array([0.0, 9.5, 10.0, 12.0])
     g, gd, gdd = sc.shapes.path.state(t)
-    foot, normal = scenario_module._anchors(region, g, gd, gdd, t)
+    foot, normal = shapes_module.anchors(region, g, gd, gdd, t)
     for k, tk in enumerate(t):
         placed = Union((Disk((0.0, 0.0), 1.0), Disk((2.8, 30.0 - 3.0 * tk), 0.3)))
         np.testing.assert_allclose(foot[k], placed.closest_point(g[k:k + 1])[0], atol=1e-12)
@@ -203,7 +206,7 @@ def test_the_box_in_time_holds_the_moving_region():
     sc = BUILTIN_SCENARIOS["carrier"]()
     member = sc.shapes.region
     t = sc.shapes.samples[0][::50]
-    x0, y0, x1, y1 = scenario_module._box_in_time(member, t)
+    x0, y0, x1, y1 = reachable_module.box_in_time(member, t)
     tt = np.linspace(0.0, 30.0, 777)
     pts = np.concatenate([member.boundary_points(s, 200) for s in tt])
     assert np.all((pts[:, 0] >= x0) & (pts[:, 0] <= x1) & (pts[:, 1] >= y0) & (pts[:, 1] <= y1))
@@ -237,14 +240,14 @@ def test_a_crossing_between_coarse_samples_is_still_refused(monkeypatch):
     # samples every 23 ms over a 4 ms dip: none lands in it, the margin refuses it
     coarse = {"MOVING_RESOLUTION": 0.05, "PATH_SAMPLES": 500}
     for name, value in coarse.items():
-        monkeypatch.setattr(scenario_module, name, value)
+        monkeypatch.setattr(shapes_module, name, value)
     monkeypatch.setattr(scenario_module.Scenario, "_check_cross_fields", lambda self: None)
     sc = _disk_crossing(1e-4)
     assert sc.shapes.samples[0][1] > 0.02
     assert _true_path_distance(sc) < 0 < sc.shapes.clearance
     monkeypatch.undo()
     for name, value in coarse.items():
-        monkeypatch.setattr(scenario_module, name, value)
+        monkeypatch.setattr(shapes_module, name, value)
     with pytest.raises(ScenarioError, match=r"^path: comes within .* it may enter F between "
                                             r"the samples"):
         _disk_crossing(1e-4)
@@ -317,7 +320,7 @@ def test_the_moving_built_ins_ride_well_within_the_path_limits(name):
     sc = BUILTIN_SCENARIOS[name]()
     sh = sc.shapes
     assert sh.moving and sh.clearance_bound > 0.9
-    v = max(scenario_module._member_speed(m) for m in sh.region.members)
+    v = max(shapes_module.member_speed(m) for m in sh.region.members)
     assert v <= 0.3 + 1e-12 and v < 0.25 * sh.path.peak_speed
 
 
@@ -338,8 +341,8 @@ def test_the_command_refuses_a_motion_in_one_line(tmp_path):
     Polygon(((0.0, 0.0), (2.0, -0.3), (2.4, 1.5), (0.3, 1.9)), corner_radius=0.1)])
 def test_the_outline_covers_the_boundary_within_the_resolution(shape):
     member = MovingRegion(shape, RegionMotion.linear((0.0, 0.0)))
-    res = scenario_module.UNION_RESOLUTION
-    pts = scenario_module._outline(member, res)
+    res = shapes_module.UNION_RESOLUTION
+    pts = shapes_module.outline(member, res)
     assert np.all(shape.signed_distance(pts) <= 1e-12)          # in the member
     assert np.max(np.hypot(*np.diff(pts, axis=0).T)) <= res / 2 + 1e-12
     fine = np.asarray(shape.boundary_points(3000), float)
@@ -352,9 +355,9 @@ def test_the_outline_covers_the_boundary_within_the_resolution(shape):
     assert np.max(gaps) <= res
     # the extent bounds every boundary point's distance from the centre, tightly
     r = np.max(np.hypot(*(fine - np.asarray(member.centre)).T))
-    assert r <= scenario_module._extent(member) + 1e-12
+    assert r <= shapes_module.extent(member) + 1e-12
     if isinstance(shape, (Disk, Ellipse)) or shape.corner_radius == 0:
-        assert scenario_module._extent(member) - r < 1e-3
+        assert shapes_module.extent(member) - r < 1e-3
 
 
 def test_a_sharp_polygon_near_a_moving_member_is_not_refused():
@@ -393,7 +396,7 @@ def test_random_motions_build_or_refuse_in_one_line():
             motion.update(velocity=rng.uniform(-0.1, 0.1, 2).tolist())
         region = {**regions[int(rng.integers(len(regions)))], "motion": motion}
         try:
-            sc = scenario_module._fit_defaults(      # as a file: the defaults fitted
+            sc = scenario_files.fit_defaults(      # as a file: the defaults fitted
                 {"region": region, "simulation": {"duration": 10.0}},
                 BUILTIN_SCENARIOS["paper-simulation"]())
         except ScenarioError as exc:
