@@ -23,11 +23,11 @@ def paper_exp():
 
 
 SLOW_DOCTESTS = {"dwellplan.front.main", "dwellplan.figures.moving_region",
-                 "dwellplan.studies.online_certificates"}
+                 "dwellplan.studies.moving.online_certificates"}
 """Doctests of the full tier only: ``dwellplan.front.main`` has a quick test of the same code
 path (tests/test_tracking.py::test_front_command_prints_one_table_per_disturbance);
 ``dwellplan.figures.moving_region`` runs closed loops of both designs and
-``dwellplan.studies.online_certificates`` the NLP's (tens of seconds)."""
+``dwellplan.studies.moving.online_certificates`` the NLP's (tens of seconds)."""
 
 
 def pytest_collection_modifyitems(config, items):
