@@ -36,7 +36,7 @@ __all__ = [
     "plan", "Plan", "DESIGNS", "online_policy",
     # scenarios and the compiled problem
     "load_scenario", "Scenario", "ScenarioError", "BUILTIN_SCENARIOS", "scenario_from_dict",
-    "scenario_to_toml", "as_problem", "Problem",
+    "scenario_to_toml", "as_problem", "compile_scenario", "Problem",
     # the system and its drift
     "System", "Drift", "DriftError", "GROWTHS",
     # regions and paths

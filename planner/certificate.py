@@ -439,7 +439,6 @@ def certify(reference: Reference, problem, E1_0: float, E2_0: float, *,
     """
     pb = as_problem(problem)
     bm = pb.tight
-    V_M, V_T = pb.V_M, pb.V_T
     limits = pb.limits if limits is None else limits
     t0 = reference.t_start if t0 is None else t0
     t1 = reference.t_end if t1 is None else t1

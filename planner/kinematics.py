@@ -30,9 +30,10 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["smootherstep", "quintic_coefficients", "hermite_basis", "sigma", "sigma_value", "hermite", "blend_state",
-           "blend_position", "radial_blend", "radial_norms", "radial_state", "PATH_ANCHOR",
-           "depth_anchor", "curve_state", "curve_position", "jerk_piece"]
+__all__ = ["smootherstep", "quintic_coefficients", "hermite_basis", "sigma", "sigma_value",
+           "hermite", "blend_state", "blend_position", "radial_blend", "radial_norms",
+           "radial_state", "PATH_ANCHOR", "depth_anchor", "curve_state", "curve_position",
+           "jerk_piece"]
 
 PATH_ANCHOR = (1.0, 0.0)
 """The path ``g(t)`` as an anchor ``(w, d)``."""

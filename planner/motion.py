@@ -62,7 +62,8 @@ def region_centre(region) -> tuple[float, float]:
     Examples
     --------
     >>> from planner.regions import Disk, Polygon
-    >>> region_centre(Disk((1.0, 2.0), 0.5)), region_centre(Polygon(((0, 0), (2, 0), (2, 2), (0, 2))))
+    >>> square = Polygon(((0, 0), (2, 0), (2, 2), (0, 2)))
+    >>> region_centre(Disk((1.0, 2.0), 0.5)), region_centre(square)
     ((1.0, 2.0), (1.0, 1.0))
     """
     if hasattr(region, "center"):

@@ -74,7 +74,7 @@ def test_fast_path_kkt_equals_the_plain_casadi_system():
     pv = prog.parameters(3.0, 1e-3, 0.011, 0.045, 5.54, 37.6)
     x, lg = sol.warm_start.x, sol.warm_start.lam_g
     want = np.array(plain(x, lg, pv)).ravel()
-    n, m = prog.n_var, prog.lbg.size
+    m = prog.lbg.size
     grad, gv, JA, H = prog.kkt_system(x, lg, prog.newton_parameters(pv), np.arange(m))
     got = np.concatenate([grad, gv, JA.ravel(), H.ravel()])
     assert got.tobytes() == want.tobytes()
