@@ -1,5 +1,6 @@
-"""Studies behind the notebooks, one module a study: each returns typed results that a
-notebook prints and draws with :mod:`planner.plotting`.
+"""Studies behind the notebooks, a study a module, each returning typed results.
+
+A notebook prints them and draws them with :mod:`planner.plotting`.
 
 - :mod:`.tables`: the paper's numbers, Markdown tables, comparison rows;
 - :mod:`.reproduction`: the paper's Sections VII and VIII (notebooks 01 and 04);
