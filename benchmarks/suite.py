@@ -30,8 +30,9 @@ __all__ = ["VMAX", "AMAX", "exit_states", "replan_nlp", "replan_smootherstep",
            "throughput_batched", "ivp_baseline", "whole_switch", "codegen_agreement",
            "montecarlo_nlp_1000", "montecarlo_both", "extrapolate_nlp", "montecarlo_distributed",
            "project_workers", "growth_exponent", "local_slopes", "SCALING_FROM",
-           "NEW_SCENARIOS", "closed_loop_limits", "optimal_exits", "replan_optimal",
-           "replan_optimal_all", "offline_optimal", "peer_states", "rockit_peer"]
+           "NEW_SCENARIOS", "closed_loop_limits", "optimal_exits", "excursion_switches",
+           "replan_optimal", "replan_optimal_all", "offline_optimal", "peer_states",
+           "rockit_peer"]
 
 VMAX, AMAX = 5.54, 37.6
 """The smootherstep design's own peak reference speed (m/s) and acceleration (m/s^2) on
@@ -634,61 +635,54 @@ def optimal_exits(scenario, count: int, *, vmax: float, amax: float, duration: f
     """The warm solves the optimal family's online policy makes at the exits of its closed
     loop: ``count`` excursion switches (or as many as ``max_runs`` runs of ``duration`` s
     give), each a list (one item per program, a program per choice of the region returned to)
-    of ``(program, args, kwargs, iterations)`` of the first solve of the policy's retry ladder
-    (the
-    ``"warm"`` rung: the program's last solution and multipliers, its leading phases from the
-    latest solve, :meth:`planner.nlp.plane.PlaneProgram.spliced`) and its IPOPT iterations
-    there.
+    of the :class:`~planner.nlp.SolveRecord` of the first solve of the policy's retry ladder
+    (the ``"warm"`` rung: the program's last solution and multipliers, its leading phases from
+    the latest solve, :meth:`planner.nlp.plane.PlaneProgram.spliced`), recorded by
+    :func:`planner.nlp.record_solves`.
+
+    An excursion switch's solves are those of the programs whose pattern starts with an
+    excursion (``"XS..."``; a stable phase's start with ``"S"`` or ``"R"``), all from the
+    switch's time ``t0``: a switch is a run of such records with one ``t0``.
 
     Raises :class:`~planner.policy.PlanningError` where the closed loop has no certified plan
     from its start (``kind`` infeasible). A run whose policy fails later (no certified plan
     found at a switch) keeps the exits it gave; it is recorded in ``failed_runs`` (a list of
     ``(seed, message)`` passed in, when given) and the next seed runs.
     """
-    from planner.nlp.plane import PlaneProgram
+    from planner.nlp import record_solves
     from planner.policy import PlanningError
 
     pb = as_problem(scenario)
     factory = online_policy("nlp", vmax=vmax, amax=amax, options=OPTIMAL)
-    exits, current = [], {"calls": None}
-    inner_solve = PlaneProgram.solve
-
-    def solve(prog, *args, **kw):
-        calls = current["calls"]
-        sol = inner_solve(prog, *args, **kw)
-        if calls is not None and all(c[0] is not prog for c in calls):
-            calls.append((prog, args, dict(kw), sol.iterations))
-        return sol
-
-    def make(s):
-        pol = factory(s)
-        inner = pol.plan_excursion
-
-        def plan_excursion(t, e1, e2):
-            current["calls"] = []
+    exits = []
+    for run in range(max_runs):
+        if len(exits) >= count:
+            break
+        with record_solves() as rec:
             try:
-                return inner(t, e1, e2)
-            finally:
-                if len(exits) < count:
-                    exits.append(current["calls"])
-                current["calls"] = None
-        pol.plan_excursion = plan_excursion
-        return pol
-
-    PlaneProgram.solve = solve
-    try:
-        for run in range(max_runs):
-            if len(exits) >= count:
-                break
-            try:
-                montecarlo(pb, make, [seed + run], duration=duration, progress=False)
+                montecarlo(pb, factory, [seed + run], duration=duration, progress=False)
             except PlanningError as exc:
                 if exc.kind == "infeasible" or failed_runs is None:
                     raise
                 failed_runs.append((seed + run, str(exc).splitlines()[0][:300]))
-    finally:
-        PlaneProgram.solve = inner_solve
+        exits += excursion_switches(rec.records)
     return exits[:count]
+
+
+def excursion_switches(records) -> list:
+    """The solves of each excursion switch among ``records`` (in their order): per switch,
+    the first solve of each program (:func:`optimal_exits`)."""
+    switches, t_switch = [], None
+    for rec in records:
+        if rec.program.pattern[0] != "X":
+            t_switch = None
+            continue
+        if rec.args[0] != t_switch:
+            t_switch = rec.args[0]
+            switches.append([])
+        if all(r.program is not rec.program for r in switches[-1]):
+            switches[-1].append(rec)
+    return switches
 
 
 def replan_optimal(*, scenario: str = SCENARIO, solves: int = 20, cold: int = 3,
@@ -732,13 +726,13 @@ def replan_optimal(*, scenario: str = SCENARIO, solves: int = 20, cold: int = 3,
         return {**out, "infeasible": str(exc).splitlines()[0]}
     # a run's first exit has no last solution of its program yet (the policy starts from the
     # last solve's point, without multipliers): not a warm solve, counted apart
-    warm_exits = [c for c in exits[:solves] if all("warm" in kw for _, _, kw, _ in c)]
+    warm_exits = [c for c in exits[:solves] if all(r.start == "warm" for r in c)]
     warm_ms, warm_wall, iters, fails, statuses, same = [], [], [], 0, {}, 0
     for calls in warm_exits:
         ms = wall = 0.0
-        for prog, args, kw, loop_iterations in calls:
-            sol, w = timed(prog.solve, *args, **kw)
-            same += sol.iterations == loop_iterations
+        for rec in calls:
+            sol, w = timed(rec.program.solve, *rec.args, **rec.kwargs)
+            same += sol.iterations == rec.iterations
             ms += sol.solve_ms
             wall += w
             iters.append(sol.iterations)
@@ -749,9 +743,9 @@ def replan_optimal(*, scenario: str = SCENARIO, solves: int = 20, cold: int = 3,
     cold_ms, cold_fails = [], 0
     for calls in exits[:cold]:
         ms = 0.0
-        for prog, args, kw, _ in calls:
-            kw = {k: v for k, v in kw.items() if k not in ("warm", "guess")}
-            sol, _ = timed(prog.solve, *args, **kw)
+        for rec in calls:
+            kw = {k: v for k, v in rec.kwargs.items() if k not in ("warm", "guess")}
+            sol, _ = timed(rec.program.solve, *rec.args, **kw)
             ms += sol.solve_ms
             cold_fails += not sol.success
         cold_ms.append(ms / 1e3)
@@ -763,7 +757,7 @@ def replan_optimal(*, scenario: str = SCENARIO, solves: int = 20, cold: int = 3,
             "iterations_median": float(np.median(iters)), "failures": fails,
             "warm_statuses": statuses, "same_as_closed_loop": same / max(1, len(iters)),
             "programs_per_switch": max(len(c) for c in exits),
-            "n_var": exits[0][0][0].n_var}
+            "n_var": exits[0][0].program.n_var}
 
 
 def replan_optimal_all(*, scenarios=(SCENARIO,) + NEW_SCENARIOS, **sizes) -> dict:

@@ -3,8 +3,9 @@
 A solve whose outcome turns on the last bits of its start converges on one processor and not
 on another (issue 19: the 9-phase cold solve ended after 500 IPOPT iterations on one machine
 and converged on another). Here every family's programs, online and offline, on the built-in
-scenarios, are recorded as the product solves them (the ladder's starts: cold, a guess, a warm
-start with multipliers), then solved again from that start multiplied elementwise by
+scenarios, are recorded as the product solves them (:func:`planner.nlp.record_solves`; the
+ladder's starts: cold, a guess, a warm start with multipliers), then solved again from that
+start multiplied elementwise by
 ``1 + 1e-9 N(0, 1)`` under three fixed seeds. Each must end with the same outcome (IPOPT's
 status, where ``Solve_Succeeded`` and ``Solved_To_Acceptable_Level`` are both "converged") and,
 when it converged, the same share within ``SHARE_TOL``.
@@ -22,9 +23,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from planner.nlp import NlpOptions, NlpPolicy, plan_offline
-from planner.nlp.plane import PlaneProgram
-from planner.nlp.program import ExcursionProgram
+from planner.nlp import NlpOptions, NlpPolicy, SolveRecord, plan_offline, record_solves
 from planner.problem import as_problem
 from sim import simulate
 
@@ -36,76 +35,56 @@ CONVERGED = {"Solve_Succeeded", "Solved_To_Acceptable_Level"}
 
 
 class _Enough(Exception):
-    """Raised by the recorder once it holds enough solves: the flow stops there."""
+    """Raised once the recorder holds enough solves: the flow stops there."""
 
 
-def recorded_solves(flow, limit: int) -> list:
-    """The first ``limit`` program solves that ``flow()`` makes, as ``(program, args, kwargs,
-    solution)``."""
-    calls = []
-    originals = {cls: cls.solve for cls in (ExcursionProgram, PlaneProgram)}
+def recorded_solves(flow, limit: int) -> list[SolveRecord]:
+    """The first ``limit`` program solves that ``flow()`` makes (:func:`record_solves`)."""
+    def enough(record):
+        if len(rec) >= limit:
+            raise _Enough
 
-    def recording(solve):
-        def wrapped(self, *args, **kwargs):
-            sol = solve(self, *args, **kwargs)
-            calls.append((self, args, kwargs, sol))
-            if len(calls) >= limit:
-                raise _Enough
-            return sol
-        return wrapped
-
-    for cls, solve in originals.items():
-        cls.solve = recording(solve)
-    try:
-        flow()
-    except _Enough:
-        pass
-    finally:
-        for cls, solve in originals.items():
-            cls.solve = solve
-    return calls
+    with record_solves(on_solve=enough) as rec:
+        try:
+            flow()
+        except _Enough:
+            pass
+    return list(rec.records)
 
 
-def start_kind(kwargs) -> str:
-    if kwargs.get("warm") is not None:
-        return "warm"
-    return "guess" if kwargs.get("guess") is not None else "cold"
-
-
-def perturbed(prog, args, kwargs, rng) -> dict:
-    """The same solve's arguments, its start multiplied by ``1 + 1e-9 N(0, 1)``."""
-    kwargs = dict(kwargs)
-    if kwargs.get("warm") is not None:
-        w = kwargs["warm"]
-        kwargs["warm"] = dataclasses.replace(
-            w, x=w.x * (1.0 + RELATIVE * rng.standard_normal(w.x.size)))
-    else:
-        x0 = kwargs["guess"] if kwargs.get("guess") is not None else prog.initial_guess(*args)
-        kwargs["guess"] = x0 * (1.0 + RELATIVE * rng.standard_normal(x0.size))
-    return kwargs
+def perturbed(record: SolveRecord, rng) -> dict:
+    """The start of a recorded solve multiplied by ``1 + 1e-9 N(0, 1)``: the keyword argument
+    that replaces it."""
+    w = record.kwargs.get("warm")
+    if w is not None:
+        return {"warm": dataclasses.replace(
+            w, x=w.x * (1.0 + RELATIVE * rng.standard_normal(w.x.size)))}
+    x0 = record.kwargs.get("guess")
+    if x0 is None:
+        x0 = record.program.initial_guess(*record.args)
+    return {"guess": x0 * (1.0 + RELATIVE * rng.standard_normal(x0.size))}
 
 
 def outcome(status: str) -> str:
     return "converged" if status in CONVERGED else status
 
 
-def knife_edges(calls, per_kind: int = 1) -> list:
+def knife_edges(records, per_kind: int = 1) -> list:
     """The recorded solves (the first ``per_kind`` of each program and start kind) whose
     perturbed re-solves end otherwise; ``[]`` when none."""
     seen, found = {}, []
-    for prog, args, kwargs, sol in calls:
-        key = (prog.pattern, start_kind(kwargs))
+    for rec in records:
+        key = (rec.program.pattern, rec.start)
         if seen.get(key, 0) >= per_kind:
             continue
         seen[key] = seen.get(key, 0) + 1
-        tol = SHARE_TOL.get(prog.options.transitions, 1e-6)
+        tol = SHARE_TOL.get(rec.program.options.transitions, 1e-6)
         for seed in SEEDS:
-            again = prog.solve(*args, **perturbed(prog, args, kwargs,
-                                                  np.random.default_rng(seed)))
-            same = outcome(again.status) == outcome(sol.status) and (
-                outcome(sol.status) != "converged" or abs(again.share - sol.share) <= tol)
+            again = rec.solve_again(**perturbed(rec, np.random.default_rng(seed)))
+            same = outcome(again.status) == outcome(rec.status) and (
+                outcome(rec.status) != "converged" or abs(again.share - rec.share) <= tol)
             if not same:
-                found.append((key, seed, sol.status, sol.share, again.status, again.share))
+                found.append((key, seed, rec.status, rec.share, again.status, again.share))
     return found
 
 
@@ -144,8 +123,8 @@ class _EdgeProgram:
 ])
 def test_the_check_finds_an_edge_in_the_status_or_the_optimum(status, share, edge):
     prog = _EdgeProgram(status, share)
-    calls = [(prog, (0.0, 0.0, 0.01, 0.02), {}, prog.solve())]
-    assert bool(knife_edges(calls)) is edge
+    record = SolveRecord(prog, (0.0, 0.0, 0.01, 0.02), {}, prog.solve(), 0.0, 0.0, "main")
+    assert bool(knife_edges([record])) is edge
 
 
 @pytest.mark.slow
@@ -157,10 +136,10 @@ def test_the_check_finds_an_edge_in_the_status_or_the_optimum(status, share, edg
 ])
 def test_blend_families_solve_alike_from_starts_1e9_apart(scenario, transitions, duration):
     options = NlpOptions(transitions=transitions) if transitions else NlpOptions()
-    calls = recorded_solves(offline_then_online(scenario, options, duration), limit=10)
-    kinds = {start_kind(kw) for _, _, kw, _ in calls}
+    records = recorded_solves(offline_then_online(scenario, options, duration), limit=10)
+    kinds = {rec.start for rec in records}
     assert {"cold", "warm"} <= kinds, kinds          # the online loop's warm solves are in
-    assert knife_edges(calls) == []
+    assert knife_edges(records) == []
 
 
 @pytest.mark.slow
@@ -175,6 +154,6 @@ def test_the_optimal_family_solves_alike_from_starts_1e9_apart(scenario, limit):
         sc = as_problem(scenario).scenario.replace(simulation__duration=6.0)
         simulate(sc, lambda s: NlpPolicy(s, options, vmax=VMAX, amax=AMAX), seeds=[0])
 
-    calls = recorded_solves(flow, limit=limit)
-    assert len(calls) == limit
-    assert knife_edges(calls) == []
+    records = recorded_solves(flow, limit=limit)
+    assert len(records) == limit
+    assert knife_edges(records) == []

@@ -86,3 +86,15 @@ def test_usage_sweep_example_runs(tmp_path):
     assert len(res.rows) == 2 * 2 * 2 + 2 * 2     # nlp: speed x V_M x transitions; smootherstep
     assert all(r.stats.runs == 2 for r in res.rows)
     assert scope["stats"].runs == 4 and scope["stats"].failures == 0
+
+
+@pytest.mark.slow   # a 3 s closed loop of the NLP
+def test_usage_recorder_example_runs():
+    """docs/usage.md's solve recorder: every solve of the short closed loop, each typed."""
+    code, = [b for b in _blocks("python", USAGE) if "record_solves" in b]
+    scope = {}
+    exec(compile(code, str(USAGE), "exec"), scope)
+    rec = scope["rec"]
+    assert len(rec) >= 2 and not rec.open
+    assert {r.program.pattern for r in rec} >= {"XS", "SXS"}
+    assert all(r.success and r.cpu_ms > 0 for r in rec)

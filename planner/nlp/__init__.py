@@ -13,6 +13,7 @@ on ``x_d`` subject to the conditions of docs/DESIGN.md, section 4. One job per m
 - :mod:`~planner.nlp.ladder`: the retry ladder, for the online policy and the offline planner;
 - :mod:`~planner.nlp.diagnose`: the binding condition of an infeasible scenario;
 - :mod:`~planner.nlp.cache`: built programs, shared;
+- :mod:`~planner.nlp.recorder`: a record of the programs' solves (:func:`record_solves`);
 - :mod:`~planner.nlp.online` and :mod:`~planner.nlp.offline`: the two modes.
 """
 
@@ -25,6 +26,7 @@ from .options import TRANSITIONS, NlpOptions
 from ..problem import as_problem
 from .program import ExcursionProgram, ProgramSolution, WarmStart, limit_samples
 from .plane_plans import plan_offline_plane
+from .recorder import SolveRecord, SolveRecorder, record_solves
 from .unpack import Piece, PlannedExcursion, PlannedStable, phases_to_segments
 
 
@@ -50,4 +52,4 @@ def plan_offline(problem, *, cycles=None, options=None, vmax=None, amax=None,
 __all__ = ["NlpOptions", "TRANSITIONS", "ExcursionProgram", "ProgramSolution", "WarmStart",
            "limit_samples", "NlpPolicy", "plan_offline", "OfflinePlan", "Attempt", "Outcome",
            "Diagnosis", "diagnose", "Piece", "PlannedStable", "PlannedExcursion",
-           "phases_to_segments"]
+           "phases_to_segments", "record_solves", "SolveRecord", "SolveRecorder"]

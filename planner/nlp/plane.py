@@ -47,6 +47,7 @@ from ..motion import MovingRegion
 from ..regions import Disk
 from .options import NlpOptions
 from .program import Builder, ProgramSolution, WarmStart, tracked_time
+from .recorder import recorded
 from .unpack import Piece, PlannedExcursion, PlannedStable
 
 __all__ = ["PlaneStart", "PlaneProgram", "program", "PIECES", "quintic_guess"]
@@ -820,6 +821,7 @@ class PlaneProgram:
         assert pos["i"] == self.n_var, (pos["i"], self.n_var)
         return np.clip(x, self.lbw, self.ubw)
 
+    @recorded
     def solve(self, t0, E1, E2, depth: PlaneStart, *, vmax=None, amax=None, warm=None,
               guess=None, radial_speed: float = 0.0, rate=None) -> ProgramSolution:
         """Solve from the bound state ``(E1, E2)`` at ``t0``, the reference in the state

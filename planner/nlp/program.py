@@ -24,6 +24,7 @@ from .families import FAMILIES
 from .evaluate import BufferedFunction
 from .newton import active_set_newton
 from .options import NlpOptions
+from .recorder import recorded
 from .unpack import unpack
 
 __all__ = ["ExcursionProgram", "ProgramSolution", "WarmStart", "ProgramKinematics", "Builder",
@@ -718,6 +719,7 @@ class ExcursionProgram:
         model = (self.bm.dbar, 1e6, 0.0) if rate is None else rate
         return np.array([t0, E1, E2, depth, vmax, amax, radial_speed, *model], float)
 
+    @recorded
     def solve(self, t0: float, E1: float, E2: float, depth: float, *, vmax=None, amax=None,
               warm: WarmStart | None = None, guess=None,
               radial_speed: float = 0.0, rate=None) -> ProgramSolution:
