@@ -1,12 +1,12 @@
-"""The README's figures: both designs over ``F`` in closed loop (``python -m dwellplan.figures``).
+"""The docs' figures: both designs over ``F`` in closed loop (``python -m dwellplan.figures``).
 
-``python -m dwellplan.figures [FILE]`` writes the first (default ``docs/both-designs.png``): one
-run of each design on ``paper-simulation`` (seed 0, 10 s, uniform disturbance), the NLP at the
-like-for-like limits (:func:`dwellplan.report.like_for_like_limits`), each panel titled with
-its on-path and tracked shares. ``python -m dwellplan.figures --moving [FILE]`` writes the
-second (default ``docs/moving-region.png``): one run of each design on ``carrier`` (seed 0, the
-whole mission), ``F`` at five times with the reference and the vehicle at those times, in the
-world and in ``F``'s own frame.
+``python -m dwellplan.figures [FILE]`` writes the README's (default ``docs/both-designs.png``):
+one run of each design on ``paper-simulation`` (seed 0, 10 s, uniform disturbance), the NLP at
+the like-for-like limits (:func:`dwellplan.report.like_for_like_limits`), each panel titled
+with its on-path and tracked shares. ``python -m dwellplan.figures --moving [FILE]`` writes
+docs/moving-region.md's (default ``docs/moving-region.png``): one run of each design on
+``carrier`` (seed 0, the whole mission), ``F`` at five times with the reference and the
+vehicle at those times, in the world and in ``F``'s own frame.
 """
 
 from __future__ import annotations

@@ -66,3 +66,19 @@ def test_the_moving_region_row_reads_the_commands_timings():
     assert row.name == "optimize carrier --runs 5 (a moving region)"
     assert row.value == 70.0 and row.ok is False        # 70 s > 60 s
     assert "3.5 x optimize paper-simulation --runs 5 (20 s)" in row.note
+
+
+def test_the_excursion_switches_are_read_from_the_solve_records():
+    """Per excursion switch (records of ``X...`` programs at one ``t0``, between stable
+    phases' solves), the first solve of each program, in order."""
+    from types import SimpleNamespace
+
+    from planner.nlp import SolveRecord
+
+    xs_a, xs_b, sxs = (SimpleNamespace(pattern=p) for p in ("XS", "XS", "SXS"))
+    flow = [(sxs, 0.0), (xs_a, 1.0), (xs_a, 1.0), (xs_b, 1.0), (sxs, 2.0), (xs_a, 3.0),
+            (sxs, 4.0), (xs_b, 5.0)]
+    records = [SolveRecord(prog, (t, 0.0, 0.0, 0.0), {}, i, 0.0, 0.0, "main")
+               for i, (prog, t) in enumerate(flow)]
+    switches = suite.excursion_switches(records)
+    assert [[r.solution for r in s] for s in switches] == [[1, 3], [5], [7]]

@@ -12,6 +12,15 @@ README = ROOT / "README.md"
 USAGE = ROOT / "docs" / "usage.md"
 
 
+TESTED = {
+    README: ("my-ellipse",),
+    USAGE: ("dwellplan.plan(", "planner.plan(", "record_solves", "sweep(", "[grid]"),
+    ROOT / "docs" / "own_dynamics.md": ('drift = "expression"', "System("),
+}
+"""Per page, a string of each Python and TOML block a test runs (the tests here find their
+block by it; tests/test_drift.py runs own_dynamics.md's)."""
+
+
 def _blocks(kind: str, page: Path = README) -> list[str]:
     return re.findall(rf"```{kind}\n(.*?)```", page.read_text(), flags=re.S)
 
@@ -23,11 +32,12 @@ def _shortened(code: str, replacements) -> str:
     return code
 
 
-def test_readme_python_example_runs_as_written():
-    """The front page's API example, whole: a certified plan, its plot, two short runs."""
-    code, = _blocks("python")
+def test_usage_first_python_example_runs_as_written():
+    """docs/usage.md's first API example (the README's until it became one screen), whole: a
+    certified plan, its plot, two short runs."""
+    code, = [b for b in _blocks("python", USAGE) if "dwellplan.plan(" in b]
     scope = {}
-    exec(compile(code, str(README), "exec"), scope)
+    exec(compile(code, str(USAGE), "exec"), scope)
     assert scope["p"].certificate.passed and "certified" in repr(scope["p"])
     assert scope["ax"].get_xlabel() == "t (s)"
     assert scope["f"].violations == 0 and 0 < scope["f"].on_path_share < 1
@@ -45,6 +55,18 @@ def test_readme_geometry_file_loads_with_a_cushion_fitted_to_it(tmp_path):
     assert sc.design.cushion == pytest.approx(0.63)
     command = [b for b in _blocks("bash") if "my-ellipse.toml" in b]
     assert command and command[0].startswith("optimize my-ellipse.toml")
+
+
+def test_every_python_and_toml_block_of_the_docs_is_run_by_a_test():
+    """A block no test runs fails here: each block has one string of :data:`TESTED`, and each
+    string is in one block."""
+    for page in (README, *sorted((ROOT / "docs").glob("*.md"))):
+        blocks = _blocks("python", page) + _blocks("toml", page)
+        marks = TESTED.get(page, ())
+        for block in blocks:
+            assert sum(m in block for m in marks) == 1, f"{page.name}: untested {block[:60]!r}"
+        for m in marks:
+            assert sum(m in block for block in blocks) == 1, f"{page.name}: {m!r}"
 
 
 def test_readme_links_lead_to_files():
