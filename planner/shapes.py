@@ -252,6 +252,10 @@ def outline(member, res: float) -> np.ndarray:
     return np.concatenate(out)
 
 
+_COARSE = 16
+"""The stride of the first, coarse pass of :func:`_union_in_time` (in fine samples)."""
+
+
 def _union_in_time(region, duration: float) -> None:
     """Refuse members of a moving union that overlap at some time of ``[0, duration]``.
 
@@ -264,7 +268,9 @@ def _union_in_time(region, duration: float) -> None:
     boundary point is within ``s`` of a sample (on an edge ``s/4``; on an arc of chord
     ``c <= s/2`` and turn ``phi``, ``c / (2 cos(phi/2))``), so sampling raises the gap by at
     most ``s``. The pair is disjoint at every time when :func:`sampled_lower_bound` minus ``s``
-    is positive.
+    is positive. The samples are every ``s / (2 (V_A + V_B))``, first every ``_COARSE``-th of
+    them: where the bound over two neighbouring coarse samples already clears ``s``, the samples
+    between them cannot lower it, and only the other intervals are sampled in full.
     """
     import itertools
 
@@ -280,28 +286,43 @@ def _union_in_time(region, duration: float) -> None:
             except ValueError:
                 raise ScenarioError(f"regions: regions {i} and {j} overlap") from None
             continue
-        edges = [(outline(m, UNION_RESOLUTION), None) for m in (a, b)]
+        edges = [outline(m, UNION_RESOLUTION) for m in (a, b)]
         spacing = UNION_RESOLUTION
         n = int(min(max(math.ceil(duration * lip / (2 * UNION_RESOLUTION)), 200), 20000))
         t = np.linspace(0.0, duration, n + 1)
-        gap = np.full(t.size, np.inf)
+        gap = np.full(t.size, np.inf)        # inf: a sample not computed
         where = np.zeros((t.size, 2))
-        for (pts, _), own, other in ((edges[1], b, a), (edges[0], a, b)):
-            for lo in range(0, t.size, 256):
-                tt = t[lo:lo + 256, None] + np.zeros(len(pts))
-                w = own.to_world(np.broadcast_to(pts, tt.shape + (2,)), tt)
-                d = np.asarray(other.signed_distance(w, tt), float)
-                k = np.argmin(d, axis=1)
-                dk = d[np.arange(d.shape[0]), k]
-                better = dk < gap[lo:lo + 256]
-                gap[lo:lo + 256] = np.where(better, dk, gap[lo:lo + 256])
-                where[lo:lo + 256][better] = w[np.arange(d.shape[0]), k][better]
+
+        def sample(idx):
+            """``gap`` and ``where`` at the samples ``idx``."""
+            for pts, own, other in ((edges[1], b, a), (edges[0], a, b)):
+                for lo in range(0, idx.size, 256):
+                    ii = idx[lo:lo + 256]
+                    tt = t[ii, None] + np.zeros(len(pts))
+                    w = own.to_world(np.broadcast_to(pts, tt.shape + (2,)), tt)
+                    d = np.asarray(other.signed_distance(w, tt), float)
+                    kk = np.argmin(d, axis=1)
+                    dk = d[np.arange(d.shape[0]), kk]
+                    better = dk < gap[ii]
+                    gap[ii[better]] = dk[better]
+                    where[ii[better]] = w[np.arange(d.shape[0]), kk][better]
+
+        # coarse to fine: every COARSE-th sample first; an interval between two of them whose
+        # own sampled bound clears the spacing holds at every time of it, so its samples
+        # in between change nothing above; the rest are sampled every duration / n
+        coarse = np.unique(np.r_[np.arange(0, n + 1, _COARSE), n])
+        sample(coarse)
+        lo_k, hi_k = coarse[:-1], coarse[1:]
+        clear = 0.5 * (gap[lo_k] + gap[hi_k] - lip * (t[hi_k] - t[lo_k])) - spacing > 0
+        low = np.inf
+        for i0, i1 in zip(lo_k[~clear], hi_k[~clear]):
+            sample(np.arange(i0 + 1, i1))
+            low = min(low, sampled_lower_bound(gap[i0:i1 + 1], duration / n, lip) - spacing)
         k = int(np.argmax(gap <= 0)) if np.any(gap <= 0) else int(np.argmin(gap))
         at = f"t = {t[k]:.3f} s, near ({where[k, 0] + 0.0:.3f}, {where[k, 1] + 0.0:.3f})"
         if gap[k] <= 0:     # the first sample where they meet
             raise ScenarioError(f"regions: regions {i} and {j} overlap at {at} (the members of "
                                 f"F must stay disjoint at every time)")
-        low = sampled_lower_bound(gap, duration / n, lip) - spacing
         if low <= 0:
             raise ScenarioError(f"regions: regions {i} and {j} come within {gap[k]:.3g} m of "
                                 f"each other at {at}: they may meet between the samples "

@@ -282,6 +282,20 @@ def test_members_that_meet_at_some_time_are_refused():
             "design": {"cushion": 0.25}})
 
 
+@pytest.mark.parametrize("gap", [0.05, 3e-3, -2e-3])
+def test_the_coarse_pass_gives_the_verdict_of_every_sample(monkeypatch, gap):
+    """Sampling every ``_COARSE``-th time first and then only the intervals it cannot clear
+    gives the outcome and the message of sampling every time."""
+    def outcome():
+        try:
+            return _falling_member(gap).shapes.moving
+        except ScenarioError as exc:
+            return str(exc)
+    coarse = outcome()
+    monkeypatch.setattr(shapes_module, "_COARSE", 1)
+    assert outcome() == coarse
+
+
 def test_one_region_inside_another_is_an_overlap():
     with pytest.raises(ScenarioError, match=r"^regions: regions 0 and 1 overlap at t = 0\.000"):
         scenario_from_dict({"regions": [
