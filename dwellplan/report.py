@@ -19,7 +19,7 @@ import numpy as np
 
 from planner.certificate import phase_intervals
 from planner.nlp import NlpOptions
-from planner.plan import DESIGNS, Plan, PlaybackPolicy, plan
+from planner.plan import DESIGNS, Plan, PlaybackPolicy, plan, playback_duration
 from planner.plotting import figure_png, new_figure
 from planner.policy import UncertifiedPlanWarning
 from planner.problem import Problem, as_problem
@@ -245,7 +245,8 @@ def compare(problem, designs=DESIGNS, *, seeds=None, disturbance=None,
             cmp.plans[name] = p
             cmp.offline_logs[name] = simulate(pb, lambda s, p=p: PlaybackPolicy(s, p),
                                               seeds=[seeds[0]], disturbance="adversarial",
-                                              duration=p.duration)
+                                              duration=playback_duration(
+                                                  p, pb.scenario.simulation.dt))
     return cmp
 
 

@@ -12,6 +12,7 @@ import numpy as np
 
 from .certificate import Certificate, certify, phase_intervals
 from .nlp import NlpOptions, NlpPolicy, plan_offline
+from .nlp.plane_plans import end_state, rest_segments
 from .policy import PhaseRecord, PlanningError, PlanningWarning, Policy, UncertifiedPlanWarning
 from .problem import Problem, as_problem
 from .records import SolverStats, cycles_of
@@ -285,6 +286,24 @@ def _warned(p: Plan) -> Plan:
     return p
 
 
+AFTER_END = 1.0
+"""Seconds of each hold a :class:`PlaybackPolicy` hands over once its plan is over."""
+
+
+def playback_duration(fixed: Plan, dt: float) -> float:
+    """The closed loop's duration that plays ``fixed`` back to its end and not past it: the
+    last sample ``k dt`` at or before the plan's end (the simulator samples ``0, dt, ...,
+    round(duration / dt) dt``).
+
+    Examples
+    --------
+    >>> class P: duration = 43.6467
+    >>> playback_duration(P, 1e-3)
+    43.646
+    """
+    return round(math.floor(fixed.duration / dt + 1e-9) * dt, 12)
+
+
 class PlaybackPolicy(Policy):
     """Follows a fixed plan: each scheduled switch hands over the plan's next phase."""
 
@@ -299,16 +318,23 @@ class PlaybackPolicy(Policy):
 
     def _next(self, kind, t, e1, e2):
         if self._k >= len(self._phases):
-            # the plan is over: hold the last point
-            last = self.reference.segments[-1] if self.reference.segments else None
-            depth = last.end if last else self.depth
-            seg = Segment(t, t + 1e3, depth, depth, "hold",
-                          member=last.member if last else self.member)
-            return [seg], PhaseRecord("stable", t, 1e3, e1, e2, math.nan)
+            # the plan is over: hold where it ended, for a second at a time
+            return self._after_end(t), PhaseRecord("stable", t, AFTER_END, e1, e2, math.nan)
         k_kind, a, b = self._phases[self._k]
         self._k += 1
         segs = [s for s in self.fixed.trajectory.segments if a - 1e-12 <= s.t0 < b - 1e-12]
         return segs, PhaseRecord(k_kind, a, b - a, e1, e2, math.nan)
+
+    def _after_end(self, t) -> list:
+        """The reference after the plan's last phase: at rest where the plan left it, over
+        ``[t, t + AFTER_END]``. A curve plan's last point is its curve's end (in a moving
+        region at rest in its frame); a blend plan's the depth its last blend ended at (the
+        anchor the blend itself reached). The certificate says nothing about this time."""
+        last = self.fixed.trajectory.segments[-1]
+        if last.is_curve:
+            return rest_segments(self.problem.geometry, t, t + AFTER_END, end_state(last).p,
+                                 last.member, last.end)
+        return [Segment(t, t + AFTER_END, last.end, last.end, "hold", member=last.member)]
 
     def plan_stable(self, t, e1, e2):
         return self._next("stable", t, e1, e2)
