@@ -212,6 +212,7 @@ def main(argv=None) -> int:
 
 def _run(args, client=None) -> int:
     from planner.policy import PlanningError
+    from planner.problem import as_problem
     from planner.scenario import BUILTIN_SCENARIOS, ScenarioError, load_scenario, scenario_to_toml
 
     if args.transitions in DEPRECATED_TRANSITIONS:
@@ -249,16 +250,15 @@ def _run(args, client=None) -> int:
             sc = sc.replace({"design.objective": args.objective})
         if args.error_model is not None:
             sc = sc.replace({"design.error_model": args.error_model})
-        if args.disturbance in ("bounded", "adversarial") and sc.dbar <= 0:
-            raise ScenarioError(f"--disturbance {args.disturbance}: the scenario's disturbance "
-                                f"bound is 0; set disturbance.bound")
+        refusal = args.disturbance and as_problem(sc).disturbance_error(args.disturbance)
+        if refusal:
+            raise ScenarioError(f"--disturbance {args.disturbance}: {refusal}")
     except ScenarioError as exc:
         return _fail(EXIT_INPUT, str(exc))
     if args.show_scenario:
         sys.stdout.write(scenario_to_toml(sc))
         return EXIT_OK
     from planner.nlp import NlpOptions
-    from planner.problem import as_problem
 
     if args.transitions is None:      # a moving region is the optimal family's
         args.transitions = "optimal" if as_problem(sc).geometry.moving else "paper-blends"
@@ -287,15 +287,11 @@ def _run(args, client=None) -> int:
 
     from .report import compare, thin_margins, write_outputs
 
-    from planner.problem import as_problem
-
     designs = ("nlp", "smootherstep") if args.design == "both" else (args.design,)
     skipped = []
     pb = as_problem(sc)
-    if "nlp" in designs and not pb.nlp_geometry and args.transitions != "optimal":
-        why = (f"the NLP's --transitions {args.transitions} handle a disk region and a circle "
-               f"path; this scenario has {_geometry_words(sc)} (--transitions optimal handles "
-               f"any)")
+    why = pb.family_error(args.transitions)
+    if "nlp" in designs and why is not None:
         if designs == ("nlp",):
             return _fail(EXIT_INPUT, f"--design nlp: {why}; run --design smootherstep")
         designs = tuple(d for d in designs if d != "nlp")
@@ -444,7 +440,7 @@ def _codegen(sc, options, directory: Path) -> int:
     pb = as_problem(sc)
     if not pb.nlp_geometry:
         return _fail(EXIT_INPUT, f"--codegen: the NLP design handles a disk region and a "
-                                 f"circle path for now; this scenario has {_geometry_words(sc)}")
+                                 f"circle path for now; this scenario has {pb.geometry_words}")
     H = pb.design.horizon
     patterns = ["S" + "XS" * H, "XS" * H] + (["R" + "XS" * H] if options.transitions == "free"
                                              else [])
@@ -459,13 +455,6 @@ def _codegen(sc, options, directory: Path) -> int:
     for path in written:
         print(f"wrote {path}")
     return EXIT_OK
-
-
-def _geometry_words(sc) -> str:
-    """``"a rectangle region and a waypoints path"``, ``"2 regions and ..."``."""
-    regs = sc.regions
-    region = f"{len(regs)} regions" if len(regs) > 1 else f"a {regs[0].kind} region"
-    return f"{region} and a {sc.path.kind} path"
 
 
 def _table(sc, cmp) -> str:

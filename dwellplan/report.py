@@ -21,7 +21,7 @@ from planner.certificate import phase_intervals
 from planner.nlp import NlpOptions
 from planner.plan import DESIGNS, Plan, PlaybackPolicy, plan, playback_duration
 from planner.plotting import figure_png, new_figure
-from planner.policy import UncertifiedPlanWarning
+from planner.policy import PlanningError, PlanningWarning, UncertifiedPlanWarning
 from planner.problem import Problem, as_problem
 from planner.reference import PHASES
 from planner.scenario import Limits, scenario_to_toml
@@ -188,7 +188,14 @@ def compare(problem, designs=DESIGNS, *, seeds=None, disturbance=None,
     run depends only on the scenario, the options and its seed. ``options``
     (:class:`~planner.nlp.NlpOptions`)
     go to the NLP's online policy and offline plan alike (for example solver output with
-    ``NlpOptions(solver_options={"ipopt.print_level": 5})``). With a ``client``
+    ``NlpOptions(solver_options={"ipopt.print_level": 5})``). With
+    ``options.on_failure = "warn"`` a run whose NLP finds no certified plan goes on with the
+    last certified one (:class:`~planner.nlp.NlpOptions`); where there is none to go on with
+    (the first switch, or an offline plan whose fallback fails its certificate), the NLP is
+    left out of the comparison with a :class:`~planner.policy.PlanningWarning` quoting the
+    error, and the other designs run; with ``"error"`` (the default) the error is raised. An
+    NLP family that cannot plan the scenario's geometry raises
+    :class:`~planner.scenario.ScenarioError` either way. With a ``client``
     (:func:`sim.distributed.connect`), the streamed runs (more than ``LOGGED_RUNS``) go to its
     cluster, with the same figures.
 
@@ -207,47 +214,64 @@ def compare(problem, designs=DESIGNS, *, seeds=None, disturbance=None,
     cmp = Comparison(pb, fair_limits(pb, None), seeds=seeds, disturbance=kind)
     order = [d for d in ("smootherstep", "nlp") if d in designs]
     for name in order:
-        if progress:
-            progress(f"closed loop: {name}, {len(seeds)} runs")
-        if name == "nlp":
-            if progress and (sc.limits.speed is None or sc.limits.accel is None):
-                progress(f"like-for-like limits: smootherstep, seeds 0-{len(LIMIT_SEEDS) - 1}")
-            lim = like_for_like_limits(pb, kind, duration)
-            cmp.limits = lim
-            factory = Design("nlp", options, lim.speed, lim.accel)
-        else:
-            factory = Design(name)
-        if len(seeds) > LOGGED_RUNS:
-            # many runs: figures streamed by the batched Monte Carlo (here or on the client's
-            # cluster); a log of the first LOGGED_RUNS runs only, for the plots and the
-            # per-cycle crossings
-            if client is not None:
-                per = montecarlo_figures(pb, factory, seeds, client=client, disturbance=kind,
-                                         duration=duration)
-            else:
-                per = montecarlo(pb, factory, seeds, disturbance=kind, duration=duration).figures
-            logs = simulate(pb, factory, seeds=seeds[:LOGGED_RUNS], disturbance=kind,
-                            duration=duration, progress=None)
-        else:
-            logs = simulate(pb, factory, seeds=seeds, disturbance=kind, duration=duration,
-                            progress=None)
-            per = [figures(lg, pb) for lg in logs]
-        fig = average(per)
-        cmp.logs[name], cmp.per_run[name], cmp.figures[name] = logs, per, fig
-        if offline:
-            if progress:
-                progress(f"offline plan: {name}")
-            kw = {"vmax": cmp.limits.speed, "amax": cmp.limits.accel,
-                  "options": options} if name == "nlp" else {}
-            with warnings.catch_warnings():   # thin_margins reports it, with the margins
-                warnings.simplefilter("ignore", UncertifiedPlanWarning)
-                p = plan(pb, name, **kw)
-            cmp.plans[name] = p
-            cmp.offline_logs[name] = simulate(pb, lambda s, p=p: PlaybackPolicy(s, p),
-                                              seeds=[seeds[0]], disturbance="adversarial",
-                                              duration=playback_duration(
-                                                  p, pb.scenario.simulation.dt))
+        try:
+            _compare_design(cmp, name, seeds, kind, duration, offline, progress, options,
+                            client)
+        except PlanningError as exc:
+            if name != "nlp" or options is None or options.on_failure != "warn":
+                raise
+            for book in (cmp.logs, cmp.per_run, cmp.figures, cmp.plans, cmp.offline_logs):
+                book.pop(name, None)
+            warnings.warn(f"the NLP design is left out of the comparison (on_failure='warn', "
+                          f"and no certified plan to go on with): {exc}", PlanningWarning,
+                          stacklevel=2)
     return cmp
+
+
+def _compare_design(cmp, name, seeds, kind, duration, offline, progress, options, client):
+    """One design of :func:`compare`: its closed loop, figures and offline plan in ``cmp``."""
+    pb = cmp.problem
+    sc = pb.scenario
+    if progress:
+        progress(f"closed loop: {name}, {len(seeds)} runs")
+    if name == "nlp":
+        if progress and (sc.limits.speed is None or sc.limits.accel is None):
+            progress(f"like-for-like limits: smootherstep, seeds 0-{len(LIMIT_SEEDS) - 1}")
+        lim = like_for_like_limits(pb, kind, duration)
+        cmp.limits = lim
+        factory = Design("nlp", options, lim.speed, lim.accel)
+    else:
+        factory = Design(name)
+    if len(seeds) > LOGGED_RUNS:
+        # many runs: figures streamed by the batched Monte Carlo (here or on the client's
+        # cluster); a log of the first LOGGED_RUNS runs only, for the plots and the
+        # per-cycle crossings
+        if client is not None:
+            per = montecarlo_figures(pb, factory, seeds, client=client, disturbance=kind,
+                                     duration=duration)
+        else:
+            per = montecarlo(pb, factory, seeds, disturbance=kind, duration=duration).figures
+        logs = simulate(pb, factory, seeds=seeds[:LOGGED_RUNS], disturbance=kind,
+                        duration=duration, progress=None)
+    else:
+        logs = simulate(pb, factory, seeds=seeds, disturbance=kind, duration=duration,
+                        progress=None)
+        per = [figures(lg, pb) for lg in logs]
+    fig = average(per)
+    cmp.logs[name], cmp.per_run[name], cmp.figures[name] = logs, per, fig
+    if offline:
+        if progress:
+            progress(f"offline plan: {name}")
+        kw = {"vmax": cmp.limits.speed, "amax": cmp.limits.accel,
+              "options": options} if name == "nlp" else {}
+        with warnings.catch_warnings():   # thin_margins reports it, with the margins
+            warnings.simplefilter("ignore", UncertifiedPlanWarning)
+            p = plan(pb, name, **kw)
+        cmp.plans[name] = p
+        cmp.offline_logs[name] = simulate(pb, lambda s, p=p: PlaybackPolicy(s, p),
+                                          seeds=[seeds[0]], disturbance="adversarial",
+                                          duration=playback_duration(
+                                              p, pb.scenario.simulation.dt))
 
 
 @dataclass(frozen=True)

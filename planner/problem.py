@@ -134,6 +134,50 @@ class Problem:
                                                                        tuple) and \
             self.scenario.region.kind == "disk" and not self.geometry.moving
 
+    @property
+    def geometry_words(self) -> str:
+        """``"a rectangle region and a waypoints path"``, ``"2 regions and ..."`` (messages).
+
+        Examples
+        --------
+        >>> as_problem("mocap-rectangle").geometry_words
+        'a rectangle region and a waypoints path'
+        """
+        regs = self.scenario.regions
+        region = f"{len(regs)} regions" if len(regs) > 1 else f"a {regs[0].kind} region"
+        return f"{region} and a {self.scenario.path.kind} path"
+
+    def family_error(self, transitions: str) -> str | None:
+        """Why the NLP's family ``transitions`` cannot plan this scenario (``None``: it can),
+        one line: the blend families need :attr:`nlp_geometry`.
+
+        Examples
+        --------
+        >>> as_problem("mocap-rectangle").family_error("paper-blends")[:58]
+        "the NLP's paper-blends transitions handle a disk region an"
+        >>> as_problem("mocap-rectangle").family_error("optimal") is None
+        True
+        """
+        if transitions == "optimal" or self.nlp_geometry:
+            return None
+        return (f"the NLP's {transitions} transitions handle a disk region and a circle path; "
+                f"this scenario has {self.geometry_words} (the optimal transitions handle any: "
+                f"--transitions optimal, NlpOptions(transitions='optimal'))")
+
+    def disturbance_error(self, kind: str) -> str | None:
+        """Why the closed loop cannot draw the disturbance ``kind`` here (``None``: it can):
+        the bounded and adversarial kinds need a bound ``dbar > 0``.
+
+        Examples
+        --------
+        >>> as_problem("paper-simulation").disturbance_error("adversarial") is None
+        True
+        """
+        if kind in ("bounded", "adversarial") and self.scenario.dbar <= 0:
+            return (f"the {kind} disturbance needs a bound: the scenario's disturbance bound "
+                    f"is 0; set disturbance.bound")
+        return None
+
     # -- states the designs start from -------------------------------------------------------
     def point_at_depth(self, depth: float, t0: float = 0.0, member: int | None = None
                        ) -> np.ndarray:

@@ -26,6 +26,7 @@ from planner.geometry import Disk
 from planner.kinematics import blend_position, curve_position, sigma_value
 from planner.problem import as_problem
 from planner.reference import CURVE_DEGREE
+from planner.scenario import ScenarioError
 
 from .progress import progress_bar
 
@@ -356,6 +357,9 @@ class Batch:
         self.R, self.n = len(self.seeds), sc.system.dim
         self.N = int(round(self.duration / self.dt)) + 1
         self.kind = disturbance or sc.disturbance.kind
+        refusal = pb.disturbance_error(self.kind)
+        if refusal is not None:
+            raise ScenarioError(f"disturbance = {self.kind!r}: {refusal}")
         spec = sc.disturbance.as_kind(self.kind, self.n)
         self.dist = Disturbance(self.kind, self.n, sc.dbar, spec.low, spec.high, spec)
         self.scale, self.noise = float(disturbance_scale), float(measurement_noise)

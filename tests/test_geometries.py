@@ -105,11 +105,12 @@ def test_an_excursion_returns_to_the_region_nearest_its_end():
 def test_the_command_skips_the_nlp_design_off_a_disk_and_a_circle(tmp_path, capsys):
     assert main(["mocap-rectangle", "--runs", "1", "--duration", "6", "--no-figures"]) == 0
     err = capsys.readouterr().err
-    assert ("skipped the NLP design: the NLP's --transitions paper-blends handle a disk region "
+    assert ("skipped the NLP design: the NLP's paper-blends transitions handle a disk region "
             "and a circle path") in err
     assert main(["two-zones", "--design", "nlp", "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and err[0].startswith("optimize: --design nlp: the NLP's --transitions")
+    assert len(err) == 1 and err[0].startswith(
+        "optimize: --design nlp: the NLP's paper-blends transitions")
     assert not (tmp_path / "o").exists()
 
 

@@ -23,6 +23,7 @@ from .offline import OfflinePlan
 from .online import NlpPolicy
 from .options import TRANSITIONS, NlpOptions
 from ..problem import as_problem
+from ..scenario import ScenarioError
 from .program import ExcursionProgram, ProgramSolution, WarmStart, limit_samples
 from .plane_plans import plan_offline_plane
 from .unpack import Piece, PlannedExcursion, PlannedStable, phases_to_segments
@@ -41,7 +42,11 @@ def plan_offline(problem, *, cycles=None, options=None, vmax=None, amax=None,
     """
     if options is None and as_problem(problem).geometry.moving:
         options = NlpOptions(transitions="optimal")     # a moving region's only family
-    if options is not None and options.transitions == "optimal":
+    family = options.transitions if options is not None else NlpOptions().transitions
+    refusal = as_problem(problem).family_error(family)
+    if refusal is not None:
+        raise ScenarioError(refusal)
+    if family == "optimal":
         return plan_offline_plane(problem, cycles=cycles, options=options, vmax=vmax,
                                   amax=amax, start=start)
     return _offline.plan_offline(problem, cycles=cycles, options=options, vmax=vmax,

@@ -11,6 +11,7 @@ from ..certificate import certify, phase_intervals
 from ..policy import FailureKind, PhaseRecord, PlanningError, PlanningWarning, Policy
 from ..problem import as_problem
 from ..reference import Reference, Segment
+from ..scenario import ScenarioError
 from .cache import nominal_start, program
 from .diagnose import planning_error
 from .ladder import climb
@@ -72,6 +73,9 @@ class NlpPolicy(Policy):
         super().__init__(problem)
         pb = self.problem
         self.options = options or NlpOptions()
+        refusal = pb.family_error(self.options.transitions)
+        if refusal is not None:
+            raise ScenarioError(refusal)
         step = self.options.remeasure
         if step is not None and step < pb.scenario.simulation.dt:
             raise ValueError(f"remeasure = {step:g} s is shorter than the simulation step "

@@ -47,7 +47,10 @@ class NlpOptions:
         ``"warn"`` warns (:class:`~planner.policy.PlanningWarning`) and goes on with the
         last certified plan: online, the rest of the horizon certified at the previous
         switch (its bounds still hold the measured errors); offline
-        (:func:`planner.plan`), the paper's design when it passes the certificate.
+        (:func:`planner.plan`), the paper's design when it passes the certificate. Where
+        there is nothing certified to go on with (a run's first switch, an uncertified
+        fallback), ``"warn"`` raises as ``"error"`` does; :func:`dwellplan.report.compare`
+        then leaves the NLP out of the comparison with a warning.
     transitions : {"paper-blends", "quintic", "free", "optimal"}
         ``"paper-blends"``: the paper's smootherstep blends, at rest relative to their
         anchors at every switch (like for like; the old spelling ``"smootherstep"`` is
