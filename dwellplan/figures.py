@@ -36,7 +36,7 @@ def both_designs(scenario="paper-simulation", *, seed: int = 0, duration: float 
     from .report import compare
 
     cmp = compare(scenario, seeds=[seed], duration=duration, offline=False)
-    fig, axes = new_figure(1, 2, figsize=(9.5, 4.8))
+    fig, axes = new_figure(1, 2, figsize=(12.5, 4.8))
     for ax, name in zip(axes[0], ("smootherstep", "nlp")):
         f = cmp.figures[name]
         plot_trajectory(cmp.logs[name][0], cmp.problem, ax=ax,
@@ -69,7 +69,7 @@ def moving_region(scenario="carrier", *, seed: int = 0, duration: float | None =
     from .report import compare
 
     cmp = compare(scenario, seeds=[seed], duration=duration, offline=False)
-    fig, axes = new_figure(2, 2, figsize=(10, 10))
+    fig, axes = new_figure(2, 2, figsize=(13.5, 10))
     for col, name in enumerate(("smootherstep", "nlp")):
         f = cmp.figures[name]
         head = f"reference on the path {f.on_path_share:.0%}, {f.violations} violations"

@@ -19,7 +19,7 @@ __all__ = ["plot_plan", "plot_trajectory", "plot_z", "plot_lyapunov", "plot_erro
            "plot_timeline", "draw_region", "region_times", "time_colors", "plot_moving_region",
            "region_boundaries", "path_trace", "plot_share_sweep", "plot_tracking_front",
            "plot_learning", "plot_samples", "plot_monte_carlo", "plot_dwell_times",
-           "plot_drift_field", "plot_growth_laws", "new_figure", "figure_png"]
+           "plot_drift_field", "plot_growth_laws", "new_figure", "figure_png", "outside_legend"]
 
 COLORS = {"smootherstep": "tab:orange", "nlp": "tab:blue", "nlp-offline": "tab:blue",
           "smootherstep-offline": "tab:orange"}
@@ -40,7 +40,7 @@ def figure_png(fig, dpi: int = 120) -> bytes:
 
     FigureCanvasAgg(fig)
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi)
+    fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
     return buf.getvalue()
 
 
@@ -50,6 +50,13 @@ def _axes(ax, **kw):
     import matplotlib.pyplot as plt
 
     return plt.subplots(**kw)
+
+
+def outside_legend(ax, fontsize: int = 7):
+    """The axes' legend outside the data, to the right of the axes; the figure's saved box
+    grows to hold it (:func:`figure_png`)."""
+    return ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=fontsize,
+                     borderaxespad=0.0)
 
 
 REGION_TIMES = 5
@@ -218,7 +225,7 @@ def plot_moving_region(run, problem=None, times=None, ax=None, *, frame: str = "
     if veh is not None:
         ax.plot([], [], "^", mfc="w", mec="k", label="vehicle at the times of F")
     ax.set_title(title or f"{pb.name}: {name}" + (" in F's frame" if frame == "region" else ""))
-    ax.legend(loc="upper right", fontsize=6)
+    outside_legend(ax, fontsize=6)
     return ax
 
 
@@ -235,7 +242,7 @@ def plot_plan(plan, ax=None):
     ax.plot(pos[:, 0], pos[:, 1], color=COLORS.get(plan.design, "C0"), lw=1.2,
             label=rf"reference $\bar x_d$ ({plan.design})")
     ax.set_title(title)
-    ax.legend(loc="upper right", fontsize=7)
+    outside_legend(ax)
     return ax
 
 
@@ -268,13 +275,13 @@ def plot_plan_bounds(plan, kind: str = "V", ax=None, *, title=None):
         ax.axhline(scale(pb.V_T), color="g", ls="--", lw=1, label="$V_T$" if kind == "V"
                    else r"$\sqrt{2V_T}$")
         ax.set_ylabel(r"$\bar V$ (m$^2$)" if kind == "V" else r"$\sqrt{2\bar V}$ (m)")
-    for _, a, _b in phase_intervals(plan.trajectory)[1:]:
-        ax.axvline(a, color="0.6", lw=0.5, ls=":")
+    for k, (_, a, _b) in enumerate(phase_intervals(plan.trajectory)[1:]):
+        ax.axvline(a, color="0.6", lw=0.5, ls=":", label="phase switch" if k == 0 else None)
     ax.set_xlabel("t (s)")
     verdict = "certified" if cert.passed else "NOT certified"
     ax.set_title(title or f"{plan.scenario.name}: {plan.design} plan's worst-case bounds "
                           f"({verdict})")
-    ax.legend(loc="lower right", fontsize=7)
+    outside_legend(ax)
     return ax
 
 
@@ -307,14 +314,21 @@ def plot_trajectory(log, problem, ax=None, *, title=None):
             label=r"reference $\bar x_d$")
     ax.plot(log.x[:, i], log.x[:, j], color="k", lw=0.6, alpha=0.8, label="true state $x$")
     ax.set_title(title or f"{pb.name}: {name}")
-    ax.legend(loc="upper right", fontsize=7)
+    outside_legend(ax)
     return ax
 
 
+SWITCH_LABELS = {"stable": "stable phase starts", "excursion": "excursion starts"}
+"""The legend's words for the switch lines of the time plots (dash-dot, dotted)."""
+
+
 def _switch_lines(ax, log):
+    seen = set()
     for ts, kind in log.switches:
         if kind != "check":     # checkpoints within a stable phase are not phase switches
-            ax.axvline(ts, color="0.6", lw=0.5, ls="-." if kind == "stable" else ":")
+            ax.axvline(ts, color="0.6", lw=0.5, ls="-." if kind == "stable" else ":",
+                       label=None if kind in seen else SWITCH_LABELS.get(kind, kind))
+            seen.add(kind)
 
 
 def plot_z(log, problem, ax=None, *, title=None):
@@ -329,8 +343,8 @@ def plot_z(log, problem, ax=None, *, title=None):
     _switch_lines(ax, log)
     ax.set_xlabel("t (s)")
     ax.set_ylabel(r"$\|z\|$ (m)")
-    ax.set_title(title or "composite error (dash-dot: stable phase starts, dotted: exits)")
-    ax.legend(loc="lower right", fontsize=7)
+    ax.set_title(title or "composite error")
+    outside_legend(ax)
     return ax
 
 
@@ -342,12 +356,14 @@ def plot_lyapunov(log, problem, ax=None, *, title=None):
     ax.axhline(pb.V_M, color="r", ls="--", lw=1, label="$V_M$")
     ax.axhline(pb.V_T, color="g", ls="--", lw=1, label="$V_T$")
     _switch_lines(ax, log)
-    for tc, _ in log.crossings:
-        ax.plot([tc], [pb.V_M * 2], "|", color="tab:purple", ms=6)
+    if log.crossings:
+        tc = [t for t, _ in log.crossings]
+        ax.plot(tc, np.full(len(tc), pb.V_M * 2), "|", color="tab:purple", ms=6, ls="none",
+                label=r"$x$ crosses $\partial F$")
     ax.set_xlabel("t (s)")
     ax.set_ylabel(r"$V$ (m$^2$)")
-    ax.set_title(title or "Lyapunov-like function (ticks at top: true crossings)")
-    ax.legend(loc="lower right", fontsize=7)
+    ax.set_title(title or "Lyapunov-like function")
+    outside_legend(ax)
     return ax
 
 
@@ -362,7 +378,7 @@ def plot_errors(log, problem=None, ax=None, *, title=None):
     ax.set_xlabel("t (s)")
     ax.set_ylabel("error norm (m)")
     ax.set_title(title or "estimate tracking and estimation errors")
-    ax.legend(loc="lower right", fontsize=7)
+    outside_legend(ax)
     return ax
 
 
