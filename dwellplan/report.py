@@ -24,6 +24,7 @@ from planner.plotting import figure_png, new_figure
 from planner.policy import PlanningError, PlanningWarning, UncertifiedPlanWarning
 from planner.problem import Problem, as_problem
 from planner.reference import PHASES
+from planner.routes import warn_route
 from planner.scenario import Limits, scenario_to_toml
 from sim.closed_loop import simulate
 from sim.distributed import montecarlo_figures
@@ -212,6 +213,7 @@ def compare(problem, designs=DESIGNS, *, seeds=None, disturbance=None,
                  range(sc.simulation.seed, sc.simulation.seed + sc.simulation.runs))
     kind = disturbance or sc.disturbance.kind
     cmp = Comparison(pb, fair_limits(pb, None), seeds=seeds, disturbance=kind)
+    warn_route(pb)
     order = [d for d in ("smootherstep", "nlp") if d in designs]
     for name in order:
         try:

@@ -9,7 +9,7 @@ are the sharpest valid ones: a plan certified here is safe for every disturbance
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from enum import Enum, IntEnum
 
 import numpy as np
@@ -280,6 +280,16 @@ def crossing_rates(bm: BoundModel, region, pos, vel, sd, E1, E2, phase, t=None):
     return float(rate[k]), int(idx[k])
 
 
+def _at_the_start(failure: Failure, pb, E1_0: float, E2_0: float) -> Failure:
+    """A failure of the first stable phase from the initial errors, with those errors, the
+    start the plan expects and the keys to set."""
+    if failure.condition != Condition.STABLE_INSIDE or failure.t > 1e-12:
+        return failure
+    return replace(failure, message=f"{failure.message}, from "
+                                    f"{pb.describe_errors(E1_0, E2_0, 'initial')}; "
+                                    f"{pb.start_advice()}")
+
+
 def phase_intervals(reference: Reference):
     """Consecutive ``("stable"|"excursion", t0, t1)`` intervals of a reference."""
     out = []
@@ -480,6 +490,9 @@ def certify(reference: Reference, problem, E1_0: float, E2_0: float, *,
                                         f"condition 4: peak {name} {peak:.4g} exceeds the limit "
                                         f"{lim:g}"))
     failures.sort(key=lambda f: f.t)   # earliest first: the cause before its consequences
+    if first_stable_relaxed and abs(t0) < 1e-12 and not np.allclose(
+            (E1_0, E2_0), pb.exit_state(), rtol=1e-9, atol=1e-12):
+        failures = [_at_the_start(f, pb, E1_0, E2_0) for f in failures]
     more = 0
     if len(failures) > 6:   # a failure early in a plan cascades through the later phases
         failures, more = failures[:5], len(failures) - 5

@@ -127,6 +127,13 @@ class Geometry:
     others: object
     smoothing: float = 0.0
 
+    @classmethod
+    def of_scenario(cls, sc) -> "Geometry":
+        """The geometry of a checked scenario: its region and path objects (``sc.shapes``),
+        the state layout, ``others`` and the design's anchor smoothing."""
+        return cls(sc.shapes.region, sc.shapes.path, sc.system.dim, tuple(sc.system.position),
+                   sc.path.others, sc.design.anchor_smoothing)
+
     @property
     def members(self) -> tuple:
         """The convex regions whose union is ``F``."""

@@ -56,7 +56,18 @@ SECTION_INFO = {
                      "Without it the region is static. Each kind takes its own keys only; "
                      "the checks against it sample the whole mission.",
     "path": "The desired path `x_d = g(t)` and its timing law. Each kind takes its own keys "
-            "only.",
+            "only. A waypoint route is a C2 spline (continuous acceleration, the smoothness "
+            "the reference needs) followed at constant `speed`. Through sparse corners that "
+            "spline swings wide: around a 6 m x 5 m loop of six points it strays 0.89 m "
+            "outside the polygon. With `corner_radius = r > 0` the route keeps to the "
+            "polygon instead: each leg straight, each corner (turn `phi`) an arc of radius `r` "
+            "tangent to both legs, `r tan(phi / 2)` from the corner, passing `r (1 / cos(phi "
+            "/ 2) - 1)` inside it; the spline runs through knots on the legs (at most `r` "
+            "apart) and the arcs (every 15 degrees) and keeps within 2 % of `r` of them, its "
+            "peak acceleration up to 1.25 `speed^2 / r` where the curvature steps from 0 to "
+            "`1 / r`. Either way the route's largest distance from its polygon (legs and "
+            "arcs) is checked against `deviation`: beyond it `plan`, `compare` and `optimize` "
+            "warn with the distance and the point.",
     "limits": "Limits on the reference's speed and acceleration (position components); "
               "unset: the NLP in a comparison takes the smootherstep design's peaks "
               "(`dwellplan.report.like_for_like_limits`).",
@@ -93,11 +104,17 @@ KEYS = {
         "position": KeyInfo("", "two distinct state indices in `0..n-1`", ALL,
                             "The state components that `F` and the path constrain."),
         "x0": KeyInfo("m (position)", "`n` numbers; the position inside `F` (default: "
-                      "paper-simulation's, or at `F`'s deepest point when that is outside)",
+                      "paper-simulation's; in a file with its own `[region]`, `[[regions]]` "
+                      "or `[path]` and neither `x0` nor `xhat0`, the reference's start "
+                      "`x_d(0)`, the anchor at the cushion depth, which `--show-scenario` "
+                      "notes)",
                       ALL,
-                      "Initial true state (Assumption 1: inside `F`)."),
+                      "Initial true state (Assumption 1: inside `F`); an initial plan's "
+                      "reference starts at `x_d(0)`, and the initial errors are "
+                      "`||xhat0 - x_d(0)||` and `||x0 - xhat0||`."),
         "xhat0": KeyInfo("m (position)", "`n` numbers (default: paper-simulation's, moved "
-                         "with `x0`)", ALL, "Initial state estimate."),
+                         "with `x0`; with `x0` at `x_d(0)`, `x0` plus 0.1 m on each position "
+                         "component)", ALL, "Initial state estimate."),
     },
     "disturbance": {
         "kind": KeyInfo("", "`uniform`, `bounded`, `adversarial`, `gust`, `step` or `none`",
@@ -205,11 +222,23 @@ KEYS = {
         "half_width": KeyInfo("m", "> 0", ALL, "Lemniscate: half its width `a`."),
         "angle": KeyInfo("rad", "a number", ALL, "Lemniscate: rotation, counter-clockwise."),
         "points": KeyInfo("m", "at least 3 `[x, y]` pairs, no two consecutive equal", ALL,
-                          "Waypoints: a C2 spline through them, followed at constant speed."),
+                          "Waypoints: the corners of the route, followed at constant speed: a "
+                          "C2 spline through them, or their polygon with rounded corners "
+                          "(`corner_radius`)."),
         "speed": KeyInfo("m/s", "> 0", ALL, "Waypoints: the constant speed."),
         "closed": KeyInfo("", "`true` or `false`", ALL,
                           "Waypoints: a closed route (lap after lap) or an open one (once; "
                           "the mission may not be longer)."),
+        "corner_radius": KeyInfo("m", ">= 0; each leg at least as long as its two corners' "
+                                 "arcs need, `r tan(turn / 2)` each", ALL,
+                                 "Waypoints: 0, a spline through the points (it may swing "
+                                 "wide of the polygon between sparse corners); > 0, the "
+                                 "polygon's straight legs joined by arcs of this radius (see "
+                                 "below)."),
+        "deviation": KeyInfo("m", "> 0", ALL,
+                             "Waypoints: a warning when the route strays farther than this "
+                             "from its polygon (the legs, and the arcs when rounded), with the "
+                             "distance and where."),
         "others": KeyInfo("rad or state units", "`polar-angle` (circle only), `heading`, or "
                           "`n - 2` numbers", ALL,
                           "The non-position components of `g(t)`."),

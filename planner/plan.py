@@ -17,6 +17,7 @@ from .policy import PhaseRecord, PlanningError, PlanningWarning, Policy, Uncerti
 from .problem import Problem, as_problem
 from .records import SolverStats, cycles_of
 from .reference import Reference, Segment
+from .routes import warn_route
 from .scenario import Limits, Scenario, scenario_to_toml
 from .smootherstep import SmootherstepPolicy, steady_cycles, worst_case_plan
 
@@ -239,6 +240,7 @@ def plan(scenario, design: str = "nlp", *, cycles: int | None = None,
         raise ValueError(f"on_failure = {on_failure!r}: allowed: 'error', 'warn'")
     N = cycles or pb.design.cycles
     method = pb.scenario.bounds.method
+    warn_route(pb)
     if design == "smootherstep":
         lim = _limits(pb, vmax, amax)
         tic = time.perf_counter()

@@ -18,6 +18,7 @@ import numpy as np
 
 from .bounds import METHODS, BoundModel
 from .geometry import Geometry
+from .reference import START_ERROR, anchor_state
 from .scenario import DesignSettings, Limits, Scenario, load_scenario
 
 __all__ = ["Problem", "compile_scenario", "as_problem"]
@@ -66,9 +67,7 @@ class Problem:
         """Compile a scenario (prefer :func:`compile_scenario`, which caches)."""
         if not isinstance(sc, Scenario):
             raise TypeError(f"expected a Scenario, got {type(sc).__name__}")
-        shapes = sc.shapes      # built once, when the scenario was checked
-        geo = Geometry(shapes.region, shapes.path, sc.system.dim, tuple(sc.system.position),
-                       sc.path.others, sc.design.anchor_smoothing)
+        geo = Geometry.of_scenario(sc)    # its shapes built once, when it was checked
         g = sc.gains
         models = {m: BoundModel(g.k1, g.k2, sc.lipschitz, sc.dbar, sc.bounds.V_M, sc.bounds.V_T,
                                 m, g.observer, g.eps, sc.one_sided, sc.bounds.growth)
@@ -184,12 +183,8 @@ class Problem:
         """Full state of the anchor at ``depth`` inside region ``member`` of ``F`` at time
         ``t0`` (default :attr:`start_member`; the reference's start point for ``depth =
         design.cushion``)."""
-        from .reference import Reference, Segment
-
         member = self.start_member if member is None else member
-        probe = Reference(self.geometry, [Segment(t0, t0 + 1.0, depth, depth, "hold",
-                                                  member=member)])
-        return probe.sample([t0])[0][0]
+        return anchor_state(self.geometry, depth, member, t0)
 
     @property
     def start_member(self) -> int:
@@ -202,6 +197,95 @@ class Problem:
         x0 = np.asarray(self.scenario.system.x0, float)
         xh = np.asarray(self.scenario.system.xhat0, float)
         return float(np.linalg.norm(xh - start)), float(np.linalg.norm(x0 - xh))
+
+    @property
+    def reference_start(self) -> np.ndarray:
+        """``x_d(0)``: the full state where an initial plan starts its reference, the anchor at
+        the cushion depth (:meth:`point_at_depth`); with ``x0`` there and ``xhat0`` close to it
+        the initial errors are small."""
+        return self.point_at_depth(self.design.cushion)
+
+    def start_advice(self) -> str:
+        """The start the plan expects and the keys to set, for the messages about the start.
+
+        Examples
+        --------
+        >>> print(as_problem("paper-simulation").start_advice())  # doctest: +NORMALIZE_WHITESPACE
+        the plan starts its reference at x_d(0) = [0.1, 0, 0] (the cushion depth 0.9 m inside
+        F): set system.x0 near it and system.xhat0 near x0, or leave both out of the file to
+        start there with a 0.1 m estimate error
+        """
+        xd = ", ".join(f"{v:.4g}" for v in self.reference_start)
+        where = (f"the plan starts its reference at x_d(0) = [{xd}] (the cushion depth "
+                 f"{self.design.cushion:g} m inside F)")
+        if "system.x0" in self.scenario.derived:
+            return (f"{where}, and the state there (system.x0 and xhat0 are not in the file: "
+                    f"x0 = x_d(0), xhat0 with a {START_ERROR:g} m estimate error; set them to "
+                    f"start elsewhere)")
+        return (f"{where}: set system.x0 near it and system.xhat0 near x0, or leave both out "
+                f"of the file to start there with a {START_ERROR:g} m estimate error")
+
+    def start_failure(self, E1: float, E2: float, depth: float) -> str:
+        """The message when the initial state cannot be certified inside ``F``: the errors it
+        was computed from, the start the plan expects and the keys to set."""
+        return (f"the initial state cannot be certified inside F from "
+                f"{self.describe_errors(E1, E2, 'initial')}"
+                f"{'' if depth == self.design.cushion else f' at depth {depth:g} m'}; "
+                f"{self.start_advice()}")
+
+    def uncertifiable(self, E1: float, E2: float, t: float, where: str) -> str:
+        """The message when the state cannot be certified inside ``F`` ``where`` (a depth, a
+        point) from the errors at ``t``: at the start (``t = 0``) the initial errors and
+        :meth:`start_advice`, later the measured errors."""
+        if t <= 1e-9:
+            return (f"the state cannot be certified inside F from "
+                    f"{self.describe_errors(E1, E2, 'initial')}, {where}; "
+                    f"{self.start_advice()}")
+        return (f"the state cannot be certified inside F from "
+                f"{self.describe_errors(E1, E2, 'measured', t)}, {where}")
+
+    def describe_errors(self, E1: float, E2: float, source: str, t: float | None = None
+                        ) -> str:
+        """The errors a message quotes, with where they come from: ``"initial"`` (the
+        scenario's ``x0``, ``xhat0`` against :attr:`reference_start`), ``"exit"`` (the bound
+        state at the end of a stable phase, :meth:`exit_state`) or ``"measured"`` (in flight,
+        at ``t``).
+
+        Examples
+        --------
+        >>> print(as_problem("paper-simulation").describe_errors(0.0, 0.01414, "exit"))
+        ... # doctest: +NORMALIZE_WHITESPACE
+        the exit state of a stable phase, ||e1|| = 0, ||e2|| = sqrt(2 V_T) = 0.01414 (not the
+        initial errors)
+        """
+        if source == "initial":
+            return (f"the initial errors ||e1(0)|| = ||xhat0 - x_d(0)|| = {E1:.4g}, "
+                    f"||e2(0)|| = ||x0 - xhat0|| = {E2:.4g}")
+        if source == "exit":
+            return (f"the exit state of a stable phase, ||e1|| = {E1:.4g}, ||e2|| = "
+                    f"sqrt(2 V_T) = {E2:.4g} (not the initial errors)")
+        if source == "measured":
+            at = f" at t = {t:.3f} s" if t is not None else ""
+            return f"the errors measured{at}, ||e1|| = {E1:.4g}, ||e2|| = {E2:.4g}"
+        raise ValueError(f"source = {source!r}: allowed: 'initial', 'exit', 'measured'")
+
+    @functools.cached_property
+    def route_warning(self) -> str | None:
+        """The warning of a waypoint route that strays from its polygon by more than
+        ``path.deviation``, with the distance and the point; ``None`` when it keeps within it
+        (or the path is not a waypoint route)."""
+        spec = self.scenario.path
+        if spec.kind != "waypoints":
+            return None
+        d, at = spec.deviation_from_polygon()
+        if d <= spec.deviation:
+            return None
+        how = ("the rounded polygon" if spec.corner_radius else
+               "the polygon of its points (a spline through sparse corners swings wide)")
+        fix = ("" if spec.corner_radius else
+               "; path.corner_radius > 0 keeps the route to the legs, with rounded corners")
+        return (f"the waypoint route strays {d:.3g} m from {how} at ({at[0]:.3g}, "
+                f"{at[1]:.3g}), more than path.deviation = {spec.deviation:g} m{fix}")
 
     def exit_state(self) -> tuple[float, float]:
         """The bound state at the end of a completed stable phase: ``Vbar = V_T``, all in

@@ -17,7 +17,8 @@ import numpy as np
 from .geometry import Geometry
 from .kinematics import blend_state, curve_state, radial_state, sigma
 
-__all__ = ["PATH", "PHASES", "Segment", "Reference", "CURVE_DEGREE", "curve_table", "curve_sample"]
+__all__ = ["PATH", "PHASES", "Segment", "Reference", "CURVE_DEGREE", "curve_table", "curve_sample",
+           "START_ERROR", "anchor_state"]
 
 PATH = None
 """Anchor marker: the desired path ``g(t)`` itself."""
@@ -221,3 +222,17 @@ class Reference:
         t1 = self.t_end if t1 is None else t1
         return sum(max(0.0, min(s.t1, t1) - max(s.t0, t0))
                    for s in self.segments if s.phase == "path")
+
+
+START_ERROR = 0.1
+"""The estimate error (m, each position component) of the default start: a file that writes
+its own region or path and sets neither ``system.x0`` nor ``xhat0`` starts with ``x0`` at the
+reference's start and ``xhat0 = x0 + START_ERROR`` on each position component
+(``||e1(0)|| = ||e2(0)|| = START_ERROR sqrt 2``)."""
+
+
+def anchor_state(geometry: Geometry, depth: float, member: int, t0: float = 0.0) -> np.ndarray:
+    """The full state of the anchor ``depth`` inside member ``member`` of ``F`` at ``t0``
+    (a hold there): the start of an initial plan's reference for ``depth = design.cushion``."""
+    probe = Reference(geometry, [Segment(t0, t0 + 1.0, depth, depth, "hold", member=member)])
+    return probe.sample([t0])[0][0]

@@ -5,6 +5,7 @@ import tomllib
 import pytest
 
 from planner.keys import KEYS
+from planner.problem import as_problem
 from planner.scenario import (SECTIONS, BUILTIN_SCENARIOS, ScenarioError, load_scenario,
                               scenario_to_toml)
 
@@ -36,8 +37,13 @@ def test_a_region_away_from_the_origin_moves_the_initial_state_into_it(tmp_path)
     f.write_text(ELLIPSE.replace("center = [0.0, 0.0]\nsemi", "center = [6.0, 1.0]\nsemi")
                  .replace("radius = 2.0", "center = [6.0, 1.0]\nradius = 2.0"))
     sc = load_scenario(f)
-    assert sc.system.x0[:2] == pytest.approx((6.0, 1.0))
-    assert sc.system.xhat0[:2] == pytest.approx((6.1, 1.1))   # the default offset kept
+    # the reference's start: the anchor at the cushion depth (0.9 of the ellipse's 0.7 m
+    # depth) inside F, the estimate 0.1 m off on each position component (issue 31)
+    pb = as_problem(sc)
+    assert sc.system.x0 == pytest.approx(tuple(pb.reference_start))
+    assert pb.geometry.contains(sc.system.x0[:2], 0.0)
+    assert sc.system.xhat0[:2] == pytest.approx((sc.system.x0[0] + 0.1, sc.system.x0[1] + 0.1))
+    assert set(sc.derived) == {"design.cushion", "system.x0", "system.xhat0"}
 
 
 def test_an_error_on_a_key_the_file_does_not_set_says_it_is_the_default(tmp_path):

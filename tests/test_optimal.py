@@ -145,8 +145,10 @@ def test_a_region_too_small_for_the_initial_errors_is_infeasible_with_its_number
     assert main(["two-zones", "--design", "nlp", "--transitions", "optimal", "--runs", "1",
                  "--no-figures", "--out", str(out)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "cannot be certified inside F from ||e1|| = 1.288" in err[0]
+    assert len(err) == 1 and ("cannot be certified inside F from the initial errors "
+                              "||e1(0)|| = ||xhat0 - x_d(0)|| = 1.288") in err[0]
     assert "deepest point (depth 0.55 m)" in err[0] and not out.exists()
+    assert "the plan starts its reference at x_d(0) = [" in err[0] and "system.x0" in err[0]
 
 
 def test_remeasure_takes_the_optimal_family():

@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from ..policy import FailureKind, PlanningError
 
 __all__ = ["Diagnosis", "diagnose", "planning_error", "SPEED_PEAK", "ACCEL_PEAK"]
@@ -85,8 +87,12 @@ def diagnose(problem, bm, E1: float, E2: float, start: str, vmax=None,
         return Diagnosis(f"the excursion needs {need:.3g} s to reach the path and return "
                          f"{limits} but the max dwell is {Tmax:.3g} s: raise the limits or V_M",
                          True)
-    return Diagnosis(f"no certified plan found from ||e1|| = {E1:.4g}, ||e2|| = {E2:.4g} "
-                     f"(max dwell {Tmax:.3g} s, transitions need at least {need:.3g} s)", False)
+    exit_state = np.allclose((E1, E2), pb.exit_state(), rtol=1e-9, atol=1e-12)
+    source = (pb.describe_errors(E1, E2, "exit") if exit_state else
+              f"the bound state where the excursion starts, ||e1|| = {E1:.4g}, ||e2|| = "
+              f"{E2:.4g}")
+    return Diagnosis(f"no certified plan found from {source} (max dwell {Tmax:.3g} s, "
+                     f"transitions need at least {need:.3g} s)", False)
 
 
 def planning_error(problem, bm, E1, E2, start, vmax, amax, attempts,

@@ -128,8 +128,7 @@ def plan_offline(problem, *, cycles: int | None = None, options: NlpOptions | No
         E1, E2 = pb.initial_errors(pb.point_at_depth(depth))
         hold = float(cbm.hold_time(E1, E2, depth - 2 * options.margin))
         if not math.isfinite(hold):
-            raise PlanningError(f"the initial state cannot be certified inside F: ||e1(0)|| = "
-                                f"{E1:.4g}, ||e2(0)|| = {E2:.4g}, cushion depth {depth:g} m")
+            raise PlanningError(pb.start_failure(E1, E2, depth))
         e1, e2 = ((float(v) for v in cbm.grow(E1, E2, hold)) if hold > 0 else (E1, E2))
         # free transitions: the first stable phase starts at rest, no brake
         pattern = ("R" if options.transitions == "free" else "S") + "XS" * N

@@ -116,8 +116,8 @@ class NlpPolicy(Policy):
             room = R - abs(R - self.depth)
             hold = float(self.cbm.hold_time(e1, e2, room - self.options.margin))
             if not math.isfinite(hold):
-                raise PlanningError(f"the state cannot be certified inside F from ||e1|| = "
-                                    f"{e1:.4g}, ||e2|| = {e2:.4g} at depth {self.depth:.3g} m")
+                raise PlanningError(self.problem.uncertifiable(
+                    e1, e2, t, f"at depth {self.depth:.3g} m"))
             if hold > 0:
                 if abs(self.radial_speed) > 1e-9:
                     raise PlanningError(f"the state is not certainly inside at the end of the "

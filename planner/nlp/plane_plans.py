@@ -233,9 +233,8 @@ class PlanePolicy(Policy):
         e1m, e2m = (float(v) for v in bm.grow(e1, e2, T))
         rest = float(bm.hold_time(e1m, e2m, member.max_depth - opt.margin))
         if not math.isfinite(rest):
-            raise PlanningError(f"the state cannot be certified inside F from ||e1|| = "
-                                f"{e1:.4g}, ||e2|| = {e2:.4g}, even at the deepest point "
-                                f"(depth {member.max_depth:.3g} m)")
+            raise PlanningError(pb.uncertifiable(e1, e2, t, f"even at the deepest point "
+                                                         f"(depth {member.max_depth:.3g} m)"))
         self.state = PlaneStart.rest(tuple(deep))
         pre = [move] + ([hold_segment(t + T, t + T + rest, deep, self.member,
                                       member.max_depth)] if rest else [])
@@ -261,9 +260,8 @@ class PlanePolicy(Policy):
         depth = member.max_depth
         rest = float(bm.hold_time(e1m, e2m, depth - opt.margin))
         if not math.isfinite(rest):
-            raise PlanningError(f"the state cannot be certified inside F from ||e1|| = "
-                                f"{e1:.4g}, ||e2|| = {e2:.4g}, even at the deepest point "
-                                f"(depth {depth:.3g} m)")
+            raise PlanningError(pb.uncertifiable(e1, e2, t, f"even at the deepest point "
+                                                         f"(depth {depth:.3g} m)"))
         pre = [Segment(s0, s0 + h, None, None, "hold", member=self.member,
                        curve=tuple(tuple(map(float, c)) for c in cc))
                for s0, h, cc in member.move(a, deep, t, T)]
@@ -405,8 +403,7 @@ def plan_offline_plane(problem, *, cycles: int | None = None, options: NlpOption
         E1, E2 = pb.initial_errors(pb.point_at_depth(depth, 0.0, member))
         hold = float(bm.hold_time(E1, E2, depth - 2 * options.margin))
         if not math.isfinite(hold):
-            raise PlanningError(f"the initial state cannot be certified inside F: ||e1(0)|| = "
-                                f"{E1:.4g}, ||e2(0)|| = {E2:.4g}, cushion depth {depth:g} m")
+            raise PlanningError(pb.start_failure(E1, E2, depth))
         e1, e2 = ((float(v) for v in bm.grow(E1, E2, hold)) if hold > 0 else (E1, E2))
         pattern = "R" + "XS" * N
         pre = rest_segments(pb.geometry, 0.0, hold, point, member, depth) if hold > 0 else []

@@ -55,6 +55,7 @@ def mocap_rectangle() -> Scenario:
                       corner_radius=0.3),
         path=PathSpec(kind="waypoints", points=((-2.6, -2.0), (2.6, -2.0), (2.6, 2.0),
                                                 (-2.6, 2.0)), speed=1.2, closed=True,
+                      deviation=1.1,      # a round loop through 4 points, 1.03 m off them
                       others="heading"),
         design=DesignSettings(partition=(0.3, 0.4, 0.3), cushion=0.9, alpha=0.1,
                               exit_depth=0.0, cycles=6),
@@ -111,6 +112,7 @@ def convoy() -> Scenario:
                       corner_radius=0.3, motion=Motion(kind="linear", velocity=(0.25, 0.0))),
         path=PathSpec(kind="waypoints", points=((-2.6, -2.0), (2.6, -2.0), (2.6, 2.0),
                                                 (-2.6, 2.0)), speed=1.2, closed=True,
+                      deviation=1.1,      # a round loop through 4 points, 1.03 m off them
                       others="heading", frame="region"),
         design=DesignSettings(partition=(0.3, 0.4, 0.3), cushion=0.9, alpha=0.1,
                               exit_depth=0.0, cycles=6),

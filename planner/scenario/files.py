@@ -10,6 +10,8 @@ from dataclasses import fields
 from pathlib import Path as FilePath
 from typing import Any
 
+import numpy as np
+
 from .builtin import BUILTIN_SCENARIOS
 from .model import SECTIONS, Scenario
 from .sections import DISTURBANCE_KEYS
@@ -170,7 +172,7 @@ def fit_defaults(data: dict, base: Scenario) -> Scenario:
         for (sec, key), value in derived.items():
             trial.setdefault(sec, {})[key] = value
         try:
-            return scenario_from_dict(trial, base=base)
+            sc = scenario_from_dict(trial, base=base)
         except ScenarioError as exc:
             field_name = str(exc).split(" = ")[0].split(": ")[0]
             sec, _, key = field_name.partition(".")
@@ -183,7 +185,46 @@ def fit_defaults(data: dict, base: Scenario) -> Scenario:
                                     f"paper-simulation's default; set {key} in [{sec}])"
                                     ) from None
             derived.update(fit)
+            continue
+        notes = {f"{sec}.{key}": _DERIVED.get((sec, key), "derived from the file's geometry")
+                 for sec, key in derived}
+        own_geometry = any(k in data for k in ("region", "regions", "path"))
+        if own_geometry and not {"x0", "xhat0"} & given.get("system", set()):
+            sc, notes = _start_at_reference(sc, trial, base, notes)
+        return sc.with_derived(notes) if notes else sc
     raise ScenarioError("scenario: the defaults could not be fitted to the geometry")
+
+
+_DERIVED = {("design", "cushion"): "not in the file: a fraction of F's depth",
+            ("system", "x0"): "not in the file: moved to F's deepest point",
+            ("system", "xhat0"): "not in the file: moved with x0"}
+
+
+def _start_at_reference(sc: Scenario, trial: dict, base: Scenario, notes: dict):
+    """The default start of a file with its own geometry and no ``x0`` nor ``xhat0``: ``x0``
+    at the reference's start ``x_d(0)`` (the anchor at the cushion depth), ``xhat0`` at
+    ``x0 + START_ERROR`` on each position component. Returns ``(scenario, notes)``; the
+    scenario as it was when that start does not pass the checks."""
+    from ..geometry import Geometry
+    from ..reference import START_ERROR, anchor_state
+
+    geo = Geometry.of_scenario(sc)
+    pos = list(sc.system.position)
+    member = int(geo.nearest_member(np.asarray(sc.system.x0, float)[pos], 0.0))
+    x0 = [float(v) for v in anchor_state(geo, sc.design.cushion, member)]
+    xhat0 = list(x0)
+    for i in pos:
+        xhat0[i] += START_ERROR
+    system = dict(trial.get("system", {}), x0=x0, xhat0=xhat0)
+    try:
+        moved = scenario_from_dict({**trial, "system": system}, base=base)
+    except ScenarioError:
+        return sc, notes
+    return moved, {**notes,
+                   "system.x0": "not in the file: the reference's start x_d(0), at the "
+                                "cushion depth inside F",
+                   "system.xhat0": f"not in the file: x0 + {START_ERROR:g} m on each position "
+                                   f"component (a small estimate error)"}
 
 
 def _fitting(trial: dict, base: Scenario, sec: str, key: str, tried):
@@ -301,7 +342,7 @@ def _toml_value(v: Any) -> str:
     raise TypeError(f"cannot write {v!r} as TOML")
 
 
-def _toml_table(header: str, table: dict) -> list:
+def _toml_table(header: str, table: dict, notes: dict | None = None) -> list:
     from ..keys import unit_of
 
     section = header.strip("[]")
@@ -311,7 +352,8 @@ def _toml_table(header: str, table: dict) -> list:
         if v is None:
             lines.append(f"# {key} is not set" + (f" ({unit})" if unit else ""))
         else:
-            lines.append(f"{key} = {_toml_value(v)}" + (f"  # {unit}" if unit else ""))
+            note = "; ".join(x for x in (unit, (notes or {}).get(f"{section}.{key}")) if x)
+            lines.append(f"{key} = {_toml_value(v)}" + (f"  # {note}" if note else ""))
     return lines
 
 
@@ -346,7 +388,7 @@ def scenario_to_toml(sc: Scenario) -> str:
             lines += _toml_table(f"[{name}]", {f.name: (dict(getattr(sec, f.name))
                                                          if f.name == "parameters"
                                                          else getattr(sec, f.name))
-                                                for f in fields(sec)})
+                                                for f in fields(sec)}, sc.derived)
     return "\n".join(lines) + "\n"
 
 

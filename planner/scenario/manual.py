@@ -58,7 +58,9 @@ def scenario_reference() -> str:
         "prints a built-in one: " + ", ".join(f"`{n}`" for n in BUILTIN_SCENARIOS) + "). "
         "A key or a section the file leaves out takes `paper-simulation`'s value, the "
         "default column, except `design.cushion` and `system.x0`/`xhat0` when those do not "
-        "fit the file's region (they are then derived from it, see their rows); an error "
+        "fit the file's region (they are then derived from it, see their rows), and "
+        "`system.x0`/`xhat0` in a file with a region or path of its own (they start at the "
+        "reference's start, `--show-scenario` notes it); an error "
         "on a key the file does not set says so. Unknown keys are refused with the closest "
         "name. Units: m, s, rad (never degrees), m/s, m/s^2, m^2 for `V`.",
         "",

@@ -193,7 +193,23 @@ class Scenario:
                 was = motion_from(kw.get("motion", current.motion))
                 kw["motion"] = Motion(**sub) if was is None else dataclasses.replace(was, **sub)
             direct[sec] = dataclasses.replace(current, **kw)
-        return dataclasses.replace(self, **direct)
+        out = dataclasses.replace(self, **direct)
+        kept = {k: v for k, v in self.derived.items()
+                if k not in given and k.split(".")[0] not in given}
+        return out.with_derived(kept) if kept else out
+
+    @property
+    def derived(self) -> dict:
+        """The keys that the file did not set and whose values were derived from its
+        geometry instead of taken from ``paper-simulation`` (``{"section.key": how}``;
+        :func:`~planner.scenario.load_scenario`); ``scenario_to_toml`` writes ``how`` as a
+        comment. Not part of the scenario's value: equal scenarios may differ here."""
+        return dict(getattr(self, "_derived", {}))
+
+    def with_derived(self, notes: dict) -> Scenario:
+        """This scenario with the notes of :attr:`derived` set to ``notes``."""
+        object.__setattr__(self, "_derived", dict(notes))
+        return self
 
     def _check_region_speed(self):
         """The reference rides in a moving ``F`` in its stable phases: limits set must exceed

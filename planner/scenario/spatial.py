@@ -35,7 +35,8 @@ REGION_KEYS = {"disk": ("center", "radius"),
 
 PATH_KEYS = {"circle": ("center", "radius", "rate", "phase", "others"),
              "lemniscate": ("center", "half_width", "rate", "phase", "angle", "others"),
-             "waypoints": ("points", "speed", "closed", "others")}
+             "waypoints": ("points", "speed", "closed", "corner_radius", "deviation",
+                           "others")}
 """The keys of each path kind (besides ``kind`` and ``frame``, which every kind takes)."""
 
 
@@ -329,6 +330,13 @@ class PathSpec:
     closed : bool
         Waypoints: a closed route (followed lap after lap) or an open one (followed once: the
         mission may not be longer).
+    corner_radius : float
+        Waypoints: 0 for the spline through the points; > 0 for a route along the polygon's
+        straight legs with each corner rounded by an arc of this radius (m), the spline then
+        running through knots on the legs and the arcs (:mod:`planner.routes`).
+    deviation : float
+        Waypoints: how far (m) the route may stray from its polygon (the legs, and the arcs
+        when rounded) before :meth:`planner.problem.Problem.route_warning` says so.
     others : "polar-angle", "heading" or list of float
         The non-position components of ``g(t)``: the polar angle of ``g(t)`` about the circle's
         centre (circle only, one component; the heading of the paper's simulation), the path's
@@ -348,6 +356,8 @@ class PathSpec:
     points: tuple = ()
     speed: float = 1.0
     closed: bool = True
+    corner_radius: float = 0.0
+    deviation: float = 0.2
     others: Any = "polar-angle"
     frame: str = "world"
 
@@ -378,6 +388,10 @@ class PathSpec:
             if not isinstance(self.closed, bool):
                 fail("path.closed", self.closed, f"must be true or false (got "
                                                   f"{type_name(self.closed)})")
+            object.__setattr__(self, "corner_radius", finite("path.corner_radius",
+                                                              self.corner_radius, low=0.0))
+            object.__setattr__(self, "deviation", finite("path.deviation", self.deviation,
+                                                          low=0.0, low_open=True))
         if isinstance(self.others, str):
             choice("path.others", self.others, ("polar-angle", "heading"))
             if self.others == "polar-angle" and kind != "circle":
@@ -405,8 +419,32 @@ class PathSpec:
             build = lambda: paths.Lemniscate(self.center, self.half_width, self.rate,  # noqa
                                              self.phase, self.angle)
         else:
-            build = lambda: paths.WaypointRoute(self.points, self.speed, self.closed)  # noqa
+            build = lambda: paths.WaypointRoute(self.knots(), self.speed, self.closed)  # noqa
         return built("path", build)
+
+    def knots(self) -> tuple:
+        """Waypoints: the points the spline runs through, the waypoints themselves or, with a
+        ``corner_radius``, knots along the legs and the corner arcs
+        (:func:`planner.routes.fillet_route`)."""
+        if not self.corner_radius:
+            return self.points
+        from ..routes import fillet_route
+
+        return tuple(map(tuple, fillet_route(self.points, self.corner_radius, self.closed)))
+
+    def deviation_from_polygon(self, samples: int = 20000) -> tuple[float, tuple]:
+        """Waypoints: the largest distance of the route from its polygon (the legs, and the
+        arcs when rounded) over ``samples`` points of a lap (of the whole open route), and the
+        point where it is reached (:func:`planner.routes.route_deviation`)."""
+        import numpy as np
+
+        from ..routes import route_deviation
+
+        g = self.shape()
+        span = g.period if self.closed else g.duration
+        X = g.position(np.linspace(0.0, span, samples + 1))
+        d, at = route_deviation(X, self.points, self.corner_radius, self.closed)
+        return d, (float(at[0]), float(at[1]))
 
     def as_dict(self) -> dict:
         """The keys of its kind and the frame, as the TOML writes them."""
