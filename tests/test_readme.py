@@ -16,9 +16,10 @@ TESTED = {
     README: ("my-ellipse",),
     USAGE: ("dwellplan.plan(", "planner.plan(", "record_solves", "sweep(", "[grid]"),
     ROOT / "docs" / "own_dynamics.md": ('drift = "expression"', "System("),
+    ROOT / "docs" / "own-lab.md": ("[region]", "dwellplan.load_scenario("),
 }
 """Per page, a string of each Python and TOML block a test runs (the tests here find their
-block by it; tests/test_drift.py runs own_dynamics.md's)."""
+block by it; tests/test_drift.py runs own_dynamics.md's, tests/test_own_lab.py own-lab.md's)."""
 
 
 def _blocks(kind: str, page: Path = README) -> list[str]:
