@@ -114,3 +114,20 @@ def test_bad_corner_radii_are_one_line_errors():
         _lab(corner_radius=-0.1)
     with pytest.raises(ScenarioError, match=r"^path\.deviation = 0(\.0)?: must be > 0$"):
         _lab(deviation=0.0)
+
+
+def test_optimize_prints_the_route_warning_with_its_numbers(tmp_path):
+    import subprocess
+    import sys
+
+    f = tmp_path / "sparse.toml"
+    f.write_text('[region]\nkind = "rectangle"\ncenter = [2.0, 1.5]\nsize = [4.0, 3.0]\n'
+                 'corner_radius = 0.25\n[path]\nkind = "waypoints"\npoints = '
+                 + str([list(p) for p in SPARSE]) + '\nspeed = 1.0\nothers = "heading"\n')
+    r = subprocess.run([sys.executable, "-m", "dwellplan", str(f), "--design", "smootherstep",
+                        "--runs", "1", "--duration", "1", "--no-figures"],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    line, = [ln for ln in r.stderr.splitlines() if "RouteWarning" in ln]
+    assert line.startswith("optimize: warning: RouteWarning: sparse: the waypoint route strays "
+                           "0.893 m from the polygon")
