@@ -73,15 +73,19 @@ class Failure:
         The time it fails (s); for a whole phase, its start; ``inf`` for the limits.
     message : str
         One line with its numbers.
+    hint : str
+        What to change, when the failure is the start's (the initial errors, the start the
+        plan expects and the keys to set); ``str()`` appends it to the message.
     """
 
     condition: Condition
     cause: Cause
     t: float
     message: str
+    hint: str = ""
 
     def __str__(self) -> str:
-        return self.message
+        return f"{self.message}; {self.hint}" if self.hint else self.message
 
 
 @dataclass(frozen=True)
@@ -173,7 +177,7 @@ class Certificate:
 
     def summary(self) -> dict:
         """JSON-ready summary: passed, margins, failures, peaks."""
-        lines = [f.message for f in self.failures]
+        lines = [str(f) for f in self.failures]     # with the hint of a start
         if self.more_failures:
             lines.append(f"... and {self.more_failures} more failures after these")
         return {"passed": bool(self.passed), "margins": self.margins.as_dict(),
@@ -285,9 +289,8 @@ def _at_the_start(failure: Failure, pb, E1_0: float, E2_0: float) -> Failure:
     start the plan expects and the keys to set."""
     if failure.condition != Condition.STABLE_INSIDE or failure.t > 1e-12:
         return failure
-    return replace(failure, message=f"{failure.message}, from "
-                                    f"{pb.describe_errors(E1_0, E2_0, 'initial')}; "
-                                    f"{pb.start_advice()}")
+    return replace(failure, hint=f"from {pb.describe_errors(E1_0, E2_0, 'initial')}; "
+                                 f"{pb.start_advice()}")
 
 
 def phase_intervals(reference: Reference):

@@ -81,7 +81,8 @@ class Plan:
     def __repr__(self) -> str:
         cert = self.certificate
         verdict = ("certified" if cert.passed
-                   else f"NOT certified: {cert.failures[0] if cert.failures else 'failed'}")
+                   else f"NOT certified: "
+                        f"{cert.failures[0].message if cert.failures else 'failed'}")
         return (f"Plan({self.scenario.name!r}, design={self.design!r}, "
                 f"excursions={self.excursions}, duration={self.duration:.4g} s, "
                 f"on_path_share={self.on_path_share:.4f}, {verdict})")

@@ -137,8 +137,14 @@ def test_defaults_fit_where_the_region_is_at_time_zero(tmp_path):
                  "[path]\nradius = 3.5\nrate = 0.35\n")
     sc = load_scenario(f)
     centre = 1.5 * np.array([math.cos(1.0), math.sin(1.0)])     # the disk's centre at t = 0
-    np.testing.assert_allclose(sc.system.x0[:2], centre, atol=1e-12)
-    assert float(sc.shapes.region.signed_distance(np.array(sc.system.x0[:2]), 0.0)) == -1.0
+    # the file has its own region and path: the state starts at the reference's start, 0.9 m
+    # (the cushion) inside the unit disk where it is at t = 0, on its radius towards g(0) =
+    # (3.5, 0) (issue 31)
+    g0 = np.array([3.5, 0.0])
+    start = centre + 0.1 * (g0 - centre) / np.linalg.norm(g0 - centre)
+    np.testing.assert_allclose(sc.system.x0[:2], start, atol=1e-9)
+    depth = float(sc.shapes.region.signed_distance(np.array(sc.system.x0[:2]), 0.0))
+    assert depth == pytest.approx(-0.9, abs=1e-9)
 
 
 # -- compiled shapes against closed forms -----------------------------------------------------

@@ -121,8 +121,10 @@ def test_the_certificate_of_the_first_stable_phase_names_the_start(lab):
         p = planner.plan(far, "smootherstep", cycles=1)
     first = p.certificate.failures[0]
     assert first.t == 0.0 and "never certainly inside" in first.message
-    assert "from the initial errors ||e1(0)||" in first.message and "system.x0" in first.message
-    later = [f.message for f in p.certificate.failures[1:]]
+    assert "from the initial errors ||e1(0)||" in str(first) and "system.x0" in first.hint
+    assert str(first) in p.certificate.summary()["failures"][0]     # the plan file has it too
+    assert "system.x0" not in repr(p)                  # the plan's repr stays one short line
+    later = [str(f) for f in p.certificate.failures[1:]]
     assert later and not any("system.x0" in m for m in later)
 
 
