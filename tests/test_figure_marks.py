@@ -62,3 +62,18 @@ def test_the_trajectory_legend_leaves_a_rounded_rectangle_and_its_route_uncovere
     assert box.x0 >= frame.x1                                 # right of the route's corners
     edges = np.concatenate([image[:, 0, :3], image[:, -1, :3], image[0, :, :3], image[-1, :, :3]])
     assert edges.min() > 0.99                                 # nothing cut at the file's edges
+
+
+def test_the_commands_figures_hold_their_legends(tmp_path):
+    """optimize's trajectory.png, z_norm.png and lyapunov.png: nothing cut at the edges (the
+    legends right of the axes are inside the files)."""
+    from dwellplan.cli import main
+
+    out = tmp_path / "out"
+    assert main(["mocap-rectangle", "--design", "smootherstep", "--runs", "1", "--duration",
+                 "2", "--out", str(out)]) == 0
+    for name in ("trajectory.png", "z_norm.png", "lyapunov.png"):
+        image = mpimg.imread(out / name)
+        edges = np.concatenate([image[:, 0, :3], image[:, -1, :3], image[0, :, :3],
+                                image[-1, :, :3]])
+        assert edges.min() > 0.99, name
