@@ -46,7 +46,6 @@ def both_designs(scenario="paper-simulation", *, seed: int = 0, duration: float 
     fig.suptitle(f"{cmp.scenario.name}, seed {seed}, {duration:g} s: the reference leaves F "
                  f"(grey) for the path (dashed) and comes back before V reaches V_M",
                  fontsize=8)
-    fig.tight_layout()
     return fig, cmp
 
 
@@ -83,7 +82,6 @@ def moving_region(scenario="carrier", *, seed: int = 0, duration: float | None =
     fig.suptitle(f"{cmp.scenario.name}, seed {seed}, {span:g} s: F (a disk) orbits; the "
                  f"reference leaves F(t) for the path (dashed) and comes back into it",
                  fontsize=8)
-    fig.tight_layout()
     return fig, cmp
 
 

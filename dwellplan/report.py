@@ -421,7 +421,6 @@ def _figures_png(cmp: Comparison) -> dict:
         for ax, name in zip(axes.ravel(), names):
             draw(cmp.logs[name][0], pb, ax=ax, title=f"{pb.name}: {name} (seed "
                                                     f"{cmp.logs[name][0].seed})")
-        fig.tight_layout()
         out[f"{key}.png"] = figure_png(fig)
     return out
 

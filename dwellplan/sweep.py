@@ -595,7 +595,6 @@ class SweepResult:
         ax.set_title(f"{self.spec.name}: {self.spec.scenario.name}, {len(self.spec.seeds)} "
                      f"seeds per point", fontsize=10)
         ax.legend(fontsize=7, loc="best")
-        fig.tight_layout()
         return figure_png(fig)
 
     def summary(self) -> str:

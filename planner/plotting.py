@@ -27,10 +27,12 @@ COLORS = {"smootherstep": "tab:orange", "nlp": "tab:blue", "nlp-offline": "tab:b
 
 def new_figure(rows: int = 1, cols: int = 1, *, figsize=(6, 4)):
     """A figure and its axes (an array ``rows x cols``) made without pyplot: rendering it
-    (:func:`figure_png`) touches no backend and no global state."""
+    (:func:`figure_png`) touches no backend and no global state. Its layout is constrained,
+    so that a legend outside one axes (:func:`outside_legend`) pushes its neighbour aside
+    instead of lying under it (``fig.tight_layout()`` would undo that)."""
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=figsize)
+    fig = Figure(figsize=figsize, layout="constrained")   # room for the outside legends
     return fig, fig.subplots(rows, cols, squeeze=False)
 
 

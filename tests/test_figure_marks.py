@@ -77,3 +77,13 @@ def test_the_commands_figures_hold_their_legends(tmp_path):
         edges = np.concatenate([image[:, 0, :3], image[:, -1, :3], image[0, :, :3],
                                 image[-1, :, :3]])
         assert edges.min() > 0.99, name
+
+
+def test_a_legend_outside_one_axes_does_not_lie_under_its_neighbour(run):
+    sc, log = run
+    fig, axes = plotting.new_figure(1, 2, figsize=(12, 4.5))
+    plotting.plot_trajectory(log, sc, ax=axes[0, 0])
+    plotting.plot_lyapunov(log, sc, ax=axes[0, 1])
+    plotting.figure_png(fig)
+    legend = axes[0, 0].get_legend().get_window_extent()
+    assert legend.x1 <= axes[0, 1].get_tightbbox().x0      # the neighbour is pushed aside
