@@ -36,7 +36,7 @@ def both_designs(scenario="paper-simulation", *, seed: int = 0, duration: float 
     from .report import compare
 
     cmp = compare(scenario, seeds=[seed], duration=duration, offline=False)
-    fig, axes = new_figure(1, 2, figsize=(9.5, 4.8))
+    fig, axes = new_figure(1, 2, figsize=(12.5, 4.8))
     for ax, name in zip(axes[0], ("smootherstep", "nlp")):
         f = cmp.figures[name]
         plot_trajectory(cmp.logs[name][0], cmp.problem, ax=ax,
@@ -46,7 +46,6 @@ def both_designs(scenario="paper-simulation", *, seed: int = 0, duration: float 
     fig.suptitle(f"{cmp.scenario.name}, seed {seed}, {duration:g} s: the reference leaves F "
                  f"(grey) for the path (dashed) and comes back before V reaches V_M",
                  fontsize=8)
-    fig.tight_layout()
     return fig, cmp
 
 
@@ -69,7 +68,7 @@ def moving_region(scenario="carrier", *, seed: int = 0, duration: float | None =
     from .report import compare
 
     cmp = compare(scenario, seeds=[seed], duration=duration, offline=False)
-    fig, axes = new_figure(2, 2, figsize=(10, 10))
+    fig, axes = new_figure(2, 2, figsize=(13.5, 10))
     for col, name in enumerate(("smootherstep", "nlp")):
         f = cmp.figures[name]
         head = f"reference on the path {f.on_path_share:.0%}, {f.violations} violations"
@@ -83,7 +82,6 @@ def moving_region(scenario="carrier", *, seed: int = 0, duration: float | None =
     fig.suptitle(f"{cmp.scenario.name}, seed {seed}, {span:g} s: F (a disk) orbits; the "
                  f"reference leaves F(t) for the path (dashed) and comes back into it",
                  fontsize=8)
-    fig.tight_layout()
     return fig, cmp
 
 

@@ -9,7 +9,7 @@ are the sharpest valid ones: a plan certified here is safe for every disturbance
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from enum import Enum, IntEnum
 
 import numpy as np
@@ -73,15 +73,19 @@ class Failure:
         The time it fails (s); for a whole phase, its start; ``inf`` for the limits.
     message : str
         One line with its numbers.
+    hint : str
+        What to change, when the failure is the start's (the initial errors, the start the
+        plan expects and the keys to set); ``str()`` appends it to the message.
     """
 
     condition: Condition
     cause: Cause
     t: float
     message: str
+    hint: str = ""
 
     def __str__(self) -> str:
-        return self.message
+        return f"{self.message}; {self.hint}" if self.hint else self.message
 
 
 @dataclass(frozen=True)
@@ -173,7 +177,7 @@ class Certificate:
 
     def summary(self) -> dict:
         """JSON-ready summary: passed, margins, failures, peaks."""
-        lines = [f.message for f in self.failures]
+        lines = [str(f) for f in self.failures]     # with the hint of a start
         if self.more_failures:
             lines.append(f"... and {self.more_failures} more failures after these")
         return {"passed": bool(self.passed), "margins": self.margins.as_dict(),
@@ -278,6 +282,15 @@ def crossing_rates(bm: BoundModel, region, pos, vel, sd, E1, E2, phase, t=None):
     rate = np.where(out, outward, inward)
     k = int(np.argmin(rate))
     return float(rate[k]), int(idx[k])
+
+
+def _at_the_start(failure: Failure, pb, E1_0: float, E2_0: float) -> Failure:
+    """A failure of the first stable phase from the initial errors, with those errors, the
+    start the plan expects and the keys to set."""
+    if failure.condition != Condition.STABLE_INSIDE or failure.t > 1e-12:
+        return failure
+    return replace(failure, hint=f"from {pb.describe_errors(E1_0, E2_0, 'initial')}; "
+                                 f"{pb.start_advice()}")
 
 
 def phase_intervals(reference: Reference):
@@ -480,6 +493,9 @@ def certify(reference: Reference, problem, E1_0: float, E2_0: float, *,
                                         f"condition 4: peak {name} {peak:.4g} exceeds the limit "
                                         f"{lim:g}"))
     failures.sort(key=lambda f: f.t)   # earliest first: the cause before its consequences
+    if first_stable_relaxed and abs(t0) < 1e-12 and not np.allclose(
+            (E1_0, E2_0), pb.exit_state(), rtol=1e-9, atol=1e-12):
+        failures = [_at_the_start(f, pb, E1_0, E2_0) for f in failures]
     more = 0
     if len(failures) > 6:   # a failure early in a plan cascades through the later phases
         failures, more = failures[:5], len(failures) - 5

@@ -11,6 +11,7 @@ from ..certificate import certify, phase_intervals
 from ..policy import FailureKind, PhaseRecord, PlanningError, PlanningWarning, Policy
 from ..problem import as_problem
 from ..reference import Reference, Segment
+from ..scenario import ScenarioError
 from .cache import nominal_start, program
 from .diagnose import planning_error
 from .ladder import climb
@@ -72,6 +73,9 @@ class NlpPolicy(Policy):
         super().__init__(problem)
         pb = self.problem
         self.options = options or NlpOptions()
+        refusal = pb.family_error(self.options.transitions)
+        if refusal is not None:
+            raise ScenarioError(refusal)
         step = self.options.remeasure
         if step is not None and step < pb.scenario.simulation.dt:
             raise ValueError(f"remeasure = {step:g} s is shorter than the simulation step "
@@ -112,8 +116,8 @@ class NlpPolicy(Policy):
             room = R - abs(R - self.depth)
             hold = float(self.cbm.hold_time(e1, e2, room - self.options.margin))
             if not math.isfinite(hold):
-                raise PlanningError(f"the state cannot be certified inside F from ||e1|| = "
-                                    f"{e1:.4g}, ||e2|| = {e2:.4g} at depth {self.depth:.3g} m")
+                raise PlanningError(self.problem.uncertifiable(
+                    e1, e2, t, f"at depth {self.depth:.3g} m"))
             if hold > 0:
                 if abs(self.radial_speed) > 1e-9:
                     raise PlanningError(f"the state is not certainly inside at the end of the "
