@@ -37,8 +37,10 @@ def _parser() -> argparse.ArgumentParser:
         "certify them, and compare the NLP design with the paper's smootherstep design in "
         "closed loop. It prints a table of both designs' figures; it writes files only with "
         "--out (or --report): without them nothing is written."), epilog=(
-        "Exit status: 0 done; 2 bad input or an infeasible scenario; 3 solver failure; "
-        "1 internal error. Errors are one line on stderr and leave no files behind."))
+        "Exit status: 0 done; 2 bad input or an infeasible scenario; 3 solver failure (a "
+        "part that neither design certifies; what finished is written); 1 internal error. "
+        "Errors are one line on stderr. Where the NLP finds no certified plan at a switch it "
+        "flies a certified fallback, warns and counts it (the fallbacks row)."))
     p.add_argument("scenario", nargs="?", default="paper-simulation",
                    help="a TOML file or a built-in name (default: paper-simulation)")
     p.add_argument("--version", action="version", version=f"optimize (dwellplan) {_version()}")
@@ -190,8 +192,11 @@ def main(argv=None) -> int:
     """Run the command; returns the exit status.
 
     0 done; 1 a bug (one line, the traceback with ``--verbose``); 2 bad input or an
-    infeasible scenario; 3 a solver failure. Errors are one line on stderr, and nothing is
-    written unless the run succeeds.
+    infeasible scenario; 3 a solver failure. Errors are one line on stderr. The NLP runs
+    with ``on_failure="fallback"`` (:mod:`planner.nlp.fallback`): a part of it that neither
+    design certifies (a closed loop with nothing certified to fly at a switch, an offline
+    plan) exits 2 (infeasible) or 3 (solver) after the parts that finished are written;
+    any other error writes nothing.
     """
     try:
         args = _parser().parse_args(argv)
@@ -271,6 +276,7 @@ def _run(args, client=None) -> int:
             raise _InputError("--remeasure needs --transitions free or optimal (checkpoints cut "
                               "a stable phase where the reference holds at rest)")
         options = NlpOptions(transitions=args.transitions, remeasure=args.remeasure,
+                             on_failure="fallback",
                              solver_options=({"ipopt.print_level": 5, "print_time": True}
                                              if args.verbose else {}))
         if args.codegen is not None:
@@ -283,6 +289,7 @@ def _run(args, client=None) -> int:
     import matplotlib
 
     matplotlib.use("Agg")    # the command draws only into files
+    from planner.nlp.fallback import FallbackWarning
     from sim.closed_loop import SimulationError
 
     from .report import compare, thin_margins, write_outputs
@@ -318,7 +325,9 @@ def _run(args, client=None) -> int:
         except ScenarioError as exc:
             return _fail(EXIT_INPUT, f"{exc}; nothing written")
         # everything printed after the writing is made before it: a bug here writes nothing
-        notes = skipped + [f"{w.category.__name__}: {w.message}" for w in caught]
+        notes = skipped + _fallback_notes(cmp, caught) + [
+            f"{w.category.__name__}: {w.message}" for w in caught
+            if not issubclass(w.category, FallbackWarning)]
         said = chatter.getvalue().splitlines()
         if said:
             notes.append(f"the solver printed {len(said)} line(s) of messages (for example "
@@ -335,7 +344,35 @@ def _run(args, client=None) -> int:
     print(table)
     for path in out:
         print(f"wrote {path}")
+    if cmp.failures:      # what finished is written; the part that did not is the error
+        part, exc = next(iter(cmp.failures.items()))
+        what = "infeasible scenario" if exc.kind == "infeasible" else "solver failure"
+        kept = "the rest written" if out else "nothing else to write without --out or --report"
+        return _fail(EXIT_INPUT if exc.kind == "infeasible" else EXIT_SOLVER,
+                     f"{what}: {part}: {exc}; {kept}")
     return EXIT_OK
+
+
+def _fallback_notes(cmp, caught) -> list:
+    """One line for the NLP's fallbacks (:mod:`planner.nlp.fallback`): how many switches, in
+    how many runs, by which fallback, and the first one's warning."""
+    from planner.nlp.fallback import FallbackWarning
+
+    said = [w for w in caught if issubclass(w.category, FallbackWarning)]
+    per = cmp.per_run.get("nlp", [])
+    total = sum(f.fallbacks for f in per)
+    if not said and not total:
+        return []
+    rungs = {}
+    for lg in cmp.logs.get("nlp", []):
+        for fb in lg.policy.fallbacks:
+            rung = getattr(fb, "rung", "paper")
+            rungs[rung] = rungs.get(rung, 0) + 1
+    how = ", ".join(f"{k} {v}" for k, v in rungs.items())
+    first = f"; first: {said[0].message}" if said else ""
+    return [f"the NLP found no certified plan at {total} switch(es) in "
+            f"{sum(1 for f in per if f.fallbacks)} of {len(per)} run(s) and flew a certified "
+            f"fallback there ({how}; the 'fallbacks' row; a safety net, not a result){first}"]
 
 
 # -- distributed runs and sweeps -------------------------------------------------------------
@@ -463,7 +500,7 @@ def _table(sc, cmp) -> str:
     names = list(rep["designs"])
     rows = ["on_path_share", "tracked_share", "certified_tracked_share", "avg_max_dwell_s",
             "avg_min_dwell_s", "out_in_ratio", "crossings_per_cycle", "max_V", "violations",
-            "solve_ms_median"]
+            "fallbacks", "solve_ms_median"]
     lines = [f"{sc.name}: {len(cmp.seeds)} runs, disturbance {cmp.disturbance}, tolerance "
              f"{sc.design.tolerance:g} m, objective {sc.design.objective}"
              + (f" ({sc.design.error_model} error model)" if sc.design.objective == "tracked"
@@ -480,9 +517,13 @@ def _table(sc, cmp) -> str:
         lines.append(f"nlp / smootherstep on-path share: "
                      f"{rep['nlp_over_smootherstep_on_path']:.3f}")
     for name, off in rep["offline"].items():
-        lines.append(f"offline {name} plan: certified={off['certified']}, planned on-path share "
-                     f"{off['on_path_share_planned']:.3f}, adversarial closed-loop violations "
-                     f"{off['closed_loop_adversarial']['violations']}")
+        instead = (f" (the {off['replaced_by']} design's plan in place of the NLP's, which "
+                   f"failed: see report.json)" if "replaced_by" in off else "")
+        lines.append(f"offline {name} plan{instead}: certified={off['certified']}, planned "
+                     f"on-path share {off['on_path_share_planned']:.3f}, adversarial "
+                     f"closed-loop violations {off['closed_loop_adversarial']['violations']}")
+    for part in rep.get("failures", {}):
+        lines.append(f"{part}: did not complete (the error below)")
     return "\n".join(lines)
 
 

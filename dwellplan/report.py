@@ -71,6 +71,11 @@ class Comparison:
         Design name -> offline :class:`~planner.plan.Plan`.
     offline_logs : dict
         Design name -> closed-loop runs following the offline plan (adversarial disturbance).
+    failures : dict
+        Part -> :class:`~planner.policy.PlanningError` of what did not complete, with the NLP's
+        ``on_failure="fallback"``: ``"nlp closed loop"`` (a switch where nothing certified
+        was left to fly) or ``"nlp offline"`` (neither design certifies an offline plan).
+        Everything else that completed is kept.
 
     Examples
     --------
@@ -89,6 +94,7 @@ class Comparison:
     offline_logs: dict = field(default_factory=dict)
     seeds: list = field(default_factory=list)
     disturbance: str = "uniform"
+    failures: dict = field(default_factory=dict)
 
     @property
     def scenario(self):
@@ -119,6 +125,12 @@ class Comparison:
                 "on_path_share_planned": p.on_path_share,
                 "closed_loop_adversarial": figures(logs[0], pb).as_dict(),
             }
+            if p.replaces is not None:      # the paper design's plan stands in for the NLP's
+                out["offline"][name]["replaced_by"] = p.design
+                out["offline"][name]["replaced_because"] = p.replaces
+        if self.failures:
+            out["failures"] = {part: " ".join(str(exc).split())
+                               for part, exc in self.failures.items()}
         if "nlp" in self.figures and "smootherstep" in self.figures:
             a = self.figures["smootherstep"].on_path_share
             out["nlp_over_smootherstep_on_path"] = (self.figures["nlp"].on_path_share / a
@@ -213,10 +225,11 @@ def compare(problem, designs=DESIGNS, *, seeds=None, disturbance=None,
     kind = disturbance or sc.disturbance.kind
     cmp = Comparison(pb, fair_limits(pb, None), seeds=seeds, disturbance=kind)
     order = [d for d in ("smootherstep", "nlp") if d in designs]
+    keep = options is not None and options.on_failure == "fallback"
     for name in order:
         try:
             _compare_design(cmp, name, seeds, kind, duration, offline, progress, options,
-                            client)
+                            client, keep)
         except PlanningError as exc:
             if name != "nlp" or options is None or options.on_failure != "warn":
                 raise
@@ -228,8 +241,11 @@ def compare(problem, designs=DESIGNS, *, seeds=None, disturbance=None,
     return cmp
 
 
-def _compare_design(cmp, name, seeds, kind, duration, offline, progress, options, client):
-    """One design of :func:`compare`: its closed loop, figures and offline plan in ``cmp``."""
+def _compare_design(cmp, name, seeds, kind, duration, offline, progress, options, client,
+                    keep=False):
+    """One design of :func:`compare`: its closed loop, figures and offline plan in ``cmp``.
+    With ``keep`` (the NLP's ``on_failure="fallback"``), a part of the NLP that fails goes
+    to ``cmp.failures`` and the other part still runs."""
     pb = cmp.problem
     sc = pb.scenario
     if progress:
@@ -242,6 +258,36 @@ def _compare_design(cmp, name, seeds, kind, duration, offline, progress, options
         factory = Design("nlp", options, lim.speed, lim.accel)
     else:
         factory = Design(name)
+    try:
+        _closed_loop(cmp, name, factory, seeds, kind, duration, client)
+    except PlanningError as exc:
+        if not (keep and name == "nlp"):
+            raise
+        cmp.failures["nlp closed loop"] = exc
+    if offline:
+        if progress:
+            progress(f"offline plan: {name}")
+        kw = {"vmax": cmp.limits.speed, "amax": cmp.limits.accel,
+              "options": options} if name == "nlp" else {}
+        try:
+            with warnings.catch_warnings():   # thin_margins reports it, with the margins
+                warnings.simplefilter("ignore", UncertifiedPlanWarning)
+                p = plan(pb, name, **kw)
+        except PlanningError as exc:
+            if not (keep and name == "nlp"):
+                raise
+            cmp.failures["nlp offline"] = exc
+            return
+        cmp.plans[name] = p
+        cmp.offline_logs[name] = simulate(pb, lambda s, p=p: PlaybackPolicy(s, p),
+                                          seeds=[seeds[0]], disturbance="adversarial",
+                                          duration=playback_duration(
+                                              p, pb.scenario.simulation.dt))
+
+
+def _closed_loop(cmp, name, factory, seeds, kind, duration, client):
+    """The closed-loop runs of one design of :func:`compare`, their figures in ``cmp``."""
+    pb = cmp.problem
     if len(seeds) > LOGGED_RUNS:
         # many runs: figures streamed by the batched Monte Carlo (here or on the client's
         # cluster); a log of the first LOGGED_RUNS runs only, for the plots and the
@@ -257,21 +303,7 @@ def _compare_design(cmp, name, seeds, kind, duration, offline, progress, options
         logs = simulate(pb, factory, seeds=seeds, disturbance=kind, duration=duration,
                         progress=None)
         per = [figures(lg, pb) for lg in logs]
-    fig = average(per)
-    cmp.logs[name], cmp.per_run[name], cmp.figures[name] = logs, per, fig
-    if offline:
-        if progress:
-            progress(f"offline plan: {name}")
-        kw = {"vmax": cmp.limits.speed, "amax": cmp.limits.accel,
-              "options": options} if name == "nlp" else {}
-        with warnings.catch_warnings():   # thin_margins reports it, with the margins
-            warnings.simplefilter("ignore", UncertifiedPlanWarning)
-            p = plan(pb, name, **kw)
-        cmp.plans[name] = p
-        cmp.offline_logs[name] = simulate(pb, lambda s, p=p: PlaybackPolicy(s, p),
-                                          seeds=[seeds[0]], disturbance="adversarial",
-                                          duration=playback_duration(
-                                              p, pb.scenario.simulation.dt))
+    cmp.logs[name], cmp.per_run[name], cmp.figures[name] = logs, per, average(per)
 
 
 @dataclass(frozen=True)

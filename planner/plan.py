@@ -6,12 +6,13 @@ import math
 import time
 import tomllib
 import warnings
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
 from .certificate import Certificate, certify, phase_intervals
 from .nlp import NlpOptions, NlpPolicy, plan_offline
+from .nlp.options import ON_FAILURE
 from .nlp.plane_plans import end_state, rest_segments
 from .policy import PhaseRecord, PlanningError, PlanningWarning, Policy, UncertifiedPlanWarning
 from .problem import Problem, as_problem
@@ -59,6 +60,10 @@ class Plan:
         ``(||e1(0)||, ||e2(0)||)``.
     grid : GridChoice or None
         The grid point, for a best smootherstep design.
+    replaces : str or None
+        Set on the paper design's plan returned in place of an NLP plan that failed
+        (``on_failure="fallback"`` or ``"warn"``): the NLP's error. ``design`` then reads
+        ``"smootherstep"`` and ``certificate`` is this plan's own.
 
     Examples
     --------
@@ -76,6 +81,7 @@ class Plan:
     solver: SolverStats
     initial_errors: tuple
     grid: GridChoice | None = None
+    replaces: str | None = None
 
     def __repr__(self) -> str:
         cert = self.certificate
@@ -157,6 +163,9 @@ class Plan:
         }
         if self.grid is not None:
             out["grid"] = asdict(self.grid)
+        if self.replaces is not None:
+            out["replaces_nlp"] = {"reason": self.replaces,
+                                   "certified": self.certificate.passed}
         return out
 
     def plot(self, kind: str = "plan", ax=None):
@@ -205,10 +214,14 @@ def plan(scenario, design: str = "nlp", *, cycles: int | None = None,
         Bound method, sampling, solver options of the NLP.
     vmax, amax : float, optional
         Speed and acceleration limits (default: the scenario's).
-    on_failure : {"error", "warn"}, optional
+    on_failure : {"error", "warn", "fallback"}, optional
         ``"error"`` raises :class:`PlanningError` when the NLP finds no certified plan;
         ``"warn"`` warns and returns the smootherstep plan instead, when that one passes the
-        certificate (else it raises too). Default: ``options.on_failure``.
+        certificate (else it raises too). ``"fallback"`` returns the smootherstep plan of
+        the first start that passes the certificate (``start``, then the exit state), its
+        ``replaces`` the NLP's error, with a :class:`PlanningWarning` naming both; where
+        neither design certifies it raises, with both designs' numbers. Default:
+        ``options.on_failure``.
     start : {"initial", "exit"}
         Plan from the scenario's initial errors, or steady cycles from the exit state
         (``Vbar = V_T`` at the exit depth), the fair ground for comparing designs.
@@ -235,8 +248,9 @@ def plan(scenario, design: str = "nlp", *, cycles: int | None = None,
     if options is None:        # a moving region is the optimal family's (planner.nlp)
         options = NlpOptions(transitions="optimal") if pb.geometry.moving else NlpOptions()
     on_failure = options.on_failure if on_failure is None else on_failure
-    if on_failure not in ("error", "warn"):
-        raise ValueError(f"on_failure = {on_failure!r}: allowed: 'error', 'warn'")
+    if on_failure not in ON_FAILURE:
+        raise ValueError(f"on_failure = {on_failure!r}: allowed: "
+                         + ", ".join(map(repr, ON_FAILURE)))
     N = cycles or pb.design.cycles
     method = pb.scenario.bounds.method
     if design == "smootherstep":
@@ -260,6 +274,8 @@ def plan(scenario, design: str = "nlp", *, cycles: int | None = None,
     except PlanningError as exc:
         if on_failure == "error":
             raise
+        if on_failure == "fallback":
+            return _paper_instead(pb, exc, N, vmax, amax, start)
         with warnings.catch_warnings():   # taken only when certified, else an error below
             warnings.simplefilter("ignore", UncertifiedPlanWarning)
             fallback = plan(pb, "smootherstep", cycles=N, vmax=vmax, amax=amax, start=start)
@@ -274,6 +290,35 @@ def plan(scenario, design: str = "nlp", *, cycles: int | None = None,
                         tuple(str(a) for a in off.attempts))
     return _warned(Plan(pb, design, options.method, off.reference, cycles_of(off.reference),
                         off.certificate, stats, off.initial_errors))
+
+
+def _paper_instead(pb, exc: PlanningError, N, vmax, amax, start) -> Plan:
+    """The paper design's plan in place of the NLP's that failed with ``exc``: from ``start``,
+    else from the exit state, the first that passes the certificate; where none does, a
+    :class:`PlanningError` with both designs' numbers."""
+    reason = " ".join(str(exc).split())
+    tried = []
+    for where in dict.fromkeys((start, "exit")):
+        try:
+            with warnings.catch_warnings():    # taken only when certified
+                warnings.simplefilter("ignore", UncertifiedPlanWarning)
+                p = plan(pb, "smootherstep", cycles=N, vmax=vmax, amax=amax, start=where)
+        except PlanningError as err:
+            tried.append(f"from the {_START_WORDS[where]}: {err}")
+            continue
+        if p.certificate.passed:
+            m = p.certificate.margins
+            warnings.warn(f"the NLP found no certified plan ({reason}); returning the paper "
+                          f"design's plan from the {_START_WORDS[where]} in its place, "
+                          f"certified (margins: V_M {m.V_M:.3g}, inside {m.inside:.3g} m, "
+                          f"cushion {m.cushion:.3g} m)", PlanningWarning, stacklevel=3)
+            return replace(p, replaces=reason)
+        tried.append(f"from the {_START_WORDS[where]}: {p.certificate.failures[0]}")
+    raise PlanningError(f"neither design certifies a plan: the NLP: {reason}; the paper "
+                        f"design: {'; '.join(tried)}", exc.kind, exc.attempts) from None
+
+
+_START_WORDS = {"initial": "initial errors", "exit": "exit state"}
 
 
 def _warned(p: Plan) -> Plan:

@@ -159,6 +159,13 @@ class Policy:
 
     name = "policy"
 
+    safety_net = None
+    """Where :meth:`plan_stable` or :meth:`plan_excursion` raises a
+    :class:`PlanningError`: ``safety_net(policy, kind, t, e1, e2, error)`` returns
+    ``(segments, record, next_kind, merge)`` to fly instead, or ``None`` (the error
+    propagates). ``None`` here: no safety net (the NLP's policies have
+    :func:`planner.nlp.fallback.recover`)."""
+
     def __init__(self, problem):
         pb = as_problem(problem)
         self.problem = pb
@@ -217,13 +224,24 @@ class Policy:
         """Plan the next phase from the measured errors; returns its end time."""
         tic = time.perf_counter()
         resumed = self.next_kind == "check"
+        kind = "excursion" if self.next_kind == "excursion" else "stable"
+        before = dict(vars(self))     # a failed plan leaves the policy as it found it
         self.checkpoint = False
-        if self.next_kind in ("stable", "check"):
-            segments, rec = self.plan_stable(t, e1, e2)
-            self.next_kind = "check" if self.checkpoint else "excursion"
-        else:
-            segments, rec = self.plan_excursion(t, e1, e2)
-            self.next_kind = "stable"
+        try:
+            if kind == "stable":
+                segments, rec = self.plan_stable(t, e1, e2)
+                self.next_kind = "check" if self.checkpoint else "excursion"
+            else:
+                segments, rec = self.plan_excursion(t, e1, e2)
+                self.next_kind = "stable"
+        except PlanningError as exc:
+            vars(self).update(before)
+            net = self.safety_net
+            flown = None if net is None else net(self, kind, t, e1, e2, exc)
+            if flown is None:
+                raise
+            segments, rec, self.next_kind, merge = flown
+            resumed = resumed or merge
         ms = (time.perf_counter() - tic) * 1e3
         rec = replace(rec, solve_ms=rec.solve_ms or ms)
         if resumed:

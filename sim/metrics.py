@@ -50,6 +50,10 @@ class RunFigures(ItemAccess):
         Continuous peaks of the reference's position part.
     solve_ms_median : float
         Median planning time of the run's switches (ms).
+    fallbacks : int
+        Switches at which the NLP found no certified plan and a certified fallback flew
+        instead (``len(policy.fallbacks)``: :mod:`planner.nlp.fallback`; summed over runs).
+        A safety net, not a result: 0 for a design that plans every switch itself.
 
     Examples
     --------
@@ -76,6 +80,7 @@ class RunFigures(ItemAccess):
     peak_speed: float
     peak_accel: float
     solve_ms_median: float
+    fallbacks: int = 0
 
     def as_dict(self) -> dict:
         """The figures by name, in report order (JSON-ready)."""
@@ -86,7 +91,7 @@ FIGURES = tuple(f.name for f in fields(RunFigures))
 """Names of the figures, in report order."""
 
 _MAXIMA = ("max_z_norm", "max_V", "peak_speed", "peak_accel")
-_SUMS = ("violations",)
+_SUMS = ("violations", "fallbacks")
 
 
 @dataclass(frozen=True)
@@ -462,7 +467,8 @@ def figures_from_tally(tally: Tally, policy, problem, *, allowed=None,
         violations=int(tally.vm_violations + tally.early_exits + late),
         peak_speed=float(vs),
         peak_accel=float(va),
-        solve_ms_median=plan["solve_ms_median"])
+        solve_ms_median=plan["solve_ms_median"],
+        fallbacks=len(getattr(policy, "fallbacks", ())))
 
 
 # -- the public figures -------------------------------------------------------------------------

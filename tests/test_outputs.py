@@ -254,3 +254,32 @@ def test_uncertified_plan_warns(tmp_path, capsys):
     assert len(err) == 1
     assert err[0].startswith("optimize: warning: smootherstep offline plan is not certified: "
                              "condition ")
+
+
+def test_cli_a_starved_nlp_falls_back_and_writes_what_finished(small, tmp_path, monkeypatch,
+                                                              capsys):
+    """One IPOPT iteration with the command's on_failure="fallback": the NLP's closed loop
+    flies the paper design's phases (counted), its offline plan is certified by neither
+    design with these limits: exit 3 naming both, after the smootherstep files and the
+    report are written."""
+    import json
+
+    real = report.compare
+    starved = NlpOptions(solver_options={"ipopt.max_iter": 1}, on_failure="fallback")
+    monkeypatch.setattr(report, "compare", lambda *a, **k: real(*a, **{**k, "options": starved}))
+    out = tmp_path / "out"
+    assert main([str(small), "--out", str(out), *RUN]) == 3
+    cap = capsys.readouterr()
+    err = cap.err.splitlines()
+    assert err[-1].startswith("optimize: solver failure: nlp offline: neither design "
+                              "certifies a plan: the NLP: ")
+    assert err[-1].endswith("; the rest written")
+    assert any("the NLP found no certified plan at 2 switch(es) in 1 of 1 run(s)" in e
+               for e in err)
+    assert [ln.split()[0] for ln in cap.out.splitlines()].count("fallbacks") == 1
+    assert sorted(p.name for p in out.iterdir()) == [
+        "plan-smootherstep.json", "reference-smootherstep.csv", "report.json"]
+    rep = json.loads((out / "report.json").read_text())
+    assert rep["designs"]["nlp"]["fallbacks"] == 2 and rep["designs"]["smootherstep"][
+        "fallbacks"] == 0
+    assert rep["failures"]["nlp offline"].startswith("neither design certifies")

@@ -14,6 +14,7 @@ from ..reference import Reference, Segment
 from ..scenario import ScenarioError
 from .cache import nominal_start, program
 from .diagnose import planning_error
+from .fallback import recover
 from .ladder import climb
 from .options import NlpOptions
 from .program import ProgramSolution
@@ -30,12 +31,14 @@ class NlpPolicy(Policy):
 
     With ``options.remeasure`` a stable phase that holds the reference at rest is applied only
     up to the next checkpoint, where the rest of it is planned anew (from rest: the ``"R"``
-    program). When the retry ladder (:mod:`planner.nlp.ladder`) finds no certified plan, a
-    phase of the paper's design with tight dwell times is flown, if it passes the certificate;
-    otherwise ``options.on_failure`` decides: ``"error"`` raises
+    program). When the retry ladder (:mod:`planner.nlp.ladder`) finds no certified plan,
+    ``options.on_failure`` decides: ``"error"`` and ``"warn"`` fly a phase of the paper's
+    design with tight dwell times, if it passes the certificate; otherwise ``"error"`` raises
     :class:`~planner.policy.PlanningError`, ``"warn"`` warns and flies the next phase of the
     horizon planned at the previous switch, certified then from the bounds the last
-    certificate left at its start (the measured errors lie within them).
+    certificate left at its start (the measured errors lie within them). ``"fallback"``: the
+    safety net of :mod:`planner.nlp.fallback` (the rest of the last plan, the paper design's
+    phase, a hold), counted in ``fallbacks``.
 
     Each policy keeps its own warm starts: a run's plans depend only on its own measurements.
 
@@ -56,6 +59,7 @@ class NlpPolicy(Policy):
     """
 
     name = "nlp"
+    safety_net = staticmethod(recover)
 
     def __new__(cls, problem=None, options: NlpOptions | None = None, **kw):
         # the "optimal" family plans trajectories in the plane: its own policy (and the only
@@ -66,7 +70,9 @@ class NlpPolicy(Policy):
         if cls is NlpPolicy and options is not None and options.transitions == "optimal":
             from .plane_plans import PlanePolicy
 
-            return PlanePolicy(problem, options, **kw)
+            pol = PlanePolicy(problem, options, **kw)
+            pol.safety_net = recover
+            return pol
         return super().__new__(cls)
 
     def __init__(self, problem, options: NlpOptions | None = None, *, vmax=None, amax=None):
@@ -144,7 +150,10 @@ class NlpPolicy(Policy):
         if res.found:
             self.certificates.append(res.certificate)
             return res.solution, res.segments, hold
-        fallback = self._fallback(start, t, e1, e2, hold, limits)
+        # on_failure="fallback": the safety net (planner.nlp.fallback) tries the rest of the
+        # last plan first, then this phase of the paper's design, then a hold
+        fallback = (None if self.options.on_failure == "fallback"
+                    else self._fallback(start, t, e1, e2, hold, limits))
         if fallback is not None:
             self.fallbacks.append((t, res.attempts))
             if self.options.on_failure == "warn":
@@ -281,6 +290,25 @@ class NlpPolicy(Policy):
             self.radial_speed = last.slope1 * (r(last.end) - r(last.start)) / last.duration
         return segs
 
+    def paper_phase(self, kind, t, e1, e2):
+        """The phase ``kind`` of the paper's design from the measured errors, with tight dwell
+        times and the reference's current radial speed kept (:meth:`_fallback`), flown when it
+        passes the certificate: ``(segments, record)``, else ``None``. The safety net's second
+        rung (:mod:`planner.nlp.fallback`)."""
+        hold = 0.0
+        if kind == "stable":
+            R = self.problem.max_depth
+            room = R - abs(R - self.depth)
+            hold = float(self.cbm.hold_time(e1, e2, room - self.options.margin))
+            if not math.isfinite(hold) or (hold > 0 and abs(self.radial_speed) > 1e-9):
+                return None
+        limits = type(self.problem.limits)(self.vmax, self.amax)
+        planned = self._fallback("S" if kind == "stable" else "X", t, e1, e2, hold, limits)
+        if planned is None:
+            return None
+        return (self._fly_stable if kind == "stable" else self._fly_excursion)(t, e1, e2,
+                                                                                planned)
+
     def plan_stable(self, t, e1, e2):
         planned = self._plan("S", t, e1, e2)
         if planned is None:
@@ -288,6 +316,9 @@ class NlpPolicy(Policy):
             return segs, PhaseRecord("stable", t, segs[-1].t1 - t, e1, e2,
                                      float(self.cbm.min_dwell(e1, e2)),
                                      exit_depth=self.depth)
+        return self._fly_stable(t, e1, e2, planned)
+
+    def _fly_stable(self, t, e1, e2, planned):
         sol, segs, hold = planned
         ph = sol.phases[0]
         first, rest = self._split(t, segs, hold, sol.phases)
@@ -306,6 +337,9 @@ class NlpPolicy(Policy):
             segs = self._take_rest("excursion")
             return segs, PhaseRecord.flown_excursion(t, segs, e1, e2, self.cbm.max_dwell(e1, e2),
                                                      self.depth)
+        return self._fly_excursion(t, e1, e2, planned)
+
+    def _fly_excursion(self, t, e1, e2, planned):
         sol, segs, _ = planned
         ph = sol.phases[0]
         first, self._rest = self._split(t, segs, 0.0, sol.phases)

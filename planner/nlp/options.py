@@ -6,7 +6,10 @@ import warnings
 from dataclasses import dataclass, field
 from numbers import Real
 
-__all__ = ["NlpOptions", "TRANSITIONS", "DEPRECATED_TRANSITIONS"]
+__all__ = ["NlpOptions", "TRANSITIONS", "DEPRECATED_TRANSITIONS", "ON_FAILURE"]
+
+ON_FAILURE = ("error", "warn", "fallback")
+"""What the NLP does where it finds no certified plan (``NlpOptions.on_failure``)."""
 
 TRANSITIONS = ("paper-blends", "quintic", "free", "optimal")
 """The program families (``NlpOptions.transitions``); ``"paper-blends"`` is the default."""
@@ -41,9 +44,16 @@ class NlpOptions:
         ``paper-simulation``). The default covers steps up to 2 ms.
     solver_options : dict
         Passed to ``casadi.nlpsol`` (for example ``{"ipopt.tol": 1e-10}``).
-    on_failure : {"error", "warn"}
+    on_failure : {"error", "warn", "fallback"}
         When no certified plan comes out of the retry ladder (the paper's design as a
         fallback included): ``"error"`` raises :class:`~planner.policy.PlanningError`;
+        ``"fallback"`` (what the ``optimize`` command runs): online, the safety net of
+        :mod:`planner.nlp.fallback` flies, in this order, the rest of the last certified
+        plan, the paper design's phase, or a hold inside ``F``, whichever passes the
+        certificate first, says so in a :class:`~planner.nlp.fallback.FallbackWarning`,
+        counts it (``Policy.fallbacks``, the figure ``fallbacks``) and plans with the NLP
+        again at the next switch; offline (:func:`planner.plan`) the paper design's plan is
+        returned, its own certificate stated (a :class:`~planner.policy.PlanningWarning`);
         ``"warn"`` warns (:class:`~planner.policy.PlanningWarning`) and goes on with the
         last certified plan: online, the rest of the horizon certified at the previous
         switch (its bounds still hold the measured errors); offline
@@ -123,7 +133,7 @@ class NlpOptions:
                           DeprecationWarning, stacklevel=3)
             object.__setattr__(self, "transitions", new)
         for name, allowed in (("method", ("tight", "paper", "single-integrator")),
-                              ("on_failure", ("error", "warn")),
+                              ("on_failure", ON_FAILURE),
                               ("transitions", TRANSITIONS)):
             if getattr(self, name) not in allowed:
                 raise ValueError(f"{name} = {getattr(self, name)!r}: allowed: "
