@@ -334,6 +334,11 @@ def _run(args, client=None) -> int:
                          f"{said[0][:120]!r}); --verbose shows them")
         for p in cmp.plans.values():
             notes += thin_margins(p)
+        if cmp.failures and not cmp.figures and not cmp.plans:     # nothing finished
+            part, exc = next(iter(cmp.failures.items()))
+            if exc.kind == "infeasible":
+                return _fail(EXIT_INPUT, f"infeasible scenario: {exc}; nothing written")
+            return _fail(EXIT_SOLVER, f"solver failure: {exc}; nothing written")
         table = _table(sc, cmp)
         try:
             out = write_outputs(cmp, args.out, args.report, figures_too=not args.no_figures)

@@ -44,9 +44,24 @@ def diagnose(problem, bm, E1: float, E2: float, start: str, vmax=None,
     --------
     >>> from planner.problem import as_problem
     >>> pb = as_problem("paper-simulation")
-    >>> dg = diagnose(pb, pb.tight, 0.0, 0.01, "X", vmax=1.3, amax=1.0)
-    >>> dg.definite, dg.message.split(" (")[0]
-    (True, 'the excursion needs 5.48 s to reach the path and return')
+    >>> dg = diagnose(pb, pb.tight, 0.0, 0.01, "X", vmax=1.3, amax=37.0)
+    >>> dg.definite
+    True
+    >>> print(dg.message.split(": ", 1)[1])
+    the speed limit binds, short by 1.09 s; raise the speed limit to at least 1.82 m/s, or V_M
+
+    Condition 6 against the speed limit, where the return cannot cross back fast enough:
+
+    >>> print(_crossing_limit(pb, 0.0, 0.01, pb.path_clearance, 1.0, 37.0,
+    ...                       (SPEED_PEAK, ACCEL_PEAK), 2.71))
+    ... # doctest: +NORMALIZE_WHITESPACE
+    condition 6 against the speed limit: the route is 1 m from F, so the reference is outside
+    at least 1.88 s before it returns, and by then a state on the boundary may be pushed out at
+    1.38 m/s, faster than the reference may cross back (speed limit 1 m/s): the return would
+    have to begin within 1.42 s of leaving, short by 0.459 s. Raise the speed limit to at least
+    1.16 m/s, or bring the route within 0.755 m of F (0.245 m closer)
+
+    (checked after the time budget, which here binds first.)
     """
     pb = problem
     R = pb.max_depth
@@ -54,12 +69,12 @@ def diagnose(problem, bm, E1: float, E2: float, start: str, vmax=None,
     vmax = vmax or pb.limits.speed
     amax = amax or pb.limits.accel
 
-    def t_min(D):
+    def t_min(D, v=vmax, a=amax):
         out = 0.0
-        if vmax:
-            out = max(out, peaks[0] * D / vmax)
-        if amax:
-            out = max(out, math.sqrt(peaks[1] * D / amax))
+        if v:
+            out = max(out, peaks[0] * D / v)
+        if a and peaks[1]:
+            out = max(out, math.sqrt(peaks[1] * D / a))
         return out
 
     if start == "X" and bm.V(E1, E2) >= pb.V_M:
@@ -75,18 +90,134 @@ def diagnose(problem, bm, E1: float, E2: float, start: str, vmax=None,
     reach_end = float(bm.reach(*bm.grow(E1, E2, Tmax)))
     need = t_min(gap) + t_min(gap + reach_end)
     limits = f"(speed limit {_fmt(vmax)} m/s, accel limit {_fmt(amax)} m/s^2)"
+    def raise_to(T, other="V_M"):
+        """The limits that would bring the transitions' least time within ``T``."""
+        total = lambda v, a: t_min(gap, v, a) + t_min(gap + reach_end, v, a)  # noqa: E731
+        out = []
+        if vmax:
+            v = _least(lambda v: total(v, amax) <= T, vmax)
+            if v is not None:
+                out.append(f"the speed limit to at least {v:.3g} m/s")
+        if amax and peaks[1]:
+            a = _least(lambda a: total(vmax, a) <= T, amax)
+            if a is not None:
+                out.append(f"the accel limit to at least {a:.3g} m/s^2")
+        if not out and vmax and amax and peaks[1]:
+            # neither alone: both, each term of the time shortened by f = need / T
+            f = need / T
+            out.append(f"both, the speed limit to at least {vmax * f:.3g} m/s and the accel "
+                       f"limit to at least {amax * f * f:.3g} m/s^2")
+        return "raise " + (" or ".join(out) + f", or {other}" if out else other)
+
+    which = ("the speed limit" if t_min(gap, vmax, None) >= t_min(gap, None, amax)
+             else "the accel limit")
     if reach_end > R:
         Tfit = float(bm.fit_time(E1, E2, R))
         if need > Tfit:
             return Diagnosis(f"the excursion needs {need:.3g} s to reach the path and return "
                              f"{limits} but the cushion fits inside F (depth {R:g} m at most) "
-                             f"only for {Tfit:.3g} s outside: raise the limits or V_M", True)
+                             f"only for {Tfit:.3g} s outside: {which} binds, short by "
+                             f"{need - Tfit:.3g} s; {raise_to(Tfit, 'deepen F')}", True)
     if need > Tmax:
         return Diagnosis(f"the excursion needs {need:.3g} s to reach the path and return "
-                         f"{limits} but the max dwell is {Tmax:.3g} s: raise the limits or V_M",
-                         True)
+                         f"{limits} but the max dwell is {Tmax:.3g} s: {which} binds, short "
+                         f"by {need - Tmax:.3g} s; {raise_to(Tmax)}", True)
+    crossing = _crossing_limit(pb, E1, E2, gap, vmax, amax, peaks, Tmax)
+    if crossing is not None:
+        return Diagnosis(crossing, True)
     return Diagnosis(f"no certified plan found from ||e1|| = {E1:.4g}, ||e2|| = {E2:.4g} "
-                     f"(max dwell {Tmax:.3g} s, transitions need at least {need:.3g} s)", False)
+                     f"(max dwell {Tmax:.3g} s, transitions need at least {need:.3g} s "
+                     f"{limits}: {Tmax - need:.3g} s to spare; no bound here proves it "
+                     f"infeasible: the solver did not find it)", False)
+
+
+def _least(ok, x0: float):
+    """The least ``x >= x0`` with ``ok(x)`` (``ok`` monotone), to 1e-4 relative, or ``None``
+    when none is found below ``1e4 x0``."""
+    if ok(x0):
+        return x0
+    lo, hi = x0, 2 * x0
+    while not ok(hi):
+        lo, hi = hi, 2 * hi
+        if hi > 1e4 * x0:
+            return None
+    while hi - lo > 1e-4 * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if ok(mid) else (mid, hi)
+    return hi
+
+
+def _crossing_need(tb, E1: float, E2: float, s: float) -> float:
+    """The inward speed condition 6 asks of the reference where it returns into ``F`` and is
+    as far outside ``F`` as the reach (``sd = E1 + E2``, the edge of the band where a state may
+    be on the boundary), ``s`` seconds after the bounds ``(E1, E2)`` began to grow
+    (:func:`planner.certificate.crossing_rates`, its inward rate set to zero), bounded below:
+    the terms in ``E1`` left out (they are ``>= 0``), ``E2`` grown over ``s``."""
+    if tb.observer == "high-gain":
+        k2, sq = tb.k2 + tb.dbar ** 2 / tb.eps, 0.0
+    else:
+        k2, sq = tb.k2, math.sqrt(2.0)
+    e2 = float(tb.tight_e2_out(E2, s))
+    return (tb.c + k2) * e2 + tb.dbar * (1.0 + sq)
+
+
+def _lowest_at_boundary(tb, E1: float, E2: float):
+    """The least bounds the state can have where the excursion's exit reaches the boundary:
+    ``E2`` decayed to its floor inside ``F`` at most (the exit may linger inside)."""
+    floor = float(tb.tight_e2_in(E2, 1e3))
+    return 0.0, min(E2, floor)
+
+
+def _crossing_limit(pb, E1, E2, gap, vmax, amax, peaks, Tmax):
+    """Condition 6 against the speed limit: the return crosses into ``F`` at least as late as
+    the exit takes to reach the route (``gap`` from ``F``) at the limits, and there it must move
+    inward faster than :func:`_crossing_need`; the reference's normal speed is at most
+    ``vmax``. The message when no plan can meet it, with the margin in seconds (the time
+    outside after which the crossing asks more than the limit, against the time to reach the
+    route) and the speed limit that would do; ``None`` when the bound does not prove it."""
+    tb = pb.tight
+    if not vmax or tb.rate < 0 or pb.geometry.moving:   # (a moving boundary has its own speed)
+        return None
+    e1, e2 = _lowest_at_boundary(tb, E1, E2)
+
+    def t_reach(v):
+        out = peaks[0] * gap / v
+        if amax and peaks[1]:
+            out = max(out, math.sqrt(peaks[1] * gap / amax))
+        return out
+
+    T_lb = t_reach(vmax)
+    if _crossing_need(tb, e1, e2, T_lb) <= vmax:
+        return None
+    # the time outside after which the crossing asks more than the limit
+    lo, hi = 0.0, T_lb
+    if _crossing_need(tb, e1, e2, 0.0) > vmax:
+        T_allow = 0.0
+    else:
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if _crossing_need(tb, e1, e2, mid) <= vmax else (lo, mid)
+        T_allow = lo
+    # the speed limit at which the bound no longer proves it: need(t_reach(v)) <= v
+    v_lo, v_hi = vmax, vmax
+    while _crossing_need(tb, e1, e2, t_reach(v_hi)) > v_hi and v_hi < 1e4:
+        v_lo, v_hi = v_hi, 2 * v_hi
+    for _ in range(60):
+        mid = 0.5 * (v_lo + v_hi)
+        v_lo, v_hi = (mid, v_hi) if _crossing_need(tb, e1, e2, t_reach(mid)) > mid else \
+            (v_lo, mid)
+    need_v = _crossing_need(tb, e1, e2, T_lb)
+    # the route's clearance that the speed limit would allow: reached within T_allow
+    near = T_allow * vmax / peaks[0]
+    if amax and peaks[1]:
+        near = min(near, amax * T_allow ** 2 / peaks[1])
+    return (f"condition 6 against the speed limit: the route is {gap:.4g} m from F, so the "
+            f"reference is outside at least {T_lb:.3g} s before it returns, and by then a "
+            f"state on the boundary may be pushed out at {need_v:.3g} m/s, faster than the "
+            f"reference may cross back (speed limit {vmax:g} m/s): the return would have to "
+            f"begin within {T_allow:.3g} s of leaving, short by {T_lb - T_allow:.3g} s. Raise "
+            f"the speed limit to at least {v_hi:.3g} m/s, or bring the route within "
+            f"{near:.3g} m of F ({gap - near:.3g} m closer)")
 
 
 def planning_error(problem, bm, E1, E2, start, vmax, amax, attempts,
@@ -99,5 +230,7 @@ def planning_error(problem, bm, E1, E2, start, vmax, amax, attempts,
     dg = diagnose(problem, bm, E1, E2, start, vmax, amax, peaks)
     infeasible = dg.definite or any(a.infeasible for a in attempts)
     lines = "; ".join(dict.fromkeys(str(a) for a in attempts))
-    return PlanningError(f"{dg.message} [{lines}]",
-                         FailureKind.INFEASIBLE if infeasible else FailureKind.SOLVER, attempts)
+    err = PlanningError(f"{dg.message} [{lines}]",
+                        FailureKind.INFEASIBLE if infeasible else FailureKind.SOLVER, attempts)
+    err.proven = dg.definite     # a bound proves that no certified plan exists
+    return err
