@@ -19,7 +19,7 @@ from .problem import Problem, as_problem
 from .records import SolverStats, cycles_of
 from .reference import Reference, Segment
 from .scenario import Limits, Scenario, scenario_to_toml
-from .smootherstep import SmootherstepPolicy, steady_cycles, worst_case_plan
+from .smootherstep import SmootherstepPolicy, held_cycles, steady_cycles, worst_case_plan
 
 __all__ = ["Plan", "plan", "DESIGNS", "GridChoice", "PlaybackPolicy", "online_policy"]
 
@@ -218,7 +218,9 @@ def plan(scenario, design: str = "nlp", *, cycles: int | None = None,
         ``"error"`` raises :class:`PlanningError` when the NLP finds no certified plan;
         ``"warn"`` warns and returns the smootherstep plan instead, when that one passes the
         certificate (else it raises too). ``"fallback"`` returns the smootherstep plan of
-        the first start that passes the certificate (``start``, then the exit state), its
+        the first start that passes the certificate (``start``; from the initial errors,
+        then the paper's phases after a hold with tight dwell times,
+        :func:`planner.smootherstep.held_cycles`; then the exit state), its
         ``replaces`` the NLP's error, with a :class:`PlanningWarning` naming both; where
         neither design certifies it raises, with both designs' numbers. Default:
         ``options.on_failure``.
@@ -298,14 +300,26 @@ def _paper_instead(pb, exc: PlanningError, N, vmax, amax, start) -> Plan:
     :class:`PlanningError` with both designs' numbers."""
     reason = " ".join(str(exc).split())
     tried = []
-    for where in dict.fromkeys((start, "exit")):
-        try:
-            with warnings.catch_warnings():    # taken only when certified
-                warnings.simplefilter("ignore", UncertifiedPlanWarning)
-                p = plan(pb, "smootherstep", cycles=N, vmax=vmax, amax=amax, start=where)
-        except PlanningError as err:
-            tried.append(f"from the {_START_WORDS[where]}: {err}")
-            continue
+    wheres = (start, "held", "exit") if start == "initial" else (start,)
+    for where in wheres:
+        if where == "held":
+            tic = time.perf_counter()
+            held = held_cycles(pb, N, limits=_limits(pb, vmax, amax))   # tight dwell times
+            if held is None:
+                tried.append(f"from the {_START_WORDS[where]}: no factors of its dwell times "
+                             f"pass the certificate")
+                continue
+            ref, cert, E = held
+            stats = SolverStats("closed form", True, 0, (time.perf_counter() - tic) * 1e3)
+            p = Plan(pb, "smootherstep", "tight", ref, cycles_of(ref), cert, stats, E)
+        else:
+            try:
+                with warnings.catch_warnings():    # taken only when certified
+                    warnings.simplefilter("ignore", UncertifiedPlanWarning)
+                    p = plan(pb, "smootherstep", cycles=N, vmax=vmax, amax=amax, start=where)
+            except PlanningError as err:
+                tried.append(f"from the {_START_WORDS[where]}: {err}")
+                continue
         if p.certificate.passed:
             m = p.certificate.margins
             warnings.warn(f"the NLP found no certified plan ({reason}); returning the paper "
@@ -318,7 +332,8 @@ def _paper_instead(pb, exc: PlanningError, N, vmax, amax, start) -> Plan:
                         f"design: {'; '.join(tried)}", exc.kind, exc.attempts) from None
 
 
-_START_WORDS = {"initial": "initial errors", "exit": "exit state"}
+_START_WORDS = {"initial": "initial errors", "exit": "exit state",
+                "held": "initial errors after a hold, tight dwell times"}
 
 
 def _warned(p: Plan) -> Plan:

@@ -9,7 +9,8 @@ from .policy import PhaseRecord, PlanningError, Policy
 from .problem import as_problem
 from .reference import PATH, Reference, Segment
 
-__all__ = ["SmootherstepPolicy", "excursion_segments", "worst_case_plan", "steady_cycles"]
+__all__ = ["SmootherstepPolicy", "excursion_segments", "worst_case_plan", "steady_cycles",
+           "held_cycles"]
 
 
 def excursion_segments(t: float, durations, exit_depth: float, cushion: float,
@@ -145,4 +146,77 @@ def steady_cycles(problem, partition, cushion: float, *, cycles: int = 2,
         cert = certify(ref, pb, *pb.exit_state(), limits=limits, first_stable_relaxed=False)
         if cert.passed:
             return ref, cert
+    return None
+
+
+def held_cycles(problem, cycles: int, *, method: str = "tight", limits=None,
+                margin: float = 2e-3, stable_factors=(1.0, 1.25, 1.5, 2.0, 3.0),
+                excursion_factors=(1.0, 0.9, 0.75)):
+    """The paper's design from the initial errors with the NLP's start, or ``None``: the
+    reference holds at the cushion point until the state is certainly inside (the bound's
+    ``hold_time``), then ``cycles`` of the paper's phases with tight dwell times, chained on
+    the worst-case bounds: each stable phase the min dwell (at least ``alpha``) times a factor
+    of ``stable_factors``, each excursion the max dwell, shortened so that the reach at its end
+    fits the cushion (less ``margin``), times a factor of ``excursion_factors``; the first pair
+    of factors whose plan passes the certificate.
+
+    The NLP's safety net offline (:func:`planner.plan` with ``on_failure="fallback"``): where the
+    paper's own plan from the initial errors leaves the first stable phase never certainly
+    inside. The excursions leave from the depth ``max(exit_depth, 3 sqrt(2 V_T) + 2 margin)``,
+    where a state within the reach at ``V_T`` is inside (condition 6 at the exit's start), as
+    the NLP's online fallback does.
+
+    Returns ``(reference, certificate, initial_errors)`` or ``None``.
+
+    Examples
+    --------
+    >>> ref, cert, E = held_cycles("paper-simulation", 2)
+    >>> cert.passed, ref.segments[0].start == ref.segments[0].end == 0.9
+    (True, True)
+    """
+    pb = as_problem(problem)
+    bm = pb.bound_model(method)
+    d = pb.design
+    member = pb.start_member
+    # the exit from a depth where a state within the reach at V_T is inside (condition 6 at
+    # the exit's start; the NLP's online fallback takes the same)
+    eta = max(d.exit_depth, 3 * math.sqrt(2 * pb.V_T) + 2 * margin)
+    E0 = pb.initial_errors(pb.point_at_depth(d.cushion, 0.0, member))
+    hold = float(bm.hold_time(*E0, d.cushion - 2 * margin))
+    if not math.isfinite(hold):
+        return None
+    for fs in stable_factors:
+        for fx in excursion_factors:
+            e1, e2 = (float(v) for v in bm.grow(*E0, hold)) if hold > 0 else E0
+            segs = ([Segment(0.0, hold, d.cushion, d.cushion, "stable", member=member)]
+                    if hold > 0 else [])
+            t, depth, ok = hold, d.cushion, True
+            for k in range(cycles + 1):
+                Ta = max(d.alpha, float(bm.min_dwell(e1, e2))) * fs
+                if not math.isfinite(Ta):
+                    ok = False
+                    break
+                end = eta if k < cycles else depth
+                segs.append(Segment(t, t + Ta, depth, end, "stable", member=member))
+                e1, e2 = (float(v) for v in bm.decay(e1, e2, Ta))
+                t += Ta
+                if k == cycles:
+                    break
+                T = fx * min(float(bm.max_dwell(e1, e2)),
+                             float(bm.fit_time(e1, e2, d.cushion - margin)))
+                if not T > 0.05:
+                    ok = False
+                    break
+                back = int(pb.geometry.nearest(t + T))
+                segs += excursion_segments(t, tuple(p * T for p in d.partition), eta,
+                                           d.cushion, members=(member, back))
+                member, depth = back, d.cushion
+                e1, e2 = (float(v) for v in bm.grow(e1, e2, T))
+                t += T
+            if not ok:
+                continue
+            ref = Reference(pb.geometry, segs)
+            cert = certify(ref, pb, *E0, limits=limits, first_stable_relaxed=True)
+            if cert.passed:
+                return ref, cert, E0
     return None

@@ -143,20 +143,26 @@ def test_offline_a_failed_nlp_plan_is_replaced_by_the_paper_design_certified(pap
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         p = planner.plan(paper_sim, "nlp", cycles=2, options=opts)
-    assert p.design == "smootherstep" and p.certificate.passed
+    # the paper's own plan from the initial errors fails condition 2; after a hold at the
+    # cushion, with tight dwell times, it passes: that one stands in
+    assert p.design == "smootherstep" and p.certificate.passed and p.excursions == 2
     assert "Maximum_Iterations_Exceeded" in p.replaces
+    seg = p.trajectory.segments[0]
+    assert seg.start == seg.end == paper_sim.design.cushion        # the hold
     d = p.to_dict()
     assert d["replaces_nlp"] == {"reason": p.replaces, "certified": True}
     said = [str(w.message) for w in caught]
-    assert any("returning the paper design's plan from the exit state" in m and "certified"
-               in m for m in said)
-    # with these limits the paper design certifies from neither start: one error, both
-    # designs' numbers
+    assert any("returning the paper design's plan from the initial errors after a hold, "
+               "tight dwell times in its place, certified" in m for m in said)
+    # a speed limit no plan meets: one error with both designs' numbers
     with pytest.raises(PlanningError) as err:
-        planner.plan(paper_sim, "nlp", cycles=2, options=opts, vmax=VMAX, amax=37.6)
+        planner.plan(paper_sim, "nlp", cycles=2, options=opts, vmax=1.3, amax=37.0)
     msg = str(err.value)
-    assert msg.startswith("neither design certifies a plan: the NLP: ")
-    assert "from the initial errors: condition 2" in msg and "from the exit state" in msg
+    assert msg.startswith("neither design certifies a plan: the NLP: the excursion needs ")
+    assert "the speed limit binds, short by" in msg
+    for where in ("from the initial errors: condition 2", "from the initial errors after a "
+                  "hold, tight dwell times: ", "from the exit state: "):
+        assert where in msg, where
 
 
 def test_the_optimal_family_holds_deep_inside_a_rectangle_when_starved():

@@ -256,17 +256,45 @@ def test_uncertified_plan_warns(tmp_path, capsys):
                              "condition ")
 
 
-def test_cli_a_starved_nlp_falls_back_and_writes_what_finished(small, tmp_path, monkeypatch,
-                                                              capsys):
-    """One IPOPT iteration with the command's on_failure="fallback": the NLP's closed loop
-    flies the paper design's phases (counted), its offline plan is certified by neither
-    design with these limits: exit 3 naming both, after the smootherstep files and the
-    report are written."""
-    import json
-
+def _starve(monkeypatch):
     real = report.compare
     starved = NlpOptions(solver_options={"ipopt.max_iter": 1}, on_failure="fallback")
     monkeypatch.setattr(report, "compare", lambda *a, **k: real(*a, **{**k, "options": starved}))
+
+
+def test_cli_a_starved_nlp_falls_back_and_its_offline_plan_is_the_paper_designs(
+        small, tmp_path, monkeypatch, capsys):
+    """One IPOPT iteration with the command's on_failure="fallback": the closed loop flies the
+    paper design's phases (counted); the offline plan is the paper design's, certified, with
+    the reason: exit 0."""
+    import json
+
+    _starve(monkeypatch)
+    out = tmp_path / "out"
+    assert main([str(small), "--out", str(out), *RUN]) == 0
+    cap = capsys.readouterr()
+    assert "offline nlp plan (the smootherstep design's plan in place of the NLP's" in cap.out
+    assert "returning the paper design's plan from the initial errors after a hold" in cap.err
+    rep = json.loads((out / "report.json").read_text())
+    off = rep["offline"]["nlp"]
+    assert off["replaced_by"] == "smootherstep" and off["certified"]
+    assert "Maximum_Iterations_Exceeded" in off["replaced_because"]
+    assert rep["designs"]["nlp"]["fallbacks"] == 2 and "failures" not in rep
+    plan = json.loads((out / "plan-nlp.json").read_text())
+    assert plan["design"] == "smootherstep" and plan["replaces_nlp"]["certified"]
+
+
+def test_cli_a_starved_nlp_falls_back_and_writes_what_finished(small, tmp_path, monkeypatch,
+                                                              capsys):
+    """As above, with the paper design's held plan made to fail: no offline plan of either
+    design certifies with these limits: exit 3 naming both, after the smootherstep files and
+    the report are written."""
+    import importlib
+    import json
+
+    _starve(monkeypatch)
+    monkeypatch.setattr(importlib.import_module("planner.plan"), "held_cycles",
+                        lambda *a, **k: None)
     out = tmp_path / "out"
     assert main([str(small), "--out", str(out), *RUN]) == 3
     cap = capsys.readouterr()
