@@ -290,9 +290,11 @@ def main(argv=None) -> int:
     ap.add_argument("--duration", type=float, default=None, help="mission time (s)")
     ap.add_argument("--transitions", default="paper-blends", choices=TRANSITIONS)
     ap.add_argument("--remeasure", type=float, default=None)
-    ap.add_argument("--on-failure", default="error", choices=("error", "warn"),
+    ap.add_argument("--on-failure", default="error", choices=("error", "warn", "fallback"),
                     help="the NLP's on_failure (warn: fly the rest of the plan certified at "
-                         "the previous switch, counted in the fallbacks column)")
+                         "the previous switch; fallback: the safety net of "
+                         "planner.nlp.fallback, the rest of the last plan, the paper design's "
+                         "phase or a hold; both counted in the fallbacks column)")
     ap.add_argument("--per-run", action="store_true",
                     help="also the rate planned and met in each run of the tracked objective")
     ap.add_argument("--figure", default=None, metavar="PNG",

@@ -183,3 +183,36 @@ def test_the_optimal_family_holds_deep_inside_a_rectangle_when_starved():
     end = pol.reference.sample([log.t[-1]])[0][0][:2]
     assert -float(pol.geometry.signed_distance(end[None], log.t[-1:])[0]) == \
         pytest.approx(1.0, abs=1e-6)                        # depth 1 m: the deepest
+
+
+def test_a_moving_plane_reference_brakes_to_rest_before_it_holds():
+    """The plane family's reference moving at a switch (as after a launch): the hold starts
+    with the quintic brake, continuous in position and velocity, then holds at rest, all
+    certified."""
+    from planner.nlp.fallback import recover
+    from planner.nlp.plane import PlaneStart
+    from planner.reference import Segment
+
+    sc = planner.load_scenario("mocap-rectangle")
+    opts = NlpOptions(transitions="optimal", solver_options={"ipopt.max_iter": 1},
+                      fast_path=False, on_failure="fallback")
+    pol = NlpPolicy(sc, opts, vmax=None, amax=8.0)
+    p0, v0 = np.array([0.0, 0.3]), np.array([0.6, 0.0])
+    pol.reference.extend([Segment(-1.0, 0.0, None, None, "stable", member=0,
+                                  curve=(tuple(p0 - v0), tuple(v0)))])
+    pol.schedule.append(planner.policy.PhaseRecord("stable", -1.0, 1.0, 0.0, 1e-3, 0.1))
+    pol.state = PlaneStart(tuple(p0), tuple(v0), (0.0, 0.0))
+    pol.depth = -float(pol.geometry.signed_distance(p0[None], np.array([0.0]))[0])
+    with warnings.catch_warnings(record=True):
+        warnings.simplefilter("always")
+        segs, rec, next_kind, merge = recover(pol, "excursion", 0.0, 0.0, 1e-3,
+                                              PlanningError("starved"))
+    fb, = pol.fallbacks
+    assert fb.rung == "hold" and next_kind == "excursion" and merge
+    brake = segs[0]
+    assert brake.is_curve and brake.phase == "hold" and brake.t0 == 0.0
+    pol.reference.extend(segs)
+    _continuous(pol.reference, [s.t0 for s in segs])
+    x, xd = (a[0] for a in pol.reference.sample([segs[-1].t1 - 1e-9])[:2])
+    assert np.allclose(xd[:2], 0.0, atol=1e-9) and pol.state.at_rest
+    assert pol.certificates[-1].passed
