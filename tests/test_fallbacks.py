@@ -172,10 +172,13 @@ def test_the_optimal_family_holds_deep_inside_a_rectangle_when_starved():
     sc = planner.load_scenario("mocap-rectangle")
     opts = NlpOptions(transitions="optimal", solver_options={"ipopt.max_iter": 1},
                       fast_path=False, on_failure="fallback")
-    log, said = _run(sc, opts, 0.6, vmax=None, amax=None)
+    log, said = _run(sc, opts, 1.5, vmax=None, amax=None)
     pol = log.policy
     assert type(pol).__name__ == "PlanePolicy" and len(pol.fallbacks) == len(log.switches)
     assert {f.rung for f in pol.fallbacks} == {"hold"} and len(said) == len(pol.fallbacks)
+    # each hold after a hold twice as long (the solver keeps failing): 0.1, 0.2, ...
+    spans = [f.until - f.t for f in pol.fallbacks]
+    assert spans[1:3] == pytest.approx([0.2, 0.4])
     assert all(c.passed for c in pol.certificates) and figures(log, sc).violations == 0
     first = pol.reference.segments[0]
     assert first.phase == "hold" and first.is_curve        # the move to the deepest point

@@ -13,7 +13,8 @@ from ..policy import PhaseRecord, PlanningError, PlanningWarning
 from ..reference import Reference, Segment
 from ..smootherstep import excursion_segments
 
-__all__ = ["Fallback", "FallbackWarning", "RUNGS", "recover", "brake_segment", "retry_time"]
+__all__ = ["Fallback", "FallbackWarning", "RUNGS", "RETRY_DOUBLINGS", "recover", "brake_segment",
+           "retry_time"]
 
 RUNGS = ("rest", "paper", "hold")
 """The fallbacks, in the order they are tried: the rest of the last certified plan; the paper
@@ -55,11 +56,26 @@ class Fallback:
     reason: str
 
 
-def retry_time(policy) -> float:
+RETRY_DOUBLINGS = 5
+"""A hold that follows holds, with no NLP plan between them, lasts twice as long as the one
+before, up to ``2 ** RETRY_DOUBLINGS`` times the first: a solver that keeps failing is not
+asked again at every step."""
+
+
+def retry_time(policy, t: float | None = None) -> float:
     """How long a hold lasts before the NLP is tried again: the checkpoint step
-    (``options.remeasure``), else the scenario's ``design.alpha`` (at least 50 ms)."""
+    (``options.remeasure``), else the scenario's ``design.alpha`` (at least 50 ms); doubled for
+    each hold before it in an unbroken chain ending at ``t`` (:data:`RETRY_DOUBLINGS` at
+    most)."""
     step = policy.options.remeasure
-    return float(step) if step is not None else max(policy.problem.design.alpha, 0.05)
+    base = float(step) if step is not None else max(policy.problem.design.alpha, 0.05)
+    n = 0
+    for fb in reversed(policy.fallbacks):
+        if t is None or not isinstance(fb, Fallback) or fb.rung != "hold" or \
+                abs(fb.until - t) > 1e-9:
+            break
+        n, t = n + 1, fb.t
+    return base * 2.0 ** min(n, RETRY_DOUBLINGS)
 
 
 def brake_segment(t0: float, p0, v0, a0, T: float, member: int, depth=None) -> Segment:
@@ -224,7 +240,7 @@ def _hold(policy, kind, t, e1, e2, relaxed):
     """The reference held at rest inside ``F`` for :func:`retry_time`: where it is, or (when
     the state is not certainly inside there) at the region's deepest point; a reference that
     is moving brakes first."""
-    h = retry_time(policy)
+    h = retry_time(policy, t)
     if _plane(policy):
         return _hold_plane(policy, t, e1, e2, h, relaxed)
     if abs(policy.radial_speed) > 1e-9:
