@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from .certificate import certify
 from .policy import PhaseRecord, PlanningError, Policy
 from .problem import as_problem
@@ -160,6 +162,9 @@ def held_cycles(problem, cycles: int, *, method: str = "tight", limits=None,
     fits the cushion (less ``margin``), times a factor of ``excursion_factors``; the first pair
     of factors whose plan passes the certificate.
 
+    The hold is computed for the start point's own depth (on a polygon the anchor at
+    ``cushion`` may lie shallower); ``None`` where the state cannot be certified inside there.
+
     The NLP's safety net offline (:func:`planner.plan` with ``on_failure="fallback"``): where the
     paper's own plan from the initial errors leaves the first stable phase never certainly
     inside. The excursions leave from the depth ``max(exit_depth, 3 sqrt(2 V_T) + 2 margin)``,
@@ -181,8 +186,13 @@ def held_cycles(problem, cycles: int, *, method: str = "tight", limits=None,
     # the exit from a depth where a state within the reach at V_T is inside (condition 6 at
     # the exit's start; the NLP's online fallback takes the same)
     eta = max(d.exit_depth, 3 * math.sqrt(2 * pb.V_T) + 2 * margin)
-    E0 = pb.initial_errors(pb.point_at_depth(d.cushion, 0.0, member))
-    hold = float(bm.hold_time(*E0, d.cushion - 2 * margin))
+    start = pb.point_at_depth(d.cushion, 0.0, member)
+    E0 = pb.initial_errors(start)
+    # the start point's own depth (on a polygon the anchor may lie shallower than asked)
+    pos = list(pb.geometry.position)
+    real = -float(pb.geometry.signed_distance(start[pos][None], np.array([0.0]),
+                                              member=member)[0])
+    hold = float(bm.hold_time(*E0, min(real, d.cushion) - 2 * margin))
     if not math.isfinite(hold):
         return None
     for fs in stable_factors:
