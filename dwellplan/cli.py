@@ -510,13 +510,14 @@ def _table(sc, cmp) -> str:
              f"{sc.design.tolerance:g} m, objective {sc.design.objective}"
              + (f" ({sc.design.error_model} error model)" if sc.design.objective == "tracked"
                 else ""),
-             f"{'figure':24s}" + "".join(f"{n:>14s}" for n in names)]
+             f"{'figure':24s}" + "".join(f"{n:>14s}" for n in names)
+             if names else "no closed-loop figures"]
     k = sc.constants
     if not sc.system.linear or "exact" not in (k.c_source, k.mu_source):
         lines.insert(1, f"drift {sc.system.drift if isinstance(sc.system.drift, str) else 'python'}"
                         f": c = {k.c:.4g} ({k.c_source}), mu = {k.mu:.4g} ({k.mu_source}), "
                         f"tight growth {sc.bounds.growth}")
-    for r in rows:
+    for r in rows if names else []:      # (no closed loop finished: no figures)
         lines.append(f"{r:24s}" + "".join(f"{rep['designs'][n][r]:14.4g}" for n in names))
     if rep.get("nlp_over_smootherstep_on_path"):
         lines.append(f"nlp / smootherstep on-path share: "
