@@ -6,12 +6,13 @@ import math
 import time
 import tomllib
 import warnings
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
 from .certificate import Certificate, certify, phase_intervals
 from .nlp import NlpOptions, NlpPolicy, plan_offline
+from .nlp.options import ON_FAILURE
 from .nlp.plane_plans import end_state, rest_segments
 from .policy import PhaseRecord, PlanningError, PlanningWarning, Policy, UncertifiedPlanWarning
 from .problem import Problem, as_problem
@@ -19,7 +20,7 @@ from .records import SolverStats, cycles_of
 from .reference import Reference, Segment
 from .routes import warn_route
 from .scenario import Limits, Scenario, scenario_to_toml
-from .smootherstep import SmootherstepPolicy, steady_cycles, worst_case_plan
+from .smootherstep import SmootherstepPolicy, held_cycles, steady_cycles, worst_case_plan
 
 __all__ = ["Plan", "plan", "DESIGNS", "GridChoice", "PlaybackPolicy", "online_policy"]
 
@@ -60,6 +61,10 @@ class Plan:
         ``(||e1(0)||, ||e2(0)||)``.
     grid : GridChoice or None
         The grid point, for a best smootherstep design.
+    replaces : str or None
+        Set on the paper design's plan returned in place of an NLP plan that failed
+        (``on_failure="fallback"`` or ``"warn"``): the NLP's error. ``design`` then reads
+        ``"smootherstep"`` and ``certificate`` is this plan's own.
 
     Examples
     --------
@@ -77,6 +82,7 @@ class Plan:
     solver: SolverStats
     initial_errors: tuple
     grid: GridChoice | None = None
+    replaces: str | None = None
 
     def __repr__(self) -> str:
         cert = self.certificate
@@ -159,6 +165,9 @@ class Plan:
         }
         if self.grid is not None:
             out["grid"] = asdict(self.grid)
+        if self.replaces is not None:
+            out["replaces_nlp"] = {"reason": self.replaces,
+                                   "certified": self.certificate.passed}
         return out
 
     def plot(self, kind: str = "plan", ax=None):
@@ -207,10 +216,16 @@ def plan(scenario, design: str = "nlp", *, cycles: int | None = None,
         Bound method, sampling, solver options of the NLP.
     vmax, amax : float, optional
         Speed and acceleration limits (default: the scenario's).
-    on_failure : {"error", "warn"}, optional
+    on_failure : {"error", "warn", "fallback"}, optional
         ``"error"`` raises :class:`PlanningError` when the NLP finds no certified plan;
         ``"warn"`` warns and returns the smootherstep plan instead, when that one passes the
-        certificate (else it raises too). Default: ``options.on_failure``.
+        certificate (else it raises too). ``"fallback"`` returns the smootherstep plan of
+        the first start that passes the certificate (``start``; from the initial errors,
+        then the paper's phases after a hold with tight dwell times,
+        :func:`planner.smootherstep.held_cycles`; then the exit state), its
+        ``replaces`` the NLP's error, with a :class:`PlanningWarning` naming both; where
+        neither design certifies it raises, with both designs' numbers. Default:
+        ``options.on_failure``.
     start : {"initial", "exit"}
         Plan from the scenario's initial errors, or steady cycles from the exit state
         (``Vbar = V_T`` at the exit depth), the fair ground for comparing designs.
@@ -237,8 +252,9 @@ def plan(scenario, design: str = "nlp", *, cycles: int | None = None,
     if options is None:        # a moving region is the optimal family's (planner.nlp)
         options = NlpOptions(transitions="optimal") if pb.geometry.moving else NlpOptions()
     on_failure = options.on_failure if on_failure is None else on_failure
-    if on_failure not in ("error", "warn"):
-        raise ValueError(f"on_failure = {on_failure!r}: allowed: 'error', 'warn'")
+    if on_failure not in ON_FAILURE:
+        raise ValueError(f"on_failure = {on_failure!r}: allowed: "
+                         + ", ".join(map(repr, ON_FAILURE)))
     N = cycles or pb.design.cycles
     method = pb.scenario.bounds.method
     warn_route(pb)
@@ -263,6 +279,8 @@ def plan(scenario, design: str = "nlp", *, cycles: int | None = None,
     except PlanningError as exc:
         if on_failure == "error":
             raise
+        if on_failure == "fallback":
+            return _paper_instead(pb, exc, N, vmax, amax, start)
         with warnings.catch_warnings():   # taken only when certified, else an error below
             warnings.simplefilter("ignore", UncertifiedPlanWarning)
             fallback = plan(pb, "smootherstep", cycles=N, vmax=vmax, amax=amax, start=start)
@@ -277,6 +295,48 @@ def plan(scenario, design: str = "nlp", *, cycles: int | None = None,
                         tuple(str(a) for a in off.attempts))
     return _warned(Plan(pb, design, options.method, off.reference, cycles_of(off.reference),
                         off.certificate, stats, off.initial_errors))
+
+
+def _paper_instead(pb, exc: PlanningError, N, vmax, amax, start) -> Plan:
+    """The paper design's plan in place of the NLP's that failed with ``exc``: from ``start``,
+    else from the exit state, the first that passes the certificate; where none does, a
+    :class:`PlanningError` with both designs' numbers."""
+    reason = " ".join(str(exc).split())
+    tried = []
+    wheres = (start, "held", "exit") if start == "initial" else (start,)
+    for where in wheres:
+        if where == "held":
+            tic = time.perf_counter()
+            held = held_cycles(pb, N, limits=_limits(pb, vmax, amax))   # tight dwell times
+            if held is None:
+                tried.append(f"from the {_START_WORDS[where]}: no factors of its dwell times "
+                             f"pass the certificate")
+                continue
+            ref, cert, E = held
+            stats = SolverStats("closed form", True, 0, (time.perf_counter() - tic) * 1e3)
+            p = Plan(pb, "smootherstep", "tight", ref, cycles_of(ref), cert, stats, E)
+        else:
+            try:
+                with warnings.catch_warnings():    # taken only when certified
+                    warnings.simplefilter("ignore", UncertifiedPlanWarning)
+                    p = plan(pb, "smootherstep", cycles=N, vmax=vmax, amax=amax, start=where)
+            except PlanningError as err:
+                tried.append(f"from the {_START_WORDS[where]}: {err}")
+                continue
+        if p.certificate.passed:
+            m = p.certificate.margins
+            warnings.warn(f"the NLP found no certified plan ({reason}); returning the paper "
+                          f"design's plan from the {_START_WORDS[where]} in its place, "
+                          f"certified (margins: V_M {m.V_M:.3g}, inside {m.inside:.3g} m, "
+                          f"cushion {m.cushion:.3g} m)", PlanningWarning, stacklevel=3)
+            return replace(p, replaces=reason)
+        tried.append(f"from the {_START_WORDS[where]}: {p.certificate.failures[0]}")
+    raise PlanningError(f"neither design certifies a plan: the NLP: {reason}; the paper "
+                        f"design: {'; '.join(tried)}", exc.kind, exc.attempts) from None
+
+
+_START_WORDS = {"initial": "initial errors", "exit": "exit state",
+                "held": "initial errors after a hold, tight dwell times"}
 
 
 def _warned(p: Plan) -> Plan:
