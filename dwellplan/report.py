@@ -266,6 +266,9 @@ def _compare_design(cmp, name, seeds, kind, duration, offline, progress, options
         if not (keep and name == "nlp"):
             raise
         cmp.failures["nlp closed loop"] = exc
+        if getattr(exc, "proven", False):
+            return      # a bound proves that no plan certifies from the exit state: the
+            #             offline plan, whose excursions start there too, cannot either
     if offline:
         if progress:
             progress(f"offline plan: {name}")

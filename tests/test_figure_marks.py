@@ -64,6 +64,8 @@ def test_the_trajectory_legend_leaves_a_rounded_rectangle_and_its_route_uncovere
     assert edges.min() > 0.99                                 # nothing cut at the file's edges
 
 
+# optimize on mocap-rectangle (12 s); quick: each figure's legend on its own axes above
+@pytest.mark.slow
 def test_the_commands_figures_hold_their_legends(tmp_path):
     """optimize's trajectory.png, z_norm.png and lyapunov.png: nothing cut at the edges (the
     legends right of the axes are inside the files)."""

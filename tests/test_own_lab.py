@@ -82,6 +82,8 @@ def test_both_designs_from_the_command_line(lab):
     assert json.loads((out / "plan-nlp.json").read_text())["certificate"]["passed"]
 
 
+# the page's NLP plan and closed loop on the lab (9 s); quick: the page's region, route and start
+@pytest.mark.slow
 def test_the_certificate_the_plot_and_the_files_from_python(lab, capsys):
     import planner
 

@@ -116,6 +116,9 @@ def test_bad_corner_radii_are_one_line_errors():
         _lab(deviation=0.0)
 
 
+# a closed loop and an offline plan in a subprocess (13 s of CPU); quick: the same warning through
+# the API (test_the_spline_through_sparse_corners_swings_wide_and_is_reported)
+@pytest.mark.slow
 def test_optimize_prints_the_route_warning_with_its_numbers(tmp_path):
     import subprocess
     import sys

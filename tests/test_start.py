@@ -128,6 +128,9 @@ def test_the_certificate_of_the_first_stable_phase_names_the_start(lab):
     assert later and not any("system.x0" in m for m in later)
 
 
+# the optimal family in a subprocess (6 s); quick: the same message through the API
+# (test_the_nlp_plans_from_the_default_start_and_names_the_start_when_it_cannot)
+@pytest.mark.slow
 def test_the_command_line_names_the_start_in_its_one_line(lab, tmp_path):
     f = tmp_path / "far.toml"
     f.write_text(LAB.replace("[region]", "[system]\nx0 = [0.1, 0.2, 0.0]\n"
