@@ -43,9 +43,9 @@ import numpy as np
 from ..kinematics import curve_state, jerk_piece, quintic_coefficients
 from ..paths import CirclePath
 from ..problem import as_problem
-from ..motion import MovingRegion
 from ..regions import Disk
 from .options import NlpOptions
+from .plane_models import FEATURE, member_model
 from .program import Builder, ProgramSolution, WarmStart, tracked_time
 from .unpack import Piece, PlannedExcursion, PlannedStable
 
@@ -67,13 +67,22 @@ WARM_ITERATIONS = 150
 """IPOPT's iteration limit of a warm solve (from a solution and its multipliers) in a moving
 region; the ladder's next rung follows."""
 
-PLANE_MU_INIT = 1e-3
-"""IPOPT's initial barrier parameter of a cold solve here (IPOPT's default: 0.1)."""
+PLANE_MU_INIT = 1e-6
+"""IPOPT's initial barrier parameter of a cold solve here (IPOPT's default: 0.1; 1e-3 before
+the rows were smooth: from 1e-6 the relaxed passes took 1.3 to 6 times fewer iterations)."""
+
+WARM_MU_MAX = 1e-3
+"""The warm solves' adaptive barrier is capped here: uncapped, it rose to 10^0.8 from spliced
+starts and two warm SXS solves hit the iteration limit that end in 53 and 41 capped."""
 
 BRAKE_MARGIN = 2e-2
 """Extra depth margin of a brake's samples (m)."""
 
 _GATE = 40.0
+
+JUNCTION = 0.03
+"""A transition's crossing whose second-nearest boundary feature is within this of its nearest
+(m) is near a junction: the solve offers the other as an alternative (:mod:`.ladder`)."""
 """Relief of the crossing condition per metre that a sample lies beyond the band (m/s/m)."""
 
 
@@ -105,6 +114,47 @@ class PlaneStart:
         return np.array([*self.p, *self.v, *self.a], float)
 
 
+def _trace(name, stats):  # TEMPORARY
+    import os
+    if os.environ.get("PLANE_TRACE"):
+        print("  pass", name, stats.get("return_status"), stats.get("iter_count"))
+
+
+class _Lift:
+    """What a member's model makes its lifted variables with: ``lift(name, n, lo, hi)`` and
+    ``lift.site(model, p, D, variables)``."""
+
+    def __init__(self, prog):
+        self.var, self.site = prog.lift_var, prog.lift_site
+
+    def __call__(self, name, n, lo, hi):
+        return self.var(name, n, lo, hi)
+
+
+def at_depth(geo, p, depth, t, m):
+    """``p`` or, where it is shallower than ``depth`` inside member ``m`` at ``t``, the first
+    point that deep on the segment to the member's deepest point (bisection: the depth is
+    concave along it); at most the member's own depth."""
+    p = np.asarray(p, float)
+
+    def d(x):
+        return -float(geo.signed_distance(x, t, member=m))
+
+    if d(p) >= depth:
+        return p
+    member = geo.members[m]
+    c = np.asarray(getattr(member, "region", member).deepest_point, float)
+    if geo.moving:
+        c = np.asarray(member.to_world(c, t), float).ravel()
+    if d(c) <= depth:
+        return c
+    lo, hi = 0.0, 1.0
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if d(p + mid * (c - p)) >= depth else (mid, hi)
+    return p + hi * (c - p)
+
+
 # -- the geometry, symbolically --------------------------------------------------------------
 class _PathModel:
     """The path's state ``(g, g', g'')`` and the signed distance ``sd_F(g(t))`` for the program:
@@ -121,7 +171,9 @@ class _PathModel:
         # the symbolic path in its symbolic frame
         closed_form = geometry.moving and all(m.motion.kind in ("circle", "linear")
                                               for m in geometry.members)
-        self.exact_sd = self.exact and (isinstance(region, Disk) or closed_form)
+        # the symbolic distance only where it is smooth and closed-form: disks
+        disks = all(isinstance(getattr(m, "region", m), Disk) for m in geometry.members)
+        self.exact_sd = self.exact and disks and (isinstance(region, Disk) or closed_form)
         if self.exact and self.exact_sd:
             return
         if geometry.moving:
@@ -161,129 +213,6 @@ class _PathModel:
         return self.table(self._local(t))[6]
 
 
-class _MemberModel:
-    """A member of ``F`` for the program: its signed distance and its outward normal (the
-    gradient), and a model of the range of the boundary's normal speeds within a reach
-    (:func:`planner.geometry.normal_speed_range`, which the certificate evaluates exactly)."""
-
-    SMOOTH = 1e-2
-    """A disk's distance from its centre is ``sqrt(|p - c|^2 + SMOOTH^2)`` (m): smooth
-    through the centre, and never below the exact one (conservative inside)."""
-
-    def __init__(self, member):
-        self.member = member
-        x = ca.SX.sym("x", 2)
-        if isinstance(member, Disk):
-            sd = ca.sqrt(ca.sumsqr(x - ca.DM(list(member.center))) + self.SMOOTH ** 2) \
-                - member.radius
-        else:
-            sd = member.signed_distance(x)
-        self.fun = ca.Function("member_sd", [x], [sd, ca.jacobian(sd, x).T])
-        self.kappa = float(getattr(member, "curvature_bound", math.inf))
-        self.edges = member.edges() if hasattr(member, "edges") else None
-
-    def sd(self, p, t=None):
-        return self.fun(p)[0]
-
-    def inside(self, p, D, t=None):
-        """Constraint expressions, all ``<= 0`` exactly when ``sd(p) <= -D``.
-
-        A rounded polygon ``P_in (+) disk(rho)``: ``sd = sd(P_in) - rho``, so ``sd <= -D`` is
-        each edge's offset ``h_i(p) <= rho - D`` together with ``dist(p, P_in)^2 <=
-        relu(rho - D)^2`` (the one implies the other on each side of ``D = rho``): smooth,
-        where the signed distance has kinks along the medial axis. Otherwise ``sd(p) + D``.
-        """
-        if self.edges is None:
-            return [self.fun(p)[0] + D]
-        m = self.member
-        rho = m.corner_radius
-        h = [ca.dot(ca.DM(a), p) - bi for a, bi in zip(m._A, m._bin)]
-        dists = []
-        for W, T, L in zip(m._W, m._T, m._Lin):
-            w = p - ca.DM(W)
-            tau = ca.fmin(ca.fmax(ca.dot(ca.DM(T), w), 0.0), float(L))
-            dists.append(ca.sumsqr(w - tau * ca.DM(T)))
-        hmax, d2 = h[0], dists[0]
-        for hi, di in zip(h[1:], dists[1:]):
-            hmax, d2 = ca.fmax(hmax, hi), ca.fmin(d2, di)
-        d2 = ca.if_else(hmax <= 0, 0.0, d2)
-        slack = ca.fmax(rho - D, 0.0)
-        return [hi - (rho - D) for hi in h] + [d2 - slack * slack]
-
-    def normal_speeds(self, p, v, reach, t=None):
-        """``(lo, hi)``: models of the least and largest ``nu(b) . v`` over the boundary
-        points ``b`` within ``reach`` of ``p``.
-
-        A smooth boundary: the normal at the closest point, turned by at most ``alpha``,
-        ``sin(alpha) = min(1, reach kappa)`` (``kappa`` the curvature bound; exact for a disk's
-        arc as ``reach -> 0``). A rounded polygon: each edge's normal, counted only when the edge
-        is within the reach (a smooth gate), and the corners' normals towards ``p``.
-        """
-        if self.edges is None:
-            sd, n = self.fun(p)
-            n = n / ca.sqrt(ca.sumsqr(n) + 1e-12)
-            vn = ca.dot(n, v)
-            # smooth and conservative: |v_t| and |v_n| with a 1 cm/s floor, and
-            # min(vn, vn c) >= vn c - |vn| (1 - c), max(vn, vn c) <= vn c + |vn| (1 - c)
-            vt = ca.sqrt(ca.fmax(ca.sumsqr(v) - vn * vn, 0.0) + 1e-4)
-            s_a = ca.fmin(1.0, reach * self.kappa)
-            c_a = ca.sqrt(ca.fmax(1.0 - s_a * s_a, 0.0) + 1e-12)
-            spread = ca.sqrt(vn * vn + 1e-4) * (1.0 - c_a) + vt * s_a
-            return vn * c_a - spread, vn * c_a + spread
-        S, T, L, A = self.edges
-        rho = float(self.member.corner_radius)
-        lows, highs = [], []
-        relu = lambda x: 0.5 * (x + ca.sqrt(x * x + 1e-8))  # noqa: E731
-        for s0, d, length, a in zip(S, T, L, A):
-            w = p - ca.DM(s0)
-            tau = ca.fmin(ca.fmax(ca.dot(ca.DM(d), w), 0.0), float(length))
-            dist = ca.sqrt(ca.sumsqr(w - tau * ca.DM(d)) + 1e-12)
-            nv = ca.dot(ca.DM(a), v)
-            far = _GATE * 10.0 * relu(dist - reach)
-            lows.append(nv + far)
-            highs.append(nv - far)
-        if rho > 0:
-            W = S - rho * A        # the arc centres
-            for c in W:
-                w = p - ca.DM(c)
-                r = ca.sqrt(ca.sumsqr(w) + 1e-12)
-                nv = ca.dot(w / r, v)
-                far = _GATE * 10.0 * relu(ca.fabs(r - rho) - reach)
-                lows.append(nv + far)
-                highs.append(nv - far)
-        k = 200.0
-        return (-ca.logsumexp(-k * ca.vertcat(*lows)) / k,
-                ca.logsumexp(k * ca.vertcat(*highs)) / k)
-
-
-class _MovingMemberModel(_MemberModel):
-    """A member that moves (:class:`planner.motion.MovingRegion`): the static model of its
-    region at the body-frame point ``q = o + R(-theta)(p - o - c)`` of each sample's time. The
-    normal speeds are relative to the boundary's (:func:`planner.geometry.normal_speed_range`):
-    the body-frame velocity's, widened by ``|spin| reach``."""
-
-    def __init__(self, member: MovingRegion):
-        super().__init__(member.region)
-        self.moving = member
-
-    def sd(self, p, t=None):
-        return super().sd(self.moving.to_body(p, t))
-
-    def inside(self, p, D, t=None):
-        return super().inside(self.moving.to_body(p, t), D)
-
-    def normal_speeds(self, p, v, reach, t=None):
-        q, qd, _ = self.moving.state_to_body(p, v, ca.DM.zeros(2), t)
-        lo, hi = super().normal_speeds(q, qd, reach)
-        w = abs(self.moving.motion.spin) * reach
-        return lo - w, hi + w
-
-    def riding(self, q, t):
-        """World position, velocity and acceleration of the body point ``q`` at ``t``."""
-        zero = ca.DM.zeros(2)
-        return self.moving.state_to_world(q, zero, zero, t)
-
-
 _PATH_MODELS: OrderedDict = OrderedDict()
 
 
@@ -299,11 +228,6 @@ def _path_model(pb) -> _PathModel:
 def _horizon(pb) -> float:
     """The times a moving region's program plans over: the mission and a minute more (s)."""
     return max(float(pb.scenario.simulation.duration), 120.0) + 60.0
-
-
-def _member_model(member):
-    return _MovingMemberModel(member) if isinstance(member, MovingRegion) else \
-        _MemberModel(member)
 
 
 def quintic_guess(z0, z1, T, n):
@@ -367,7 +291,7 @@ class PlaneProgram:
         self.bm = pb.bound_model(options.method)
         self.moving = pb.geometry.moving     # "R": at rest in the moving region's frame
         self.path = _path_model(pb)
-        self.models = [_member_model(m) for m in pb.geometry.members]
+        self.models = [member_model(m) for m in pb.geometry.members]
         self._build()
 
     # -- variables and constraints -----------------------------------------------------------
@@ -446,8 +370,18 @@ class PlaneProgram:
             else:
                 E1s, E2s = bm.decay(e1, e2, offset + tau)
                 D = bm.reach(E1s, E2s) + opt.margin + extra
-            for expr in self.models[member].inside(p, D, ts):
+            for expr in self._member_rows(member, p, D, ts):
                 self._con(expr, -ca.inf, 0.0, f"inside {tag}")
+
+    def _member_rows(self, member, p, D, t):
+        """Rows ``<= 0`` that put ``p`` inside ``member`` by ``D`` at ``t`` (its model's,
+        :mod:`planner.nlp.plane_models`); a site of lifted rows keeps them for :meth:`repair`."""
+        n = len(self._sites)
+        rows = self.models[member].inside(self._lifter, p, D, t)
+        if len(self._sites) > n:
+            model, q, Dq, sym = self._sites[-1]
+            self._sites[-1] = (model, q, Dq, sym, ca.vertcat(*rows))
+        return rows
 
     def _crossing(self, member, samples, e1, e2, offset, outward, tag, t0=0.0):
         """Condition 6 at samples ``(tau, p, v)`` of a transition: where the state may be on
@@ -461,12 +395,14 @@ class PlaneProgram:
         kE1 = k2 - bm.k1 if k2 >= bm.k1 else bm.k1 + k2
         relu = lambda x: 0.5 * (x + ca.sqrt(x * x + 1e-6))  # noqa: E731
         model = self.models[member]
+        F = ca.SX.sym(f"feature {tag}", FEATURE)
+        self.features.append((tag, member, F, [model.local(p, t0 + offset + tau)
+                                               for tau, p, _ in samples]))
         for tau, p, v in samples:
             E1s, E2s = bm.grow(e1, e2, offset + tau)
             reach = bm.reach(E1s, E2s)
             ts = t0 + offset + tau
-            sd = model.sd(p, ts)
-            lo, hi = model.normal_speeds(p, v, reach, ts)
+            sd, lo, hi = model.crossing(p, v, reach, F, ts)
             if outward:
                 rate = lo - bm.c * E2s - bm.k1 * E1s - bm.dbar
             else:       # beyond the band's outer edge the gate outweighs k2 (sd - reach)
@@ -508,8 +444,8 @@ class PlaneProgram:
         # conditions 1 and 3 at its end
         e1n, e2n = bm.grow(e1, e2, Tx)
         self._con(bm.V(e1n, e2n) / pb.V_M, -ca.inf, 1.0 - opt.v_margin, f"V_M {tag}")
-        for expr in self.models[m_back].inside(Z3[-1][0:2], bm.reach(e1n, e2n) + opt.margin,
-                                               t + Tx):
+        for expr in self._member_rows(m_back, Z3[-1][0:2],
+                                               bm.reach(e1n, e2n) + opt.margin, t + Tx):
             self._con(expr, -ca.inf, 0.0, f"cushion {tag}")
         self.on_path = self.on_path + self._objective_time(e1, e2, T1, T2)
         self.total = self.total + Tx
@@ -527,7 +463,7 @@ class PlaneProgram:
         d = self.problem.design
         if d.objective != "tracked":
             return T2
-        return tracked_time(self.bm, d.tolerance, e1, e2, T1, T2, *self.params[-3:])
+        return tracked_time(self.bm, d.tolerance, e1, e2, T1, T2, *self.params[11:14])
 
     def _stable(self, k, kind, state, m):
         t, e1, e2, z = state
@@ -573,7 +509,7 @@ class PlaneProgram:
         self._inside(m, launch, e1, e2, Tb + Th, tag, t0=t, h=hl)
         e1n, e2n = bm.decay(e1, e2, Ta)
         self._con(bm.V(e1n, e2n) / pb.V_T, -ca.inf, 1.0 - opt.v_margin, f"V_T {tag}")
-        for expr in self.models[m].inside(Zl[-1][0:2], bm.reach(e1n, e2n)
+        for expr in self._member_rows(m, Zl[-1][0:2], bm.reach(e1n, e2n)
                                           + Builder.EXIT_MARGIN, t + Ta):
             self._con(expr, -ca.inf, 0.0, f"exit room {tag}")
         self.total = self.total + Ta
@@ -585,6 +521,8 @@ class PlaneProgram:
         self.w, self.lbw, self.ubw, self.names = [], [], [], []
         self.g, self.lbg, self.ubg, self.tags = [], [], [], []
         self.lifted, self.phases = [], []
+        self.features, self._sites, self._pending = [], [], []
+        self._lifter, self._phase = _Lift(self), 0
         self.on_path, self.total, self._jerk2, self._moving = 0, 0, 0, 0
         names = ("t0", "E1", "E2", "px", "py", "vx", "vy", "ax", "ay", "vmax", "amax", "rate",
                  "exit_error", "exit_fraction")
@@ -595,6 +533,7 @@ class PlaneProgram:
         self.slices = []    # per phase: its variables and its constraints, as index ranges
         for k, (kind, m) in enumerate(zip(self.pattern, self.members)):
             w0, g0 = len(self.names), len(self.lbg)
+            self._phase = k
             if kind == "X":
                 state = self._excursion(k, state, where, m)
             else:
@@ -604,6 +543,21 @@ class PlaneProgram:
         P = self._var("on_path_total", 0.0, ca.inf)
         D = self._var("duration_total", 1e-3, ca.inf)
         self._con(ca.vertcat(P - self.on_path, D - self.total), 0.0, 0.0, "sums")
+        self._iP, self._iD = len(self.names) - 2, len(self.names) - 1
+        self.n_base = len(self.names)
+        # the lifted variables of the members' rows, after the sums, grouped by phase
+        self.lift_slices = []
+        for k in range(len(self.pattern)):
+            w0 = len(self.names)
+            for phase, sym, lo, hi, name in self._pending:
+                if phase == k:
+                    self.w.append(sym)
+                    n = sym.shape[0]
+                    self.lbw += [lo] * n
+                    self.ubw += [hi] * n
+                    self.names += [name] * n
+            self.lift_slices.append(slice(w0, len(self.names)))
+        self.params += [F for _, _, F, _ in self.features]
         W, G, p = ca.vertcat(*self.w), ca.vertcat(*self.g), ca.vertcat(*self.params)
         f = -P / D + _REGULARISE * self._jerk2 + _TIE_BREAK * self._moving
         opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
@@ -618,11 +572,12 @@ class PlaneProgram:
             # in a moving region the monotone update took 895 iterations on a relaxed SXS
             # solve that the adaptive one capped at the same barrier took in tens (a 30 s
             # mission: 23.7 s of solving against 7.4 s)
-            cold.update({"ipopt.mu_strategy": "adaptive", "ipopt.mu_max": PLANE_MU_INIT})
+            cold.update({"ipopt.mu_strategy": "adaptive", "ipopt.mu_max": WARM_MU_MAX})
         cold.update(self.options.solver_options)
         self._solver = ca.nlpsol("plane_program", "ipopt", nlp, {**opts, **cold})
         # warm solves start at the last optimum: the adaptive barrier update stays there
         warm = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_strategy": "adaptive",
+                "ipopt.mu_max": WARM_MU_MAX,
                 "ipopt.warm_start_bound_push": 1e-6, "ipopt.warm_start_mult_bound_push": 1e-6}
         warm.update(self.options.solver_options)
         self._warm_solver = ca.nlpsol("plane_program_warm", "ipopt", nlp, {**opts, **warm})
@@ -632,7 +587,6 @@ class PlaneProgram:
             capped = {**opts, **warm, "ipopt.max_iter": WARM_ITERATIONS,
                       **self.options.solver_options}
             self._capped = lambda: ca.nlpsol("plane_program_capped", "ipopt", nlp, capped)
-        self._iP, self._iD = len(self.names) - 2, len(self.names) - 1
         outs, layout = [], []
         for kind, summary, pieces in self.phases:
             outs += summary
@@ -643,6 +597,19 @@ class PlaneProgram:
         self._solution_fun = ca.Function("solution", [W, p], [ca.vertcat(*outs)])
         self._layout = layout
         self._g_fun = ca.Function("g", [W, p], [G])
+        self._site_fun = ca.Function("sites", [W, p], [ca.horzcat(
+            *[ca.vertcat(q, D) for _, q, D, _, _ in self._sites] or [ca.DM.zeros(3, 0)])])
+        self._site_viol = ca.Function("site_violation", [W, p], [ca.vertcat(
+            *[ca.mmax(r) for *_, r in self._sites] or [ca.DM.zeros(0, 1)])])
+        self._sample_fun = ca.Function("samples", [W, p], [ca.horzcat(
+            *[ca.horzcat(*pts) for _, _, _, pts in self.features] or [ca.DM.zeros(2, 0)])])
+        offsets, pos = {}, 0
+        for sym in self.w:
+            offsets[id(sym)] = pos
+            pos += sym.shape[0]
+        # a site's variables were made one after another: contiguous
+        self._site_index = [(model, offsets[id(syms[0])], sum(v.shape[0] for v in syms))
+                            for model, _, _, syms, _ in self._sites]
         self.lbw, self.ubw = np.array(self.lbw, float), np.array(self.ubw, float)
         self.lbg, self.ubg = np.array(self.lbg, float), np.array(self.ubg, float)
         self._crossing_rows = np.array([t.startswith("single crossing") for t in self.tags])
@@ -672,7 +639,8 @@ class PlaneProgram:
         vmax = vmax if vmax is not None else (lim.speed if lim.speed is not None else 1e3)
         amax = amax if amax is not None else (lim.accel if lim.accel is not None else 1e4)
         model = (self.bm.dbar, 1e6, 0.0) if rate is None else rate
-        return np.concatenate([[t0, E1, E2], start.vector(), [vmax, amax, *model]])
+        return np.concatenate([[t0, E1, E2], start.vector(), [vmax, amax, *model],
+                               np.zeros(FEATURE * len(self.features))])
 
     def _frame(self, t, member=None):
         """Origin and angle of a member's boundary frame at the path point ``g(t)``."""
@@ -715,12 +683,16 @@ class PlaneProgram:
         :meth:`shifted`), or :meth:`initial_guess`; its leading phases replaced by the phases
         that ``last = (program, warm start)``, the latest solve (of any pattern, whose first
         phase has just been flown), planned after its first one: the receding horizon, exact
-        in any geometry. Multipliers are those of ``same`` (zeros without it)."""
+        in any geometry. The phases after the spliced ones are guessed anew from where the
+        spliced ones end (continuous: a splice onto ``same``'s later phases broke the
+        continuity rows by up to 5.5), and the lifted variables repaired where their rows
+        fail. Multipliers are those of ``same`` (zeros without it)."""
         if same is not None:
             x, lam_x, lam_g = self.shifted(same, t0), same.lam_x.copy(), same.lam_g.copy()
         else:
             x = self.initial_guess(t0, E1, E2, start)
             lam_x, lam_g = np.zeros(self.n_var), np.zeros(self.lbg.size)
+        n = 0
         if last is not None:
             prog, ws = last
             for k, (kind, m) in enumerate(zip(self.pattern, self.members)):
@@ -729,23 +701,149 @@ class PlaneProgram:
                         or prog.members[j] != m):
                     break
                 (wa, ga), (wb, gb) = self.slices[k], prog.slices[j]
+                la, lb = self.lift_slices[k], prog.lift_slices[j]
+                if la.stop - la.start != lb.stop - lb.start:
+                    break
                 x[wa], lam_x[wa] = ws.x[wb], ws.lam_x[wb]
+                x[la], lam_x[la] = ws.x[lb], ws.lam_x[lb]
                 lam_g[ga] = ws.lam_g[gb]
-        x[self._iP] = sum(x[i] for i, n in enumerate(self.names) if n.startswith("T2 "))
+                n = k + 1
+            if 0 < n < len(self.pattern):
+                # the rest guessed from the spliced phases' end state, continuous with them
+                stop = self.slices[n - 1][0].stop
+                t, e1, e2 = x[stop - 3:stop]
+                z = x[stop - 9:stop - 3].copy()
+                z[4:] *= _ACCEL_SCALE
+                x = self._guess(x, n, t0, t, e1, e2, z)
+                lam_x[self.slices[n][0].start:self.n_base] = 0.0
+                lam_g[self.slices[n][1].start:] = 0.0
+        x[self._iP] = sum(x[i] for i, nm in enumerate(self.names) if nm.startswith("T2 "))
         x[self._iD] = x[self.lifted[-1][0]] - t0
+        x = self.repair(x, self.parameters(t0, E1, E2, start))
         return WarmStart(x, lam_x, lam_g, t0)
 
-    def initial_guess(self, t0, E1, E2, start: PlaneStart) -> np.ndarray:
-        """A guess like the paper's design, its transitions quintics between anchors."""
+    # -- the lifted variables and the crossing features ------------------------------------
+    def lift_var(self, name, n, lo, hi):
+        """An auxiliary variable of a member's rows (:mod:`planner.nlp.plane_models`), placed
+        after the sums with its phase's others."""
+        sym = ca.SX.sym(name, n)
+        self._pending.append((self._phase, sym, lo, hi, name))
+        return sym
+
+    def lift_site(self, model, p, D, sym):
+        """Record a site of lifted rows: its model, local point, depth and variables (a tuple,
+        made one after another)."""
+        self._sites.append((model, p, D, sym))
+
+    def repair(self, x, p, every: bool = False) -> np.ndarray:
+        """``x`` with each site's lifted variables set by the model's closed-form guess
+        (:meth:`~planner.nlp.plane_models.MemberModel.site_guess`) where its rows fail by more
+        than the guess's (``every``: at every site)."""
+        if not self._sites:
+            return x
+        x = np.array(x, float)
+        vals = np.array(self._site_fun(x, p))
+        viol = np.array(self._site_viol(x, p)).ravel()
+        y = x.copy()
+        groups = {}
+        for i, (model, off, n) in enumerate(self._site_index):
+            groups.setdefault(id(model), (model, []))[1].append(i)
+        for model, idx in groups.values():
+            g = model.site_guess(vals[:2, idx].T, vals[2, idx])
+            for row, i in zip(g, idx):
+                _, off, n = self._site_index[i]
+                y[off:off + n] = row
+        y = np.clip(y, self.lbw, self.ubw)
+        if every:
+            return y
+        better = np.array(self._site_viol(y, p)).ravel() < viol
+        for i, (model, off, n) in enumerate(self._site_index):
+            if better[i] and viol[i] > 1e-9:
+                x[off:off + n] = y[off:off + n]
+        return x
+
+    def crossing_candidates(self, x, p) -> dict:
+        """Per transition (``tag``), the features near its crossing point, nearest first:
+        ``[(distance, F, name)]``. The crossing is where the samples' exact signed distance
+        changes sign (linearly between them), else the sample nearest the boundary."""
+        P = np.array(self._sample_fun(x, p))
+        out, col = {}, 0
+        for tag, member, _, pts in self.features:
+            q = P[:, col:col + len(pts)].T
+            col += len(pts)
+            model = self.models[member]
+            sd = np.asarray(model.base.region.signed_distance(q), float)
+            cp = q[int(np.argmin(np.abs(sd)))]
+            for i in range(len(sd) - 1):
+                if sd[i] * sd[i + 1] <= 0 and sd[i] != sd[i + 1]:
+                    w = sd[i] / (sd[i] - sd[i + 1])
+                    cp = q[i] + w * (q[i + 1] - q[i])
+                    break
+            out[tag] = model.features(cp)
+        return out
+
+    def with_features(self, p, choice: dict) -> np.ndarray:
+        """The parameters ``p`` with the crossing features of ``choice`` (tag -> ``F``)."""
+        p = np.array(p, float)
+        for i, (tag, _, _, _) in enumerate(self.features):
+            if tag in choice:
+                p[14 + FEATURE * i:14 + FEATURE * (i + 1)] = choice[tag]
+        return p
+
+    def _choice(self, x, p):
+        """The nearest feature per transition, and the alternatives: the same with one
+        transition's next feature where it lies within :data:`JUNCTION` of the crossing."""
+        cands = self.crossing_candidates(x, p)
+        choice = {t: c[0][1] for t, c in cands.items()}
+        alts = []
+        for t, c in cands.items():
+            if len(c) > 1 and c[1][0] - c[0][0] <= JUNCTION and c[1][2] is not None:
+                alts.append(dict(choice, **{t: c[1][1]}))
+        return choice, tuple(alts[:2])
+
+    @staticmethod
+    def _same(a: dict, b: dict) -> bool:
+        return a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
+
+    def initial_guess(self, t0, E1, E2, start: PlaneStart, vmax=None, amax=None) -> np.ndarray:
+        """A guess like the paper's design, its transitions quintics between anchors, each
+        slowed until it keeps within the speed and acceleration limits; the lifted variables
+        from their closed forms."""
+        x = self._guess(np.zeros(self.n_var), 0, t0, t0, E1, E2, start.vector(), vmax, amax)
+        return self.repair(x, self.parameters(t0, E1, E2, start), every=True)
+
+    def _guess(self, x, first, t_start, t0, E1, E2, z0, vmax=None, amax=None) -> np.ndarray:
+        """:meth:`initial_guess`'s values of the phases from ``first`` on, from the state
+        ``(t0, E1, E2, z0)`` (the program starting at ``t_start``), into ``x``."""
         pb, bm, geo = self.problem, self.bm, self.problem.geometry
-        x = np.zeros(self.n_var)
+        lim = pb.limits
+        vmax = vmax if vmax is not None else lim.speed
+        amax = amax if amax is not None else lim.accel
+        back = 0.9 * (1.0 - self.options.backoff)
+        x = np.array(x, float)
         names = self.names
-        pos = {"i": 0}
+        pos = {"i": self.slices[first][0].start}
 
         def put(values):
             values = np.atleast_1d(np.asarray(values, float)).ravel()
             x[pos["i"]:pos["i"] + values.size] = values
             pos["i"] += values.size
+
+        def fitted(z0, z1, T, N, Tmax=None):
+            """``T``, lengthened (at most to ``Tmax``) until the quintic keeps the limits."""
+            for _ in range(8):
+                zz = z1(T) if callable(z1) else z1
+                Z, _ = quintic_guess(z0, zz, T, 4 * N)
+                ratio = 0.0
+                if vmax:
+                    ratio = max(ratio, float(np.hypot(Z[:, 2], Z[:, 3]).max()) / (back * vmax))
+                if amax:
+                    ratio = max(ratio, math.sqrt(float(np.hypot(Z[:, 4], Z[:, 5]).max())
+                                                 / (back * amax)))
+                if ratio <= 1.0 or (Tmax is not None and T >= Tmax):
+                    break
+                T = min(T * ratio * 1.05, Tmax) if Tmax is not None else T * ratio * 1.05
+            return T
 
         def block(z0, z1, T, N, end_fixed):
             put(T)
@@ -760,6 +858,12 @@ class PlaneProgram:
         def anchor(t, depth, m):
             return geo.anchor(np.array([t]), depth, m)[0][0]
 
+        def deep(t, depth, m):
+            """The anchor at ``depth``, moved towards the member's deepest point until it is
+            that deep (on a polygon the normal from the boundary crosses the medial axis)."""
+            p = anchor(t, depth, m)
+            return np.concatenate([at_depth(geo, p[:2], depth, t, m), p[2:]])
+
         def rest(q, t, m):
             """The state at rest at ``q`` (riding in a moving region: ``q`` its body point)."""
             if not self.moving:
@@ -767,82 +871,91 @@ class PlaneProgram:
             z = geo.members[m].state_to_world(q, np.zeros(2), np.zeros(2), t)
             return np.concatenate(z)
 
-        t, e1, e2, z = t0, E1, E2, start.vector()
+        t, e1, e2, z = float(t0), float(E1), float(E2), np.asarray(z0, float)
         R = pb.max_depth
-        for kind, m in zip(self.pattern, self.members):
+        for kind, m in list(zip(self.pattern, self.members))[first:]:
             if kind == "X":
                 Tx = 0.9 * float(bm.max_dwell(e1, e2))
-                T1, T3 = 0.15 * Tx, 0.2 * Tx
-                T2 = Tx - T1 - T3
-                block(z, path6(t + T1), T1, PIECES["exit"], True)
-                put(T2)
+                T1 = fitted(z, lambda T: path6(t + T), 0.15 * Tx, PIECES["exit"], 0.45 * Tx)
                 e1n, e2n = (float(v) for v in bm.grow(e1, e2, Tx))
                 depth = min(0.9 * R, float(bm.reach(e1n, e2n)) + 0.05)
-                zend = np.concatenate([anchor(t + Tx, depth, m), np.zeros(4)])
+                zend = np.concatenate([deep(t + Tx, depth, m)[:2], np.zeros(4)])
                 if self.moving:     # arriving at the region's own velocity
                     zend = rest(geo.members[m].to_body(zend[:2], t + Tx), t + Tx, m)
+                T3 = fitted(path6(t + 0.8 * Tx), zend, 0.2 * Tx, PIECES["return"],
+                            0.5 * Tx)
+                T2 = max(Tx - T1 - T3, 0.0)
+                block(z, path6(t + T1), T1, PIECES["exit"], True)
+                put(T2)
                 block(path6(t + T1 + T2), zend, T3, PIECES["return"], False)
+                Tx = T1 + T2 + T3
+                e1n, e2n = (float(v) for v in bm.grow(e1, e2, Tx))
                 t, e1, e2, z = t + Tx, e1n, e2n, zend
             else:
                 Ta = max(pb.design.alpha, float(bm.min_dwell(e1, e2))) * 1.2 + 0.2
-                Tb = 0.0 if kind == "R" else 0.15
-                Tl = 0.2
                 if kind == "R":
                     q = z[:2]
                 elif self.moving:   # the body point of the anchor where the brake ends
-                    q = geo.members[m].to_body(anchor(t + Tb, min(0.9 * R, 0.85 * R), m),
-                                               t + Tb)
+                    q = geo.members[m].to_body(deep(t + 0.15, 0.85 * R, m)[:2], t + 0.15)
                 else:
-                    q = anchor(t, min(0.9 * R, 0.85 * R), m)
+                    q = deep(t, 0.85 * R, m)[:2]
                 if self.moving and kind == "R":
                     q = geo.members[m].to_body(q, t)
+                Tb = 0.0 if kind == "R" else fitted(z, rest(q, t + 0.15, m), 0.15,
+                                                    PIECES["brake"], 0.5 * Ta)
                 zq = rest(q, t + Tb, m)
                 if kind != "R":
                     put(q)
                     block(z, zq, Tb, PIECES["brake"], True)
-                Th = max(0.0, Ta - Tb - Tl)
-                put(Th)
                 e1n, e2n = (float(v) for v in bm.decay(e1, e2, Ta))
                 depth = min(0.5 * R, float(bm.reach(e1n, e2n)) + 0.02)
-                ze = np.concatenate([anchor(t + Ta, depth, m), np.zeros(4)])
+                ze = np.concatenate([deep(t + Ta, depth, m)[:2], np.zeros(4)])
                 if self.moving:     # launched from the riding point, leaving at its velocity
                     ze[2:] = rest(geo.members[m].to_body(ze[:2], t + Ta), t + Ta, m)[2:]
+                Tl = fitted(rest(q, t + Ta - 0.2, m), ze, 0.2, PIECES["launch"], 0.5 * Ta)
+                Th = max(0.0, Ta - Tb - Tl)
+                Ta = Tb + Th + Tl
+                e1n, e2n = (float(v) for v in bm.decay(e1, e2, Ta))
+                put(Th)
                 block(rest(q, t + Tb + Th, m), ze, Tl, PIECES["launch"], False)
                 t, e1, e2, z = t + Ta, e1n, e2n, ze
             put([t, e1, e2])
-        on_path = 0.0
-        i = 0
-        while i < len(names):
-            if names[i].startswith("T2 "):
-                on_path += x[i]
-            i += 1
-        put([on_path, t - t0])
-        assert pos["i"] == self.n_var, (pos["i"], self.n_var)
+        assert pos["i"] == self.n_base - 2, (pos["i"], self.n_base)
+        on_path = sum(x[i] for i, nm in enumerate(names) if nm.startswith("T2 "))
+        put([on_path, t - t_start])
         return np.clip(x, self.lbw, self.ubw)
 
     def solve(self, t0, E1, E2, depth: PlaneStart, *, vmax=None, amax=None, warm=None,
-              guess=None, radial_speed: float = 0.0, rate=None) -> ProgramSolution:
+              guess=None, radial_speed: float = 0.0, rate=None,
+              features=None) -> ProgramSolution:
         """Solve from the bound state ``(E1, E2)`` at ``t0``, the reference in the state
         ``depth`` (a :class:`PlaneStart`; the name is the ladder's, which calls every family
         alike; ``radial_speed`` is unused: the start state holds the velocity).
 
         ``warm``: start from that solution (moved by :meth:`shifted`) and its multipliers;
-        ``guess``: from that point; neither: :meth:`initial_guess`. ``rate``: the tracked
-        objective's error model, as :meth:`planner.nlp.ExcursionProgram.solve`.
+        ``guess``: from that point; neither: :meth:`initial_guess`. The lifted variables are
+        repaired where their rows fail (:meth:`repair`). From a point without multipliers the
+        program is first solved without condition 6. Condition 6 is on the crossing feature
+        per transition read off the start (or that relaxed solution), solved again once if the
+        solution's crossing has moved to another feature; ``features`` (tag -> ``F``) fixes
+        them instead. ``rate``: the tracked objective's error model, as
+        :meth:`planner.nlp.ExcursionProgram.solve`.
         """
         start = depth
         p = self.parameters(t0, E1, E2, start, vmax, amax, rate)
         args = dict(p=p, lbx=self.lbw, ubx=self.ubw, lbg=self.lbg, ubg=self.ubg)
+        solver = None
         if guess is not None:
-            args["x0"] = guess
+            args["x0"] = self.repair(guess, p)
         elif warm is not None:
-            args.update(x0=self.shifted(warm, t0), lam_x0=warm.lam_x, lam_g0=warm.lam_g)
+            args.update(x0=self.repair(self.shifted(warm, t0), p), lam_x0=warm.lam_x,
+                        lam_g0=warm.lam_g)
             if self._capped is not None:
                 if not isinstance(self._capped, ca.Function):
                     self._capped = self._capped()
                 solver = self._capped
         else:
-            args["x0"] = self.initial_guess(t0, E1, E2, start)
+            args["x0"] = self.initial_guess(t0, E1, E2, start, vmax, amax)
         tic = time.perf_counter()
         iters = 0
         if "lam_x0" not in args:
@@ -851,21 +964,41 @@ class PlaneProgram:
             relaxed = dict(args, lbg=np.where(self._crossing_rows, -np.inf, self.lbg))
             first = self._solver(**relaxed)
             iters += int(self._solver.stats().get("iter_count", 0))
+            _trace("relaxed", self._solver.stats())
             if self._solver.stats().get("success", False):
                 args.update(x0=first["x"], lam_x0=first["lam_x"], lam_g0=first["lam_g"])
-        if warm is None or self._capped is None:
+        if solver is None:
             solver = self._warm_solver if "lam_x0" in args else self._solver
+        x_at = np.array(args["x0"]).ravel()
+        choice, alts = (features, ()) if features is not None else self._choice(x_at, p)
+        args["p"] = self.with_features(p, choice)
         sol = solver(**args)
-        ms = (time.perf_counter() - tic) * 1e3
         stats = solver.stats()
+        _trace("full", stats)
         iters += int(stats.get("iter_count", 0))
-        status = stats.get("return_status", "unknown")
         success = bool(stats.get("success", False))
         xv = np.array(sol["x"]).ravel()
+        if success and features is None:
+            moved, alts = self._choice(xv, args["p"])
+            if not self._same(moved, choice):
+                # the crossing moved to another feature: once more, warm, on that one
+                again = self._warm_solver(**dict(args, x0=sol["x"], lam_x0=sol["lam_x"],
+                                                 lam_g0=sol["lam_g"],
+                                                 p=self.with_features(p, moved)))
+                st = self._warm_solver.stats()
+                _trace("moved", st)
+                iters += int(st.get("iter_count", 0))
+                if st.get("success", False):
+                    sol, stats, choice = again, st, moved
+                    xv = np.array(sol["x"]).ravel()
+                    _, alts = self._choice(xv, self.with_features(p, moved))
+        ms = (time.perf_counter() - tic) * 1e3
+        status = stats.get("return_status", "unknown")
+        pf = self.with_features(p, choice)
         ws = (WarmStart(xv, np.array(sol["lam_x"]).ravel(), np.array(sol["lam_g"]).ravel(), t0)
               if success else None)
-        return ProgramSolution(self.unpack(xv, p), self.share_of(xv), status, success,
-                               iters, ms, ws)
+        return ProgramSolution(self.unpack(xv, pf), self.share_of(xv), status, success,
+                               iters, ms, ws, tuple(alts) if success else ())
 
     def share_of(self, xv) -> float:
         return float(xv[self._iP] / xv[self._iD])

@@ -21,7 +21,7 @@ from .plane import PlaneStart, program
 from .unpack import phases_to_segments
 
 __all__ = ["PlanePolicy", "plan_offline_plane", "end_state", "hold_segment", "move_segment",
-           "rest_segments", "rest_start"]
+           "rest_segments", "rest_start", "start_point"]
 
 PEAKS = (1.0, 0.0)
 """The diagnosis's lower bound on a transition's time: the speed limit alone (the program's
@@ -95,6 +95,28 @@ def move_segment(t0: float, a, b, member: int, vmax=None, amax=None) -> Segment:
               tuple(-15.0 * d / T ** 4), tuple(6.0 * d / T ** 5))
     return Segment(t0, t0 + T, None, None, "hold", member=member,
                    curve=tuple(tuple(map(float, c)) for c in coeffs))
+
+
+def start_point(problem, depth: float, member: int, t: float = 0.0) -> np.ndarray:
+    """The reference's start point at ``depth`` inside ``member``: the anchor
+    (:meth:`planner.problem.Problem.point_at_depth`), moved towards the member's deepest point
+    where it is shallower than ``depth`` (the inward normal from a polygon's boundary point
+    crosses its medial axis: on mocap-rectangle the anchor at the 0.9 m cushion is 0.708 m
+    deep), so that the hold computed with ``depth`` holds there.
+
+    Examples
+    --------
+    >>> from planner.problem import as_problem
+    >>> pb = as_problem("mocap-rectangle")
+    >>> p = start_point(pb, 0.9, 0)
+    >>> round(-float(pb.geometry.signed_distance(p[None], 0.0)[0]), 6)
+    0.9
+    """
+    from .plane import at_depth
+
+    pb = as_problem(problem)
+    pos = list(pb.geometry.position)
+    return at_depth(pb.geometry, pb.point_at_depth(depth, t, member)[pos], depth, t, member)
 
 
 def _members_after(pattern, choice, start_member):
@@ -401,8 +423,11 @@ def plan_offline_plane(problem, *, cycles: int | None = None, options: NlpOption
         hold, e1, e2, pattern, pre = 0.0, E1, E2, "XS" * N, []
     else:
         depth = pb.design.cushion
-        point = pb.point_at_depth(depth, 0.0, member)[pos]
-        E1, E2 = pb.initial_errors(pb.point_at_depth(depth, 0.0, member))
+        anchor = pb.point_at_depth(depth, 0.0, member)
+        point = start_point(pb, depth, member)
+        full = anchor.copy()
+        full[pos] = point
+        E1, E2 = pb.initial_errors(full)
         hold = float(bm.hold_time(E1, E2, depth - 2 * options.margin))
         if not math.isfinite(hold):
             raise PlanningError(f"the initial state cannot be certified inside F: ||e1(0)|| = "

@@ -132,6 +132,8 @@ class ProgramSolution:
     solve_ms : float
     warm_start : WarmStart or None
         What the next warm solve starts from (``None`` when the solve failed).
+    alternatives : tuple of dict
+        Other crossing features to try (the optimal family near an edge-arc junction).
     """
 
     phases: tuple
@@ -141,6 +143,9 @@ class ProgramSolution:
     iterations: int
     solve_ms: float
     warm_start: WarmStart | None = None
+    alternatives: tuple = ()
+    """Other choices of the optimal family's crossing features worth certifying
+    (:meth:`planner.nlp.plane.PlaneProgram.solve`)."""
 
     INFEASIBLE_STATUSES = ("Infeasible_Problem_Detected",)
 

@@ -1,0 +1,357 @@
+"""The regions of ``F`` as the ``"optimal"`` family's program sees them: smooth rows, no
+iteration in the graph.
+
+Each member of ``F`` gives the program two things (:mod:`planner.nlp.plane`):
+
+- **membership** ``sd(p) <= -D`` (the reference certainly inside by ``D``), as rows ``<= 0``
+  that are smooth in ``p`` and ``D``, exact or conservative against the region's own signed
+  distance (:mod:`planner.regions`), with auxiliary variables where that makes them so:
+
+  - a disk: ``sqrt(|p - c|^2 + e^2) - R + D`` (conservative by at most ``e``);
+  - a rounded polygon ``P_in (+) disk(rho)``, lifted: a point ``q`` and a depth ``s >= 0`` with
+    ``A q <= b_in - s``, ``|p - q|^2 <= r^2``, ``r = rho - D + s >= R_MIN`` (exact but at the
+    shrunken inner polygon's corners, where it rounds them by ``R_MIN``);
+  - an ellipse ``x' Q x <= 1``, lifted by the S-lemma: the disk of radius ``D`` about ``p``
+    lies in the ellipse exactly when some ``nu`` in ``(0, 1/q_max)`` has
+    ``(nu - d^2) prod(1 - q_i nu) - nu sum_i q_i y_i^2 prod_{j != i}(1 - q_j nu) >= 0`` (a
+    cubic in ``nu``; scaled by the minor semi-axis). ``nu`` is kept ``NU_GAP`` below
+    ``1/q_max``: conservative there only.
+
+- **condition 6's model** of the boundary near a sample (:meth:`crossing`): a signed distance
+  for the band's gate and the range of the normal speeds ``nu(b) . v`` over the boundary points
+  ``b`` within the reach. A polygon's is that of one boundary feature per transition (an edge
+  or a corner arc), passed to the program as parameters (:data:`FEATURE`) and chosen from a
+  solution's crossing point (:meth:`PolygonModel.features`); a disk's and an ellipse's are
+  closed forms. The normals within the reach are those of the feature turned by at most
+  ``alpha``, ``sin(alpha) <= s = sat(x)`` (a smooth upper bound of ``min(1, x)``), and the
+  range ``vn -+ (|vn| s^2 + |vt| s)`` contains ``{n(phi) . v : |phi| <= alpha}``
+  (``vn cos(phi) >= vn - |vn| (1 - cos(phi))`` and ``1 - cos(alpha) <= sin(alpha)^2``).
+
+A moving member (:class:`planner.motion.MovingRegion`) is its region's model at the body-frame
+point (:class:`MovingModel`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import numpy as np
+
+from ..motion import MovingRegion
+from ..regions import Disk, Ellipse
+
+__all__ = ["FEATURE", "R_MIN", "NU_GAP", "MemberModel", "DiskModel", "EllipseModel",
+           "PolygonModel", "MovingModel", "member_model", "saturation", "normal_range"]
+
+FEATURE = 14
+"""Parameters of a crossing feature: ``[arc flag, a (2), b, S (2), T (2), L, W (2), m (2), c]``
+(an edge's outward normal ``a`` and offset ``b``, start ``S``, direction ``T`` and length
+``L``; an arc's centre ``W``, the bisector ``m`` of its normals and the cosine ``c`` of its
+half-span)."""
+
+R_MIN = 1e-2
+"""The lifted polygon's least ball radius (m): the squared row never degenerates."""
+
+NU_GAP = 1e-3
+"""The ellipse's S-lemma multiplier ``nu`` stays this far (relative) below ``1 / q_max``."""
+
+_SMOOTH = 1e-2
+"""A disk's distance from its centre is ``sqrt(|p - c|^2 + _SMOOTH^2)`` (m)."""
+
+_EPS_SAT = 1e-4
+
+
+def _relu(x, e=1e-8):
+    return 0.5 * (x + ca.sqrt(x * x + e))
+
+
+def _abs(x, d=1e-4):
+    return ca.sqrt(x * x + d)
+
+
+def saturation(x):
+    """A smooth upper bound of ``min(1, x)`` for ``x >= 0``, at most ``1 + 0.005``.
+
+    Examples
+    --------
+    >>> [round(float(saturation(x)), 4) for x in (0.0, 0.5, 1.0, 3.0)]
+    [0.005, 0.505, 1.0, 1.005]
+    """
+    return x - 0.5 * ((x - 1.0) + ca.sqrt((x - 1.0) ** 2 + _EPS_SAT)) + 0.5 * math.sqrt(_EPS_SAT)
+
+
+def normal_range(n, v, s):
+    """``(lo, hi)``: bounds on ``n(phi) . v`` over the unit normals ``n(phi)`` within the angle
+    ``alpha`` of the unit ``n``, ``sin(alpha) <= s`` (smooth: ``|x| ~ sqrt(x^2 + 1e-4)``)."""
+    vn = ca.dot(n, v)
+    vt = n[0] * v[1] - n[1] * v[0]
+    spread = _abs(vn) * s * s + _abs(vt) * s
+    return vn - spread, vn + spread
+
+
+class MemberModel:
+    """A static member of ``F`` for the program (the base: no lifted variables, no feature).
+
+    ``inside(lift, p, D)`` returns rows ``<= 0``; ``lift`` makes auxiliary variables
+    (:meth:`planner.nlp.plane.PlaneProgram.lift_var`) and records the site for the start's
+    repair (:meth:`site_guess`). ``crossing(p, v, reach, F)`` returns ``(sd, lo, hi)``.
+    """
+
+    moving = None
+
+    def __init__(self, region):
+        self.region = region
+
+    def local(self, p, t=None):
+        """The point in the region's own frame (a static region's: itself)."""
+        return p
+
+    def features(self, q) -> list:
+        """Crossing features near the local point ``q``, nearest first: ``[(distance, F)]``."""
+        return [(0.0, np.zeros(FEATURE), None)]
+
+    def site_guess(self, p, D):
+        """Values of a site's auxiliary variables (``(n, k)``) that make its rows hold where
+        the site's point ``p`` (``(n, 2)``) is inside by ``D`` (``(n,)``); ``None``: none."""
+        return None
+
+
+class DiskModel(MemberModel):
+    """A disk: the smoothed distance from its centre; condition 6 about its centre."""
+
+    def __init__(self, region: Disk):
+        super().__init__(region)
+        self.c = ca.DM(list(region.center))
+        self.R = float(region.radius)
+
+    def inside(self, lift, p, D):
+        return [ca.sqrt(ca.sumsqr(p - self.c) + _SMOOTH ** 2) - self.R + D]
+
+    def crossing(self, p, v, reach, F):
+        w = p - self.c
+        r = ca.sqrt(ca.sumsqr(w) + 1e-12)
+        lo, hi = normal_range(w / r, v, saturation(reach / self.R))
+        return r - self.R, lo, hi
+
+
+class EllipseModel(MemberModel):
+    """An ellipse: membership lifted by the S-lemma (one ``nu`` per site), condition 6 on the
+    level set through the sample (the first-order distance ``g / |grad g|`` and its normal),
+    the turn from the curvature at the sample's radial projection onto the boundary."""
+
+    def __init__(self, region: Ellipse):
+        super().__init__(region)
+        self.c = np.asarray(region.center, float)
+        self.R = np.asarray(region._R, float)
+        self.ax = np.asarray(region.semi_axes, float)
+        self.b = float(self.ax.min())
+        self.q = (self.b / self.ax) ** 2          # scaled: max q = 1
+        self.nu_max = (1.0 - NU_GAP) / float(self.q.max())
+
+    def _y(self, p):
+        """Local coordinates over the minor semi-axis."""
+        return ca.DM(self.R).T @ (p - ca.DM(self.c)) / self.b
+
+    def row(self, y, d, nu, backend=ca):
+        """The S-lemma's cubic (``>= 0`` when the disk fits), for CasADi or numpy."""
+        q0, q1 = self.q
+        f0, f1 = 1.0 - q0 * nu, 1.0 - q1 * nu
+        return (nu - d * d) * f0 * f1 - nu * (q0 * y[0] ** 2 * f1 + q1 * y[1] ** 2 * f0)
+
+    def inside(self, lift, p, D):
+        nu = lift("lift nu", 1, 1e-9, self.nu_max)
+        lift.site(self, p, D, (nu,))
+        return [-self.row(self._y(p), D / self.b, nu)]
+
+    def site_guess(self, p, D):
+        y = ((np.atleast_2d(p) - self.c) @ self.R / self.b).T[:, :, None]   # (2, n, 1)
+        d = (np.atleast_1d(D) / self.b)[:, None]
+        grid = np.concatenate([np.geomspace(1e-6, self.nu_max, 300)])[None, :]
+        val = self.row(y, d, grid, np)
+        return grid[0, np.argmax(val, axis=1)][:, None]
+
+    def crossing(self, p, v, reach, F):
+        a0, a1 = self.ax
+        Y = ca.DM(self.R).T @ (p - ca.DM(self.c))
+        Vl = ca.DM(self.R).T @ v
+        g = (Y[0] / a0) ** 2 + (Y[1] / a1) ** 2 - 1.0
+        grad = ca.vertcat(2.0 * Y[0] / a0 ** 2, 2.0 * Y[1] / a1 ** 2)
+        gn = ca.sqrt(ca.sumsqr(grad) + (0.1 / self.b) ** 2)
+        f = ca.sqrt(g + 1.0 + 1e-12)
+        cs, sn = Y[0] / (a0 * f), Y[1] / (a1 * f)
+        w = ca.sqrt((a0 * sn) ** 2 + (a1 * cs) ** 2 + 1e-12)
+        kappa = a0 * a1 / w ** 3
+        lo, hi = normal_range(grad / gn, Vl, saturation(reach * kappa))
+        return g / gn, lo, hi
+
+
+class PolygonModel(MemberModel):
+    """A rounded convex polygon: lifted membership, condition 6 on one feature (parameters)."""
+
+    def __init__(self, region):
+        super().__init__(region)
+        self.rho = float(region.corner_radius)
+        self.A, self.bin = np.asarray(region._A, float), np.asarray(region._bin, float)
+        self.S, self.T, self.L, _ = (np.asarray(x, float) for x in region.edges())
+        self.W = np.asarray(region._W, float)
+        self.centre = np.asarray(region.deepest_point, float)
+
+    def inside(self, lift, p, D):
+        q = lift("lift q", 2, -1e4, 1e4)
+        s = lift("lift s", 1, 0.0, 1e4)
+        lift.site(self, p, D, (q, s))
+        r = self.rho - D + s
+        rows = [ca.dot(ca.DM(a), q) - bi + s for a, bi in zip(self.A, self.bin)]
+        rows.append((ca.sumsqr(p - q) - r * r) / (2.0 * max(self.rho, R_MIN)))
+        rows.append(R_MIN - r)
+        return rows
+
+    def site_guess(self, p, D):
+        """``s`` the least the rows allow, ``q`` the farthest point towards ``p`` on the segment
+        from the inner polygon's Chebyshev centre that keeps ``A q <= b_in - s``."""
+        p = np.atleast_2d(p)
+        s = np.maximum(0.0, np.atleast_1d(D) - self.rho + R_MIN) + 1e-3
+        d = p - self.centre
+        ad = d @ self.A.T                                    # (n, k)
+        room = self.bin[None, :] - s[:, None] - self.centre @ self.A.T
+        lam = np.where(ad > 1e-12, np.maximum(room, 0.0) / np.where(ad > 1e-12, ad, 1.0),
+                       np.inf)
+        lam = np.clip(lam.min(axis=1), 0.0, 1.0)
+        q = self.centre + lam[:, None] * d
+        return np.column_stack([q, s])
+
+    def feature(self, kind: str, i: int) -> np.ndarray:
+        """The parameter vector of edge ``i`` or of the arc at corner ``i`` (between edges
+        ``i - 1`` and ``i``)."""
+        if kind == "edge":
+            return np.array([0.0, *self.A[i], self.bin[i] + self.rho, *self.S[i], *self.T[i],
+                             self.L[i], *self.W[i], *self.A[i], -1.0])
+        m = self.A[i - 1] + self.A[i]
+        m = m / np.hypot(*m)
+        return np.array([1.0, *self.A[i], 0.0, *self.W[i], *self.T[i], 1.0, *self.W[i], *m,
+                         float(m @ self.A[i])])
+
+    def features(self, q):
+        """Edges and arcs by their distance from ``q``, nearest first: ``[(distance, F,
+        (kind, index))]``."""
+        q = np.asarray(q, float)
+        out = []
+        for i in range(len(self.L)):
+            tau = float(np.clip(self.T[i] @ (q - self.S[i]), 0.0, self.L[i]))
+            out.append((float(np.hypot(*(q - self.S[i] - tau * self.T[i]))), ("edge", i)))
+        if self.rho > 0:
+            for j, c in enumerate(self.W):
+                w = q - c
+                a0 = math.atan2(self.A[j - 1][1], self.A[j - 1][0])
+                span = (math.atan2(self.A[j][1], self.A[j][0]) - a0) % (2 * math.pi)
+                if (math.atan2(w[1], w[0]) - a0) % (2 * math.pi) <= span:
+                    d = abs(float(np.hypot(*w)) - self.rho)
+                else:
+                    d = min(float(np.hypot(*(q - c - self.rho * n)))
+                            for n in (self.A[j - 1], self.A[j]))
+                out.append((d, ("arc", j)))
+        out.sort(key=lambda o: o[0])
+        return [(d, self.feature(*f), f) for d, f in out]
+
+    def crossing(self, p, v, reach, F):
+        """An edge: its line's offset, its normal turned where the reach passes its ends onto
+        the arcs. An arc: the distance from its circle, the normal from its centre turned by
+        the reach over the radius; where the direction from the centre leaves the arc's span
+        (the circle's inner side, inside ``F``) the distance is lengthened, which relieves the
+        gate there."""
+        flag, a, b = F[0], F[1:3], F[3]
+        S, T, L, W = F[4:6], F[6:8], F[8], F[9:11]
+        m, c = F[11:13], F[13]
+        rho = max(self.rho, 1e-3)
+        w = p - W
+        r = ca.sqrt(ca.sumsqr(w) + 1e-12)
+        off = 4.0 * self.rho * _relu(c - ca.dot(m, w) / r)
+        sd = (1.0 - flag) * (ca.dot(a, p) - b) + flag * (r - self.rho - off)
+        n = (1.0 - flag) * a + flag * w / r
+        tau = ca.dot(T, p - S)
+        excess = _relu(reach - tau) + _relu(tau + reach - L)
+        x = ((1.0 - flag) * excess + flag * reach) / rho
+        lo, hi = normal_range(n, v, saturation(x))
+        # an arc's normals are in its own span too: the bisector turned by the half-span;
+        # the tighter of the two ranges, by smooth bounds of min and max that keep outside both
+        lo_m, hi_m = normal_range(m, v, ca.sqrt(1.0 - c * c + 1e-12))
+        e = 1e-4
+        lo_a = 0.5 * (lo + lo_m + ca.sqrt((lo - lo_m) ** 2 + e)) - math.sqrt(e)
+        hi_a = 0.5 * (hi + hi_m - ca.sqrt((hi - hi_m) ** 2 + e)) + math.sqrt(e)
+        lo = (1.0 - flag) * lo + flag * lo_a
+        hi = (1.0 - flag) * hi + flag * hi_a
+        return sd, lo, hi
+
+
+class MovingModel:
+    """A moving member: its region's model at the body-frame point
+    ``q = o + R(-theta)(p - o - c)``; the normal speeds relative to the boundary's, widened by
+    ``|spin| reach`` (:func:`planner.geometry.normal_speed_range`)."""
+
+    def __init__(self, member: MovingRegion):
+        self.moving = member
+        self.base = _static_model(member.region)
+
+    def local(self, p, t=None):
+        return self.moving.to_body(p, t)
+
+    def features(self, q):
+        return self.base.features(q)
+
+    def site_guess(self, p, D):
+        return self.base.site_guess(p, D)
+
+    def inside(self, lift, p, D, t=None):
+        return self.base.inside(lift, self.moving.to_body(p, t), D)
+
+    def crossing(self, p, v, reach, F, t=None):
+        q, qd, _ = self.moving.state_to_body(p, v, ca.DM.zeros(2), t)
+        sd, lo, hi = self.base.crossing(q, qd, reach, F)
+        w = abs(self.moving.motion.spin) * reach
+        return sd, lo - w, hi + w
+
+    def riding(self, q, t):
+        """World position, velocity and acceleration of the body point ``q`` at ``t``."""
+        zero = ca.DM.zeros(2)
+        return self.moving.state_to_world(q, zero, zero, t)
+
+
+def _static_model(region) -> MemberModel:
+    if isinstance(region, Disk):
+        return DiskModel(region)
+    if isinstance(region, Ellipse):
+        return EllipseModel(region)
+    if hasattr(region, "edges"):
+        return PolygonModel(region)
+    raise ValueError(f"the optimal family has no model of a {type(region).__name__} region")
+
+
+class _Static:
+    """A static member's model with the program's calling convention (a time argument)."""
+
+    def __init__(self, model):
+        self.base = model
+        self.moving = None
+
+    def local(self, p, t=None):
+        return p
+
+    def features(self, q):
+        return self.base.features(q)
+
+    def site_guess(self, p, D):
+        return self.base.site_guess(p, D)
+
+    def inside(self, lift, p, D, t=None):
+        return self.base.inside(lift, p, D)
+
+    def crossing(self, p, v, reach, F, t=None):
+        return self.base.crossing(p, v, reach, F)
+
+
+def member_model(member):
+    """The program's model of a member of ``F`` (static or moving)."""
+    if isinstance(member, MovingRegion):
+        return MovingModel(member)
+    return _Static(_static_model(member))

@@ -1,0 +1,266 @@
+"""The optimal family's smooth rows (planner/nlp/plane_models.py) against each region's own
+signed distance: membership exact or conservative, no iteration or kink in the graph, and
+condition 6's normal-speed range containing the true one."""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from planner.motion import MovingRegion
+from planner.nlp import NlpOptions
+from planner.nlp.plane import PlaneProgram, at_depth
+from planner.nlp.plane_models import (FEATURE, R_MIN, DiskModel, EllipseModel, PolygonModel,
+                                      member_model, normal_range, saturation)
+from planner.nlp.plane_plans import start_point
+from planner.problem import as_problem
+from planner.regions import Disk, Ellipse, Polygon, Rectangle
+
+ELLIPSES = [Ellipse((0.3, -0.2), (1.2, 0.7), 0.5), Ellipse((0.0, 0.0), (5.0, 1.0), 1.0),
+            Ellipse((1.0, 2.0), (0.8, 0.8))]
+POLYGONS = [Rectangle((0.0, 0.0), (4.0, 3.0), corner_radius=0.3),
+            Polygon([(0, 0), (3, 0), (4, 2), (1, 3)], corner_radius=0.2),
+            Polygon([(0, 0), (2, 0), (1, 2)]),
+            Polygon([(math.cos(a), math.sin(a)) for a in np.linspace(0, 2 * math.pi, 6)[:-1]],
+                    corner_radius=0.4)]
+
+
+def _points(region, n, rng):
+    lo, hi = np.array(region.bounding_box()).reshape(2, 2)
+    return rng.uniform(lo - 0.3, hi + 0.3, (n, 2)), rng.uniform(0.0, region.max_depth, n)
+
+
+class _Sink:
+    """The program side of the models' lifted variables, for a model alone."""
+
+    def __init__(self):
+        self.vars, self.sites = [], []
+
+    def __call__(self, name, n, lo, hi):
+        v = ca.SX.sym(name, n)
+        self.vars.append((v, lo, hi))
+        return v
+
+    def site(self, model, p, D, syms):
+        self.sites.append(syms)
+
+
+def _rows(model, p, D):
+    """Rows of the model at numeric ``p``, ``D`` as a function of its lifted variables."""
+    sink = _Sink()
+    rows = model.inside(sink, ca.DM(p), D)
+    syms = [v for v, _, _ in sink.vars]
+    lo = np.concatenate([[lo] * v.shape[0] for v, lo, _ in sink.vars]) if syms else []
+    hi = np.concatenate([[hi] * v.shape[0] for v, _, hi in sink.vars]) if syms else []
+    z = ca.vertcat(*syms) if syms else ca.SX.zeros(0)
+    return ca.Function("rows", [z], [ca.vertcat(*rows)]), z, np.asarray(lo), np.asarray(hi)
+
+
+_KINKS = {ca.OP_FMIN, ca.OP_FMAX, ca.OP_IF_ELSE_ZERO, ca.OP_FABS, ca.OP_FLOOR, ca.OP_CEIL,
+          ca.OP_SIGN, ca.OP_LT, ca.OP_LE}
+
+
+def _no_kinks(expr):
+    """The graph of ``expr`` holds no fmin, fmax, if_else, abs, floor or comparison."""
+    f = ca.Function("f", ca.symvar(expr), [expr])
+    ops = {f.instruction_id(k) for k in range(f.n_instructions())}
+    return not ops & _KINKS
+
+
+@pytest.mark.parametrize("region", ELLIPSES)
+def test_the_ellipse_s_lemma_row_is_exact_up_to_its_gap(region):
+    """Where the row holds at its best ``nu`` (the model's own guess, on a fine grid) the
+    point is inside by ``D`` (never otherwise), and every point inside by ``D`` plus 2 mm has
+    such a ``nu``."""
+    m = EllipseModel(region)
+    rng = np.random.default_rng(1)
+    P, D = _points(region, 4000, rng)
+    sd = region.signed_distance(P)
+    nu = m.site_guess(P, D)[:, 0]
+    y = ((P - m.c) @ m.R / m.b).T
+    holds = m.row(y, D / m.b, nu, np) >= 0
+    assert holds.any() and (~holds).any()
+    assert np.all(sd[holds] <= -D[holds] + 1e-9)
+    assert not np.any((sd <= -D - 2e-3) & ~holds)
+
+
+def test_the_ellipse_rows_are_smooth_and_hold_no_iteration():
+    m = EllipseModel(ELLIPSES[1])
+    p, D, v = ca.SX.sym("p", 2), ca.SX.sym("D"), ca.SX.sym("v", 2)
+    sink = _Sink()
+    rows = ca.vertcat(*m.inside(sink, p, D))
+    sd, lo, hi = m.crossing(p, v, D, ca.DM.zeros(FEATURE))
+    for expr in (rows, sd, lo, hi):
+        assert _no_kinks(expr)
+    # the old symbolic distance had a Newton loop with clamps: the check sees them
+    assert not _no_kinks(ELLIPSES[1].signed_distance(p))
+    assert ca.Function("h", [p, D, *[s for s, _, _ in sink.vars]],
+                       [ca.hessian(rows[0], p)[0]]).n_nodes() < 200
+
+
+@pytest.mark.parametrize("region", POLYGONS[:2])
+def test_the_polygon_rows_are_smooth(region):
+    m = PolygonModel(region)
+    p, D, v, F = ca.SX.sym("p", 2), ca.SX.sym("D"), ca.SX.sym("v", 2), ca.SX.sym("F", FEATURE)
+    rows = ca.vertcat(*m.inside(_Sink(), p, D))
+    assert all(_no_kinks(e) for e in (rows, *m.crossing(p, v, D, F)))
+    assert not _no_kinks(region.signed_distance(p))
+
+
+@pytest.mark.parametrize("region", POLYGONS)
+def test_the_lifted_polygon_rows_are_conservative(region):
+    """Any ``(q, s)`` within the bounds where the rows hold puts ``p`` inside by ``D``
+    (``sd(P_in)`` is 1-Lipschitz): random lifted points that satisfy them, checked against the
+    region's own signed distance."""
+    m = PolygonModel(region)
+    rng = np.random.default_rng(2)
+    P, D = _points(region, 300, rng)
+    checked = 0
+    for p, d in zip(P, D):
+        f, _, lo, hi = _rows(m, p, d)
+        for _ in range(30):
+            z = np.concatenate([p + rng.normal(0.0, 0.2, 2), [rng.uniform(0.0, 1.0)]])
+            if np.all(np.array(f(z)).ravel() <= 0) and np.all(z >= lo):
+                checked += 1
+                assert region.signed_distance(p[None])[0] <= -d + 1e-9
+    assert checked > 20
+
+
+@pytest.mark.parametrize("region", POLYGONS)
+def test_the_lifted_polygon_rows_are_exact(region):
+    """Every point inside by ``D`` has the witness of the exactness argument (``q`` its
+    closest point in ``P_in`` and ``s = 0``, or ``q = p`` and ``s = D - rho``, each ``s``
+    raised to keep ``r >= R_MIN``), where the rows hold; conservative only within
+    ``R_MIN`` of the shrunken inner polygon's corners."""
+    m = PolygonModel(region)
+    rng = np.random.default_rng(3)
+    P, D = _points(region, 2000, rng)
+    sd = region.signed_distance(P)
+    rho = m.rho
+    inside = np.flatnonzero(sd <= -D - R_MIN)
+    assert inside.size > 50
+    for i in inside:
+        p, d = P[i], D[i]
+        if d <= rho - R_MIN:
+            _, _, _, _, foot = region._classify(p[None])
+            h = region._bin - region._A @ p
+            q = p if np.all(h >= 0) else foot[0]
+            z = np.concatenate([q, [0.0]])
+        else:
+            z = np.concatenate([p, [d - rho + R_MIN]])
+        f, _, _, _ = _rows(m, p, d)
+        assert np.all(np.array(f(z)).ravel() <= 1e-9), (p, d)
+
+
+@pytest.mark.parametrize("region", POLYGONS + ELLIPSES)
+def test_the_guessed_lifted_variables_satisfy_the_rows_where_the_point_is_deep(region):
+    model = member_model(region).base
+    rng = np.random.default_rng(4)
+    P, D = _points(region, 400, rng)
+    deep = region.signed_distance(P) <= -D - 0.05
+    for p, d in zip(P[deep], D[deep]):
+        f, _, lo, hi = _rows(model, p, d)
+        z = model.site_guess(p[None], np.array([d]))[0]
+        assert np.all(np.array(f(z)).ravel() <= 1e-9) and np.all(z >= lo) and np.all(z <= hi)
+
+
+def test_the_disk_row_is_conservative_by_its_smoothing():
+    region = Disk((1.0, -1.0), 1.5)
+    m = DiskModel(region)
+    rng = np.random.default_rng(5)
+    P, D = _points(region, 500, rng)
+    row = np.array([float(m.inside(None, ca.DM(p), d)[0]) for p, d in zip(P, D)])
+    sd = region.signed_distance(P)
+    assert np.all(sd[row <= 0] <= -D[row <= 0])
+    assert np.all(row[sd <= -D - 1e-2] <= 0)
+
+
+def test_the_saturation_bounds_min_one_x_from_above_smoothly():
+    x = np.linspace(0.0, 5.0, 2001)
+    s = np.array([float(saturation(v)) for v in x])
+    assert np.all(s >= np.minimum(1.0, x)) and s.max() <= 1.0051
+
+
+def test_the_normal_range_contains_every_turned_normal():
+    rng = np.random.default_rng(6)
+    for _ in range(300):
+        th, alpha = rng.uniform(0, 2 * math.pi), rng.uniform(0, math.pi / 2)
+        v = rng.normal(size=2) * 3
+        n = np.array([math.cos(th), math.sin(th)])
+        lo, hi = (float(x) for x in normal_range(ca.DM(n), ca.DM(v), math.sin(alpha)))
+        phi = np.linspace(-alpha, alpha, 401)
+        speeds = np.cos(th + phi) * v[0] + np.sin(th + phi) * v[1]
+        assert lo <= speeds.min() + 1e-12 and hi >= speeds.max() - 1e-12
+
+
+def test_a_polygon_arc_feature_range_contains_the_normals_within_the_reach():
+    """An arc's model: every boundary point within the reach of a sample near the corner has
+    its normal's speed inside the model's range (the boundary sampled densely)."""
+    region = POLYGONS[0]
+    m = PolygonModel(region)
+    B = region.boundary_points(4000)
+    normals = -region.inward_normal(B)
+    rng = np.random.default_rng(7)
+    corner = m.W[0]
+    checked = 0
+    for _ in range(400):
+        p = corner + rng.normal(0.0, 0.3, 2)
+        v = rng.normal(size=2) * 2
+        reach = rng.uniform(0.02, 0.6)
+        near = np.hypot(*(B - p).T) <= reach
+        if not near.any():
+            continue
+        dist, F, name = m.features(p)[0]
+        if name != ("arc", 0):
+            continue
+        _, lo, hi = (float(x) for x in m.crossing(ca.DM(p), ca.DM(v), reach, ca.DM(F)))
+        speeds = normals[near] @ v
+        assert lo <= speeds.min() + 1e-9 and hi >= speeds.max() - 1e-9
+        checked += 1
+    assert checked > 30
+
+
+@pytest.mark.parametrize("name", ["mocap-rectangle", "convoy"])
+def test_a_program_on_each_geometry_has_one_site_per_membership_row(name):
+    """Polygons (static and moving in the body frame) get lifted sites; the initial guess
+    fills them so that their rows hold wherever the guessed point is deep enough."""
+    prog = PlaneProgram(name, "XS", NlpOptions(transitions="optimal"))
+    assert prog._sites and prog.n_var > prog.n_base
+    assert len(prog.features) == 2          # the exit and the return
+    pb = as_problem(name)
+    x = prog.initial_guess(0.0, 0.0, 0.0141, _start(pb))
+    assert np.all(np.isfinite(x)) and x.shape == (prog.n_var,)
+
+
+def _start(pb):
+    from planner.nlp.plane_plans import rest_start
+    return rest_start(pb.geometry, start_point(pb, 0.5, 0), 0.0, 0)
+
+
+def test_the_start_point_is_as_deep_as_the_cushion_on_a_polygon():
+    """The anchor along the boundary normal crosses a rectangle's medial axis (0.708 m deep
+    for the 0.9 m cushion on mocap-rectangle); the start point is moved until it is 0.9 m."""
+    pb = as_problem("mocap-rectangle")
+    pos = list(pb.geometry.position)
+    anchor = pb.point_at_depth(0.9)[pos]
+    assert -pb.geometry.signed_distance(anchor[None], 0.0)[0] < 0.8
+    p = start_point(pb, 0.9, 0)
+    assert -pb.geometry.signed_distance(p[None], 0.0)[0] == pytest.approx(0.9, abs=1e-9)
+    # a point already deep enough stays; a depth beyond the region's is its deepest point
+    assert np.array_equal(at_depth(pb.geometry, p, 0.5, 0.0, 0), p)
+    deepest = at_depth(pb.geometry, p, 5.0, 0.0, 0)
+    assert -pb.geometry.signed_distance(deepest[None], 0.0)[0] == pytest.approx(
+        pb.geometry.members[0].max_depth)
+
+
+def test_a_moving_members_model_is_its_regions_in_the_body_frame():
+    pb = as_problem("convoy")
+    member = pb.geometry.members[0]
+    assert isinstance(member, MovingRegion)
+    model = member_model(member)
+    p, t = ca.DM([0.3, -0.2]), 1.7
+    q = np.array(model.local(p, t)).ravel()
+    assert np.allclose(q, np.asarray(member.to_body(np.array([0.3, -0.2]), t)).ravel())
