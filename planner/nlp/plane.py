@@ -47,6 +47,7 @@ from ..regions import Disk
 from .options import NlpOptions
 from .plane_models import FEATURE, member_model
 from .program import Builder, ProgramSolution, WarmStart, tracked_time
+from .recorder import recorded
 from .unpack import Piece, PlannedExcursion, PlannedStable
 
 __all__ = ["PlaneStart", "PlaneProgram", "program", "PIECES", "quintic_guess"]
@@ -925,6 +926,7 @@ class PlaneProgram:
         put([on_path, t - t_start])
         return np.clip(x, self.lbw, self.ubw)
 
+    @recorded
     def solve(self, t0, E1, E2, depth: PlaneStart, *, vmax=None, amax=None, warm=None,
               guess=None, radial_speed: float = 0.0, rate=None,
               features=None) -> ProgramSolution:
