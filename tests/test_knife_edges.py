@@ -25,6 +25,8 @@ import pytest
 
 from planner.nlp import NlpOptions, NlpPolicy, SolveRecord, plan_offline, record_solves
 from planner.problem import as_problem
+from planner.scenario import BUILTIN_SCENARIOS, load_scenario
+from planner.scenario.files import fit_defaults
 from sim import simulate
 
 VMAX, AMAX = 5.54, 37.6
@@ -156,4 +158,48 @@ def test_the_optimal_family_solves_alike_from_starts_1e9_apart(scenario, limit):
 
     records = recorded_solves(flow, limit=limit)
     assert len(records) == limit
+    assert knife_edges(records) == []
+
+
+_AROUND = {"name": "knife-edge", "system": {"x0": [0.0, 0.0, 0.0], "xhat0": [0.05, 0.05, 0.0]},
+           "path": {"kind": "circle", "radius": 2.0}}
+_PENTAGON = [[1.1 * np.cos(a), 1.1 * np.sin(a)] for a in 0.3 + 2 * np.pi * np.arange(5) / 5]
+REGION_KINDS = {
+    "disk": {"kind": "disk", "center": [0.0, 0.0], "radius": 1.0},
+    "rounded rectangle": {"kind": "rectangle", "center": [0.0, 0.0], "size": [2.4, 1.6],
+                          "corner_radius": 0.3},
+    "rounded polygon": {"kind": "polygon", "vertices": _PENTAGON, "corner_radius": 0.2},
+    "ellipse": {"kind": "ellipse", "center": [0.0, 0.0], "semi_axes": [1.2, 0.7], "angle": 0.5},
+}
+"""One region of each kind inside a circle path of 2 m (the README's ellipse among them), the
+file's other keys fitted as ``optimize`` fits them (:func:`planner.scenario.files.fit_defaults`)."""
+
+
+def _scenario(kind):
+    if kind in BUILTIN_SCENARIOS:
+        return load_scenario(kind)
+    return fit_defaults(dict(_AROUND, region=REGION_KINDS[kind]),
+                        BUILTIN_SCENARIOS["paper-simulation"]())
+
+
+_SLOW = pytest.mark.slow    # about 4 s (the ellipse: 281 iterations) and 5.5 s (convoy: its
+#                            moving path's distance table is built first) of CPU
+
+
+@pytest.mark.parametrize("kind", ["disk", "rounded rectangle", "rounded polygon",
+                                  pytest.param("ellipse", marks=_SLOW), "carrier",
+                                  pytest.param("convoy", marks=_SLOW)])
+def test_the_optimal_familys_cold_solve_is_no_knife_edge_on_any_region_kind(kind):
+    """The cold solve of one steady cycle (``plan_offline(start="exit")``) on each region kind
+    and on both moving regions (carrier: a disk, convoy: a rounded rectangle, in their body
+    frames) converges, and from starts 1e-9 apart ends the same."""
+    options = NlpOptions(transitions="optimal")
+
+    def flow():
+        plan_offline(_scenario(kind), cycles=1, options=options, vmax=VMAX, amax=AMAX,
+                     start="exit")
+
+    records = recorded_solves(flow, limit=1)
+    assert [r.start for r in records] == ["cold"]
+    assert outcome(records[0].status) == "converged", records[0].status
     assert knife_edges(records) == []
