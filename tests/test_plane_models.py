@@ -264,3 +264,59 @@ def test_a_moving_members_model_is_its_regions_in_the_body_frame():
     p, t = ca.DM([0.3, -0.2]), 1.7
     q = np.array(model.local(p, t)).ravel()
     assert np.allclose(q, np.asarray(member.to_body(np.array([0.3, -0.2]), t)).ravel())
+
+
+def test_the_continuity_repair_integrates_the_programs_pieces_and_meets_a_fixed_end():
+    """:func:`planner.nlp.continuity.integrate` against the kinematics' own constant-jerk piece
+    (:func:`planner.kinematics.jerk_piece`), and a repaired transition lands on its fixed end
+    with the least change of its inner accelerations (any other landing change is larger)."""
+    from planner.kinematics import jerk_piece
+    from planner.nlp.plane_starts import continuous, integrate
+
+    rng = np.random.default_rng(3)
+    z0, acc, h = rng.normal(size=6), rng.normal(size=(5, 2)), 0.13
+    P, V = integrate(z0, acc, h)
+    p, v, a = z0[0:2], z0[2:4], z0[4:6]
+    for k in range(5):
+        _, (p, v, _) = jerk_piece(p, v, a, (acc[k] - a) / h, h)
+        a = acc[k]
+        assert np.allclose(P[k], p, atol=1e-12) and np.allclose(V[k], v, atol=1e-12)
+    end = rng.normal(size=6)
+    Z = continuous(z0, acc, h, end)
+    assert np.allclose(Z[-1], end)
+    P, V = integrate(z0, Z[:, 4:6], h)
+    assert np.allclose(P[-1], end[0:2], atol=1e-10) and np.allclose(V[-1], end[2:4], atol=1e-10)
+    change = Z[:-1, 4:6] - acc[:-1]
+
+    def landing(d):         # the end's position and velocity (x axis) after the change d
+        P, V = integrate(z0, np.vstack([acc[:-1] + d, end[4:6]]), h)
+        return np.array([P[-1, 0], V[-1, 0]])
+
+    M = np.column_stack([landing(np.outer(np.eye(4)[i], [1.0, 0.0])) - landing(np.zeros((4, 2)))
+                         for i in range(4)])
+    for _ in range(5):      # any other landing change: this one plus a move that keeps the end
+        d = rng.normal(size=4)
+        keep = d - np.linalg.pinv(M) @ (M @ d)
+        other = change.copy()
+        other[:, 0] += keep
+        assert np.allclose(landing(other), landing(change), atol=1e-9)
+        assert np.linalg.norm(change) <= np.linalg.norm(other) + 1e-12
+
+
+def test_a_broken_start_is_repaired_onto_the_programs_continuity_rows():
+    """A start of the program with every variable perturbed by 5 % breaks the continuity,
+    lift and sums rows; :meth:`PlaneProgram.continuous` puts it back on them (the rows'
+    residual below 1e-9), and leaves a start that is on them unchanged."""
+    from planner.nlp.plane import PlaneStart, program
+
+    pb = as_problem("mocap-rectangle")
+    prog = program(pb, "SXS", NlpOptions(transitions="optimal"))
+    st = PlaneStart(tuple(start_point(pb, 0.9, 0)), (0.3, 0.1))
+    x = prog.initial_guess(0.0, 0.0, 0.05, st)
+    p = prog.parameters(0.0, 0.0, 0.05, st)
+    rows = np.array([t.startswith(("continuity", "lift", "sums")) for t in prog.tags])
+    noisy = x * (1.0 + 0.05 * np.random.default_rng(0).standard_normal(x.size))
+    assert np.abs(prog.constraints(noisy, p)[rows]).max() > 0.1
+    fixed = prog.continuous(noisy, p)
+    assert np.abs(prog.constraints(fixed, p)[rows]).max() < 1e-9
+    assert np.array_equal(prog.continuous(fixed, p), fixed)

@@ -16,7 +16,7 @@ import numpy as np
 
 from ..certificate import Condition
 
-__all__ = ["Attempt", "Outcome", "LadderResult", "climb", "tightened"]
+__all__ = ["Attempt", "Outcome", "LadderResult", "best_alternative", "climb", "tightened"]
 
 
 class Outcome(str, Enum):
@@ -34,8 +34,8 @@ class Attempt:
     Attributes
     ----------
     name : str
-        ``"warm"``, ``"last point"``, ``"start"``, ``"cold"``, ``"perturbed"`` or
-        ``"tightened"``.
+        ``"warm"``, ``"last point"``, ``"start"``, ``"cold"``, ``"perturbed"``,
+        ``"tightened"`` or ``"alternative"`` (:func:`best_alternative`).
     status : str
         IPOPT's return status (``"Active_Set_Newton"``: the fast path).
     outcome : Outcome
@@ -166,3 +166,42 @@ def climb(program, rungs, *, t0, E1, E2, depth, radial_speed=0.0, vmax=None, ama
             was_tightened = True
             rungs.insert(0, "tightened")
     return LadderResult(None, [], None, tuple(attempts), latest)
+
+
+def best_alternative(program, result: LadderResult, *, t0, E1, E2, depth, vmax=None,
+                     amax=None, segments_of, certify, rate=None) -> LadderResult:
+    """``result``, or the best certified plan among it and its solution's alternatives.
+
+    A solution of the ``"optimal"`` family whose crossing sits near a junction of two boundary
+    features (an edge and a corner arc) names the other choices of condition 6's feature
+    (:attr:`~planner.nlp.program.ProgramSolution.alternatives`). Each is solved warm from the
+    certified solution with its features fixed and certified; the plan of the largest share
+    that passes the certificate is kept (a crossing moved to the neighbour can reach a better
+    local optimum, or a poorer one: 0.2899 against 0.4384 on one rounded rectangle in the
+    diagnosis, hence the certificate and the comparison). The attempts say what was tried
+    (``"alternative"``).
+    """
+    sol = result.solution
+    if sol is None or not getattr(sol, "alternatives", ()):
+        return result
+    best, attempts = result, list(result.attempts)
+    for choice in sol.alternatives:
+        kw = {"rate": rate} if rate is not None else {}
+        alt = program.solve(t0, E1, E2, depth, vmax=vmax, amax=amax, warm=sol.warm_start,
+                            features=choice, **kw)
+        if not alt.success:
+            attempts.append(Attempt("alternative", alt.status, Outcome.SOLVER_FAILED,
+                                    solve_ms=alt.solve_ms))
+            continue
+        segs = segments_of(alt)
+        cert = certify(segs, type(program.problem.limits)(vmax, amax))
+        if not cert.passed:
+            attempts.append(Attempt("alternative", alt.status, Outcome.NOT_CERTIFIED,
+                                    cert.failures[0], alt.solve_ms))
+            continue
+        attempts.append(Attempt("alternative", alt.status, Outcome.CERTIFIED,
+                                solve_ms=alt.solve_ms))
+        if alt.share > best.solution.share:
+            best = LadderResult(alt, segs, cert, (), alt.warm_start)
+    return LadderResult(best.solution, best.segments, best.certificate, tuple(attempts),
+                        best.warm_start)

@@ -40,11 +40,11 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..kinematics import curve_state, jerk_piece, quintic_coefficients
-from ..paths import CirclePath
+from ..kinematics import curve_state, jerk_piece
 from ..problem import as_problem
-from ..regions import Disk
 from .options import NlpOptions
+from .plane_path import path_model
+from .plane_starts import at_depth, continuous, quintic_guess
 from .plane_models import FEATURE, member_model
 from .program import Builder, ProgramSolution, WarmStart, tracked_time
 from .recorder import recorded
@@ -80,11 +80,12 @@ BRAKE_MARGIN = 2e-2
 """Extra depth margin of a brake's samples (m)."""
 
 _GATE = 40.0
+"""Relief of the crossing condition per metre that a sample lies beyond the band (m/s/m)."""
 
 JUNCTION = 0.03
 """A transition's crossing whose second-nearest boundary feature is within this of its nearest
-(m) is near a junction: the solve offers the other as an alternative (:mod:`.ladder`)."""
-"""Relief of the crossing condition per metre that a sample lies beyond the band (m/s/m)."""
+(m) is near a junction: the solve offers the other as an alternative
+(:func:`planner.nlp.ladder.best_alternative`)."""
 
 
 @dataclass(frozen=True)
@@ -115,12 +116,6 @@ class PlaneStart:
         return np.array([*self.p, *self.v, *self.a], float)
 
 
-def _trace(name, stats):  # TEMPORARY
-    import os
-    if os.environ.get("PLANE_TRACE"):
-        print("  pass", name, stats.get("return_status"), stats.get("iter_count"))
-
-
 class _Lift:
     """What a member's model makes its lifted variables with: ``lift(name, n, lo, hi)`` and
     ``lift.site(model, p, D, variables)``."""
@@ -130,123 +125,6 @@ class _Lift:
 
     def __call__(self, name, n, lo, hi):
         return self.var(name, n, lo, hi)
-
-
-def at_depth(geo, p, depth, t, m):
-    """``p`` or, where it is shallower than ``depth`` inside member ``m`` at ``t``, the first
-    point that deep on the segment to the member's deepest point (bisection: the depth is
-    concave along it); at most the member's own depth."""
-    p = np.asarray(p, float)
-
-    def d(x):
-        return -float(geo.signed_distance(x, t, member=m))
-
-    if d(p) >= depth:
-        return p
-    member = geo.members[m]
-    c = np.asarray(getattr(member, "region", member).deepest_point, float)
-    if geo.moving:
-        c = np.asarray(member.to_world(c, t), float).ravel()
-    if d(c) <= depth:
-        return c
-    lo, hi = 0.0, 1.0
-    for _ in range(40):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (lo, mid) if d(p + mid * (c - p)) >= depth else (mid, hi)
-    return p + hi * (c - p)
-
-
-# -- the geometry, symbolically --------------------------------------------------------------
-class _PathModel:
-    """The path's state ``(g, g', g'')`` and the signed distance ``sd_F(g(t))`` for the program:
-    exact for a circle (and a disk region), from a cubic B-spline table otherwise."""
-
-    STEP = 4e-3
-    """Table step (s)."""
-
-    def __init__(self, geometry, horizon: float = 0.0):
-        self.geo = geometry
-        path, region = geometry.path, geometry.region
-        self.exact = isinstance(path, CirclePath)
-        # a moving region whose translation has a closed form (a circle, a constant velocity):
-        # the symbolic path in its symbolic frame
-        closed_form = geometry.moving and all(m.motion.kind in ("circle", "linear")
-                                              for m in geometry.members)
-        # the symbolic distance only where it is smooth and closed-form: disks
-        disks = all(isinstance(getattr(m, "region", m), Disk) for m in geometry.members)
-        self.exact_sd = self.exact and disks and (isinstance(region, Disk) or closed_form)
-        if self.exact and self.exact_sd:
-            return
-        if geometry.moving:
-            # sd(g(t), t) repeats with neither the path nor the motion alone: one table over
-            # the plans' horizon
-            self.period = None
-            lo, hi = -1.0, float(horizon) + 1.0
-        elif path.closed:
-            self.period = float(path.period)
-            lo, hi = -0.125 * self.period, 1.125 * self.period
-        else:
-            self.period = None
-            lo, hi = -1.0, float(path.duration) + 1.0
-        self.lo, self.hi = lo, hi
-        n = int(math.ceil((hi - lo) / self.STEP)) + 1
-        t = np.linspace(lo, hi, n)
-        g, gd, gdd = path.state(t)
-        sd = np.asarray(geometry.signed_distance(g, t), float)
-        data = np.column_stack([g, gd, gdd, sd])        # (n, 7)
-        self.table = ca.interpolant("path_table", "bspline", [t], data.ravel(order="C"))
-
-    def _local(self, t):
-        if self.period is not None:
-            return t - self.period * ca.floor(t / self.period)
-        return ca.fmin(ca.fmax(t, self.lo), self.hi)
-
-    def state(self, t):
-        """``vertcat(g, g', g'')`` at a symbolic time."""
-        if self.exact:
-            return ca.vertcat(*self.geo.path.state(t))
-        return self.table(self._local(t))[:6]
-
-    def sd(self, t):
-        """``sd_F(g(t))``."""
-        if self.exact_sd:
-            return self.geo.signed_distance(ca.vertcat(*self.geo.path.state(t))[:2], t)
-        return self.table(self._local(t))[6]
-
-
-_PATH_MODELS: OrderedDict = OrderedDict()
-
-
-def _path_model(pb) -> _PathModel:
-    """The path model of a problem, built once (its table is the costly part)."""
-    if pb not in _PATH_MODELS:
-        _PATH_MODELS[pb] = _PathModel(pb.geometry, horizon=_horizon(pb))
-        while len(_PATH_MODELS) > 8:
-            _PATH_MODELS.popitem(last=False)
-    return _PATH_MODELS[pb]
-
-
-def _horizon(pb) -> float:
-    """The times a moving region's program plans over: the mission and a minute more (s)."""
-    return max(float(pb.scenario.simulation.duration), 120.0) + 60.0
-
-
-def quintic_guess(z0, z1, T, n):
-    """Knot states ``(n + 1, 6)`` and jerks ``(n, 2)`` of the quintic from the state ``z0`` to
-    ``z1`` (position, velocity, acceleration) over ``T``: the initial guess of a transition.
-
-    Examples
-    --------
-    >>> Z, U = quintic_guess(np.zeros(6), np.array([1.0, 0, 0, 0, 0, 0]), 1.0, 4)
-    >>> (Z[-1].round(12) + 0.0).tolist(), float(Z[2, 0].round(12))
-    ([1.0, 0.0, 0.0, 0.0, 0.0, 0.0], 0.5)
-    """
-    c = quintic_coefficients(z0, z1, T)
-    tau = np.linspace(0.0, T, n + 1)[:, None]
-    pos, vel, acc = curve_state(list(c), tau)
-    mid = (tau[:-1] + tau[1:]) / 2
-    jerk = 6 * c[3] + 24 * c[4] * mid + 60 * c[5] * mid ** 2
-    return np.hstack([pos, vel, acc]), jerk
 
 
 # -- the program -----------------------------------------------------------------------------
@@ -291,7 +169,7 @@ class PlaneProgram:
         self.start_member = int(start_member)
         self.bm = pb.bound_model(options.method)
         self.moving = pb.geometry.moving     # "R": at rest in the moving region's frame
-        self.path = _path_model(pb)
+        self.path = path_model(pb)
         self.models = [member_model(m) for m in pb.geometry.members]
         self._build()
 
@@ -321,12 +199,16 @@ class PlaneProgram:
         T = self._var(f"T {name}", Tlo, 60.0)
         h = T / N
         Z, coeffs, mids, quarters = [z0], [], [], []
+        step = ["block", z0, None, T, N, []]       # for the continuity repair
+        self._steps.append(step)
         for k in range(N):
             z = Z[-1]
             if k == N - 1 and end is not None:
                 znew = end(T)
+                step[2] = znew
             else:
                 knot = self._var(f"knot {name}", -1e4, 1e4, 6)
+                step[5].append(knot)
                 znew = ca.vertcat(knot[0:4], _ACCEL_SCALE * knot[4:6])
             jerk = (znew[4:6] - z[4:6]) / h
             co, (pe, ve, _) = jerk_piece(z[0:2], z[2:4], z[4:6], jerk, h)
@@ -419,6 +301,7 @@ class PlaneProgram:
         self._con(ca.vertcat(tv - t, e1v - e1, e2v - e2), 0.0, 0.0, f"lift {k}")
         n = len(self.names)
         self.lifted.append((n - 3, n - 2, n - 1))
+        self._steps.append(["lift", ca.vertcat(t, e1, e2), n - 3])
         return tv, e1v, e2v
 
     def _excursion(self, k, state, m_out, m_back):
@@ -522,7 +405,7 @@ class PlaneProgram:
         self.w, self.lbw, self.ubw, self.names = [], [], [], []
         self.g, self.lbg, self.ubg, self.tags = [], [], [], []
         self.lifted, self.phases = [], []
-        self.features, self._sites, self._pending = [], [], []
+        self.features, self._sites, self._pending, self._steps = [], [], [], []
         self._lifter, self._phase = _Lift(self), 0
         self.on_path, self.total, self._jerk2, self._moving = 0, 0, 0, 0
         names = ("t0", "E1", "E2", "px", "py", "vx", "vy", "ax", "ay", "vmax", "amax", "rate",
@@ -611,6 +494,20 @@ class PlaneProgram:
         # a site's variables were made one after another: contiguous
         self._site_index = [(model, offsets[id(syms[0])], sum(v.shape[0] for v in syms))
                             for model, _, _, syms, _ in self._sites]
+        # the continuity repair's steps, in the order of the chain: a transition's start state,
+        # fixed end (or none), duration, pieces and knot offsets; a lift's values and offset
+        self._chain = []
+        for step in self._steps:
+            if step[0] == "block":
+                _, z0, zend, T, N, knots = step
+                out = ca.vertcat(z0, zend if zend is not None else ca.DM.zeros(6), T)
+                self._chain.append(("block", ca.Function("block", [W, p], [out]), N,
+                                    zend is not None, [offsets[id(k)] for k in knots]))
+            else:
+                self._chain.append(("lift", ca.Function("lift", [W, p], [step[1]]), step[2]))
+        self._sums_fun = ca.Function("sums", [W, p], [ca.vertcat(self.on_path, self.total)])
+        self._defect = ca.Function("defect", [W, p], [ca.mmax(ca.fabs(G[np.flatnonzero(
+            [t.startswith(("continuity", "lift", "sums")) for t in self.tags]).tolist()]))])
         self.lbw, self.ubw = np.array(self.lbw, float), np.array(self.ubw, float)
         self.lbg, self.ubg = np.array(self.lbg, float), np.array(self.ubg, float)
         self._crossing_rows = np.array([t.startswith("single crossing") for t in self.tags])
@@ -763,6 +660,34 @@ class PlaneProgram:
                 x[off:off + n] = y[off:off + n]
         return x
 
+    def continuous(self, x, p, tol: float = 1e-7) -> np.ndarray:
+        """``x`` with its transitions' knots made continuous along the chain, each from where
+        the one before it ends (:func:`planner.nlp.plane_starts.continuous`: the accelerations
+        kept, the least change of them that meets a fixed end), the lifted times and bound
+        states and the sums recomputed; ``x`` itself where its continuity, lift and sums rows
+        hold within ``tol``."""
+        x = np.array(x, float)
+        if float(self._defect(x, p)) <= tol:
+            return x
+        for step in self._chain:
+            if step[0] == "lift":
+                x[step[2]:step[2] + 3] = np.array(step[1](x, p)).ravel()
+                continue
+            _, fun, N, fixed, offs = step
+            out = np.array(fun(x, p)).ravel()
+            z0, zend, T = out[0:6], out[6:12], max(out[12], 1e-6)
+            acc = np.zeros((N, 2))
+            for k, o in enumerate(offs):
+                acc[k] = _ACCEL_SCALE * x[o + 4:o + 6]
+            if fixed:
+                acc[-1] = zend[4:6]
+            Z = continuous(z0, acc, T / N, zend if fixed else None)
+            for k, o in enumerate(offs):
+                x[o:o + 4] = Z[k, 0:4]
+                x[o + 4:o + 6] = Z[k, 4:6] / _ACCEL_SCALE
+        x[[self._iP, self._iD]] = np.array(self._sums_fun(x, p)).ravel()
+        return x
+
     def crossing_candidates(self, x, p) -> dict:
         """Per transition (``tag``), the features near its crossing point, nearest first:
         ``[(distance, F, name)]``. The crossing is where the samples' exact signed distance
@@ -808,10 +733,14 @@ class PlaneProgram:
 
     def initial_guess(self, t0, E1, E2, start: PlaneStart, vmax=None, amax=None) -> np.ndarray:
         """A guess like the paper's design, its transitions quintics between anchors, each
-        slowed until it keeps within the speed and acceleration limits; the lifted variables
-        from their closed forms."""
+        slowed until it keeps within the speed and acceleration limits, made continuous
+        (:meth:`continuous`); the lifted variables from their closed forms."""
         x = self._guess(np.zeros(self.n_var), 0, t0, t0, E1, E2, start.vector(), vmax, amax)
-        return self.repair(x, self.parameters(t0, E1, E2, start), every=True)
+        p = self.parameters(t0, E1, E2, start)
+        # sampled quintics break the constant-jerk pieces' rows (by 0.69 on mocap-rectangle's
+        # SXSXS guess): made continuous, its cold solves took 108 and 97 iterations instead of
+        # 158 and 111, convoy's 177 instead of 253, to the same plans
+        return self.repair(self.continuous(x, p), p, every=True)
 
     def _guess(self, x, first, t_start, t0, E1, E2, z0, vmax=None, amax=None) -> np.ndarray:
         """:meth:`initial_guess`'s values of the phases from ``first`` on, from the state
@@ -948,10 +877,10 @@ class PlaneProgram:
         args = dict(p=p, lbx=self.lbw, ubx=self.ubw, lbg=self.lbg, ubg=self.ubg)
         solver = None
         if guess is not None:
-            args["x0"] = self.repair(guess, p)
+            args["x0"] = self.repair(self.continuous(guess, p), p)
         elif warm is not None:
-            args.update(x0=self.repair(self.shifted(warm, t0), p), lam_x0=warm.lam_x,
-                        lam_g0=warm.lam_g)
+            args.update(x0=self.repair(self.continuous(self.shifted(warm, t0), p), p),
+                        lam_x0=warm.lam_x, lam_g0=warm.lam_g)
             if self._capped is not None:
                 if not isinstance(self._capped, ca.Function):
                     self._capped = self._capped()
@@ -966,7 +895,6 @@ class PlaneProgram:
             relaxed = dict(args, lbg=np.where(self._crossing_rows, -np.inf, self.lbg))
             first = self._solver(**relaxed)
             iters += int(self._solver.stats().get("iter_count", 0))
-            _trace("relaxed", self._solver.stats())
             if self._solver.stats().get("success", False):
                 args.update(x0=first["x"], lam_x0=first["lam_x"], lam_g0=first["lam_g"])
         if solver is None:
@@ -976,7 +904,6 @@ class PlaneProgram:
         args["p"] = self.with_features(p, choice)
         sol = solver(**args)
         stats = solver.stats()
-        _trace("full", stats)
         iters += int(stats.get("iter_count", 0))
         success = bool(stats.get("success", False))
         xv = np.array(sol["x"]).ravel()
@@ -988,7 +915,6 @@ class PlaneProgram:
                                                  lam_g0=sol["lam_g"],
                                                  p=self.with_features(p, moved)))
                 st = self._warm_solver.stats()
-                _trace("moved", st)
                 iters += int(st.get("iter_count", 0))
                 if st.get("success", False):
                     sol, stats, choice = again, st, moved

@@ -14,7 +14,7 @@ from ..policy import FailureKind, PhaseRecord, PlanningError, PlanningWarning, P
 from ..problem import as_problem
 from ..reference import Reference, Segment
 from .diagnose import planning_error
-from .ladder import climb
+from .ladder import best_alternative, climb
 from .offline import STARTS, OfflinePlan
 from .options import NlpOptions
 from .plane import PlaneStart, program
@@ -112,7 +112,7 @@ def start_point(problem, depth: float, member: int, t: float = 0.0) -> np.ndarra
     >>> round(-float(pb.geometry.signed_distance(p[None], 0.0)[0]), 6)
     0.9
     """
-    from .plane import at_depth
+    from .plane_starts import at_depth
 
     pb = as_problem(problem)
     pos = list(pb.geometry.position)
@@ -204,15 +204,15 @@ class PlanePolicy(Policy):
                 warm = prog.spliced(t + hold, E1, E2, self.state, same, self._last)
             rungs = ((["warm"] if same is not None else []) + (["last point"] if warm else [])
                      + ["cold", "perturbed"])
-            res = climb(prog, rungs, t0=t + hold, E1=E1, E2=E2, depth=self.state,
-                        vmax=self.vmax, amax=self.amax, warm=warm,
-                        rng=np.random.default_rng(len(self.schedule)),
-                        segments_of=lambda sol: pre + phases_to_segments(t + hold, 0.0,
-                                                                         sol.phases),
-                        certify=lambda segs, lim: certify(Reference(self.geometry, list(segs)),
-                                                          pb, e1, e2, limits=lim,
-                                                          first_stable_relaxed=relaxed),
-                        rate=self.error_rate())
+            common = dict(
+                t0=t + hold, E1=E1, E2=E2, depth=self.state, vmax=self.vmax, amax=self.amax,
+                segments_of=lambda sol: pre + phases_to_segments(t + hold, 0.0, sol.phases),
+                certify=lambda segs, lim: certify(Reference(self.geometry, list(segs)), pb, e1,
+                                                  e2, limits=lim, first_stable_relaxed=relaxed),
+                rate=self.error_rate())
+            res = climb(prog, rungs, warm=warm, rng=np.random.default_rng(len(self.schedule)),
+                        **common)
+            res = best_alternative(prog, res, **common)
             if res.warm_start is not None:
                 self.warm[key] = res.warm_start
             attempts += list(res.attempts)
@@ -440,13 +440,14 @@ def plan_offline_plane(problem, *, cycles: int | None = None, options: NlpOption
     first = rest_start(pb.geometry, point, 0.0, member)
     if pre:
         first = end_state(pre[-1])
-    res = climb(prog, ["cold", "perturbed", "perturbed"], t0=hold, E1=e1, E2=e2,
-                depth=first, vmax=vmax, amax=amax,
-                rng=np.random.default_rng(0),
-                segments_of=lambda sol: pre + phases_to_segments(hold, 0.0, sol.phases),
-                certify=lambda segs, lim: certify(Reference(pb.geometry, list(segs)), pb, E1, E2,
-                                                  limits=lim,
-                                                  first_stable_relaxed=start == "initial"))
+    common = dict(
+        t0=hold, E1=e1, E2=e2, depth=first, vmax=vmax, amax=amax,
+        segments_of=lambda sol: pre + phases_to_segments(hold, 0.0, sol.phases),
+        certify=lambda segs, lim: certify(Reference(pb.geometry, list(segs)), pb, E1, E2,
+                                          limits=lim, first_stable_relaxed=start == "initial"))
+    res = climb(prog, ["cold", "perturbed", "perturbed"], rng=np.random.default_rng(0),
+                **common)
+    res = best_alternative(prog, res, **common)
     if not res.found:
         raise planning_error(pb, bm, e1, e2, pattern[0].replace("R", "S"), vmax, amax,
                              res.attempts, PEAKS)
