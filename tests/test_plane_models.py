@@ -320,3 +320,39 @@ def test_a_broken_start_is_repaired_onto_the_programs_continuity_rows():
     fixed = prog.continuous(noisy, p)
     assert np.abs(prog.constraints(fixed, p)[rows]).max() < 1e-9
     assert np.array_equal(prog.continuous(fixed, p), fixed)
+
+
+def test_the_best_certified_alternative_feature_is_kept():
+    """:func:`planner.nlp.ladder.best_alternative` solves each alternative choice of the
+    crossing features warm with those features, and keeps the certified plan of the largest
+    share: a better one that fails the certificate is not taken, nor a poorer certified one."""
+    from types import SimpleNamespace
+
+    from planner.nlp.ladder import LadderResult, Outcome, best_alternative
+    from planner.nlp.program import ProgramSolution
+    from planner.scenario import Limits
+
+    def solution(share, alternatives=()):
+        return ProgramSolution((), share, "Solve_Succeeded", True, 5, 1.0, f"warm {share}",
+                               alternatives)
+
+    shares = {"a": 0.50, "b": 0.70, "c": 0.60}      # "b" fails its certificate
+    seen = []
+
+    class Program:
+        problem = SimpleNamespace(limits=Limits())
+
+        def solve(self, t0, E1, E2, depth, *, vmax, amax, warm, features):
+            seen.append((warm, features["X0 return"]))
+            return solution(shares[features["X0 return"]])
+
+    first = solution(0.55, ({"X0 return": "a"}, {"X0 return": "b"}, {"X0 return": "c"}))
+    res = LadderResult(first, ["segments"], "certificate", (), first.warm_start)
+    out = best_alternative(Program(), res, t0=0.0, E1=0.0, E2=0.01, depth=None,
+                           segments_of=lambda sol: [sol.share],
+                           certify=lambda segs, lim: SimpleNamespace(
+                               passed=segs[0] != 0.70, failures=["condition 6"]))
+    assert seen == [("warm 0.55", "a"), ("warm 0.55", "b"), ("warm 0.55", "c")]
+    assert out.solution.share == 0.60 and out.segments == [0.60]
+    assert [a.outcome for a in out.attempts] == [Outcome.CERTIFIED, Outcome.NOT_CERTIFIED,
+                                                 Outcome.CERTIFIED]
