@@ -717,15 +717,20 @@ class PlaneProgram:
         return p
 
     def _choice(self, x, p):
-        """The nearest feature per transition, and the alternatives: the same with one
-        transition's next feature where it lies within :data:`JUNCTION` of the crossing."""
+        """The nearest feature per transition, and the alternative: the same with one
+        transition's next feature where it lies within :data:`JUNCTION` of the crossing (the
+        transition nearest a junction only)."""
         cands = self.crossing_candidates(x, p)
         choice = {t: c[0][1] for t, c in cands.items()}
         alts = []
         for t, c in cands.items():
             if len(c) > 1 and c[1][0] - c[0][0] <= JUNCTION and c[1][2] is not None:
-                alts.append(dict(choice, **{t: c[1][1]}))
-        return choice, tuple(alts[:2])
+                alts.append((c[1][0] - c[0][0], dict(choice, **{t: c[1][1]})))
+        # the one nearest a junction: each costs a warm solve and a certificate (on
+        # mocap-rectangle's 6-cycle plan two doubled the offline CPU, 15.7 -> 30.6 s, both
+        # certified at a lower share)
+        alts.sort(key=lambda a: a[0])
+        return choice, tuple(a for _, a in alts[:1])
 
     @staticmethod
     def _same(a: dict, b: dict) -> bool:

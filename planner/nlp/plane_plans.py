@@ -445,9 +445,10 @@ def plan_offline_plane(problem, *, cycles: int | None = None, options: NlpOption
         segments_of=lambda sol: pre + phases_to_segments(hold, 0.0, sol.phases),
         certify=lambda segs, lim: certify(Reference(pb.geometry, list(segs)), pb, E1, E2,
                                           limits=lim, first_stable_relaxed=start == "initial"))
+    # no alternative crossing features offline: on mocap-rectangle's 6-cycle plan one took
+    # 222 warm iterations (15.7 -> 29.8 s of CPU) for a lower share (0.4147 against 0.4165)
     res = climb(prog, ["cold", "perturbed", "perturbed"], rng=np.random.default_rng(0),
                 **common)
-    res = best_alternative(prog, res, **common)
     if not res.found:
         raise planning_error(pb, bm, e1, e2, pattern[0].replace("R", "S"), vmax, amax,
                              res.attempts, PEAKS)
