@@ -738,14 +738,14 @@ class PlaneProgram:
 
     def initial_guess(self, t0, E1, E2, start: PlaneStart, vmax=None, amax=None) -> np.ndarray:
         """A guess like the paper's design, its transitions quintics between anchors, each
-        slowed until it keeps within the speed and acceleration limits, made continuous
-        (:meth:`continuous`); the lifted variables from their closed forms."""
+        slowed until it keeps within the speed and acceleration limits; the lifted variables
+        from their closed forms."""
         x = self._guess(np.zeros(self.n_var), 0, t0, t0, E1, E2, start.vector(), vmax, amax)
-        p = self.parameters(t0, E1, E2, start)
-        # sampled quintics break the constant-jerk pieces' rows (by 0.69 on mocap-rectangle's
-        # SXSXS guess): made continuous, its cold solves took 108 and 97 iterations instead of
-        # 158 and 111, convoy's 177 instead of 253, to the same plans
-        return self.repair(self.continuous(x, p), p, every=True)
+        # not made continuous (:meth:`continuous`): its sampled quintics break the constant-jerk
+        # rows (by 0.69 on mocap-rectangle's SXSXS guess), and repaired, mocap-rectangle's and
+        # convoy's cold solves took 108 and 177 iterations instead of 158 and 253, but the
+        # README's ellipse's 10-cycle plan hit the iteration limit (183 s of CPU against 26 s)
+        return self.repair(x, self.parameters(t0, E1, E2, start), every=True)
 
     def _guess(self, x, first, t_start, t0, E1, E2, z0, vmax=None, amax=None) -> np.ndarray:
         """:meth:`initial_guess`'s values of the phases from ``first`` on, from the state
@@ -882,7 +882,7 @@ class PlaneProgram:
         args = dict(p=p, lbx=self.lbw, ubx=self.ubw, lbg=self.lbg, ubg=self.ubg)
         solver = None
         if guess is not None:
-            args["x0"] = self.repair(self.continuous(guess, p), p)
+            args["x0"] = self.repair(guess, p)
         elif warm is not None:
             args.update(x0=self.repair(self.continuous(self.shifted(warm, t0), p), p),
                         lam_x0=warm.lam_x, lam_g0=warm.lam_g)
