@@ -34,8 +34,8 @@ class Attempt:
     Attributes
     ----------
     name : str
-        ``"warm"``, ``"last point"``, ``"start"``, ``"cold"``, ``"perturbed"``,
-        ``"tightened"`` or ``"alternative"`` (:func:`best_alternative`).
+        ``"warm"``, ``"last point"``, ``"start"``, ``"cold"``, ``"continuous"``,
+        ``"perturbed"``, ``"tightened"`` or ``"alternative"`` (:func:`best_alternative`).
     status : str
         IPOPT's return status (``"Active_Set_Newton"``: the fast path).
     outcome : Outcome
@@ -107,8 +107,9 @@ def climb(program, rungs, *, t0, E1, E2, depth, radial_speed=0.0, vmax=None, ama
     rungs : list of str
         ``"warm"`` (from ``warm``, with multipliers), ``"last point"`` (``warm``'s solution
         alone), ``"start"`` (the point ``start``, no multipliers), ``"cold"`` (the paper-like
-        guess), ``"perturbed"`` (that guess times uniform factors in ``[0.8, 1.2]`` from
-        ``rng``).
+        guess), ``"continuous"`` (that guess made continuous, the ``"optimal"`` family's
+        :meth:`~planner.nlp.plane.PlaneProgram.continuous`), ``"perturbed"`` (that guess times
+        uniform factors in ``[0.8, 1.2]`` from ``rng``).
     t0, E1, E2, depth, radial_speed
         The start of the program: time, bound state, the reference's depth and radial speed.
     vmax, amax : float, optional
@@ -139,6 +140,10 @@ def climb(program, rungs, *, t0, E1, E2, depth, radial_speed=0.0, vmax=None, ama
             kw["guess"] = np.clip(program.shifted(latest, t0), program.lbw, program.ubw)
         elif name == "start":
             kw["guess"] = np.clip(start, program.lbw, program.ubw)
+        elif name == "continuous":
+            base = program.initial_guess(t0, E1, E2, depth)
+            kw["guess"] = program.continuous(base, program.parameters(t0, E1, E2, depth, vm,
+                                                                      am))
         elif name == "perturbed":
             base = program.initial_guess(t0, E1, E2, depth)
             kw["guess"] = np.clip(base * rng.uniform(0.8, 1.2, base.size), program.lbw,

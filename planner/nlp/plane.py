@@ -741,10 +741,11 @@ class PlaneProgram:
         slowed until it keeps within the speed and acceleration limits; the lifted variables
         from their closed forms."""
         x = self._guess(np.zeros(self.n_var), 0, t0, t0, E1, E2, start.vector(), vmax, amax)
-        # not made continuous (:meth:`continuous`): its sampled quintics break the constant-jerk
-        # rows (by 0.69 on mocap-rectangle's SXSXS guess), and repaired, mocap-rectangle's and
-        # convoy's cold solves took 108 and 177 iterations instead of 158 and 253, but the
-        # README's ellipse's 10-cycle plan hit the iteration limit (183 s of CPU against 26 s)
+        # not made continuous here (the ladder's "continuous" rung does, after "cold"): its
+        # sampled quintics break the constant-jerk rows (by 0.69 on mocap-rectangle's SXSXS
+        # guess), and repaired, mocap-rectangle's and convoy's cold solves took 108 and 177
+        # iterations instead of 158 and 253, but the README's ellipse's 10-cycle plan hit the
+        # iteration limit (183 s of CPU against 26 s)
         return self.repair(x, self.parameters(t0, E1, E2, start), every=True)
 
     def _guess(self, x, first, t_start, t0, E1, E2, z0, vmax=None, amax=None) -> np.ndarray:

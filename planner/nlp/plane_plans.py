@@ -203,7 +203,7 @@ class PlanePolicy(Policy):
             if same is not None or self._last is not None:
                 warm = prog.spliced(t + hold, E1, E2, self.state, same, self._last)
             rungs = ((["warm"] if same is not None else []) + (["last point"] if warm else [])
-                     + ["cold", "perturbed"])
+                     + ["cold", "continuous", "perturbed"])
             common = dict(
                 t0=t + hold, E1=E1, E2=E2, depth=self.state, vmax=self.vmax, amax=self.amax,
                 segments_of=lambda sol: pre + phases_to_segments(t + hold, 0.0, sol.phases),
@@ -447,7 +447,7 @@ def plan_offline_plane(problem, *, cycles: int | None = None, options: NlpOption
                                           limits=lim, first_stable_relaxed=start == "initial"))
     # no alternative crossing features offline: on mocap-rectangle's 6-cycle plan one took
     # 222 warm iterations (15.7 -> 29.8 s of CPU) for a lower share (0.4147 against 0.4165)
-    res = climb(prog, ["cold", "perturbed", "perturbed"], rng=np.random.default_rng(0),
+    res = climb(prog, ["cold", "continuous", "perturbed"], rng=np.random.default_rng(0),
                 **common)
     if not res.found:
         raise planning_error(pb, bm, e1, e2, pattern[0].replace("R", "S"), vmax, amax,
