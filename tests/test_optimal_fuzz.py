@@ -130,13 +130,12 @@ def outcome(seed: int) -> str:
     return "certified" if v.total == 0 else f"failed: {v}"
 
 
-@pytest.mark.slow        # 40 plans and 6 s closed loops: about 7 minutes of CPU (419 s)
+@pytest.mark.slow        # 40 plans and 6 s closed loops: about 8 minutes of CPU (479 s)
 @pytest.mark.xfail(strict=True, reason=(
-    "issue 29 is not done: measured on branch smooth-program (a394d04), of 40 geometries 11 "
-    "certified, 12 typed infeasible (10: the online start cannot be settled inside F), 1 "
-    "invalid, 16 failed: unions on a lemniscate fail condition 6 (6), ellipses and polygons "
-    "hit the iteration limit (6), condition 2 is not met (4); seed 10 is certified by the "
-    "ladder's continuous rung since"))
+    "issue 29 is not done: measured on branch smooth-program (13a3132), of 40 geometries 13 "
+    "certified, 10 typed infeasible (most: the online start cannot be settled inside F), 1 "
+    "invalid, 16 failed: condition 6 not met (7, most of them unions on a lemniscate), the "
+    "iteration limit (5, ellipses and polygons), condition 2 not met (4)"))
 def test_random_geometries_end_certified_or_typed_infeasible():
     outcomes = {seed: outcome(seed) for seed in range(COUNT)}
     values = list(outcomes.values())
