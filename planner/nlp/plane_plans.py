@@ -14,14 +14,14 @@ from ..policy import FailureKind, PhaseRecord, PlanningError, PlanningWarning, P
 from ..problem import as_problem
 from ..reference import Reference, Segment
 from .diagnose import planning_error
-from .ladder import climb
+from .ladder import best_alternative, climb
 from .offline import STARTS, OfflinePlan
 from .options import NlpOptions
 from .plane import PlaneStart, program
 from .unpack import phases_to_segments
 
 __all__ = ["PlanePolicy", "plan_offline_plane", "end_state", "hold_segment", "move_segment",
-           "rest_segments", "rest_start"]
+           "rest_segments", "rest_start", "start_point"]
 
 PEAKS = (1.0, 0.0)
 """The diagnosis's lower bound on a transition's time: the speed limit alone (the program's
@@ -95,6 +95,28 @@ def move_segment(t0: float, a, b, member: int, vmax=None, amax=None) -> Segment:
               tuple(-15.0 * d / T ** 4), tuple(6.0 * d / T ** 5))
     return Segment(t0, t0 + T, None, None, "hold", member=member,
                    curve=tuple(tuple(map(float, c)) for c in coeffs))
+
+
+def start_point(problem, depth: float, member: int, t: float = 0.0) -> np.ndarray:
+    """The reference's start point at ``depth`` inside ``member``: the anchor
+    (:meth:`planner.problem.Problem.point_at_depth`), moved towards the member's deepest point
+    where it is shallower than ``depth`` (the inward normal from a polygon's boundary point
+    crosses its medial axis: on mocap-rectangle the anchor at the 0.9 m cushion is 0.708 m
+    deep), so that the hold computed with ``depth`` holds there.
+
+    Examples
+    --------
+    >>> from planner.problem import as_problem
+    >>> pb = as_problem("mocap-rectangle")
+    >>> p = start_point(pb, 0.9, 0)
+    >>> round(-float(pb.geometry.signed_distance(p[None], 0.0)[0]), 6)
+    0.9
+    """
+    from .plane_starts import at_depth
+
+    pb = as_problem(problem)
+    pos = list(pb.geometry.position)
+    return at_depth(pb.geometry, pb.point_at_depth(depth, t, member)[pos], depth, t, member)
 
 
 def _members_after(pattern, choice, start_member):
@@ -181,16 +203,16 @@ class PlanePolicy(Policy):
             if same is not None or self._last is not None:
                 warm = prog.spliced(t + hold, E1, E2, self.state, same, self._last)
             rungs = ((["warm"] if same is not None else []) + (["last point"] if warm else [])
-                     + ["cold", "perturbed"])
-            res = climb(prog, rungs, t0=t + hold, E1=E1, E2=E2, depth=self.state,
-                        vmax=self.vmax, amax=self.amax, warm=warm,
-                        rng=np.random.default_rng(len(self.schedule)),
-                        segments_of=lambda sol: pre + phases_to_segments(t + hold, 0.0,
-                                                                         sol.phases),
-                        certify=lambda segs, lim: certify(Reference(self.geometry, list(segs)),
-                                                          pb, e1, e2, limits=lim,
-                                                          first_stable_relaxed=relaxed),
-                        rate=self.error_rate())
+                     + ["cold", "continuous", "perturbed"])
+            common = dict(
+                t0=t + hold, E1=E1, E2=E2, depth=self.state, vmax=self.vmax, amax=self.amax,
+                segments_of=lambda sol: pre + phases_to_segments(t + hold, 0.0, sol.phases),
+                certify=lambda segs, lim: certify(Reference(self.geometry, list(segs)), pb, e1,
+                                                  e2, limits=lim, first_stable_relaxed=relaxed),
+                rate=self.error_rate())
+            res = climb(prog, rungs, warm=warm, rng=np.random.default_rng(len(self.schedule)),
+                        **common)
+            res = best_alternative(prog, res, **common)
             if res.warm_start is not None:
                 self.warm[key] = res.warm_start
             attempts += list(res.attempts)
@@ -399,8 +421,11 @@ def plan_offline_plane(problem, *, cycles: int | None = None, options: NlpOption
         hold, e1, e2, pattern, pre = 0.0, E1, E2, "XS" * N, []
     else:
         depth = pb.design.cushion
-        point = pb.point_at_depth(depth, 0.0, member)[pos]
-        E1, E2 = pb.initial_errors(pb.point_at_depth(depth, 0.0, member))
+        anchor = pb.point_at_depth(depth, 0.0, member)
+        point = start_point(pb, depth, member)
+        full = anchor.copy()
+        full[pos] = point
+        E1, E2 = pb.initial_errors(full)
         hold = float(bm.hold_time(E1, E2, depth - 2 * options.margin))
         if not math.isfinite(hold):
             raise PlanningError(pb.start_failure(E1, E2, depth))
@@ -412,13 +437,15 @@ def plan_offline_plane(problem, *, cycles: int | None = None, options: NlpOption
     first = rest_start(pb.geometry, point, 0.0, member)
     if pre:
         first = end_state(pre[-1])
-    res = climb(prog, ["cold", "perturbed", "perturbed"], t0=hold, E1=e1, E2=e2,
-                depth=first, vmax=vmax, amax=amax,
-                rng=np.random.default_rng(0),
-                segments_of=lambda sol: pre + phases_to_segments(hold, 0.0, sol.phases),
-                certify=lambda segs, lim: certify(Reference(pb.geometry, list(segs)), pb, E1, E2,
-                                                  limits=lim,
-                                                  first_stable_relaxed=start == "initial"))
+    common = dict(
+        t0=hold, E1=e1, E2=e2, depth=first, vmax=vmax, amax=amax,
+        segments_of=lambda sol: pre + phases_to_segments(hold, 0.0, sol.phases),
+        certify=lambda segs, lim: certify(Reference(pb.geometry, list(segs)), pb, E1, E2,
+                                          limits=lim, first_stable_relaxed=start == "initial"))
+    # no alternative crossing features offline: on mocap-rectangle's 6-cycle plan one took
+    # 222 warm iterations (15.7 -> 29.8 s of CPU) for a lower share (0.4147 against 0.4165)
+    res = climb(prog, ["cold", "continuous", "perturbed"], rng=np.random.default_rng(0),
+                **common)
     if not res.found:
         raise planning_error(pb, bm, e1, e2, pattern[0].replace("R", "S"), vmax, amax,
                              res.attempts, PEAKS)
