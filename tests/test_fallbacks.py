@@ -63,7 +63,7 @@ def test_the_rest_of_the_last_certified_plan_comes_first(paper_sim):
     certified from the bounds the first certificate left at its start."""
     pol = NlpPolicy(paper_sim, NlpOptions(on_failure="fallback"), vmax=VMAX, amax=AMAX)
     t1 = pol.begin(0.0, *paper_sim_errors(pol))
-    planned = [s for s in pol._rest[0][1]]
+    planned = [s for s in pol.remaining[0][1]]
     cert = pol.certificates[-1]
 
     def fails(*a, **k):

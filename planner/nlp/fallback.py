@@ -139,7 +139,7 @@ def _plane(policy) -> bool:
 
 
 def _saved(policy):
-    return {k: getattr(policy, k) for k in ("state", "depth", "member", "radial_speed", "_rest")
+    return {k: getattr(policy, k) for k in ("state", "depth", "member", "radial_speed", "remaining")
             if hasattr(policy, k)}
 
 
@@ -152,7 +152,7 @@ def _restore(policy, saved):
 def _rest(policy, kind, t, e1, e2):
     """The next phase of the last certified horizon, certified from the bounds its
     certificate left at the switch (the measured errors lie within them)."""
-    rest = getattr(policy, "_rest", None)
+    rest = getattr(policy, "remaining", None)
     if not rest or not policy.certificates or rest[0][0] != kind \
             or abs(rest[0][1][0].t0 - t) > 1e-6:
         return None
@@ -168,7 +168,7 @@ def _rest(policy, kind, t, e1, e2):
         if not cert.passed:
             return None
         policy.certificates.append(cert)
-    segs = policy._take_rest(kind)
+    segs = policy.take_remaining(kind)
     if kind == "stable":
         rec = PhaseRecord("stable", t, segs[-1].t1 - t, e1, e2,
                           float(policy.cbm.min_dwell(e1, e2)), exit_depth=policy.depth)
@@ -304,7 +304,7 @@ def _hold_plane(policy, t, e1, e2, h, relaxed):
             policy.state = PlaneStart.rest(tuple(map(float, p)))
         E1, E2 = (float(v) for v in policy.cbm.grow(e1, e2, a - t)) if pre else (e1, e2)
         try:
-            settle, T = policy._settle(a, E1, E2)     # where the state is certainly inside
+            settle, T = policy.settle(a, E1, E2)     # where the state is certainly inside
         except PlanningError:
             continue
         segs = pre + settle
@@ -319,7 +319,7 @@ def _hold_plane(policy, t, e1, e2, h, relaxed):
                                                               policy.member, depth, "stable"),
                      b, h, e1, e2, relaxed)
         if segs is not None:
-            policy._arrive(segs)
+            policy.arrive(segs)
             return segs
     _restore(policy, saved)
     return None
@@ -375,7 +375,7 @@ def recover(policy, kind: str, t: float, e1: float, e2: float, error: PlanningEr
         return None
     segs, rec, next_kind, merge = out
     if rung != "rest":
-        policy._rest = []           # the last horizon's times no longer fit
+        policy.remaining = []           # the last horizon's times no longer fit
     reason = " ".join(str(error).split())
     fb = Fallback(t, kind, rung, float(segs[-1].t1), reason)
     policy.fallbacks.append(fb)

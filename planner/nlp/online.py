@@ -107,7 +107,7 @@ class NlpPolicy(Policy):
         self.radial_speed = 0.0   # of the reference at the end of the applied phases
         self.fallbacks = []       # (time, attempts) of the phases planned by the fallback
         self.learner = self.make_learner()
-        self._rest = []           # the rest of the last certified horizon: (kind, segments)
+        self.remaining = []           # the rest of the last certified horizon: (kind, segments)
 
     def _plan(self, start, t, e1, e2):
         """Plan from the measured errors: ``(solution, segments, hold)``."""
@@ -163,8 +163,8 @@ class NlpPolicy(Policy):
             return fallback
         error = planning_error(self.problem, self.cbm, E1, E2, start, self.vmax, self.amax,
                                res.attempts)
-        if self.options.on_failure == "warn" and self._rest and \
-                abs(self._rest[0][1][0].t0 - t) < 1e-6:
+        if self.options.on_failure == "warn" and self.remaining and \
+                abs(self.remaining[0][1][0].t0 - t) < 1e-6:
             warnings.warn(f"{error}; flying the rest of the plan certified at the previous "
                           f"switch", PlanningWarning, stacklevel=3)
             return None
@@ -173,7 +173,7 @@ class NlpPolicy(Policy):
     def _certify_first(self, segs, e1, e2, limits, relaxed):
         """The certificate of the phase a plan flies first (its hold included), from the
         measured errors: the rest of the horizon is certified when it is flown
-        (:meth:`_take_rest`), from the bounds this certificate leaves at its end."""
+        (:meth:`take_remaining`), from the bounds this certificate leaves at its end."""
         ref = Reference(self.geometry, list(segs))
         t1 = phase_intervals(ref)[0][2]
         return certify(ref, self.problem, e1, e2, t1=t1, limits=limits,
@@ -259,11 +259,11 @@ class NlpPolicy(Policy):
                 return first[:i] + [Segment(seg.t0, cut, seg.start, seg.end, "stable")], after
         return first, []
 
-    def _take_rest(self, kind):
+    def take_remaining(self, kind):
         """The next phase of the last planned horizon (``on_failure="warn"``), certified from
         the bounds the last certificate left at its start (the measured errors lie within
         them)."""
-        k, segs = self._rest.pop(0)
+        k, segs = self.remaining.pop(0)
         if k != kind:
             raise PlanningError(f"the rest of the previous plan starts with a {k} phase, not "
                                 f"a {kind} phase", FailureKind.SOLVER)
@@ -273,7 +273,7 @@ class NlpPolicy(Policy):
                 raise PlanningError(f"the rest of the previous plan starts at "
                                     f"{segs[0].t0:.3f} s, its bounds end at "
                                     f"{last_cert.t[-1]:.3f} s", FailureKind.SOLVER)
-            later = segs + [s for _, chunk in self._rest for s in chunk]
+            later = segs + [s for _, chunk in self.remaining for s in chunk]
             cert = certify(Reference(self.geometry, later), self.problem,
                            float(last_cert.E1[-1]), float(last_cert.E2[-1]), t1=segs[-1].t1,
                            limits=type(self.problem.limits)(self.vmax, self.amax),
@@ -312,7 +312,7 @@ class NlpPolicy(Policy):
     def plan_stable(self, t, e1, e2):
         planned = self._plan("S", t, e1, e2)
         if planned is None:
-            segs = self._take_rest("stable")
+            segs = self.take_remaining("stable")
             return segs, PhaseRecord("stable", t, segs[-1].t1 - t, e1, e2,
                                      float(self.cbm.min_dwell(e1, e2)),
                                      exit_depth=self.depth)
@@ -325,7 +325,7 @@ class NlpPolicy(Policy):
         self.depth = ph.exit_depth
         self.radial_speed = ph.exit_speed
         first, after = self._cut_at_checkpoint(first)
-        self._rest = ([("stable", after)] if after else []) + rest
+        self.remaining = ([("stable", after)] if after else []) + rest
         dur = first[-1].t1 - t
         return first, PhaseRecord("stable", t, dur, e1, e2, float(self.cbm.min_dwell(e1, e2)),
                                   exit_depth=ph.exit_depth, solve_ms=sol.solve_ms,
@@ -334,7 +334,7 @@ class NlpPolicy(Policy):
     def plan_excursion(self, t, e1, e2):
         planned = self._plan("X", t, e1, e2)
         if planned is None:
-            segs = self._take_rest("excursion")
+            segs = self.take_remaining("excursion")
             return segs, PhaseRecord.flown_excursion(t, segs, e1, e2, self.cbm.max_dwell(e1, e2),
                                                      self.depth)
         return self._fly_excursion(t, e1, e2, planned)
@@ -342,7 +342,7 @@ class NlpPolicy(Policy):
     def _fly_excursion(self, t, e1, e2, planned):
         sol, segs, _ = planned
         ph = sol.phases[0]
-        first, self._rest = self._split(t, segs, 0.0, sol.phases)
+        first, self.remaining = self._split(t, segs, 0.0, sol.phases)
         Tx = first[-1].t1 - t
         self.depth = ph.cushion
         self.radial_speed = -ph.entry_speed

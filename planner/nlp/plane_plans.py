@@ -175,7 +175,7 @@ class PlanePolicy(Policy):
         self._last = None     # (program, warm start) of the latest certified solve
         self.certificates = []
         self.fallbacks = []
-        self._rest = []
+        self.remaining = []
         self.learner = self.make_learner()
 
     # -- planning ------------------------------------------------------------------------------
@@ -190,7 +190,7 @@ class PlanePolicy(Policy):
             pattern = ("R" if rest else "S") + "XS" * H
         hold, E1, E2, pre = 0.0, e1, e2, []
         if pattern[0] == "R":
-            pre, hold = self._settle(t, e1, e2)
+            pre, hold = self.settle(t, e1, e2)
             if hold > 0:
                 E1, E2 = (float(v) for v in bm.grow(e1, e2, hold))
         relaxed = not any(r.kind == "excursion" for r in self.schedule)
@@ -224,14 +224,15 @@ class PlanePolicy(Policy):
             return best.solution, best.segments, hold
         error = planning_error(pb, bm, E1, E2, pattern[0].replace("R", "S"), self.vmax,
                                self.amax, attempts, PEAKS)
-        if opt.on_failure == "warn" and self._rest and abs(self._rest[0][1][0].t0 - t) < 1e-6:
+        if opt.on_failure == "warn" and self.remaining and \
+                abs(self.remaining[0][1][0].t0 - t) < 1e-6:
             warnings.warn(f"{error}; flying the rest of the plan certified at the previous "
                           f"switch", PlanningWarning, stacklevel=3)
             self.fallbacks.append((t, tuple(attempts)))
             return None
         raise error
 
-    def _settle(self, t, e1, e2):
+    def settle(self, t, e1, e2):
         """Segments that bring the reference, at rest, to where the state is certainly inside:
         a hold where it is, or (when the reach never fits there) a move to the region's deepest
         point and a hold there; and their duration."""
@@ -263,7 +264,7 @@ class PlanePolicy(Policy):
         return pre, T + rest
 
     def _settle_moving(self, t, e1, e2, member):
-        """:meth:`_settle` in a moving region: the move to its deepest point and the hold
+        """:meth:`settle` in a moving region: the move to its deepest point and the hold
         there written in its frame (:meth:`planner.motion.MovingRegion.move`, ``ride``). The
         move's body-frame speed and acceleration keep under the limits less the region's own
         (the world's are at most their sum)."""
@@ -310,7 +311,7 @@ class PlanePolicy(Policy):
             rest.append((kind, chunk))
         return first, rest
 
-    def _arrive(self, segs):
+    def arrive(self, segs):
         """Take the state and region at the end of the flown segments."""
         self.state = end_state(segs[-1])
         self.member = segs[-1].member
@@ -333,26 +334,26 @@ class PlanePolicy(Policy):
                 return first[:i] + [head], [tail] + first[i + 1:]
         return first, []
 
-    def _take_rest(self, kind):
-        k, segs = self._rest.pop(0)
+    def take_remaining(self, kind):
+        k, segs = self.remaining.pop(0)
         if k != kind:
             raise PlanningError(f"the rest of the previous plan starts with a {k} phase, not "
                                 f"a {kind} phase", FailureKind.SOLVER)
-        self._arrive(segs)
+        self.arrive(segs)
         return segs
 
     def plan_stable(self, t, e1, e2):
         planned = self._plan("S", t, e1, e2)
         if planned is None:
-            segs = self._take_rest("stable")
+            segs = self.take_remaining("stable")
             return segs, PhaseRecord("stable", t, segs[-1].t1 - t, e1, e2,
                                      float(self.cbm.min_dwell(e1, e2)), exit_depth=self.depth)
         sol, segs, hold = planned
         ph = sol.phases[0]
         first, rest = self._split(segs, t + hold + ph.duration)
         first, after = self._cut_at_checkpoint(first)
-        self._rest = ([("stable", after)] if after else []) + rest
-        self._arrive(first)
+        self.remaining = ([("stable", after)] if after else []) + rest
+        self.arrive(first)
         return first, PhaseRecord("stable", t, first[-1].t1 - t, e1, e2,
                                   float(self.cbm.min_dwell(e1, e2)), exit_depth=ph.exit_depth,
                                   solve_ms=sol.solve_ms, iterations=sol.iterations)
@@ -360,13 +361,13 @@ class PlanePolicy(Policy):
     def plan_excursion(self, t, e1, e2):
         planned = self._plan("X", t, e1, e2)
         if planned is None:
-            segs = self._take_rest("excursion")
+            segs = self.take_remaining("excursion")
             return segs, PhaseRecord.flown_excursion(t, segs, e1, e2, self.cbm.max_dwell(e1, e2),
                                                      self.depth)
         sol, segs, _ = planned
         ph = sol.phases[0]
-        first, self._rest = self._split(segs, t + ph.duration)
-        self._arrive(first)
+        first, self.remaining = self._split(segs, t + ph.duration)
+        self.arrive(first)
         Tx = first[-1].t1 - t
         return first, PhaseRecord("excursion", t, Tx, e1, e2, float(self.cbm.max_dwell(e1, e2)),
                                   weights=(ph.T1 / Tx, ph.T2 / Tx, ph.T3 / Tx),
