@@ -266,7 +266,7 @@ def _compare_design(cmp, name, seeds, kind, duration, offline, progress, options
         if not (keep and name == "nlp"):
             raise
         cmp.failures["nlp closed loop"] = exc
-        if getattr(exc, "proven", False):
+        if exc.proven:
             return      # a bound proves that no plan certifies from the exit state: the
             #             offline plan, whose excursions start there too, cannot either
     if offline:

@@ -299,11 +299,14 @@ def plan(scenario, design: str = "nlp", *, cycles: int | None = None,
 
 def _paper_instead(pb, exc: PlanningError, N, vmax, amax, start) -> Plan:
     """The paper design's plan in place of the NLP's that failed with ``exc``: from ``start``,
-    else from the exit state, the first that passes the certificate; where none does, a
-    :class:`PlanningError` with both designs' numbers."""
+    else (from the initial errors) after a hold with tight dwell times, the first that passes
+    the certificate; where none does, a :class:`PlanningError` with both designs' numbers.
+    Never a plan certified from another start than the one asked: a plan from the exit state
+    flown from the initial errors is not certified (on two-zones it broke ``V_M`` 5 times in
+    the adversarial playback)."""
     reason = " ".join(str(exc).split())
     tried = []
-    wheres = (start, "held", "exit") if start == "initial" else (start,)
+    wheres = (start, "held") if start == "initial" else (start,)
     for where in wheres:
         if where == "held":
             tic = time.perf_counter()

@@ -32,6 +32,9 @@ class PlanningError(RuntimeError):
     kind : FailureKind
     attempts : tuple
         The solver attempts that were made (:class:`planner.nlp.Attempt`), when any.
+    proven : bool
+        A bound proves that no certified phase exists (not only that the solver found none):
+        what is planned from the same bounds fails too, so it is not tried.
 
     Examples
     --------
@@ -45,10 +48,11 @@ class PlanningError(RuntimeError):
     """
 
     def __init__(self, message: str, kind: FailureKind | str = FailureKind.INFEASIBLE,
-                 attempts: tuple = ()):
+                 attempts: tuple = (), proven: bool = False):
         super().__init__(message)
         self.kind = FailureKind(kind)
         self.attempts = tuple(attempts)
+        self.proven = bool(proven)
 
 
 class PlanningWarning(UserWarning):

@@ -161,8 +161,9 @@ def test_offline_a_failed_nlp_plan_is_replaced_by_the_paper_design_certified(pap
     assert msg.startswith("neither design certifies a plan: the NLP: the excursion needs ")
     assert "the speed limit binds, short by" in msg
     for where in ("from the initial errors: condition 2", "from the initial errors after a "
-                  "hold, tight dwell times: ", "from the exit state: "):
+                  "hold, tight dwell times: "):
         assert where in msg, where
+    assert "exit state" not in msg       # a plan certified from another start is no stand-in
 
 
 def test_the_optimal_family_holds_deep_inside_a_rectangle_when_starved():

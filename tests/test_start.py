@@ -88,10 +88,15 @@ def test_a_start_given_in_the_file_is_kept(lab, tmp_path):
     assert sc.system.x0 == (0.5, 0.5, 0.0) and "system.x0" not in sc.derived
 
 
-def test_the_nlp_plans_from_the_default_start_and_names_the_start_when_it_cannot(lab):
+def test_the_nlp_plans_from_the_default_start(lab):
     sc = planner.load_scenario(lab)
     opt = NlpOptions(transitions="optimal")
     assert planner.plan(sc, "nlp", cycles=1, options=opt).certificate.passed
+
+
+def test_the_nlp_names_the_start_when_it_cannot(lab):
+    sc = planner.load_scenario(lab)
+    opt = NlpOptions(transitions="optimal")
     far = sc.replace(PAPER_START)
     assert far.derived == {}                       # the replaced keys are no longer derived
     _names_the_start(far, opt)

@@ -236,7 +236,6 @@ def planning_error(problem, bm, E1, E2, start, vmax, amax, attempts,
     dg = diagnose(problem, bm, E1, E2, start, vmax, amax, peaks)
     infeasible = dg.definite or any(a.infeasible for a in attempts)
     lines = "; ".join(dict.fromkeys(str(a) for a in attempts))
-    err = PlanningError(f"{dg.message} [{lines}]",
-                        FailureKind.INFEASIBLE if infeasible else FailureKind.SOLVER, attempts)
-    err.proven = dg.definite     # a bound proves that no certified plan exists
-    return err
+    return PlanningError(f"{dg.message} [{lines}]",
+                         FailureKind.INFEASIBLE if infeasible else FailureKind.SOLVER, attempts,
+                         proven=dg.definite)    # a bound proves that no certified plan exists

@@ -340,7 +340,7 @@ def recover(policy, kind: str, t: float, e1: float, e2: float, error: PlanningEr
     """
     if policy.options.on_failure != "fallback":
         return None
-    if getattr(error, "proven", False) and (kind == "stable" or not policy.schedule):
+    if error.proven and (kind == "stable" or not policy.schedule):
         # a bound proves no excursion certifiable from the exit state (or from the start):
         # the scenario is infeasible, not the solver short of iterations
         return None

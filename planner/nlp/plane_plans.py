@@ -257,7 +257,8 @@ class PlanePolicy(Policy):
         rest = float(bm.hold_time(e1m, e2m, member.max_depth - opt.margin))
         if not math.isfinite(rest):
             raise PlanningError(pb.uncertifiable(e1, e2, t, f"even at the deepest point "
-                                                         f"(depth {member.max_depth:.3g} m)"))
+                                                         f"(depth {member.max_depth:.3g} m)"),
+                                proven=True)    # the bound never falls to V_T inside F
         self.state = PlaneStart.rest(tuple(deep))
         pre = [move] + ([hold_segment(t + T, t + T + rest, deep, self.member,
                                       member.max_depth)] if rest else [])
@@ -284,7 +285,8 @@ class PlanePolicy(Policy):
         rest = float(bm.hold_time(e1m, e2m, depth - opt.margin))
         if not math.isfinite(rest):
             raise PlanningError(pb.uncertifiable(e1, e2, t, f"even at the deepest point "
-                                                         f"(depth {depth:.3g} m)"))
+                                                         f"(depth {depth:.3g} m)"),
+                                proven=True)    # the bound never falls to V_T inside F
         pre = [Segment(s0, s0 + h, None, None, "hold", member=self.member,
                        curve=tuple(tuple(map(float, c)) for c in cc))
                for s0, h, cc in member.move(a, deep, t, T)]
@@ -421,11 +423,15 @@ def plan_offline_plane(problem, *, cycles: int | None = None, options: NlpOption
         E1, E2 = pb.exit_state()
         hold, e1, e2, pattern, pre = 0.0, E1, E2, "XS" * N, []
     else:
-        depth = pb.design.cushion
-        anchor = pb.point_at_depth(depth, 0.0, member)
-        point = start_point(pb, depth, member)
-        full = anchor.copy()
-        full[pos] = point
+        # the reference starts at x_d(0) (Problem.reference_start: the anchor at the cushion,
+        # where the default x0 and every message about the start put it), and its hold is
+        # computed with that point's own depth, shallower than the cushion where the inward
+        # normal crosses a polygon's medial axis (0.708 m against 0.9 m on mocap-rectangle)
+        full = pb.reference_start if member == pb.start_member else \
+            pb.point_at_depth(pb.design.cushion, 0.0, member)
+        point = np.asarray(full, float)[pos]
+        depth = min(pb.design.cushion, -float(pb.geometry.signed_distance(
+            point, 0.0, member=member)))
         E1, E2 = pb.initial_errors(full)
         hold = float(bm.hold_time(E1, E2, depth - 2 * options.margin))
         if not math.isfinite(hold):
