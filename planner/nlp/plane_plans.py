@@ -427,8 +427,7 @@ def plan_offline_plane(problem, *, cycles: int | None = None, options: NlpOption
         # where the default x0 and every message about the start put it), and its hold is
         # computed with that point's own depth, shallower than the cushion where the inward
         # normal crosses a polygon's medial axis (0.708 m against 0.9 m on mocap-rectangle)
-        full = pb.reference_start if member == pb.start_member else \
-            pb.point_at_depth(pb.design.cushion, 0.0, member)
+        full = pb.point_at_depth(pb.design.cushion, 0.0, member)
         point = np.asarray(full, float)[pos]
         depth = min(pb.design.cushion, -float(pb.geometry.signed_distance(
             point, 0.0, member=member)))
