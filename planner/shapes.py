@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
@@ -91,8 +92,43 @@ PATH_SAMPLES = 4000
 """Samples of the path (one lap or the whole route) behind the geometric checks."""
 
 
+SHAPES_KEPT = 32
+"""Built shapes kept (:func:`build_shapes`); the least recently used is dropped beyond this."""
+
+_BUILT: OrderedDict = OrderedDict()
+
+
 def build_shapes(sc) -> Shapes:
-    """Build and sample the scenario's region and path."""
+    """Build and sample the scenario's region and path.
+
+    They depend on the scenario's regions, path and simulation only (and this module's
+    sampling settings), so scenarios that share those (a scenario and its ``replace`` with
+    other gains, say) share one :class:`Shapes`, built once; its sample arrays are read-only.
+
+    Examples
+    --------
+    >>> from planner.scenario import BUILTIN_SCENARIOS
+    >>> sc = BUILTIN_SCENARIOS["mocap-rectangle"]()
+    >>> build_shapes(sc.replace({"gains.k1": 2.0})) is build_shapes(sc)
+    True
+    >>> build_shapes(sc.replace({"path.speed": 1.0})) is build_shapes(sc)
+    False
+    """
+    key = (sc.regions, sc.path, sc.simulation, PATH_SAMPLES, MOVING_RESOLUTION,
+           UNION_RESOLUTION, MAX_MOVING_SAMPLES, _COARSE)      # and the sampling's settings
+    if key in _BUILT:
+        _BUILT.move_to_end(key)
+        return _BUILT[key]
+    shapes = _build_shapes(sc)
+    for a in (*shapes.samples, shapes.distances):
+        a.flags.writeable = False
+    _BUILT[key] = shapes
+    while len(_BUILT) > SHAPES_KEPT:
+        _BUILT.popitem(last=False)
+    return shapes
+
+
+def _build_shapes(sc) -> Shapes:
     from . import regions
 
     specs = sc.regions

@@ -7,13 +7,15 @@ import tomllib
 
 import pytest
 
+from command import optimize
+
 from dwellplan.cli import main
 from sim.metrics import FIGURES
 
 
 def run(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "dwellplan", *args], capture_output=True,
-                          text=True, cwd=cwd)
+    """The command in this process (tests/command.py); ``python -m`` itself is tested below."""
+    return optimize(*args, cwd=cwd)
 
 
 def test_smootherstep_end_to_end(tmp_path):

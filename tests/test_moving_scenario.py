@@ -2,13 +2,12 @@
 forms, the checks sampled over the mission (a brief crossing cannot be missed), the built-ins."""
 
 import math
-import subprocess
-import sys
 import tomllib
 from pathlib import Path
 
 import numpy as np
 import pytest
+from command import optimize
 
 import planner.reachable as reachable_module
 import planner.scenario as scenario_module
@@ -346,8 +345,7 @@ def test_the_moving_built_ins_ride_well_within_the_path_limits(name):
 
 def test_the_command_refuses_a_motion_in_one_line(tmp_path):
     path = Path(__file__).parent / "malformed" / "motion_path_enters_F.toml"
-    r = subprocess.run([sys.executable, "-m", "dwellplan", str(path), "--out",
-                        str(tmp_path / "out")], capture_output=True, text=True)
+    r = optimize(str(path), "--out", str(tmp_path / "out"))
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert r.stderr.startswith("optimize: path: enters F at t = ") and r.stderr.count("\n") == 1
     assert not (tmp_path / "out").exists()

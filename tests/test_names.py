@@ -7,6 +7,7 @@ import sys
 import warnings
 
 import pytest
+from command import optimize
 
 import planner
 from planner.nlp import NlpOptions
@@ -108,15 +109,13 @@ def test_a_run_on_a_pipe_prints_progress_lines(monkeypatch, capsys, tmp_path):
 
 
 def test_help_gives_the_defaults_and_list_scenarios_whole_sentences():
-    r = subprocess.run([sys.executable, "-m", "dwellplan", "--help"], capture_output=True,
-                       text=True)
+    r = optimize("--help")
     text = " ".join(r.stdout.split())
     assert "nothing is written without --out or --report" in text
     for flag in ("--design", "--duration", "--runs", "--seed", "--disturbance"):
         after = text[text.index(flag + " ", text.index("options:")):]
         assert "default" in after[:260], flag
-    r = subprocess.run([sys.executable, "-m", "dwellplan", "--list-scenarios"],
-                       capture_output=True, text=True)
+    r = optimize("--list-scenarios")
     lines = r.stdout.splitlines()
     assert len(lines) == len(BUILTIN_SCENARIOS) and all(line.endswith(".") for line in lines)
     assert "lemniscate of Bernoulli that passes around both." in lines[3]

@@ -5,13 +5,12 @@ plot and the files from Python (issue 31)."""
 import json
 import re
 import shlex
-import subprocess
-import sys
 import tomllib
 from pathlib import Path
 
 import numpy as np
 import pytest
+from command import optimize
 
 ROOT = Path(__file__).resolve().parents[1]
 PAGE = ROOT / "docs" / "own-lab.md"
@@ -34,8 +33,7 @@ def _optimize(line: str, cwd: Path, **shorter):
     assert args[0] == "optimize"
     for flag, value in shorter.items():
         args += [f"--{flag}", str(value)]
-    return subprocess.run([sys.executable, "-m", "dwellplan", *args[1:]], capture_output=True,
-                          text=True, cwd=cwd)
+    return optimize(*args[1:], cwd=cwd)
 
 
 def test_the_region_the_route_and_the_start(lab):

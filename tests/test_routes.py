@@ -7,6 +7,7 @@ import warnings
 
 import numpy as np
 import pytest
+from command import optimize
 
 import planner
 from planner.paths import WaypointRoute
@@ -120,16 +121,12 @@ def test_bad_corner_radii_are_one_line_errors():
 # the API (test_the_spline_through_sparse_corners_swings_wide_and_is_reported)
 @pytest.mark.slow
 def test_optimize_prints_the_route_warning_with_its_numbers(tmp_path):
-    import subprocess
-    import sys
-
     f = tmp_path / "sparse.toml"
     f.write_text('[region]\nkind = "rectangle"\ncenter = [2.0, 1.5]\nsize = [4.0, 3.0]\n'
                  'corner_radius = 0.25\n[path]\nkind = "waypoints"\npoints = '
                  + str([list(p) for p in SPARSE]) + '\nspeed = 1.0\nothers = "heading"\n')
-    r = subprocess.run([sys.executable, "-m", "dwellplan", str(f), "--design", "smootherstep",
-                        "--runs", "1", "--duration", "1", "--no-figures"],
-                       capture_output=True, text=True)
+    r = optimize(str(f), "--design", "smootherstep", "--runs", "1", "--duration", "1",
+                 "--no-figures")
     assert r.returncode == 0, r.stderr
     line, = [ln for ln in r.stderr.splitlines() if "RouteWarning" in ln]
     assert line.startswith("optimize: warning: RouteWarning: sparse: the waypoint route strays "

@@ -3,12 +3,11 @@ reference's own start with a small estimate error, ``--show-scenario`` says so, 
 message about the start names the start the plan expects, the key to set and the errors it
 was computed from."""
 
-import subprocess
-import sys
 import tomllib
 
 import numpy as np
 import pytest
+from command import optimize
 
 import planner
 from planner.nlp import NlpOptions
@@ -60,8 +59,7 @@ def test_a_file_with_its_own_geometry_starts_at_the_references_start(lab):
 
 
 def test_show_scenario_says_where_the_start_comes_from_and_reads_back_equal(lab, tmp_path):
-    r = subprocess.run([sys.executable, "-m", "dwellplan", str(lab), "--show-scenario"],
-                       capture_output=True, text=True)
+    r = optimize(str(lab), "--show-scenario")
     assert r.returncode == 0, r.stderr
     x0_line = next(ln for ln in r.stdout.splitlines() if ln.startswith("x0 = "))
     xhat0_line = next(ln for ln in r.stdout.splitlines() if ln.startswith("xhat0 = "))
@@ -140,10 +138,8 @@ def test_the_command_line_names_the_start_in_its_one_line(lab, tmp_path):
     f = tmp_path / "far.toml"
     f.write_text(LAB.replace("[region]", "[system]\nx0 = [0.1, 0.2, 0.0]\n"
                                          "xhat0 = [0.2, 0.3, 0.5236]\n[region]"))
-    r = subprocess.run([sys.executable, "-m", "dwellplan", str(f), "--design", "nlp",
-                        "--transitions", "optimal", "--runs", "1", "--duration", "2",
-                        "--no-figures", "--out", str(tmp_path / "o")],
-                       capture_output=True, text=True)
+    r = optimize(str(f), "--design", "nlp", "--transitions", "optimal", "--runs", "1",
+                 "--duration", "2", "--no-figures", "--out", str(tmp_path / "o"))
     assert r.returncode == 2
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and "x_d(0) = [" in lines[0] and "set system.x0" in lines[0]

@@ -2,11 +2,10 @@
 
 import json
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
+from command import optimize
 
 from dwellplan.cli import main
 from planner import load_scenario
@@ -149,8 +148,7 @@ def test_cli_tolerance_and_objective_reach_the_table_and_the_report(tmp_path, ca
     (["--objective", "time"], "--objective: invalid choice: 'time'"),
 ])
 def test_cli_bad_tolerance_or_objective_exits_2(tmp_path, args, needle):
-    r = subprocess.run([sys.executable, "-m", "dwellplan", *args, "--out", str(tmp_path / "o")],
-                       capture_output=True, text=True)
+    r = optimize(*args, "--out", str(tmp_path / "o"))
     err = r.stderr.strip().splitlines()
     assert r.returncode == 2 and len(err) == 1 and needle in err[0], r.stderr
     assert not (tmp_path / "o").exists()

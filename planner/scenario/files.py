@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import functools
 import json
 import tomllib
 from dataclasses import fields
@@ -274,6 +275,12 @@ def _trial_regions(trial: dict, base: Scenario) -> tuple:
         return ()
 
 
+@functools.cache
+def _builtin(name: str) -> Scenario:
+    """The built-in scenario ``name``, built once (a scenario is frozen, so it is shared)."""
+    return BUILTIN_SCENARIOS[name]()
+
+
 def load_scenario(source: str | FilePath) -> Scenario:
     """A built-in scenario by name, or a TOML file.
 
@@ -290,7 +297,7 @@ def load_scenario(source: str | FilePath) -> Scenario:
     """
     key = str(source)
     if key in BUILTIN_SCENARIOS:
-        return BUILTIN_SCENARIOS[key]()
+        return _builtin(key)
     path = FilePath(key)
     if not path.is_file():
         close = difflib.get_close_matches(key, list(BUILTIN_SCENARIOS), n=1)
