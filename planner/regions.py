@@ -11,6 +11,7 @@ import casadi as ca
 import numpy as np
 
 from .checks import dot, finite, pair, positive, set_fields
+from .polygons import check_polygon, max_corner_radius
 
 __all__ = ["BoundaryFrame", "Disk", "Ellipse", "Rectangle", "Polygon", "Union", "REGION_KINDS",
            "is_symbolic"]
@@ -21,6 +22,9 @@ def is_symbolic(x) -> bool:
     return isinstance(x, (ca.SX, ca.MX, ca.DM))
 
 _EPS = float(np.finfo(float).eps)
+_SURE = 1e-9
+"""Metres beyond an edge's line (or, for an ellipse, of ``|y/axes|^2 - 1``) past which a point
+is outside whatever the rounding: :meth:`contains` decides it without the closest point."""
 
 
 # ----------------------------------------------------------------------------------------------
@@ -304,6 +308,12 @@ class Disk(_Convex):
         u = np.where((r > 0)[:, None], w / np.where(r > 0, r, 1.0)[:, None], [1.0, 0.0])
         return r - self.radius, self._c + self.radius * u, -u
 
+    def contains(self, p):
+        """``signed_distance(p) <= 0`` by the same arithmetic, without the closest points."""
+        q, shape = self._flat(p)
+        w = q - self._c
+        return (np.sqrt(dot(w, w)) - self.radius <= 0).reshape(shape)
+
     # -- CasADi: the NLP's disk ----------------------------------------------------------------
     def signed_distance(self, p):
         """Exact signed distance, negative inside; also of a CasADi point (a 2x1 column)."""
@@ -518,6 +528,25 @@ class Ellipse(_Convex):
         n_loc = -np.stack([b * c, a * s], axis=-1) / w[:, None]
         return sd, x, n_loc, c, s, w
 
+    def contains(self, p):
+        """``signed_distance(p) <= 0``: ``|y / axes|^2 < 1`` in the ellipse's frame, and the
+        signed distance itself only within rounding of the boundary (the same answer, by the
+        same arithmetic).
+
+        Examples
+        --------
+        >>> Ellipse((0.0, 0.0), (2.0, 1.0)).contains([[1.9, 0.0], [2.0, 0.0], [0.0, 1.1]]).tolist()
+        [True, True, False]
+        """
+        q, shape = self._flat(p)
+        a, b = self.semi_axes
+        y = (q - self._c) @ self._R
+        g = (y[:, 0] / a) ** 2 + (y[:, 1] / b) ** 2 - 1.0
+        out = g < 0
+        if np.any(~out & (g <= _SURE)):
+            out = self._project_local(q)[0] <= 0
+        return out.reshape(shape)
+
     def _project(self, p):
         sd, x, n_loc, *_ = self._project_local(p)
         return sd, self._c + x @ self._R.T, n_loc @ self._R.T
@@ -652,6 +681,30 @@ class _RoundedPolygon(_Convex):
         sd, closest, u, _, _ = self._classify(p)
         return sd, closest, -u
 
+    def contains(self, p):
+        """``signed_distance(p) <= 0``, without the closest points: inside the inner polygon, or
+        within ``rho`` of it, by the arithmetic of the signed distance (the same answer); a
+        point beyond an edge's line by more than ``rho`` is outside at once.
+
+        Examples
+        --------
+        >>> F = Rectangle((0.0, 0.0), (4.0, 2.0), corner_radius=0.5)
+        >>> F.contains([[0.0, 0.0], [1.8, 0.8], [1.9, 0.9], [2.0, 0.0], [2.1, 0.0]]).tolist()
+        [True, True, False, True, False]
+        """
+        q, shape = self._flat(p)
+        A, T, W, Lin, rho = self._A, self._T, self._W, self._Lin, self._rho
+        h = self._bin[None, :] - q @ A.T
+        out = np.all(h >= 0, axis=1)
+        near = ~out & (np.min(h, axis=1) >= -(rho + _SURE))
+        if np.any(near):        # the distance to the inner polygon, as _classify finds it
+            tau = np.einsum("nkj,kj->nk", q[:, None, :] - W[None], T)
+            foot = W[None] + np.clip(tau, 0.0, Lin)[..., None] * T[None]
+            diff = q[:, None, :] - foot
+            dist = np.sqrt(np.sum(diff * diff, axis=-1))
+            out |= near & (np.min(dist, axis=1) - rho <= 0)
+        return out.reshape(shape)
+
     def signed_distance(self, p):
         """Exact signed distance, negative inside; also of a CasADi point (a 2x1 column):
         ``sd(P_in) - rho``, the largest edge offset inside ``P_in`` and the distance to its
@@ -733,66 +786,6 @@ class _RoundedPolygon(_Convex):
         return np.concatenate([pts, pts[:1]])
 
 
-def _segments_meet(p1, p2, q1, q2, tol, eps):
-    """True when the closed segments ``p1 p2`` and ``q1 q2`` share a point."""
-    def cross(o, p, q):
-        return (p[0] - o[0]) * (q[1] - o[1]) - (p[1] - o[1]) * (q[0] - o[0])
-
-    def within(a, b, c):
-        return bool(np.all((c >= np.minimum(a, b) - eps) & (c <= np.maximum(a, b) + eps)))
-
-    d1, d2 = cross(q1, q2, p1), cross(q1, q2, p2)
-    d3, d4 = cross(p1, p2, q1), cross(p1, p2, q2)
-    if (((d1 > tol and d2 < -tol) or (d1 < -tol and d2 > tol))
-            and ((d3 > tol and d4 < -tol) or (d3 < -tol and d4 > tol))):
-        return True
-    return ((abs(d1) <= tol and within(q1, q2, p1)) or (abs(d2) <= tol and within(q1, q2, p2))
-            or (abs(d3) <= tol and within(p1, p2, q1)) or (abs(d4) <= tol and within(p1, p2, q2)))
-
-
-def _check_polygon(V, name="vertices"):
-    """Validate a simple convex polygon; returns its vertices counter-clockwise."""
-    k = len(V)
-    scale = max(1.0, float(np.max(np.abs(V))))
-    E = np.roll(V, -1, axis=0) - V
-    L = np.sqrt(dot(E, E))
-    for i in range(k):
-        if L[i] <= 1e-12 * scale:
-            raise ValueError(f"{name}: vertices {i} and {(i + 1) % k} coincide")
-    if np.linalg.svd(V - V.mean(axis=0), compute_uv=False)[-1] <= 1e-12 * scale:
-        raise ValueError(f"{name}: the polygon has zero area (its vertices are collinear)")
-    tol = 1e-12 * scale * scale
-    for i in range(k):
-        for j in range(i + 2, k):
-            if i == 0 and j == k - 1:
-                continue
-            if _segments_meet(V[i], V[(i + 1) % k], V[j], V[(j + 1) % k], tol, 1e-12 * scale):
-                raise ValueError(f"{name}: the polygon is self-intersecting "
-                                 f"(edges {i} and {j} cross)")
-    area = 0.5 * float(np.sum(V[:, 0] * np.roll(V[:, 1], -1) - np.roll(V[:, 0], -1) * V[:, 1]))
-    T = E / L[:, None]
-    Tp = np.roll(T, 1, axis=0)
-    turn = Tp[:, 0] * T[:, 1] - Tp[:, 1] * T[:, 0]
-    orient = 1.0 if area > 0 else -1.0
-    for i in range(k):
-        if abs(turn[i]) <= 1e-12:
-            raise ValueError(f"{name}: no turn at vertex {i} (it is collinear with its neighbours)")
-    for i in range(k):
-        if turn[i] * orient < 0:
-            raise ValueError(f"{name}: the polygon is not convex (turn at vertex {i})")
-    return V if area > 0 else V[::-1].copy()
-
-
-def _max_corner_radius(V):
-    """Largest corner radius whose arcs fit on every edge (``V`` counter-clockwise)."""
-    E = np.roll(V, -1, axis=0) - V
-    L = np.sqrt(dot(E, E))
-    T = E / L[:, None]
-    Tp = np.roll(T, 1, axis=0)
-    tan_half = (Tp[:, 0] * T[:, 1] - Tp[:, 1] * T[:, 0]) / (1.0 + dot(Tp, T))
-    return float(np.min(L / (tan_half + np.roll(tan_half, -1))))
-
-
 @dataclass(frozen=True)
 class Polygon(_RoundedPolygon):
     """A convex polygon, either orientation (stored counter-clockwise), corners optionally rounded.
@@ -826,11 +819,11 @@ class Polygon(_RoundedPolygon):
             raise ValueError(f"vertices: need at least 3 vertices, got {len(V)}")
         if not np.all(np.isfinite(V)):
             raise ValueError("vertices: must be finite numbers")
-        V = _check_polygon(V)
+        V = check_polygon(V)
         rho = finite(self.corner_radius, "corner_radius")
         if rho < 0:
             raise ValueError(f"corner_radius = {rho:g}: must be >= 0")
-        rmax = _max_corner_radius(V)
+        rmax = max_corner_radius(V)
         if rho > rmax * (1 + 1e-12):
             raise ValueError(f"corner_radius = {rho:g}: at most {rmax:.6g} for this polygon "
                              f"(larger corner arcs would overrun an edge)")
@@ -979,6 +972,10 @@ class Union(_Region):
         for r in self.regions[1:]:
             out = ca.fmin(out, r.signed_distance(p))
         return out
+
+    def contains(self, p):
+        """In some member: ``signed_distance(p) <= 0`` (the least member's)."""
+        return np.logical_or.reduce([r.contains(p) for r in self.regions])
 
     def _all(self, p):
         return [r._project(p) for r in self.regions]

@@ -629,7 +629,7 @@ class Batch:
                 continue
             co, si = pose[2][j], pose[3][j]
             body = np.stack([ox + co * dx + si * dy, oy - si * dx + co * dy], axis=-1)
-            out |= m.region.signed_distance(body) <= 0.0
+            out |= m.region.contains(body)
         return out
 
     def _inside(self, p, out, k=None):
@@ -649,7 +649,8 @@ class Batch:
             d *= d
             np.add(d[0], d[1], out=q)
             return np.less_equal(q, self.q_in, out=out)
-        return np.less_equal(self.geo.region.signed_distance(p.T), 0.0, out=out)
+        out[:] = self.geo.region.contains(p.T)      # sd_F <= 0, without the closest points
+        return out
 
     # -- the loop ------------------------------------------------------------------------------
     def run(self, sink, progress=None):
@@ -700,7 +701,7 @@ class Batch:
         self._blk0, self._D, self._W = -(1 << 62), None, None
         random = self.dist.kind in Disturbance.RANDOM
         adversarial = self.dist.kind == "adversarial"
-        e1, vr, v, w, tmp = (np.empty((n, R)) for _ in range(5))
+        e1, vr, v, w, tmp, adv = (np.empty((n, R)) for _ in range(6))
         xpos = np.empty((2, R))
         vp = np.zeros((n, R)) if self.lag > 0 else None
         fast = self.diagonal and vp is None
@@ -759,12 +760,20 @@ class Batch:
                 # the disturbance d, then tmp = d - v_r
                 if random:
                     np.subtract(self._D[jd], vr, out=tmp)
-                elif adversarial:
-                    nrm = np.sqrt(_sum_rows(e2 * e2, 0))
-                    dd = np.where(nrm > 0, dbar * e2 / np.where(nrm > 0, nrm, 1.0), 0.0)
+                elif adversarial:       # d = dbar e2 / |e2| (0 where e2 = 0), in place
+                    np.multiply(e2, e2, out=adv)
+                    nrm = adv[0] + adv[1]
+                    for row in adv[2:]:     # the order of _sum_rows
+                        nrm += row
+                    np.sqrt(nrm, out=nrm)
+                    np.multiply(e2, dbar, out=adv)
+                    if (nrm > 0).all():
+                        adv /= nrm
+                    else:
+                        adv[:] = np.where(nrm > 0, adv / np.where(nrm > 0, nrm, 1.0), 0.0)
                     if self.scale != 1.0:
-                        dd *= self.scale
-                    np.subtract(dd, vr, out=tmp)
+                        adv *= self.scale
+                    np.subtract(adv, vr, out=tmp)
                 else:
                     np.negative(vr, out=tmp)
                 if fast:

@@ -595,3 +595,25 @@ def test_valid_edge_cases():
 def test_region_kinds_table():
     assert REGION_KINDS == {"disk": Disk, "ellipse": Ellipse, "rectangle": Rectangle,
                             "polygon": Polygon, "union": Union}
+
+
+@pytest.mark.parametrize("name,F,samples", CASES, ids=IDS)
+def test_contains_is_the_sign_of_the_signed_distance_bit_for_bit(name, F, samples):
+    """The closed loop asks ``contains`` at every step, without the closest points: the same
+    verdict as ``signed_distance <= 0`` for far points, points near the boundary, points on it
+    (the boundary samples) and a hair either side of it, in batches and one at a time (a point
+    on the boundary may be judged otherwise alone than in a batch, by both: the matrix
+    product's rounding depends on the batch)."""
+    S = np.concatenate(samples)
+    S = S[RNG.integers(0, len(S), 300)]
+    box = F.bounding_box()
+    n = F.inward_normal(S)
+    hair = np.concatenate([S + 1e-13 * n, S - 1e-13 * n, S + 1e-10 * n, S - 1e-10 * n])
+    Q = query_points(S, box, 300, 300)
+    P = np.concatenate([Q, F.closest_point(Q), S, hair])
+    want = F.signed_distance(P) <= 0
+    assert np.array_equal(F.contains(P), want)
+    assert want.any() and not want.all()
+    one = [bool(F.contains(p[None])[0]) for p in P[::37]]
+    assert one == [bool(F.signed_distance(p[None])[0] <= 0) for p in P[::37]]
+    assert F.contains(P.reshape(-1, 1, 2)).shape == (len(P), 1)

@@ -1,0 +1,70 @@
+"""The checks of a convex polygon's vertices (simple, convex, turning at every vertex) and the
+largest corner radius its edges hold."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .checks import dot
+
+__all__ = ["check_polygon", "max_corner_radius"]
+
+
+def _segments_meet(p1, p2, q1, q2, tol, eps):
+    """True when the closed segments ``p1 p2`` and ``q1 q2`` share a point."""
+    def cross(o, p, q):
+        return (p[0] - o[0]) * (q[1] - o[1]) - (p[1] - o[1]) * (q[0] - o[0])
+
+    def within(a, b, c):
+        return bool(np.all((c >= np.minimum(a, b) - eps) & (c <= np.maximum(a, b) + eps)))
+
+    d1, d2 = cross(q1, q2, p1), cross(q1, q2, p2)
+    d3, d4 = cross(p1, p2, q1), cross(p1, p2, q2)
+    if (((d1 > tol and d2 < -tol) or (d1 < -tol and d2 > tol))
+            and ((d3 > tol and d4 < -tol) or (d3 < -tol and d4 > tol))):
+        return True
+    return ((abs(d1) <= tol and within(q1, q2, p1)) or (abs(d2) <= tol and within(q1, q2, p2))
+            or (abs(d3) <= tol and within(p1, p2, q1)) or (abs(d4) <= tol and within(p1, p2, q2)))
+
+
+def check_polygon(V, name="vertices"):
+    """Validate a simple convex polygon; returns its vertices counter-clockwise."""
+    k = len(V)
+    scale = max(1.0, float(np.max(np.abs(V))))
+    E = np.roll(V, -1, axis=0) - V
+    L = np.sqrt(dot(E, E))
+    for i in range(k):
+        if L[i] <= 1e-12 * scale:
+            raise ValueError(f"{name}: vertices {i} and {(i + 1) % k} coincide")
+    if np.linalg.svd(V - V.mean(axis=0), compute_uv=False)[-1] <= 1e-12 * scale:
+        raise ValueError(f"{name}: the polygon has zero area (its vertices are collinear)")
+    tol = 1e-12 * scale * scale
+    for i in range(k):
+        for j in range(i + 2, k):
+            if i == 0 and j == k - 1:
+                continue
+            if _segments_meet(V[i], V[(i + 1) % k], V[j], V[(j + 1) % k], tol, 1e-12 * scale):
+                raise ValueError(f"{name}: the polygon is self-intersecting "
+                                 f"(edges {i} and {j} cross)")
+    area = 0.5 * float(np.sum(V[:, 0] * np.roll(V[:, 1], -1) - np.roll(V[:, 0], -1) * V[:, 1]))
+    T = E / L[:, None]
+    Tp = np.roll(T, 1, axis=0)
+    turn = Tp[:, 0] * T[:, 1] - Tp[:, 1] * T[:, 0]
+    orient = 1.0 if area > 0 else -1.0
+    for i in range(k):
+        if abs(turn[i]) <= 1e-12:
+            raise ValueError(f"{name}: no turn at vertex {i} (it is collinear with its neighbours)")
+    for i in range(k):
+        if turn[i] * orient < 0:
+            raise ValueError(f"{name}: the polygon is not convex (turn at vertex {i})")
+    return V if area > 0 else V[::-1].copy()
+
+
+def max_corner_radius(V):
+    """Largest corner radius whose arcs fit on every edge (``V`` counter-clockwise)."""
+    E = np.roll(V, -1, axis=0) - V
+    L = np.sqrt(dot(E, E))
+    T = E / L[:, None]
+    Tp = np.roll(T, 1, axis=0)
+    tan_half = (Tp[:, 0] * T[:, 1] - Tp[:, 1] * T[:, 0]) / (1.0 + dot(Tp, T))
+    return float(np.min(L / (tan_half + np.roll(tan_half, -1))))
