@@ -862,16 +862,15 @@ class _LogSink:
 
     def start(self, b: Batch) -> None:
         n, R, N = b.n, b.R, b.N
-        # run-major, so that each run's log is a contiguous view (no copy at the end)
-        self.X = np.empty((R, N, n))
+        # run-major, so that each run's log is a contiguous view (no copy at the end); the
+        # true state x = xhat + e2 and |e2|^2 are formed once at the end, by the same
+        # arithmetic as at each step
         self.XH = np.empty((R, N, n))
+        self.E2 = np.empty((R, N, n))
         self.XB = np.empty((R, N, n))
-        self.S2 = np.empty((R, N))
         self.INS = np.empty((R, N), dtype=bool)
         self.crossings = [[] for _ in range(R)]
         self.dt = b.dt
-        self._x = np.empty((n, R))
-        self._sq = np.empty((n, R))
 
     def cross(self, k: int, runs, inside) -> None:
         t = float(k * self.dt)
@@ -879,22 +878,17 @@ class _LogSink:
             self.crossings[r].append((t, "in" if inside[r] else "out"))
 
     def step(self, k, xh, e2, xr, inside, xpos) -> None:
-        np.add(xh, e2, out=self._x)
-        self.X[:, k] = self._x.T
         self.XH[:, k] = xh.T
+        self.E2[:, k] = e2.T
         self.XB[:, k] = xr.T
         self.INS[:, k] = inside
-        sq = np.multiply(e2, e2, out=self._sq)
-        s2 = sq[0] + sq[1]
-        for row in sq[2:]:
-            s2 += row
-        self.S2[:, k] = s2
 
     def diverged(self, b: Batch, k: int, bad) -> None:
         """Report the first logged step with a non-finite state (at most step ``k``)."""
         first = {}
         for r in np.asarray(bad).tolist():
-            ok = np.isfinite(self.X[r, :k]).all(1) & np.isfinite(self.XH[r, :k]).all(1)
+            x = self.XH[r, :k] + self.E2[r, :k]
+            ok = np.isfinite(x).all(1) & np.isfinite(self.XH[r, :k]).all(1)
             first[r] = k if ok.all() else int(np.argmin(ok))
         r = min(first, key=first.get)
         b._diverged(float(first[r] * b.dt), [r])
@@ -903,9 +897,10 @@ class _LogSink:
         t = np.arange(b.N) * b.dt
         logs = []
         for r in range(b.R):
-            x, xh, xb = self.X[r], self.XH[r], self.XB[r]
+            xh, e2, xb = self.XH[r], self.E2[r], self.XB[r]
+            x = xh + e2
             d1 = xh - xb
-            s1, s2 = _sum_rows(d1 * d1, 1), self.S2[r]
+            s1, s2 = _sum_rows(d1 * d1, 1), _sum_rows(e2 * e2, 1)
             V = 0.5 * (s1 + s2)
             logs.append(SimLog(t, x, xh, xb, self.INS[r], np.sqrt(s1), np.sqrt(s2), V,
                                self.crossings[r], b.switches[r], b.policies[r], b.seeds[r],

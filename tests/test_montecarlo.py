@@ -32,11 +32,12 @@ def same(a, b) -> bool:
 def test_montecarlo_figures_equal_figures_of_logged_runs(paper_sim, kind, extra):
     sc = paper_sim.replace(disturbance__bound=paper_sim.dbar) if kind == "bounded" else paper_sim
     seeds = [3, 4, 5]
-    mc = montecarlo(sc, SmootherstepPolicy, seeds, kind, duration=7.0, progress=False, **extra)
-    assert mc.seeds == seeds and mc.system_steps == 3 * 7000
+    mc = montecarlo(sc, SmootherstepPolicy, seeds, kind, duration=5.0, progress=False, **extra)
+    assert mc.seeds == seeds and mc.system_steps == 3 * 5000
     for seed, got in zip(seeds, mc.figures):
-        log, = simulate(sc, SmootherstepPolicy, seeds=[seed], disturbance=kind, duration=7.0,
+        log, = simulate(sc, SmootherstepPolicy, seeds=[seed], disturbance=kind, duration=5.0,
                         **extra)
+        assert len(log.crossings) >= 3           # out, in and out again: a whole cycle
         want = figures(log, sc)
         assert list(got.as_dict()) == list(FIGURES)
         assert same(got, want), (got, want)

@@ -28,9 +28,9 @@ def test_an_nlp_run_alone_equals_the_same_seed_in_any_batch(options):
     """The issue's measurement: the seed run alone, and fourth in a batch, gave 0.48138 and
     0.48234. Programs are shared, warm starts are not."""
     factory = online_policy("nlp", options=options, **LIMITS)
-    kw = dict(duration=8.0, progress=False)
+    kw = dict(duration=5.0, progress=False)      # three switches
     alone = montecarlo("paper-simulation", factory, [3], **kw).figures[0]
-    ahead = montecarlo("paper-simulation", factory, [0, 1, 2, 3, 4], **kw).figures[3]
+    ahead = montecarlo("paper-simulation", factory, [0, 1, 2, 3], **kw).figures[3]
     behind = montecarlo("paper-simulation", factory, [5, 3], batch=1, **kw).figures[1]
     assert _same(alone, ahead), (alone, ahead)
     assert _same(alone, behind), (alone, behind)

@@ -50,7 +50,7 @@ def own_dynamics_rows(names, *, seeds=range(10), disturbances=("uniform", "adver
     Examples
     --------
     >>> row, = own_dynamics_rows(["rotating-current"], seeds=[0], disturbances=["uniform"],
-    ...                          duration=8.0)
+    ...                          duration=5.0)
     >>> row["certified"], row["nlp violations"], row["nlp / paper"] > 1.5
     (True, 0, True)
     """
