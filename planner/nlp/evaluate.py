@@ -22,6 +22,9 @@ class BufferedFunction:
     ----------
     fun : casadi.Function
         Of vectors; every input dense (an output's structural zeros are written as zeros).
+    sparse_out : bool
+        Return each output's nonzeros instead (in CasADi's order: column by column), the
+        outputs' sparsity kept (a sparse Jacobian or Hessian).
 
     Examples
     --------
@@ -34,11 +37,12 @@ class BufferedFunction:
     True
     """
 
-    def __init__(self, fun: ca.Function):
+    def __init__(self, fun: ca.Function, sparse_out: bool = False):
         for k in range(fun.n_in()):
             if not fun.sparsity_in(k).is_dense():
                 raise ValueError(f"input {k} of {fun.name()}: dense inputs only")
-        if not all(fun.sparsity_out(k).is_dense() for k in range(fun.n_out())):
+        if not sparse_out and not all(fun.sparsity_out(k).is_dense()
+                                      for k in range(fun.n_out())):
             # structural zeros written as zeros (an SX function: the same expressions)
             ins = fun.sx_in()
             fun = ca.Function(fun.name(), ins, [ca.densify(o) for o in fun.call(ins)])

@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spl
 
-__all__ = ["active_set_newton"]
+from .evaluate import BufferedFunction
+
+__all__ = ["active_set_newton", "SparseKKT"]
 
 _ACT_TOL = 1e-8
 """A multiplier above this (in magnitude) marks its constraint active."""
@@ -33,11 +37,54 @@ def _fraction_to_bounds(program, x, dx, B):
     return 1.0 if alpha > 1.0 else 0.9 * alpha
 
 
-def _newton(program, x, lamA, lamB, A, bA, B, bB, p_dm, tol, max_iter):
+def _kkt_step(H, JA, B, res):
+    """The Newton step ``K d = -res`` of the active-set KKT matrix
+    ``K = [[H, JA', EB'], [JA, 0, 0], [EB, 0, 0]]`` (``EB`` the rows of the identity at the
+    held variables ``B``), dense or sparse as ``H`` is; ``None`` when it is singular or not
+    finite. A tiny primal-dual regularisation (1e-10) keeps ``K`` regular when the active
+    constraints are dependent (Newton's residual is still evaluated exactly)."""
+    n, nA, nB = H.shape[0], JA.shape[0], B.size
+    if not np.all(np.isfinite(res)):
+        return None
+    if sp.issparse(H):
+        H, JA, N = H.tocoo(), sp.coo_matrix(JA), n + nA + nB
+        iB, diag = n + nA + np.arange(nB), np.arange(N)
+        K = sp.csc_matrix((
+            np.concatenate([H.data, JA.data, JA.data, np.ones(2 * nB),
+                            np.where(diag < n, 1e-10, -1e-10)]),
+            (np.concatenate([H.row, n + JA.row, JA.col, iB, B, diag]),
+             np.concatenate([H.col, JA.col, n + JA.row, B, iB, diag]))), shape=(N, N))
+        if not np.all(np.isfinite(K.data)):
+            return None
+        try:
+            step = spl.splu(K).solve(-res)
+        except RuntimeError:        # SuperLU: "Factor is exactly singular"
+            return None
+        return step if np.all(np.isfinite(step)) else None
+    K = np.zeros((n + nA + nB, n + nA + nB))
+    K[:n, :n] = H
+    K[:n, n:n + nA] = JA.T
+    K[n:n + nA, :n] = JA
+    K[:n, n + nA:][B, np.arange(nB)] = 1.0
+    K[n + nA:, :n][np.arange(nB), B] = 1.0
+    if not np.all(np.isfinite(K)):
+        return None
+    K[np.arange(n), np.arange(n)] += 1e-10
+    K[np.arange(n, K.shape[0]), np.arange(n, K.shape[0])] -= 1e-10
+    try:
+        return np.linalg.solve(K, -res)
+    except np.linalg.LinAlgError:
+        return None
+
+
+def _newton(program, x, lamA, lamB, A, bA, B, bB, p_dm, tol, max_iter, stall=False):
     """Newton's method on the KKT conditions with the constraints ``A`` held at ``bA`` and the
     variables ``B`` at ``bB``: ``(x, lamA, lamB, g(x))``, or ``None`` when it does not
-    converge."""
-    n, m, nA, nB = x.size, program.lbg.size, A.size, B.size
+    converge (with ``stall``, also as soon as the residual's largest entry has not fallen by
+    a tenth in two iterations running: no longer Newton's convergence, and each iteration
+    costs)."""
+    n, m, nA = x.size, program.lbg.size, A.size
+    last, rises = np.inf, 0
     for _ in range(max_iter):
         lam = np.zeros(m)
         lam[A] = lamA
@@ -45,23 +92,15 @@ def _newton(program, x, lamA, lamB, A, bA, B, bB, p_dm, tol, max_iter):
         r1 = grad.copy()
         r1[B] += lamB
         res = np.concatenate([r1, gv[A] - bA, x[B] - bB])
-        if np.max(np.abs(res)) < tol:
+        size = np.max(np.abs(res))
+        if size < tol:
             return x, lamA, lamB, gv
-        K = np.zeros((n + nA + nB, n + nA + nB))
-        K[:n, :n] = H
-        K[:n, n:n + nA] = JA.T
-        K[n:n + nA, :n] = JA
-        K[:n, n + nA:][B, np.arange(nB)] = 1.0
-        K[n + nA:, :n][np.arange(nB), B] = 1.0
-        if not (np.all(np.isfinite(K)) and np.all(np.isfinite(res))):
+        rises = rises + 1 if size >= 0.9 * last else 0
+        if stall and rises >= 2:
             return None
-        # a tiny primal-dual regularisation keeps K regular when the active constraints
-        # are dependent (Newton's residual is still evaluated exactly)
-        K[np.arange(n), np.arange(n)] += 1e-10
-        K[np.arange(n, K.shape[0]), np.arange(n, K.shape[0])] -= 1e-10
-        try:
-            step = np.linalg.solve(K, -res)
-        except np.linalg.LinAlgError:
+        last = size
+        step = _kkt_step(H, JA, B, res)
+        if step is None:
             return None
         done = np.max(np.abs(step)) < 1e-10
         step *= _fraction_to_bounds(program, x, step[:n], B)
@@ -75,7 +114,7 @@ def _newton(program, x, lamA, lamB, A, bA, B, bB, p_dm, tol, max_iter):
 
 
 def active_set_newton(program, x0, lam_x0, lam_g0, p, *, g0=None, tol=1e-7, max_iter=12,
-                      rounds=3):
+                      rounds=3, stall=False):
     """Re-solve the KKT conditions of ``program`` from the active set of a previous solve.
 
     Newton's method runs on the active set; when its point violates a constraint left out,
@@ -100,6 +139,9 @@ def active_set_newton(program, x0, lam_x0, lam_g0, p, *, g0=None, tol=1e-7, max_
         order ``mu / slack`` on constraints it does not touch).
     rounds : int
         Active sets tried (1: only the previous solve's).
+    stall : bool
+        Give up an active set as soon as Newton's residual has not fallen in two iterations
+        running (:func:`_newton`), rather than after ``max_iter``.
 
     Examples
     --------
@@ -126,7 +168,8 @@ def active_set_newton(program, x0, lam_x0, lam_g0, p, *, g0=None, tol=1e-7, max_
         bB = np.where(up_x[B], ubw[B], lbw[B])
         if not (np.all(np.isfinite(bA)) and np.all(np.isfinite(bB))):
             return None
-        out = _newton(program, x, lam_g[A], lam_x[B], A, bA, B, bB, p_dm, tol, max_iter)
+        out = _newton(program, x, lam_g[A], lam_x[B], A, bA, B, bB, p_dm, tol, max_iter,
+                      stall)
         if out is None:
             return None
         x, lamA, lamB, gv = out
@@ -150,3 +193,62 @@ def active_set_newton(program, x0, lam_x0, lam_g0, p, *, g0=None, tol=1e-7, max_
         lam_g[wrong_g] = 0.0
         lam_x[wrong_x] = 0.0
     return None
+
+
+class SparseKKT:
+    """A program's KKT system from its IPOPT solver's own derivative functions, sparse, for
+    :func:`active_set_newton` on programs too large for a dense one (the ``"optimal"``
+    family's: hundreds of variables and rows, a few percent of the Jacobian and Hessian
+    nonzero).
+
+    CasADi's ``nlpsol`` builds, for IPOPT, the gradient of the Lagrangian ``f + lam' G``
+    (``nlp_grad``), the constraints and their Jacobian (``nlp_jac_g``) and the upper triangle
+    of the Lagrangian's Hessian (``nlp_hess_l``); these are the fast path's too: nothing is
+    built again, and Newton's method and IPOPT differentiate the same expressions.
+    :meth:`system` gives what a program's ``kkt_system`` does, the matrices as
+    :class:`scipy.sparse.coo_matrix` (the Hessian whole, symmetric).
+
+    Examples
+    --------
+    >>> import casadi as ca
+    >>> w, p = ca.SX.sym("w", 2), ca.SX.sym("p")
+    >>> nlp = {"x": w, "p": p, "f": ca.sumsqr(w), "g": w[0] + w[1] - p}
+    >>> kkt = SparseKKT(ca.nlpsol("s", "ipopt", nlp, {"ipopt.print_level": 0,
+    ...                                               "print_time": False}))
+    >>> grad, g, JA, H = kkt.system(np.array([1.0, 2.0]), np.array([-2.0]), [3.0], [0])
+    >>> grad.tolist(), g.tolist(), JA.toarray().tolist(), H.toarray().tolist()
+    ([0.0, 2.0], [0.0], [[1.0, 1.0]], [[2.0, 0.0], [0.0, 2.0]])
+    """
+
+    def __init__(self, solver):
+        grad = solver.get_function("nlp_grad")      # (x, p, lam_f, lam_g) -> f, g, dL/dx, dL/dp
+        jac = solver.get_function("nlp_jac_g")      # (x, p) -> g, dg/dx
+        hess = solver.get_function("nlp_hess_l")    # (x, p, lam_f, lam_g) -> triu(d2L/dx2)
+        self.n, self.m = jac.sparsity_out(1).size2(), jac.sparsity_out(1).size1()
+        self._grad = BufferedFunction(grad, sparse_out=True)
+        self._jac = BufferedFunction(jac, sparse_out=True)
+        self._hess = BufferedFunction(hess, sparse_out=True)
+        self._J = tuple(np.array(v, int) for v in jac.sparsity_out(1).get_triplet())
+        r, c = (np.array(v, int) for v in hess.sparsity_out(0).get_triplet())
+        off = r != c        # the lower triangle mirrored
+        self._H = (np.concatenate([r, c[off]]), np.concatenate([c, r[off]]), off)
+
+    def system(self, x, lam, p, A):
+        """``(gradient of the Lagrangian, constraints, Jacobian rows A, Hessian of the
+        Lagrangian)`` at ``x`` with the multipliers ``lam``."""
+        _, _, grad, _ = self._grad(x, p, 1.0, lam)
+        g, J = self._jac(x, p)
+        (h,) = self._hess(x, p, 1.0, lam)
+        A = np.asarray(A, int)
+        where = np.full(self.m, -1)
+        where[A] = np.arange(A.size)
+        row = where[self._J[0]]
+        keep = row >= 0
+        JA = sp.coo_matrix((J[keep], (row[keep], self._J[1][keep])), shape=(A.size, self.n))
+        r, c, off = self._H
+        H = sp.coo_matrix((np.concatenate([h, h[off]]), (r, c)), shape=(self.n, self.n))
+        return grad, g, JA, H
+
+    def constraints(self, x, p) -> np.ndarray:
+        """The constraint values at ``x``."""
+        return self._jac(x, p)[0]

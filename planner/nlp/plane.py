@@ -46,6 +46,8 @@ from .options import NlpOptions
 from .plane_path import path_model
 from .plane_starts import at_depth, continuous, quintic_guess
 from .plane_models import FEATURE, member_model
+from .newton import SparseKKT
+from .plane_newton import warm_newton
 from .program import Builder, ProgramSolution, WarmStart, tracked_time
 from .recorder import recorded
 from .unpack import Piece, PlannedExcursion, PlannedStable
@@ -444,6 +446,7 @@ class PlaneProgram:
         self.params += [F for _, _, F, _ in self.features]
         W, G, p = ca.vertcat(*self.w), ca.vertcat(*self.g), ca.vertcat(*self.params)
         f = -P / D + _REGULARISE * self._jerk2 + _TIE_BREAK * self._moving
+        self._kkt = None     # the fast path's KKT system (from the warm solver's functions)
         opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
                 "ipopt.tol": 1e-8, "ipopt.max_iter": 1000, "ipopt.mu_strategy": "monotone"}
         opts.update(self.options.solver_options)
@@ -587,9 +590,14 @@ class PlaneProgram:
         fail. Multipliers are those of ``same`` (zeros without it)."""
         if same is not None:
             x, lam_x, lam_g = self.shifted(same, t0), same.lam_x.copy(), same.lam_g.copy()
+            g = same.g.copy() if same.g is not None else None
         else:
             x = self.initial_guess(t0, E1, E2, start)
             lam_x, lam_g = np.zeros(self.n_var), np.zeros(self.lbg.size)
+            g = None
+        # the rows' values at the solutions spliced in: which lay on their bounds (a row of
+        # unknown value, NaN, is on none: the fast path takes it as inactive)
+        g = np.full(self.lbg.size, np.nan) if g is None else g
         n = 0
         if last is not None:
             prog, ws = last
@@ -605,6 +613,7 @@ class PlaneProgram:
                 x[wa], lam_x[wa] = ws.x[wb], ws.lam_x[wb]
                 x[la], lam_x[la] = ws.x[lb], ws.lam_x[lb]
                 lam_g[ga] = ws.lam_g[gb]
+                g[ga] = ws.g[gb] if ws.g is not None else np.nan
                 n = k + 1
             if 0 < n < len(self.pattern):
                 # the rest guessed from the spliced phases' end state, continuous with them
@@ -615,10 +624,11 @@ class PlaneProgram:
                 x = self._guess(x, n, t0, t, e1, e2, z)
                 lam_x[self.slices[n][0].start:self.n_base] = 0.0
                 lam_g[self.slices[n][1].start:] = 0.0
+                g[self.slices[n][1].start:] = np.nan
         x[self._iP] = sum(x[i] for i, nm in enumerate(self.names) if nm.startswith("T2 "))
         x[self._iD] = x[self.lifted[-1][0]] - t0
         x = self.repair(x, self.parameters(t0, E1, E2, start))
-        return WarmStart(x, lam_x, lam_g, t0)
+        return WarmStart(x, lam_x, lam_g, t0, g)
 
     # -- the lifted variables and the crossing features ------------------------------------
     def lift_var(self, name, n, lo, hi):
@@ -864,7 +874,7 @@ class PlaneProgram:
     @recorded
     def solve(self, t0, E1, E2, depth: PlaneStart, *, vmax=None, amax=None, warm=None,
               guess=None, radial_speed: float = 0.0, rate=None,
-              features=None) -> ProgramSolution:
+              features=None, fast_path=None) -> ProgramSolution:
         """Solve from the bound state ``(E1, E2)`` at ``t0``, the reference in the state
         ``depth`` (a :class:`PlaneStart`; the name is the ladder's, which calls every family
         alike; ``radial_speed`` is unused: the start state holds the velocity).
@@ -876,7 +886,9 @@ class PlaneProgram:
         per transition read off the start (or that relaxed solution), solved again once if the
         solution's crossing has moved to another feature; ``features`` (tag -> ``F``) fixes
         them instead. ``rate``: the tracked objective's error model, as
-        :meth:`planner.nlp.ExcursionProgram.solve`.
+        :meth:`planner.nlp.ExcursionProgram.solve`. A warm solve first tries Newton's method
+        on the last solve's active set (:mod:`planner.nlp.plane_newton`; ``fast_path``: whether,
+        default the options'), IPOPT where its point is not taken.
         """
         start = depth
         p = self.parameters(t0, E1, E2, start, vmax, amax, rate)
@@ -907,6 +919,11 @@ class PlaneProgram:
             solver = self._warm_solver if "lam_x0" in args else self._solver
         x_at = np.array(args["x0"]).ravel()
         choice, alts = (features, ()) if features is not None else self._choice(x_at, p)
+        fast_path = self.options.fast_path if fast_path is None else fast_path
+        if warm is not None and guess is None and fast_path:
+            fast = warm_newton(self, x_at, warm, p, choice, t0, tic, fixed=features is not None)
+            if fast is not None:
+                return fast
         args["p"] = self.with_features(p, choice)
         sol = solver(**args)
         stats = solver.stats()
@@ -929,15 +946,31 @@ class PlaneProgram:
         ms = (time.perf_counter() - tic) * 1e3
         status = stats.get("return_status", "unknown")
         pf = self.with_features(p, choice)
-        ws = (WarmStart(xv, np.array(sol["lam_x"]).ravel(), np.array(sol["lam_g"]).ravel(), t0)
-              if success else None)
+        ws = (WarmStart(xv, np.array(sol["lam_x"]).ravel(), np.array(sol["lam_g"]).ravel(), t0,
+                        np.array(sol["g"]).ravel()) if success else None)
         return ProgramSolution(self.unpack(xv, pf), self.share_of(xv), status, success,
                                iters, ms, ws, tuple(alts) if success else ())
 
     def share_of(self, xv) -> float:
         return float(xv[self._iP] / xv[self._iD])
 
+    def prepare_fast_path(self) -> None:
+        """Make the fast path's sparse KKT system now (:mod:`planner.nlp.plane_newton`; from
+        the warm solver's own derivative functions, in milliseconds)."""
+        if self._kkt is None:
+            self._kkt = SparseKKT(self._warm_solver)
+
+    def kkt_system(self, x, lam, p, A):
+        """:meth:`planner.nlp.newton.SparseKKT.system` of this program."""
+        self.prepare_fast_path()
+        return self._kkt.system(x, lam, p, A)
+
+    def newton_parameters(self, p):
+        return np.asarray(p, float).ravel()
+
     def constraints(self, x, p) -> np.ndarray:
+        if self._kkt is not None:
+            return self._kkt.constraints(x, p)
         return np.array(self._g_fun(x, p)).ravel()
 
     def unpack(self, xv, p) -> tuple:

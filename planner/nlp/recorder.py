@@ -61,6 +61,13 @@ class SolveRecord:
         return self.solution.status
 
     @property
+    def method(self) -> str:
+        """What solved it: ``"newton"`` (the warm fast path, :mod:`planner.nlp.newton`) or
+        ``"ipopt"`` (IPOPT, also after a fast path that did not converge or whose point was
+        not taken)."""
+        return "newton" if self.solution.status == "Active_Set_Newton" else "ipopt"
+
+    @property
     def success(self) -> bool:
         return self.solution.success
 
