@@ -1,0 +1,127 @@
+"""The optimal family's warm fast path: Newton on the last active set, IPOPT behind it."""
+
+import time
+
+import numpy as np
+import pytest
+
+from planner.certificate import certify
+from planner.nlp import NlpOptions, record_solves
+from planner.nlp.ladder import Outcome, climb
+from planner.nlp.plane import PlaneStart, program
+from planner.nlp.plane_newton import FAST_STATUS, warm_newton
+from planner.nlp.unpack import phases_to_segments
+from planner.problem import as_problem
+from planner.reference import Reference
+
+OPTIMAL = NlpOptions(transitions="optimal")
+
+
+def _start(pb, name):
+    if name == "paper-simulation":      # leaving the disk at 0.5 m/s (tests/test_optimal.py)
+        return PlaneStart((0.976, 0.0), (0.5, 0.0)), 5.54, 37.6
+    p = pb.point_at_depth(pb.exit_depth(), 0.0)[list(pb.geometry.position)]
+    return PlaneStart(tuple(p)), pb.limits.speed, pb.limits.accel
+
+
+CHANGED = {"paper-simulation": dict(dE2=1.0, dt=0.0, dv=0.7),
+           "mocap-rectangle": dict(dE2=1.2, dt=0.0, dv=1.0)}
+"""Per geometry, a next solve whose optimum has another active set than the last one (one
+round of Newton on the last one's does not reach it): a lower speed limit, a larger bound."""
+
+
+@pytest.fixture(scope="module", params=["paper-simulation", "mocap-rectangle"])
+def cold(request):
+    """A disk and a rounded rectangle: the program over "XS", solved cold from the exit
+    state."""
+    pb = as_problem(request.param)
+    start, vmax, amax = _start(pb, request.param)
+    E1, E2 = pb.exit_state()
+    prog = program(pb, "XS", OPTIMAL)
+    sol = prog.solve(0.0, E1, E2, start, vmax=vmax, amax=amax)
+    assert sol.success
+    return request.param, pb, prog, sol, (E1, E2, start, vmax, amax)
+
+
+def _warm_problem(cold, dE2=1.05, dt=0.01, dv=1.0):
+    """The next solve, a little later, with a larger bound (or a lower speed limit): its
+    positional and keyword arguments."""
+    *_, sol, (E1, E2, start, vmax, amax) = cold
+    vmax = vmax * dv if vmax is not None else None
+    return (dt, E1, E2 * dE2, start), dict(vmax=vmax, amax=amax, warm=sol.warm_start)
+
+
+def _newton_start(prog, args, kw):
+    """The parameters, the start and the crossing features of a warm solve, as
+    :meth:`PlaneProgram.solve` makes them."""
+    p = prog.parameters(*args, kw["vmax"], kw["amax"])
+    x0 = prog.repair(prog.continuous(prog.shifted(kw["warm"], args[0]), p), p)
+    return p, x0, prog._choice(x0, p)[0]
+
+
+def test_the_fast_path_finds_ipopts_optimum_on_the_same_warm_problem(cold):
+    _, _, prog, _, _ = cold
+    args, kw = _warm_problem(cold)
+    with record_solves() as rec:
+        fast = prog.solve(*args, **kw)
+        ipopt = prog.solve(*args, **kw, fast_path=False)
+    assert [r.method for r in rec.records] == ["newton", "ipopt"]
+    assert fast.status == FAST_STATUS and fast.iterations == 0
+    assert ipopt.success and ipopt.status != FAST_STATUS and ipopt.iterations > 0
+    # IPOPT's interior point is within its tolerance of the KKT point Newton lands on
+    assert fast.share == pytest.approx(ipopt.share, abs=1e-6)
+    n = prog.n_base     # the program's own variables (the lifted ones may be non-unique)
+    assert np.max(np.abs(fast.warm_start.x[:n] - ipopt.warm_start.x[:n])) < 1e-3
+    durations = lambda s: [p.duration for ph in s.phases for p in ph.pieces]  # noqa: E731
+    assert np.allclose(durations(fast), durations(ipopt), atol=1e-4)
+    # its point satisfies every row of the program (IPOPT's tolerance)
+    p, _, choice = _newton_start(prog, args, kw)
+    g = prog.constraints(fast.warm_start.x, prog.with_features(p, choice))
+    assert np.all(g <= prog.ubg + 1e-7) and np.all(g >= prog.lbg - 1e-7)
+
+
+def test_an_active_set_that_changes_is_left_to_ipopt(cold):
+    name, _, prog, _, _ = cold
+    args, kw = _warm_problem(cold, **CHANGED[name])
+    p, x0, choice = _newton_start(prog, args, kw)
+    # on the last solve's active set alone (one round), Newton's point is not the optimum
+    assert warm_newton(prog, x0, kw["warm"], p, choice, args[0], time.perf_counter(),
+                       rounds=1) is None
+    # the whole solve: the fast path does not take it, IPOPT does, as without the fast path
+    sol = prog.solve(*args, **kw)
+    alone = prog.solve(*args, **kw, fast_path=False)
+    assert sol.success and sol.status != FAST_STATUS
+    assert sol.iterations == alone.iterations and sol.share == alone.share
+    assert np.array_equal(sol.warm_start.x, alone.warm_start.x)
+
+
+@pytest.mark.parametrize("claimed", [1.0, 3.0])
+def test_the_certificate_judges_the_fast_paths_plan(cold, claimed):
+    """The plan certified from the bound state it was solved for, and from three times its
+    ``E2`` (the certificate fails: the ladder goes on to its next rung, IPOPT's)."""
+    _, pb, prog, _, (E1, _, _, vmax, amax) = cold
+    args, kw = _warm_problem(cold)
+    t0, _, E2, start = args
+    judged = []
+
+    def judge(segs, lim):
+        cert = certify(Reference(pb.geometry, list(segs)), pb, E1, claimed * E2, limits=lim,
+                       first_stable_relaxed=False)
+        judged.append(cert.passed)
+        return cert
+
+    res = climb(prog, ["warm", "last point"], t0=t0, E1=E1, E2=E2, depth=start, vmax=vmax,
+                amax=amax, warm=kw["warm"],
+                segments_of=lambda sol: phases_to_segments(t0, 0.0, sol.phases),
+                certify=judge)
+    first = res.attempts[0]
+    assert first.name == "warm" and first.status == FAST_STATUS
+    # the ladder took the certificate's word on the fast path's plan, as on IPOPT's
+    assert judged[0] == (claimed == 1.0)
+    assert (first.outcome is Outcome.CERTIFIED) == judged[0]
+    if judged[0]:
+        assert res.found and res.certificate.passed and res.solution.status == FAST_STATUS
+    else:
+        assert first.outcome is Outcome.NOT_CERTIFIED and not res.found
+        assert res.attempts[1].name == "last point"
+        assert res.attempts[1].status != FAST_STATUS      # IPOPT solved the next rung
