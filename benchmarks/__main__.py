@@ -259,6 +259,14 @@ def _optimal_report(raw: dict) -> dict:
     rep["optimal_replan_ms_p95"] = _get(ro, paper, "warm", "p95")
     rep["optimal_cold_ms_median"] = _get(ro, paper, "cold", "median")
     rep["optimal_replan_failures"] = _get(ro, paper, "failures")
+    for name in suite.REPLAN_SCENARIOS:
+        # the warm fast path against IPOPT alone, the same solves side by side (CPU)
+        k = _key(name)
+        for which in ("fast", "ipopt"):
+            for q in ("median", "p95"):
+                rep[f"optimal_replan_{k}_cpu_{which}_ms_{q}"] = _get(ro, name,
+                                                                    f"warm_cpu_{which}", q)
+        rep[f"optimal_replan_{k}_fast_share"] = _get(ro, name, "fast_share")
     for name in suite.NEW_SCENARIOS:
         k = _key(name)
         rep[f"optimal_replan_{k}_ms_median"] = _get(ro, name, "warm", "median")
@@ -286,7 +294,8 @@ def _optimal_rows(rep: dict, raw: dict, met, switch_rows) -> list:
     """The lines of the ``"optimal"`` family, each next to its target (issue 12)."""
     ro = raw.get("replan_optimal", {})
     out = []
-    for name, target in ((suite.SCENARIO, 5.0),) + tuple((n, 20.0) for n in suite.NEW_SCENARIOS):
+    for name, target in ((suite.SCENARIO, 5.0),) + tuple((n, 20.0) for n in
+                                                         suite.REPLAN_SCENARIOS[1:]):
         r = ro.get(name, {})
         med, p95 = _get(r, "warm", "median"), _get(r, "warm", "p95")
         cold = _get(r, "cold", "median")
@@ -306,6 +315,16 @@ def _optimal_rows(rep: dict, raw: dict, met, switch_rows) -> list:
                      f"a switch (seed {seed}: {msg[:120]})")
         out.append(Row(f"optimal family replanning, warm, median, {name}", med, "ms",
                        f"<= {target:g}", met(med, target), note))
+        fast, alone = _get(r, "warm_cpu_fast", "median"), _get(r, "warm_cpu_ipopt", "median")
+        if r and not r.get("infeasible"):
+            out.append(Row(
+                f"optimal family warm fast path, CPU per switch, median, {name}", fast, "ms",
+                "<= 5", met(fast, 5.0),
+                f"p95 {_get(r, 'warm_cpu_fast', 'p95'):.3g} ms (<= 25); IPOPT alone on the "
+                f"same solves: median {alone:.3g} ms, p95 "
+                f"{_get(r, 'warm_cpu_ipopt', 'p95'):.3g} ms; the fast path served "
+                f"{_get(r, 'fast_served')} of {_get(r, 'fast_solves')} warm solves "
+                f"({_get(r, 'fast_share'):.0%}), {_get(r, 'fast_failures')} failed"))
         out.append(Row(f"optimal family cold solve, median, {name}", cold, "ms", "<= 100",
                        met(cold, 100.0), f"{_get(r, 'cold', 'n', default=0)} solves from the "
                        "program's initial guess" if r and not r.get("infeasible") else ""))

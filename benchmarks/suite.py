@@ -608,6 +608,10 @@ def project_workers(dist: dict, workers: int = 64, runs: int = 100000) -> float:
 NEW_SCENARIOS = ("mocap-rectangle", "two-zones")
 """The built-in scenarios beyond the paper's disk and circle (issue 12)."""
 
+REPLAN_SCENARIOS = (SCENARIO,) + NEW_SCENARIOS + ("carrier",)
+"""The scenarios of the optimal family's replanning benchmark: a disk, a rounded rectangle,
+two zones, a moving disk (issue 29: the warm fast path on each)."""
+
 OPTIMAL = nlp.NlpOptions(transitions="optimal")
 
 
@@ -705,7 +709,12 @@ def replan_optimal(*, scenario: str = SCENARIO, solves: int = 20, cold: int = 3,
         solve as the program reports it), ``warm_wall`` (the whole ``solve`` call),
         ``iterations_median``, ``failures`` (warm solves that did not succeed),
         ``warm_statuses``, ``same_as_closed_loop`` (the share of warm solves that took as
-        many iterations as in the closed loop: the same solve), ``exits``, ``solves`` (the
+        many iterations as in the closed loop: the same solve), ``warm_cpu_fast`` and
+        ``warm_cpu_ipopt`` (CPU per switch, ms, of the same warm solves with the warm fast
+        path first, :mod:`planner.nlp.plane_newton`, and with IPOPT alone, each solved again
+        side by side in this process), ``fast_served`` of ``fast_solves`` (the warm solves the
+        fast path took; ``fast_share`` their share), ``fast_failures`` (warm solves that
+        failed with the fast path first), ``exits``, ``solves`` (the
         warm ones), ``not_warm`` (a run's first exit: its program has no last solution yet;
         left out of ``warm``), ``programs_per_switch``, ``n_var``; or, where the closed loop
         has no certified plan, ``infeasible`` (the typed error's first line); and
@@ -728,18 +737,33 @@ def replan_optimal(*, scenario: str = SCENARIO, solves: int = 20, cold: int = 3,
     # last solve's point, without multipliers): not a warm solve, counted apart
     warm_exits = [c for c in exits[:solves] if all(r.start == "warm" for r in c)]
     warm_ms, warm_wall, iters, fails, statuses, same = [], [], [], 0, {}, 0
+    # the fast path against IPOPT alone, side by side: each solve of a switch both ways, CPU
+    cpu = {"fast": [], "ipopt": []}
+    served = n_solves = fast_failures = 0
     for calls in warm_exits:
         ms = wall = 0.0
+        switch_cpu = {"fast": 0.0, "ipopt": 0.0}
         for rec in calls:
-            sol, w = timed(rec.program.solve, *rec.args, **rec.kwargs)
+            kw = {k: v for k, v in rec.kwargs.items() if k != "fast_path"}
+            sol, w = timed(rec.program.solve, *rec.args, **kw)
             same += sol.iterations == rec.iterations
             ms += sol.solve_ms
             wall += w
             iters.append(sol.iterations)
             fails += not sol.success
             statuses[sol.status] = statuses.get(sol.status, 0) + 1
+            for name, flag in (("fast", True), ("ipopt", False)):
+                c0 = time.thread_time()
+                again, _ = timed(rec.program.solve, *rec.args, **kw, fast_path=flag)
+                switch_cpu[name] += time.thread_time() - c0
+                if flag:
+                    served += again.status == "Active_Set_Newton"
+                    fast_failures += not again.success
+            n_solves += 1
         warm_ms.append(ms / 1e3)
         warm_wall.append(wall)
+        for name in cpu:
+            cpu[name].append(switch_cpu[name])
     cold_ms, cold_fails = [], 0
     for calls in exits[:cold]:
         ms = 0.0
@@ -756,11 +780,15 @@ def replan_optimal(*, scenario: str = SCENARIO, solves: int = 20, cold: int = 3,
             "cold": Timing(tuple(cold_ms)).summary(1e3), "cold_failures": cold_fails,
             "iterations_median": float(np.median(iters)), "failures": fails,
             "warm_statuses": statuses, "same_as_closed_loop": same / max(1, len(iters)),
+            "warm_cpu_fast": Timing(tuple(cpu["fast"])).summary(1e3),
+            "warm_cpu_ipopt": Timing(tuple(cpu["ipopt"])).summary(1e3),
+            "fast_served": served, "fast_solves": n_solves,
+            "fast_share": served / max(1, n_solves), "fast_failures": fast_failures,
             "programs_per_switch": max(len(c) for c in exits),
             "n_var": exits[0][0].program.n_var}
 
 
-def replan_optimal_all(*, scenarios=(SCENARIO,) + NEW_SCENARIOS, **sizes) -> dict:
+def replan_optimal_all(*, scenarios=REPLAN_SCENARIOS, **sizes) -> dict:
     """:func:`replan_optimal` on each scenario: ``{scenario: result}``. ``sizes`` maps a
     scenario to its keyword arguments (``solves``, ``cold``, ``duration``), with ``"*"`` the
     default."""

@@ -77,9 +77,10 @@ class NlpOptions:
         where to meet and leave the path, and which region to return to.
     fast_path : bool
         Warm solves first try Newton's method on the last solve's active set (a few
-        hundred microseconds); the result is taken only when it satisfies every constraint with
-        multipliers of the right signs, that is when it is the optimum IPOPT would return.
-        Otherwise IPOPT runs.
+        hundred microseconds for the blend families; milliseconds for the ``"optimal"``
+        family's sparse program, :mod:`planner.nlp.plane_newton`); the result is taken only
+        when it satisfies every constraint with multipliers of the right signs, that is when
+        it is the optimum IPOPT would return. Otherwise IPOPT runs.
     codegen : bool
         Evaluate the fast path's KKT system by C code generated from the program's own
         expressions (:mod:`planner.ccode`: built by the system C compiler when the program is
