@@ -197,8 +197,6 @@ class PlanePolicy(Policy):
         best, attempts = None, []
         for members in _candidates(pb, pattern, self.member):
             prog = program(pb, pattern, opt, members, self.member)
-            if opt.fast_path:       # its KKT system built here, once, not in a timed solve
-                prog.prepare_fast_path()
             key = (pattern, members)
             same = self.warm.get(key)
             warm = None
