@@ -9,7 +9,7 @@ from planner.certificate import certify
 from planner.nlp import NlpOptions, record_solves
 from planner.nlp.ladder import Outcome, climb
 from planner.nlp.plane import PlaneStart, program
-from planner.nlp.plane_newton import FAST_STATUS, warm_newton
+from planner.nlp.plane_newton import FAST_STATUS, PlaneKKT, warm_newton
 from planner.nlp.unpack import phases_to_segments
 from planner.problem import as_problem
 from planner.reference import Reference
@@ -125,3 +125,24 @@ def test_the_certificate_judges_the_fast_paths_plan(cold, claimed):
         assert first.outcome is Outcome.NOT_CERTIFIED and not res.found
         assert res.attempts[1].name == "last point"
         assert res.attempts[1].status != FAST_STATUS      # IPOPT solved the next rung
+
+
+def test_the_sparse_kkt_system_is_the_derivative_of_the_programs_rows(cold):
+    """The Hessian (its upper triangle mirrored) and the active Jacobian rows against central
+    differences of the gradient of the Lagrangian and of the rows, along a random direction."""
+    _, _, prog, sol, _ = cold
+    kkt = PlaneKKT(prog)
+    ws = sol.warm_start
+    x, lam = ws.x, ws.lam_g
+    E1, E2, start, vmax, amax = cold[4]
+    p0 = prog.parameters(0.0, E1, E2, start, vmax, amax)
+    p = kkt.newton_parameters(prog.with_features(p0, prog._choice(x, p0)[0]))
+    A = np.flatnonzero(np.abs(lam) > 1e-8)
+    grad, g, JA, H = kkt.kkt_system(x, lam, p, A)
+    assert np.allclose(g, prog.constraints(x, p), atol=1e-12)
+    d = np.random.default_rng(0).standard_normal(x.size)
+    h = 1e-6
+    gp, gm = (kkt.kkt_system(x + s * h * d, lam, p, A) for s in (1.0, -1.0))
+    assert np.allclose(H @ d, (gp[0] - gm[0]) / (2 * h), rtol=1e-4, atol=1e-5)
+    assert np.allclose(JA @ d, (gp[1][A] - gm[1][A]) / (2 * h), rtol=1e-4, atol=1e-5)
+    assert np.allclose(H.toarray(), H.toarray().T)

@@ -46,7 +46,6 @@ from .options import NlpOptions
 from .plane_path import path_model
 from .plane_starts import at_depth, continuous, quintic_guess
 from .plane_models import FEATURE, member_model
-from .newton import SparseKKT
 from .plane_newton import warm_newton
 from .program import Builder, ProgramSolution, WarmStart, tracked_time
 from .recorder import recorded
@@ -446,7 +445,7 @@ class PlaneProgram:
         self.params += [F for _, _, F, _ in self.features]
         W, G, p = ca.vertcat(*self.w), ca.vertcat(*self.g), ca.vertcat(*self.params)
         f = -P / D + _REGULARISE * self._jerk2 + _TIE_BREAK * self._moving
-        self._kkt = None     # the fast path's KKT system (from the warm solver's functions)
+        self.fast = None     # the warm fast path's KKT system (planner.nlp.plane_newton)
         opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
                 "ipopt.tol": 1e-8, "ipopt.max_iter": 1000, "ipopt.mu_strategy": "monotone"}
         opts.update(self.options.solver_options)
@@ -954,23 +953,7 @@ class PlaneProgram:
     def share_of(self, xv) -> float:
         return float(xv[self._iP] / xv[self._iD])
 
-    def prepare_fast_path(self) -> None:
-        """Make the fast path's sparse KKT system now (:mod:`planner.nlp.plane_newton`; from
-        the warm solver's own derivative functions, in milliseconds)."""
-        if self._kkt is None:
-            self._kkt = SparseKKT(self._warm_solver)
-
-    def kkt_system(self, x, lam, p, A):
-        """:meth:`planner.nlp.newton.SparseKKT.system` of this program."""
-        self.prepare_fast_path()
-        return self._kkt.system(x, lam, p, A)
-
-    def newton_parameters(self, p):
-        return np.asarray(p, float).ravel()
-
     def constraints(self, x, p) -> np.ndarray:
-        if self._kkt is not None:
-            return self._kkt.constraints(x, p)
         return np.array(self._g_fun(x, p)).ravel()
 
     def unpack(self, xv, p) -> tuple:

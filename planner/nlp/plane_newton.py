@@ -16,10 +16,12 @@ from __future__ import annotations
 
 import time
 
-from .newton import active_set_newton
+import numpy as np
+
+from .newton import SparseKKT, active_set_newton
 from .program import ProgramSolution, WarmStart
 
-__all__ = ["FAST_STATUS", "ROUNDS", "warm_newton"]
+__all__ = ["FAST_STATUS", "ROUNDS", "PlaneKKT", "warm_newton"]
 
 FAST_STATUS = "Active_Set_Newton"
 """The status of a solution the fast path returned (the blend families' too)."""
@@ -30,6 +32,25 @@ a row that Newton's point violates joining or an active row of the wrong multipl
 leaving). Measured on the closed loop's warm exits (paper-simulation, mocap-rectangle,
 carrier): 1 served none of 20 (every exit's active set differs from the last solve's by 3
 to 21 rows), 4 served 7, 8 the same 7. More changes are left to IPOPT."""
+
+
+class PlaneKKT:
+    """What :func:`~planner.nlp.newton.active_set_newton` asks of a program, for a
+    :class:`~planner.nlp.plane.PlaneProgram`: its bounds, its KKT system and constraint
+    values (:class:`~planner.nlp.newton.SparseKKT` of its warm solver's functions)."""
+
+    def __init__(self, prog):
+        self.lbw, self.ubw, self.lbg, self.ubg = prog.lbw, prog.ubw, prog.lbg, prog.ubg
+        self.kkt = SparseKKT(prog._warm_solver)
+
+    def kkt_system(self, x, lam, p, A):
+        return self.kkt.system(x, lam, p, A)
+
+    def constraints(self, x, p) -> np.ndarray:
+        return self.kkt.constraints(x, p)
+
+    def newton_parameters(self, p) -> np.ndarray:
+        return np.asarray(p, float).ravel()
 
 
 def warm_newton(prog, x0, warm: WarmStart, p, choice: dict, t0: float, tic: float, *,
@@ -59,7 +80,9 @@ def warm_newton(prog, x0, warm: WarmStart, p, choice: dict, t0: float, tic: floa
         Active sets tried (:func:`~planner.nlp.newton.active_set_newton`).
     """
     pf = prog.with_features(p, choice)
-    fast = active_set_newton(prog, x0, warm.lam_x, warm.lam_g, pf, g0=warm.g, rounds=rounds,
+    if prog.fast is None:       # made on first use, in under a millisecond
+        prog.fast = PlaneKKT(prog)
+    fast = active_set_newton(prog.fast, x0, warm.lam_x, warm.lam_g, pf, g0=warm.g, rounds=rounds,
                              stall=True)
     if fast is None:
         return None
