@@ -201,9 +201,9 @@ class SparseKKT:
     family's: hundreds of variables and rows, a few percent of the Jacobian and Hessian
     nonzero).
 
-    CasADi's ``nlpsol`` builds, for IPOPT, the gradient of the Lagrangian ``f + lam' G``
-    (``nlp_grad``), the constraints and their Jacobian (``nlp_jac_g``) and the upper triangle
-    of the Lagrangian's Hessian (``nlp_hess_l``); these are the fast path's too: nothing is
+    CasADi's ``nlpsol`` builds, for IPOPT, the objective's gradient (``nlp_grad_f``), the
+    constraints and their Jacobian (``nlp_jac_g``) and the upper triangle of the Hessian of
+    the Lagrangian ``f + lam' G`` (``nlp_hess_l``); these are the fast path's too: nothing is
     built again, and Newton's method and IPOPT differentiate the same expressions.
     :meth:`system` gives what a program's ``kkt_system`` does, the matrices as
     :class:`scipy.sparse.coo_matrix` (the Hessian whole, symmetric).
@@ -221,7 +221,7 @@ class SparseKKT:
     """
 
     def __init__(self, solver):
-        grad = solver.get_function("nlp_grad")      # (x, p, lam_f, lam_g) -> f, g, dL/dx, dL/dp
+        grad = solver.get_function("nlp_grad_f")    # (x, p) -> f, df/dx
         jac = solver.get_function("nlp_jac_g")      # (x, p) -> g, dg/dx
         hess = solver.get_function("nlp_hess_l")    # (x, p, lam_f, lam_g) -> triu(d2L/dx2)
         self.n, self.m = jac.sparsity_out(1).size2(), jac.sparsity_out(1).size1()
@@ -236,8 +236,10 @@ class SparseKKT:
     def system(self, x, lam, p, A):
         """``(gradient of the Lagrangian, constraints, Jacobian rows A, Hessian of the
         Lagrangian)`` at ``x`` with the multipliers ``lam``."""
-        _, _, grad, _ = self._grad(x, p, 1.0, lam)
         g, J = self._jac(x, p)
+        # the gradient of the Lagrangian: the objective's, plus J' lam
+        grad = self._grad(x, p)[1] + np.bincount(self._J[1], J * lam[self._J[0]],
+                                                 minlength=self.n)
         (h,) = self._hess(x, p, 1.0, lam)
         A = np.asarray(A, int)
         where = np.full(self.m, -1)
