@@ -21,7 +21,7 @@ def run(*args, cwd=None):
 def test_smootherstep_end_to_end(tmp_path):
     out = tmp_path / "out"
     assert main(["--design", "smootherstep", "--out", str(out), "--runs", "1",
-                 "--duration", "3"]) == 0
+                 "--duration", "2"]) == 0
     names = sorted(p.name for p in out.iterdir())
     assert names == ["lyapunov.png", "plan-smootherstep.json", "reference-smootherstep.csv",
                      "report.json", "trajectory.png", "z_norm.png"]

@@ -204,16 +204,16 @@ def validated(data) -> None:
     assert sc.system.dim == len(sc.system.x0)
 
 
-# 400 examples in all: 100 in the quick tier, 300 others in the full one (derandomized: each
+# 400 examples in all: 50 in the quick tier, 350 others in the full one (derandomized: each
 # test draws its own fixed examples, seeded by the test)
-@settings(max_examples=100, deadline=None, derandomize=True, database=None)
+@settings(max_examples=50, deadline=None, derandomize=True, database=None)
 @given(toml_like())
 def test_validator_never_raises_anything_but_one_line_scenario_errors(data):
     validated(data)
 
 
 @pytest.mark.slow
-@settings(max_examples=300, deadline=None, derandomize=True, database=None)
+@settings(max_examples=350, deadline=None, derandomize=True, database=None)
 @given(toml_like())
 def test_validator_never_raises_anything_but_one_line_scenario_errors_more_inputs(data):
     validated(data)

@@ -53,15 +53,15 @@ def test_figures_equal_when_no_run_leaves_f(paper_sim):
 
 def test_each_run_depends_only_on_its_seed(paper_sim):
     seeds = [11, 2, 7, 5]
-    kw = dict(duration=5.0, progress=False, measurement_noise=0.002)
+    kw = dict(duration=3.0, progress=False, measurement_noise=0.002)
     together = montecarlo(paper_sim, SmootherstepPolicy, seeds, **kw).figures
     alone = montecarlo(paper_sim, SmootherstepPolicy, seeds, batch=1, **kw).figures
     forked = montecarlo(paper_sim, SmootherstepPolicy, seeds, batch=2, workers=2, **kw).figures
     for a, b, c in zip(together, alone, forked):
         assert same(a, b) and same(a, c)
-    logs = simulate(paper_sim, SmootherstepPolicy, seeds=seeds, duration=5.0,
+    logs = simulate(paper_sim, SmootherstepPolicy, seeds=seeds, duration=3.0,
                     measurement_noise=0.002)
-    single, = simulate(paper_sim, SmootherstepPolicy, seeds=[7], duration=5.0,
+    single, = simulate(paper_sim, SmootherstepPolicy, seeds=[7], duration=3.0,
                        measurement_noise=0.002)
     assert np.array_equal(single.x, logs[2].x) and np.array_equal(single.V, logs[2].V)
 

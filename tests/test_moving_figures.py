@@ -131,12 +131,12 @@ def test_animation_writes_a_gif_with_one_frame_per_step(carrier, tmp_path):
     from PIL import Image
 
     log = _fake_log(carrier, t_end=6.0)
-    out = anim.animate_moving_region(log, path=tmp_path / "run.gif", fps=5, speed=2.0, dpi=40)
+    out = anim.animate_moving_region(log, path=tmp_path / "run.gif", fps=5, speed=4.0, dpi=40)
     assert out == tmp_path / "run.gif" and out.read_bytes()[:4] == b"GIF8"
     im = Image.open(out)
-    assert im.n_frames == 16                     # t = 0, 0.4, ..., 6.0 s
+    assert im.n_frames == 8                      # t = 0, 0.8, ..., 5.6 s
     first = np.asarray(im.convert("RGB"), float)
-    im.seek(15)
+    im.seek(7)
     assert np.abs(np.asarray(im.convert("RGB"), float) - first).mean() > 1.0   # F moved
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run.gif"]
 

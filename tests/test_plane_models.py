@@ -223,7 +223,9 @@ def test_a_polygon_arc_feature_range_contains_the_normals_within_the_reach():
     assert checked > 30
 
 
-@pytest.mark.parametrize("name", ["mocap-rectangle", "convoy"])
+@pytest.mark.parametrize("name", ["mocap-rectangle",
+                                  # the same lifted rows in the body frame (2 s): full tier
+                                  pytest.param("convoy", marks=pytest.mark.slow)])
 def test_a_program_on_each_geometry_has_one_site_per_membership_row(name):
     """Polygons (static and moving in the body frame) get lifted sites; the initial guess
     fills them so that their rows hold wherever the guessed point is deep enough."""
