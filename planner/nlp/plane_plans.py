@@ -138,6 +138,50 @@ def _candidates(pb, pattern, start_member):
             for c in itertools.product(range(n), repeat=X)]
 
 
+def to_deepest(pb, bm, margin: float, t: float, p, m: int, e1: float, e2: float, vmax=None,
+               amax=None):
+    """The move of a reference at rest at ``p`` (time ``t``) to member ``m``'s deepest point and
+    the hold there until the bound from the errors ``(e1, e2)`` falls to ``V_T`` (at that depth
+    less ``margin``): ``(segments, duration, state at their end)``. In a moving region both are
+    written in its frame (:meth:`planner.motion.MovingRegion.move`, ``ride``), the move's
+    body-frame speed and acceleration under the limits less the region's own (the world's are at
+    most their sum). A proven :class:`PlanningError` when the bound never falls there.
+    """
+    member = pb.geometry.members[m]
+    if pb.geometry.moving:
+        a = member.to_body(np.asarray(p, float), t)
+        deep = np.asarray(member.region.deepest_point, float)
+        ext = member.extent()
+        vmax = None if vmax is None else vmax - member.motion.peak_speed(ext)
+        amax = None if amax is None else amax - member.motion.peak_accel(ext)
+        if (vmax is not None and vmax <= 0) or (amax is not None and amax <= 0):
+            raise PlanningError(f"the region moves as fast as the limits allow the reference "
+                                f"(speed {member.motion.peak_speed(ext):.4g} m/s, acceleration "
+                                f"{member.motion.peak_accel(ext):.4g} m/s^2)")
+        T = move_segment(t, a, deep, m, vmax, amax).duration
+    else:
+        deep = np.asarray(member.deepest_point, float)
+        move = move_segment(t, p, deep, m, vmax, amax)
+        T = move.duration
+    e1m, e2m = (float(v) for v in bm.grow(e1, e2, T))
+    depth = member.max_depth
+    rest = float(bm.hold_time(e1m, e2m, depth - margin))
+    if not math.isfinite(rest):
+        raise PlanningError(pb.uncertifiable(e1, e2, t, f"even at the deepest point "
+                                                     f"(depth {depth:.3g} m)"),
+                            proven=True)    # the bound never falls to V_T inside F
+    if not pb.geometry.moving:
+        pre = [move] + ([hold_segment(t + T, t + T + rest, deep, m, depth)] if rest else [])
+        return pre, T + rest, PlaneStart.rest(tuple(deep))
+    pre = [Segment(s0, s0 + h, None, None, "hold", member=m,
+                   curve=tuple(tuple(map(float, c)) for c in cc))
+           for s0, h, cc in member.move(a, deep, t, T)]
+    if rest:
+        pre += rest_segments(pb.geometry, t + T, t + T + rest, end_state(pre[-1]).p, m, depth)
+    e = end_state(pre[-1])
+    return pre, T + rest, PlaneStart(e.p, e.v, e.a, rides=True)
+
+
 class PlanePolicy(Policy):
     """The ``"optimal"`` family online: at each scheduled switch, replan from the measured
     errors over ``design.horizon`` cycles, with every choice of the region each excursion
@@ -237,7 +281,6 @@ class PlanePolicy(Policy):
         a hold where it is, or (when the reach never fits there) a move to the region's deepest
         point and a hold there; and their duration."""
         pb, opt, bm = self.problem, self.options, self.cbm
-        member = pb.geometry.members[self.member]
         depth = -float(pb.geometry.signed_distance(np.asarray(self.state.p, float), t,
                                                    member=self.member))
         hold = float(bm.hold_time(e1, e2, depth - opt.margin))
@@ -248,54 +291,9 @@ class PlanePolicy(Policy):
                 e = end_state(pre[-1])
                 self.state = PlaneStart(e.p, e.v, e.a, rides=True)
             return pre, hold
-        if pb.geometry.moving:
-            return self._settle_moving(t, e1, e2, member)
-        deep = np.asarray(member.deepest_point, float)
-        move = move_segment(t, self.state.p, deep, self.member, self.vmax, self.amax)
-        T = move.duration
-        e1m, e2m = (float(v) for v in bm.grow(e1, e2, T))
-        rest = float(bm.hold_time(e1m, e2m, member.max_depth - opt.margin))
-        if not math.isfinite(rest):
-            raise PlanningError(pb.uncertifiable(e1, e2, t, f"even at the deepest point "
-                                                         f"(depth {member.max_depth:.3g} m)"),
-                                proven=True)    # the bound never falls to V_T inside F
-        self.state = PlaneStart.rest(tuple(deep))
-        pre = [move] + ([hold_segment(t + T, t + T + rest, deep, self.member,
-                                      member.max_depth)] if rest else [])
-        return pre, T + rest
-
-    def _settle_moving(self, t, e1, e2, member):
-        """:meth:`settle` in a moving region: the move to its deepest point and the hold
-        there written in its frame (:meth:`planner.motion.MovingRegion.move`, ``ride``). The
-        move's body-frame speed and acceleration keep under the limits less the region's own
-        (the world's are at most their sum)."""
-        pb, opt, bm = self.problem, self.options, self.cbm
-        a = member.to_body(np.asarray(self.state.p, float), t)
-        deep = np.asarray(member.region.deepest_point, float)
-        ext = member.extent()
-        vmax = None if self.vmax is None else self.vmax - member.motion.peak_speed(ext)
-        amax = None if self.amax is None else self.amax - member.motion.peak_accel(ext)
-        if (vmax is not None and vmax <= 0) or (amax is not None and amax <= 0):
-            raise PlanningError(f"the region moves as fast as the limits allow the reference "
-                                f"(speed {member.motion.peak_speed(ext):.4g} m/s, acceleration "
-                                f"{member.motion.peak_accel(ext):.4g} m/s^2)")
-        T = move_segment(t, a, deep, self.member, vmax, amax).duration
-        e1m, e2m = (float(v) for v in bm.grow(e1, e2, T))
-        depth = member.max_depth
-        rest = float(bm.hold_time(e1m, e2m, depth - opt.margin))
-        if not math.isfinite(rest):
-            raise PlanningError(pb.uncertifiable(e1, e2, t, f"even at the deepest point "
-                                                         f"(depth {depth:.3g} m)"),
-                                proven=True)    # the bound never falls to V_T inside F
-        pre = [Segment(s0, s0 + h, None, None, "hold", member=self.member,
-                       curve=tuple(tuple(map(float, c)) for c in cc))
-               for s0, h, cc in member.move(a, deep, t, T)]
-        if rest:
-            pre += rest_segments(pb.geometry, t + T, t + T + rest,
-                                 end_state(pre[-1]).p, self.member, depth)
-        self.state = end_state(pre[-1])
-        self.state = PlaneStart(self.state.p, self.state.v, self.state.a, rides=True)
-        return pre, T + rest
+        pre, T, self.state = to_deepest(pb, bm, opt.margin, t, self.state.p, self.member, e1,
+                                        e2, self.vmax, self.amax)
+        return pre, T
 
     def _split(self, segs, t_first_end):
         """The segments up to the first planned phase's end, and the rest by phase."""
@@ -433,16 +431,23 @@ def plan_offline_plane(problem, *, cycles: int | None = None, options: NlpOption
             point, 0.0, member=member)))
         E1, E2 = pb.initial_errors(full)
         hold = float(bm.hold_time(E1, E2, depth - 2 * options.margin))
-        if not math.isfinite(hold):
-            raise PlanningError(pb.start_failure(E1, E2, depth))
-        e1, e2 = ((float(v) for v in bm.grow(E1, E2, hold)) if hold > 0 else (E1, E2))
         pattern = "R" + "XS" * N
-        pre = rest_segments(pb.geometry, 0.0, hold, point, member, depth) if hold > 0 else []
+        first = rest_start(pb.geometry, point, 0.0, member)
+        if math.isfinite(hold):
+            pre = rest_segments(pb.geometry, 0.0, hold, point, member, depth) if hold > 0 else []
+            if pre:
+                first = end_state(pre[-1])
+        else:       # as the online policy: the move to the deepest point and a hold there
+            try:
+                pre, hold, first = to_deepest(pb, bm, 2 * options.margin, 0.0, point, member,
+                                              E1, E2, vmax, amax)
+            except PlanningError:
+                raise PlanningError(pb.start_failure(E1, E2, depth), proven=True) from None
+        e1, e2 = ((float(v) for v in bm.grow(E1, E2, hold)) if hold > 0 else (E1, E2))
     members = _offline_members(pb, bm, pattern, hold, e1, e2)
     prog = program(pb, pattern, options, members, member)
-    first = rest_start(pb.geometry, point, 0.0, member)
-    if pre:
-        first = end_state(pre[-1])
+    if start == "exit":
+        first = rest_start(pb.geometry, point, 0.0, member)
     common = dict(
         t0=hold, E1=e1, E2=e2, depth=first, vmax=vmax, amax=amax,
         segments_of=lambda sol: pre + phases_to_segments(hold, 0.0, sol.phases),
