@@ -70,9 +70,10 @@ def _parser() -> argparse.ArgumentParser:
                                       "the scenario's disturbance.kind, uniform)")
     p.add_argument("--transitions", choices=TRANSITIONS + tuple(DEPRECATED_TRANSITIONS),
                    default=None, metavar="{" + ",".join(TRANSITIONS) + "}",
-                   help="the NLP's family: paper-blends, the paper's smootherstep blends (like "
-                        "for like, default; optimal for a moving region; the old spelling "
-                        "'smootherstep' is deprecated); "
+                   help="the NLP's family (default: paper-blends on a static disk and a "
+                        "circle path, optimal on any other region or path, moving ones too): "
+                        "paper-blends, the paper's smootherstep blends (like for like; the old "
+                        "spelling 'smootherstep' is deprecated); "
                         "quintic blends with free end slopes (keep their speed through the "
                         "exit switch); free: the return in two blends through a via point, "
                         "entering F at speed and braking inside; or optimal: the exit, the "
@@ -265,8 +266,8 @@ def _run(args, client=None) -> int:
         return EXIT_OK
     from planner.nlp import NlpOptions
 
-    if args.transitions is None:      # a moving region is the optimal family's
-        args.transitions = "optimal" if as_problem(sc).geometry.moving else "paper-blends"
+    if args.transitions is None:      # the geometry's family: optimal off the disk and circle
+        args.transitions = as_problem(sc).default_transitions
     try:
         if args.out is not None:
             _writable_target(args.out, "--out", folder=True)
@@ -375,9 +376,12 @@ def _fallback_notes(cmp, caught) -> list:
             rungs[rung] = rungs.get(rung, 0) + 1
     how = ", ".join(f"{k} {v}" for k, v in rungs.items())
     first = f"; first: {said[0].message}" if said else ""
-    return [f"the NLP found no certified plan at {total} switch(es) in "
-            f"{sum(1 for f in per if f.fallbacks)} of {len(per)} run(s) and flew a certified "
-            f"fallback there ({how}; the 'fallbacks' row; a safety net, not a result){first}"]
+    where = (f"in {sum(1 for f in per if f.fallbacks)} of {len(per)} run(s)" if per else
+             "before its closed loop stopped")     # no figures: the warnings count them
+    total = total if per else len(said)
+    how = f"{how}; the 'fallbacks' row" if per else "no figures"
+    return [f"the NLP found no certified plan at {total} switch(es) {where} and flew a "
+            f"certified fallback there ({how}; a safety net, not a result){first}"]
 
 
 # -- distributed runs and sweeps -------------------------------------------------------------
@@ -519,6 +523,8 @@ def _table(sc, cmp) -> str:
                         f"tight growth {sc.bounds.growth}")
     for r in rows if names else []:      # (no closed loop finished: no figures)
         lines.append(f"{r:24s}" + "".join(f"{rep['designs'][n][r]:14.4g}" for n in names))
+    if rep["nlp_transitions"] is not None:
+        lines.append(f"nlp transitions: {rep['nlp_transitions']}")
     if rep.get("nlp_over_smootherstep_on_path"):
         lines.append(f"nlp / smootherstep on-path share: "
                      f"{rep['nlp_over_smootherstep_on_path']:.3f}")

@@ -77,6 +77,9 @@ class Comparison:
         ``on_failure="fallback"``: ``"nlp closed loop"`` (a switch where nothing certified
         was left to fly) or ``"nlp offline"`` (neither design certifies an offline plan).
         Everything else that completed is kept.
+    nlp_transitions : str or None
+        The NLP's family that ran (``options.transitions``, else the geometry's
+        :attr:`~planner.problem.Problem.default_transitions`); ``None`` without the NLP.
 
     Examples
     --------
@@ -96,6 +99,7 @@ class Comparison:
     seeds: list = field(default_factory=list)
     disturbance: str = "uniform"
     failures: dict = field(default_factory=dict)
+    nlp_transitions: str | None = None
 
     @property
     def scenario(self):
@@ -112,6 +116,7 @@ class Comparison:
                                 "growth": pb.scenario.bounds.growth},
             "seeds": list(self.seeds),
             "nlp_limits": {"speed": self.limits.speed, "accel": self.limits.accel},
+            "nlp_transitions": self.nlp_transitions,
             "designs": {name: f.as_dict() for name, f in self.figures.items()},
             "per_run": {name: [f.as_dict() for f in per] for name, per in self.per_run.items()},
             "cycle_crossings": {name: [cycle_crossings(lg) for lg in logs]
@@ -225,6 +230,9 @@ def compare(problem, designs=DESIGNS, *, seeds=None, disturbance=None,
                  range(sc.simulation.seed, sc.simulation.seed + sc.simulation.runs))
     kind = disturbance or sc.disturbance.kind
     cmp = Comparison(pb, fair_limits(pb, None), seeds=seeds, disturbance=kind)
+    if "nlp" in designs:        # the family that runs (NlpPolicy and plan take the same)
+        cmp.nlp_transitions = (options.transitions if options is not None
+                               else pb.default_transitions)
     warn_route(pb)
     order = [d for d in ("smootherstep", "nlp") if d in designs]
     keep = options is not None and options.on_failure == "fallback"

@@ -213,7 +213,10 @@ def plan(scenario, design: str = "nlp", *, cycles: int | None = None,
         Number of excursions (default ``scenario.design.cycles``); the plan ends with the
         stable phase after the last one, so ``Plan.cycles`` has ``cycles + 1`` records.
     options : NlpOptions, optional
-        Bound method, sampling, solver options of the NLP.
+        Bound method, sampling, family and solver options of the NLP. Default: the
+        geometry's family (:attr:`~planner.problem.Problem.default_transitions`: the
+        ``"paper-blends"`` on a disk and a circle, else ``"optimal"``), the other fields at
+        their defaults.
     vmax, amax : float, optional
         Speed and acceleration limits (default: the scenario's).
     on_failure : {"error", "warn", "fallback"}, optional
@@ -249,8 +252,8 @@ def plan(scenario, design: str = "nlp", *, cycles: int | None = None,
     pb = as_problem(scenario)
     if design not in DESIGNS:
         raise ValueError(f"design = {design!r}: allowed: {', '.join(DESIGNS)}")
-    if options is None:        # a moving region is the optimal family's (planner.nlp)
-        options = NlpOptions(transitions="optimal") if pb.geometry.moving else NlpOptions()
+    if options is None:        # the geometry's family: optimal off the disk and circle
+        options = NlpOptions(transitions=pb.default_transitions)
     on_failure = options.on_failure if on_failure is None else on_failure
     if on_failure not in ON_FAILURE:
         raise ValueError(f"on_failure = {on_failure!r}: allowed: "
@@ -410,7 +413,9 @@ class PlaybackPolicy(Policy):
 
 
 def online_policy(design: str, **kw):
-    """A factory ``problem -> Policy`` for the simulator, by design name.
+    """A factory ``problem -> Policy`` for the simulator, by design name; the NLP's keywords
+    go to :class:`~planner.nlp.NlpPolicy`, and without ``options`` it plans with the
+    geometry's family (:attr:`~planner.problem.Problem.default_transitions`).
 
     Examples
     --------
@@ -420,5 +425,10 @@ def online_policy(design: str, **kw):
     if design == "smootherstep":
         return SmootherstepPolicy
     if design == "nlp":
-        return lambda pb: NlpPolicy(pb, **kw)
+        if kw.get("options") is not None:
+            return lambda pb: NlpPolicy(pb, **kw)
+        rest = {k: v for k, v in kw.items() if k != "options"}
+        # no options: the geometry's family (Problem.default_transitions)
+        return lambda pb: NlpPolicy(pb, NlpOptions(
+            transitions=as_problem(pb).default_transitions), **rest)
     raise ValueError(f"design = {design!r}: allowed: {', '.join(DESIGNS)}")

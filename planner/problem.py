@@ -134,6 +134,21 @@ class Problem:
             self.scenario.region.kind == "disk" and not self.geometry.moving
 
     @property
+    def default_transitions(self) -> str:
+        """The NLP's family when none is named (``options=None``, no ``--transitions``):
+        ``"paper-blends"`` where the blend families apply (:attr:`nlp_geometry`), else
+        ``"optimal"``, which takes any static or moving region and any path.
+
+        Examples
+        --------
+        >>> as_problem("paper-simulation").default_transitions
+        'paper-blends'
+        >>> [as_problem(n).default_transitions for n in ("mocap-rectangle", "carrier")]
+        ['optimal', 'optimal']
+        """
+        return "paper-blends" if self.nlp_geometry else "optimal"
+
+    @property
     def geometry_words(self) -> str:
         """``"a rectangle region and a waypoints path"``, ``"2 regions and ..."`` (messages).
 

@@ -102,15 +102,21 @@ def test_an_excursion_returns_to_the_region_nearest_its_end():
 
 
 @pytest.mark.slow
-def test_the_command_skips_the_nlp_design_off_a_disk_and_a_circle(tmp_path, capsys):
-    assert main(["mocap-rectangle", "--runs", "1", "--duration", "6", "--no-figures"]) == 0
-    err = capsys.readouterr().err
+def test_the_command_skips_a_named_blend_family_off_a_disk_and_a_circle(tmp_path, capsys):
+    """A blend family named off the disk and circle: with both designs the paper's runs alone,
+    said in a warning; with the NLP alone, one line and exit 2 (without the flag the NLP runs
+    the optimal family there: tests/test_optimal.py)."""
+    assert main(["mocap-rectangle", "--transitions", "paper-blends", "--runs", "1",
+                 "--duration", "6", "--no-figures"]) == 0
+    out, err = capsys.readouterr()
     assert ("skipped the NLP design: the NLP's paper-blends transitions handle a disk region "
             "and a circle path") in err
-    assert main(["two-zones", "--design", "nlp", "--out", str(tmp_path / "o")]) == 2
+    assert "nlp transitions" not in out and "smootherstep" in out
+    assert main(["two-zones", "--design", "nlp", "--transitions", "quintic",
+                 "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith(
-        "optimize: --design nlp: the NLP's paper-blends transitions")
+        "optimize: --design nlp: the NLP's quintic transitions")
     assert not (tmp_path / "o").exists()
 
 

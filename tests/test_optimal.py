@@ -141,14 +141,69 @@ def test_the_online_policy_flies_certified_plans_without_violations():
 @pytest.mark.slow
 def test_a_region_too_small_for_the_initial_errors_is_infeasible_with_its_numbers(tmp_path,
                                                                                   capsys):
+    """two-zones, the NLP alone with its default family (the optimal one, no flag)."""
     out = tmp_path / "o"
-    assert main(["two-zones", "--design", "nlp", "--transitions", "optimal", "--runs", "1",
+    assert main(["two-zones", "--design", "nlp", "--runs", "1",
                  "--no-figures", "--out", str(out)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and ("cannot be certified inside F from the initial errors "
                               "||e1(0)|| = ||xhat0 - x_d(0)|| = 1.288") in err[0]
     assert "deepest point (depth 0.55 m)" in err[0] and not out.exists()
     assert "the plan starts its reference at x_d(0) = [" in err[0] and "system.x0" in err[0]
+
+
+@pytest.mark.slow
+def test_a_start_that_no_design_certifies_is_bad_input_and_the_paper_run_is_kept(tmp_path,
+                                                                                 capsys):
+    """two-zones with both designs, the command's default: the NLP runs the optimal family
+    (no flag), and a bound proves that no plan certifies from the initial errors, even held
+    at the deepest point. The paper design's plan from the same errors fails its certificate
+    too (condition 2), so no design certifies this start: it is the input's (exit 2, the
+    paper design's run written, the NLP's reason naming the keys to set), not a solver
+    failure (exit 3) and not a fallback (there is nothing certified to fall back to; where
+    the paper design certifies, the NLP falls back: tests/test_fallbacks.py)."""
+    import json
+
+    from planner.certificate import Condition
+    from planner.plan import plan
+    from planner.policy import UncertifiedPlanWarning
+
+    with pytest.warns(UncertifiedPlanWarning):
+        paper = plan("two-zones", "smootherstep")
+    assert paper.certificate.failures[0].condition == Condition.STABLE_INSIDE
+    rep = tmp_path / "r.json"
+    assert main(["two-zones", "--runs", "1", "--duration", "2", "--no-figures",
+                 "--report", str(rep)]) == 2
+    cap = capsys.readouterr()
+    last = cap.err.strip().splitlines()[-1]
+    assert last.startswith("optimize: infeasible scenario: nlp closed loop: the state cannot "
+                           "be certified inside F from the initial errors ||e1(0)|| = ")
+    assert "even at the deepest point (depth 0.55 m)" in last and "system.x0" in last
+    assert last.endswith("; the rest written")
+    assert "nlp transitions: optimal" in cap.out
+    r = json.loads(rep.read_text())
+    assert r["nlp_transitions"] == "optimal" and list(r["designs"]) == ["smootherstep"]
+    assert r["designs"]["smootherstep"]["violations"] == 0
+    assert list(r["failures"]) == ["nlp closed loop"]
+
+
+@pytest.mark.slow   # 1 s: every built-in compiled (the quick tier: Problem's doctest)
+def test_without_options_the_nlp_takes_the_geometrys_family():
+    """The blend families on a static disk and a circle, the optimal family on every other
+    built-in (a rectangle, two regions, a moving region): what plan, compare, online_policy
+    and optimize run when no family is named."""
+    from planner.plan import online_policy
+    from planner.scenario import BUILTIN_SCENARIOS
+
+    family = {n: as_problem(n).default_transitions for n in BUILTIN_SCENARIOS}
+    assert family == {"paper-simulation": "paper-blends", "paper-experiment": "paper-blends",
+                      "mocap-rectangle": "optimal", "two-zones": "optimal",
+                      "rotating-current": "paper-blends", "double-gyre": "paper-blends",
+                      "carrier": "optimal", "convoy": "optimal"}
+    for name in ("mocap-rectangle", "carrier"):
+        pol = online_policy("nlp", vmax=5.0, amax=30.0)(name)
+        assert isinstance(pol, PlanePolicy) and pol.options.transitions == "optimal"
+    assert as_problem("mocap-rectangle").family_error(family["mocap-rectangle"]) is None
 
 
 def test_remeasure_takes_the_optimal_family():

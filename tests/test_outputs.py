@@ -220,9 +220,15 @@ def test_unusable_output_paths_are_refused_before_running(tmp_path, monkeypatch,
 
 
 def test_no_solver_output_without_verbose(small, tmp_path, capfd):
+    import json
+
     assert main([str(small), "--design", "nlp", "--out", str(tmp_path / "a"), *RUN]) == 0
     quiet = capfd.readouterr()
     assert "EXIT:" not in quiet.out + quiet.err and quiet.err == ""
+    # the family that ran, named (a disk and a circle: the paper's blends, the default there)
+    assert "\nnlp transitions: paper-blends\n" in quiet.out
+    rep = json.loads((tmp_path / "a" / "report.json").read_text())
+    assert rep["nlp_transitions"] == "paper-blends"
 
 
 @pytest.mark.slow   # 4-8 s: the verbose solver options are programs of their own

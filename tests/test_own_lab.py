@@ -74,6 +74,7 @@ def test_both_designs_from_the_command_line(lab):
     r = _optimize(line.strip(), lab, duration=2)
     assert r.returncode == 0, r.stderr
     assert "offline nlp plan: certified=True" in r.stdout
+    assert "nlp transitions: optimal" in r.stdout       # no flag: the geometry's family
     assert "offline smootherstep plan: certified=False" in r.stdout
     assert "smootherstep offline plan is not certified: condition 2" in r.stderr
     out = lab / "lab-out"
@@ -101,5 +102,8 @@ def test_the_certificate_the_plot_and_the_files_from_python(lab, capsys):
     assert (lab / "lab-nlp.png").read_bytes()[:4] == b"\x89PNG"
     assert json.loads((lab / "lab-nlp.json").read_text())["design"] == "nlp"
     assert scope["run"].violations == 0
+    from planner.nlp.plane_plans import PlanePolicy
+
+    assert isinstance(scope["logs"][0].policy, PlanePolicy)   # no options: the optimal family
     printed = capsys.readouterr().out
     assert "not in the file: the reference's start x_d(0)" in printed

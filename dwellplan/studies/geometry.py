@@ -22,59 +22,71 @@ __all__ = [
 
 def nlp_geometry_rows(names, *, seeds=(0,), duration: float | None = None,
                       disturbance: str | None = None, options=None) -> list[dict]:
-    """Both designs online on each scenario, the NLP with its ``"optimal"`` transitions (any
-    geometry), at the smootherstep design's own peaks (:func:`dwellplan.report.compare`).
+    """Both designs online on each scenario, the NLP with the geometry's family
+    (:attr:`~planner.problem.Problem.default_transitions`, what ``optimize`` runs: the
+    ``"optimal"`` one off the disk and circle) and ``on_failure="fallback"`` unless
+    ``options``, at the smootherstep design's own peaks (:func:`dwellplan.report.compare`).
 
     Returns
     -------
     list of dict
-        One row per scenario: ``scenario``, both designs' ``on-path share``, ``tracked
-        share`` (the vehicle within ``design.tolerance`` of the path) and ``violations``,
-        the NLP's ``certified`` (every plan it flew passed the certificate) and ``solve ms``
-        (median), and ``infeasible``: the one-line reason when no certified
-        plan exists (the typed :class:`~planner.policy.PlanningError`), else ``""``.
+        One row per scenario: ``scenario``, the NLP's ``family``, both designs' ``on-path
+        share``, ``tracked share`` (the vehicle within ``design.tolerance`` of the path) and
+        ``violations``, the NLP's ``fallbacks`` (switches flown by the safety net),
+        ``certified`` (every plan it flew passed the certificate) and ``solve ms`` (median),
+        and ``infeasible``: the one-line reason when no certified plan exists (the typed
+        :class:`~planner.policy.PlanningError`), else ``""``.
 
     Examples
     --------
     >>> row, = nlp_geometry_rows(["two-zones"], duration=1.0)
-    >>> row["infeasible"].startswith("the state cannot be certified inside F")
-    True
+    >>> row["family"], row["infeasible"].startswith("the state cannot be certified inside F")
+    ('optimal', True)
     """
     from planner.nlp import NlpOptions
 
     from ..report import compare
 
-    options = options or NlpOptions(transitions="optimal")
     rows = []
     for name in names:
-        row = {"scenario": name}
+        pb = as_problem(name)
+        opts = options or NlpOptions(transitions=pb.default_transitions, on_failure="fallback")
+        row = {"scenario": name, "family": opts.transitions}
         try:
-            cmp = compare(name, seeds=list(seeds), duration=duration, disturbance=disturbance,
-                          offline=False, options=options)
+            cmp = compare(pb, seeds=list(seeds), duration=duration, disturbance=disturbance,
+                          offline=False, options=opts)
         except PlanningError as exc:
             if exc.kind != "infeasible":
                 raise
-            ss = montecarlo(name, online_policy("smootherstep"), list(seeds),
+            ss = montecarlo(pb, online_policy("smootherstep"), list(seeds),
                             duration=duration, disturbance=disturbance, progress=False)
-            f = ss.average()
-            rows.append({**row, "smootherstep on-path share": f.on_path_share,
-                         "smootherstep tracked share": f.tracked_share,
-                         "smootherstep violations": f.violations,
-                         "nlp on-path share": math.nan, "nlp tracked share": math.nan,
-                         "nlp violations": math.nan,
-                         "certified": False, "solve ms": math.nan,
-                         "infeasible": str(exc).split(" [")[0]})
+            rows.append(_nlp_row(row, ss.average(), None, exc))
             continue
-        fs, fn = cmp.figures["smootherstep"], cmp.figures["nlp"]
-        certified = all(c.passed for log in cmp.logs["nlp"] for c in log.policy.certificates)
-        rows.append({**row, "smootherstep on-path share": fs.on_path_share,
-                     "smootherstep tracked share": fs.tracked_share,
-                     "smootherstep violations": fs.violations,
-                     "nlp on-path share": fn.on_path_share,
-                     "nlp tracked share": fn.tracked_share, "nlp violations": fn.violations,
-                     "certified": certified, "solve ms": fn.solve_ms_median,
-                     "infeasible": ""})
+        failed = cmp.failures.get("nlp closed loop")
+        if failed is not None and failed.kind != "infeasible":
+            raise failed
+        fn = None if failed is not None else cmp.figures["nlp"]
+        row = _nlp_row(row, cmp.figures["smootherstep"], fn, failed)
+        if fn is not None:
+            row["certified"] = all(c.passed for log in cmp.logs["nlp"]
+                                   for c in log.policy.certificates)
+        rows.append(row)
     return rows
+
+
+def _nlp_row(row, fs, fn, infeasible) -> dict:
+    """A row of :func:`nlp_geometry_rows` from both designs' figures (``fn`` ``None``: the
+    NLP found the scenario infeasible, ``infeasible`` its error)."""
+    nan = math.nan
+    return {**row, "smootherstep on-path share": fs.on_path_share,
+            "smootherstep tracked share": fs.tracked_share,
+            "smootherstep violations": fs.violations,
+            "nlp on-path share": fn.on_path_share if fn else nan,
+            "nlp tracked share": fn.tracked_share if fn else nan,
+            "nlp violations": fn.violations if fn else nan,
+            "fallbacks": fn.fallbacks if fn else nan, "certified": False,
+            "solve ms": fn.solve_ms_median if fn else nan,
+            "infeasible": str(infeasible).split(" [")[0] if infeasible is not None else ""}
 
 
 def geometry_rows(names, *, seeds=range(3), duration: float | None = None) -> list[dict]:

@@ -36,15 +36,17 @@ def plan_offline(problem, *, cycles=None, options=None, vmax=None, amax=None,
     """The offline NLP plan of the family ``options.transitions``: the blend families'
     (:func:`planner.nlp.offline.plan_offline`) or the ``"optimal"`` one's
     (:func:`planner.nlp.plane_plans.plan_offline_plane`); the same arguments and result.
+    Without ``options``, the geometry's family
+    (:attr:`~planner.problem.Problem.default_transitions`).
 
     Examples
     --------
     >>> plan_offline("paper-simulation", cycles=2, vmax=5.5, amax=38.0).certificate.passed
     True
     """
-    if options is None and as_problem(problem).geometry.moving:
-        options = NlpOptions(transitions="optimal")     # a moving region's only family
-    family = options.transitions if options is not None else NlpOptions().transitions
+    if options is None:         # the geometry's family: optimal off the disk and circle
+        options = NlpOptions(transitions=as_problem(problem).default_transitions)
+    family = options.transitions
     refusal = as_problem(problem).family_error(family)
     if refusal is not None:
         raise ScenarioError(refusal)
