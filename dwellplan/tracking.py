@@ -193,7 +193,7 @@ def tracking_targets(problem, disturbance: str = "uniform", *, seeds=range(20),
     pb = as_problem(problem)
     tol = pb.design.tolerance if tol is None else float(tol)
     seeds = list(seeds)
-    options = options or NlpOptions()
+    options = options or NlpOptions(transitions=pb.default_transitions)
     first = seeds[:chunk]
     base = simulate(pb, SmootherstepPolicy, seeds=first, disturbance="uniform",
                     duration=duration)
@@ -288,7 +288,9 @@ def main(argv=None) -> int:
     ap.add_argument("--tolerance", type=float, default=None, help="metres (default: the "
                                                                   "scenario's)")
     ap.add_argument("--duration", type=float, default=None, help="mission time (s)")
-    ap.add_argument("--transitions", default="paper-blends", choices=TRANSITIONS)
+    ap.add_argument("--transitions", default=None, choices=TRANSITIONS,
+                    help="the NLP's family (default: the geometry's, paper-blends on a static "
+                         "disk and a circle, else optimal)")
     ap.add_argument("--remeasure", type=float, default=None)
     ap.add_argument("--on-failure", default="error", choices=("error", "warn", "fallback"),
                     help="the NLP's on_failure (warn: fly the rest of the plan certified at "
@@ -306,6 +308,8 @@ def main(argv=None) -> int:
     names = {"smootherstep": DESIGNS[0], "on-path": DESIGNS[1], "worst-case": DESIGNS[2],
              "learned": DESIGNS[3]}
     designs = DESIGNS if args.designs is None else [names[d] for d in args.designs]
+    if args.transitions is None:
+        args.transitions = as_problem(args.scenario).default_transitions
     options = NlpOptions(transitions=args.transitions, remeasure=args.remeasure,
                          on_failure=args.on_failure)
     rows, learned = tracking_targets(args.scenario, args.disturbance, seeds=range(args.seeds),

@@ -56,6 +56,13 @@ def test_readme_geometry_file_loads_with_a_cushion_fitted_to_it(tmp_path):
     assert sc.design.cushion == pytest.approx(0.63)
     command = [b for b in _blocks("bash") if "my-ellipse.toml" in b]
     assert command and command[0].startswith("optimize my-ellipse.toml")
+    # both designs, no family named: the NLP takes the optimal family, the default off a disk
+    # and a circle (the README's numbers: that command's run)
+    assert "--transitions" not in command[0] and "--design" not in command[0]
+    from planner.problem import as_problem
+
+    assert as_problem(sc).default_transitions == "optimal"
+    assert "the flag is still needed" not in README.read_text()
 
 
 def test_every_python_and_toml_block_of_the_docs_is_run_by_a_test():
