@@ -143,8 +143,8 @@ class Problem:
         --------
         >>> as_problem("paper-simulation").default_transitions
         'paper-blends'
-        >>> [as_problem(n).default_transitions for n in ("mocap-rectangle", "carrier")]
-        ['optimal', 'optimal']
+        >>> as_problem("mocap-rectangle").default_transitions
+        'optimal'
         """
         return "paper-blends" if self.nlp_geometry else "optimal"
 
