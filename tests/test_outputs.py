@@ -317,3 +317,23 @@ def test_cli_a_starved_nlp_falls_back_and_writes_what_finished(small, tmp_path, 
     assert rep["designs"]["nlp"]["fallbacks"] == 2 and rep["designs"]["smootherstep"][
         "fallbacks"] == 0
     assert rep["failures"]["nlp offline"].startswith("neither design certifies")
+
+
+def test_the_fallback_note_counts_the_warnings_when_the_closed_loop_stopped():
+    """A closed loop that stopped (no figures) after flying a fallback: the note counts the
+    fallback warnings, not the runs' figures (it said "0 switch(es) in 0 of 0 run(s)")."""
+    import warnings
+    from types import SimpleNamespace
+
+    from dwellplan.cli import _fallback_notes
+    from planner.nlp.fallback import FallbackWarning
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        warnings.warn("t = 0.000 s: no certified NLP stable plan", FallbackWarning)
+    stopped = SimpleNamespace(per_run={}, logs={})
+    note, = _fallback_notes(stopped, caught)
+    assert note.startswith("the NLP found no certified plan at 1 switch(es) before its closed "
+                           "loop stopped and flew a certified fallback there")
+    assert note.endswith("first: t = 0.000 s: no certified NLP stable plan")
+    assert _fallback_notes(stopped, []) == []
