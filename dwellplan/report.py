@@ -204,7 +204,8 @@ def compare(problem, designs=DESIGNS, *, seeds=None, disturbance=None,
     The NLP's limits are the scenario's, else :func:`like_for_like_limits`: the smootherstep
     design's peaks over its closed loop on the fixed seeds :data:`LIMIT_SEEDS`, so that each
     run depends only on the scenario, the options and its seed. ``options``
-    (:class:`~planner.nlp.NlpOptions`)
+    (:class:`~planner.nlp.NlpOptions`; default: the geometry's family,
+    :attr:`~planner.problem.Problem.default_transitions`, the others at their defaults)
     go to the NLP's online policy and offline plan alike (for example solver output with
     ``NlpOptions(solver_options={"ipopt.print_level": 5})``). With
     ``options.on_failure = "warn"`` a run whose NLP finds no certified plan goes on with the
