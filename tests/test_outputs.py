@@ -220,9 +220,15 @@ def test_unusable_output_paths_are_refused_before_running(tmp_path, monkeypatch,
 
 
 def test_no_solver_output_without_verbose(small, tmp_path, capfd):
+    import json
+
     assert main([str(small), "--design", "nlp", "--out", str(tmp_path / "a"), *RUN]) == 0
     quiet = capfd.readouterr()
     assert "EXIT:" not in quiet.out + quiet.err and quiet.err == ""
+    # the family that ran, named (a disk and a circle: the paper's blends, the default there)
+    assert "\nnlp transitions: paper-blends\n" in quiet.out
+    rep = json.loads((tmp_path / "a" / "report.json").read_text())
+    assert rep["nlp_transitions"] == "paper-blends"
 
 
 @pytest.mark.slow   # 4-8 s: the verbose solver options are programs of their own
@@ -311,3 +317,23 @@ def test_cli_a_starved_nlp_falls_back_and_writes_what_finished(small, tmp_path, 
     assert rep["designs"]["nlp"]["fallbacks"] == 2 and rep["designs"]["smootherstep"][
         "fallbacks"] == 0
     assert rep["failures"]["nlp offline"].startswith("neither design certifies")
+
+
+def test_the_fallback_note_counts_the_warnings_when_the_closed_loop_stopped():
+    """A closed loop that stopped (no figures) after flying a fallback: the note counts the
+    fallback warnings, not the runs' figures (it said "0 switch(es) in 0 of 0 run(s)")."""
+    import warnings
+    from types import SimpleNamespace
+
+    from dwellplan.cli import _fallback_notes
+    from planner.nlp.fallback import FallbackWarning
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        warnings.warn("t = 0.000 s: no certified NLP stable plan", FallbackWarning)
+    stopped = SimpleNamespace(per_run={}, logs={})
+    note, = _fallback_notes(stopped, caught)
+    assert note.startswith("the NLP found no certified plan at 1 switch(es) before its closed "
+                           "loop stopped and flew a certified fallback there")
+    assert note.endswith("first: t = 0.000 s: no certified NLP stable plan")
+    assert _fallback_notes(stopped, []) == []
