@@ -43,9 +43,16 @@ def test_replan_optimal_solves_warm_at_the_closed_loops_exits():
 
 
 @pytest.mark.slow
-def test_replan_optimal_reports_an_infeasible_start():
-    """two-zones starts where no certified plan exists: its typed one-line reason."""
-    res = suite.replan_optimal(scenario="two-zones", solves=1, cold=0, duration=4.0)
+def test_replan_optimal_reports_an_infeasible_start(tmp_path):
+    """two-zones from a start where no certified plan exists (heading 0 against the path's
+    pi/2, two-zones' start before it moved to x_d(0)): its typed one-line reason."""
+    from planner import load_scenario
+    from planner.scenario import scenario_to_toml
+
+    far = tmp_path / "far.toml"
+    far.write_text(scenario_to_toml(load_scenario("two-zones").replace(
+        {"system.x0": (-2.0, 0.1, 0.0), "system.xhat0": (-1.9, 0.2, 0.3)})))
+    res = suite.replan_optimal(scenario=str(far), solves=1, cold=0, duration=4.0)
     assert res["infeasible"].startswith("the state cannot be certified inside F")
 
 

@@ -249,3 +249,19 @@ def test_certificate_margins_hold_between_samples(name, design):
         a, b = getattr(coarse.margins, key), getattr(fine.margins, key)
         assert a == b == math.inf or a <= b + slack, (key, a, b)
     assert fine.margins.crossing > 0 and coarse.margins.crossing > 0
+
+
+def test_two_zones_starts_at_its_reference_with_a_small_estimate_error():
+    """two-zones' start is the default of a file with its own geometry: ``x0 = x_d(0)`` (its
+    heading along the path) and ``xhat0`` 0.1 m off on each position component. From its old
+    start (heading 0 against pi/2, ||e1(0)|| = 1.288) no design certifies a plan
+    (tests/test_optimal.py keeps that case)."""
+    from planner.problem import as_problem
+    from planner.reference import START_ERROR
+
+    sc = planner.load_scenario("two-zones")
+    pb = as_problem(sc)
+    assert np.allclose(sc.system.x0, pb.reference_start, atol=1e-12)
+    assert np.allclose(np.subtract(sc.system.xhat0, sc.system.x0), [START_ERROR, START_ERROR, 0])
+    E1, E2 = pb.initial_errors(pb.reference_start)
+    assert (E1, E2) == pytest.approx((START_ERROR * 2 ** 0.5, START_ERROR * 2 ** 0.5))

@@ -4,6 +4,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
+import planner
 from dwellplan.cli import main
 from planner.certificate import certify
 from planner.kinematics import curve_state, jerk_piece
@@ -138,12 +139,24 @@ def test_the_online_policy_flies_certified_plans_without_violations():
     assert any(s.curve is not None for s in pol.reference.segments)
 
 
+def _far_two_zones(tmp_path):
+    """two-zones from its start before it moved to x_d(0): heading 0 against the path's pi/2,
+    ||e1(0)|| = 1.288 (no design certifies a plan from there)."""
+    from planner.scenario import scenario_to_toml
+
+    far = tmp_path / "far.toml"
+    far.write_text(scenario_to_toml(planner.load_scenario("two-zones").replace(
+        {"system.x0": (-2.0, 0.1, 0.0), "system.xhat0": (-1.9, 0.2, 0.3)})))
+    return far
+
+
 @pytest.mark.slow
 def test_a_region_too_small_for_the_initial_errors_is_infeasible_with_its_numbers(tmp_path,
                                                                                   capsys):
-    """two-zones, the NLP alone with its default family (the optimal one, no flag)."""
+    """two-zones from a far start, the NLP alone with its default family (the optimal one,
+    no flag)."""
     out = tmp_path / "o"
-    assert main(["two-zones", "--design", "nlp", "--runs", "1",
+    assert main([str(_far_two_zones(tmp_path)), "--design", "nlp", "--runs", "1",
                  "--no-figures", "--out", str(out)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and ("cannot be certified inside F from the initial errors "
@@ -155,7 +168,8 @@ def test_a_region_too_small_for_the_initial_errors_is_infeasible_with_its_number
 @pytest.mark.slow
 def test_a_start_that_no_design_certifies_is_bad_input_and_the_paper_run_is_kept(tmp_path,
                                                                                  capsys):
-    """two-zones with both designs, the command's default: the NLP runs the optimal family
+    """two-zones from a far start with both designs, the command's default: the NLP runs the
+    optimal family
     (no flag), and a bound proves that no plan certifies from the initial errors, even held
     at the deepest point. The paper design's plan from the same errors fails its certificate
     too (condition 2), so no design certifies this start: it is the input's (exit 2, the
@@ -168,11 +182,12 @@ def test_a_start_that_no_design_certifies_is_bad_input_and_the_paper_run_is_kept
     from planner.plan import plan
     from planner.policy import UncertifiedPlanWarning
 
+    far = _far_two_zones(tmp_path)
     with pytest.warns(UncertifiedPlanWarning):
-        paper = plan("two-zones", "smootherstep")
+        paper = plan(planner.load_scenario(far), "smootherstep")
     assert paper.certificate.failures[0].condition == Condition.STABLE_INSIDE
     rep = tmp_path / "r.json"
-    assert main(["two-zones", "--runs", "1", "--duration", "2", "--no-figures",
+    assert main([str(far), "--runs", "1", "--duration", "2", "--no-figures",
                  "--report", str(rep)]) == 2
     cap = capsys.readouterr()
     last = cap.err.strip().splitlines()[-1]

@@ -69,7 +69,10 @@ def two_zones() -> Scenario:
     """
     return Scenario(
         name="two-zones",
-        system=System(x0=(-2.0, 0.1, 0.0), xhat0=(-1.9, 0.2, 0.3)),
+        # the reference's start x_d(0) (the anchor at the cushion, heading along the path),
+        # the estimate 0.1 m off on each position component: from the old start, heading 0
+        # against the path's pi/2 (||e1(0)|| = 1.288), no design certifies a plan
+        system=System(x0=(-1.97, 0.0, math.pi / 2), xhat0=(-1.87, 0.1, math.pi / 2)),
         region=(Region(kind="disk", center=(-2.1, 0.0), radius=0.55),
                 Region(kind="ellipse", center=(2.1, 0.0), semi_axes=(0.6, 0.45),
                        angle=0.3)),
