@@ -242,3 +242,12 @@ def test_the_optimal_family_plans_the_tracked_objective():
     assert worst.success and learned.success
     assert learned.phases[0].T2 > worst.phases[0].T2 + 0.2
     assert learned.share > worst.share
+
+
+def test_the_policy_without_options_takes_the_geometrys_family():
+    """``NlpPolicy(problem)`` with no options: the optimal family's policy wherever the blend
+    families do not apply, as ``optimize`` and ``plan`` (``Problem.default_transitions``)."""
+    assert isinstance(NlpPolicy("mocap-rectangle"), PlanePolicy)
+    assert isinstance(NlpPolicy("carrier"), PlanePolicy)
+    pol = NlpPolicy("paper-simulation")
+    assert not isinstance(pol, PlanePolicy) and pol.options.transitions == "paper-blends"

@@ -62,10 +62,10 @@ class NlpPolicy(Policy):
     safety_net = staticmethod(recover)
 
     def __new__(cls, problem=None, options: NlpOptions | None = None, **kw):
-        # the "optimal" family plans trajectories in the plane: its own policy (and the only
-        # family of a moving region, its default there)
+        # the "optimal" family plans trajectories in the plane: its own policy, and the
+        # default wherever the blend families do not apply (Problem.default_transitions)
         if cls is NlpPolicy and options is None and problem is not None and \
-                as_problem(problem).geometry.moving:
+                as_problem(problem).default_transitions == "optimal":
             options = NlpOptions(transitions="optimal")
         if cls is NlpPolicy and options is not None and options.transitions == "optimal":
             from .plane_plans import PlanePolicy
