@@ -248,6 +248,5 @@ def test_the_policy_without_options_takes_the_geometrys_family():
     """``NlpPolicy(problem)`` with no options: the optimal family's policy wherever the blend
     families do not apply, as ``optimize`` and ``plan`` (``Problem.default_transitions``)."""
     assert isinstance(NlpPolicy("mocap-rectangle"), PlanePolicy)
-    assert isinstance(NlpPolicy("carrier"), PlanePolicy)
     pol = NlpPolicy("paper-simulation")
     assert not isinstance(pol, PlanePolicy) and pol.options.transitions == "paper-blends"

@@ -127,8 +127,8 @@ def test_write_outputs_in_an_existing_folder_replaces_only_its_files(comparison,
 
 def test_cli_rename_failure_exits_2_and_leaves_nothing(small, tmp_path, fail_nth, capsys):
     out = tmp_path / "out"
-    fail_nth("replace", 2)
-    assert main([str(small), "--design", "nlp", "--out", str(out), *RUN]) == 2
+    fail_nth("replace", 2)          # the design is not the point: the paper's, the cheaper
+    assert main([str(small), "--design", "smootherstep", "--out", str(out), *RUN]) == 2
     err = capsys.readouterr().err.splitlines()
     assert len(err) == 1 and err[0].startswith("optimize: cannot write the outputs: ")
     assert err[0].endswith("; nothing written")

@@ -92,6 +92,8 @@ def test_the_nlp_plans_from_the_default_start(lab):
     assert planner.plan(sc, "nlp", cycles=1, options=opt).certificate.passed
 
 
+@pytest.mark.slow     # 3 s: the move to the deepest point and a solve first; quick sibling:
+#                       test_the_offline_nlp_names_the_start_on_the_papers_disk
 def test_the_nlp_names_the_start_when_it_cannot(lab):
     sc = planner.load_scenario(lab)
     opt = NlpOptions(transitions="optimal")
