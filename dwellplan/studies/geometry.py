@@ -39,8 +39,11 @@ def nlp_geometry_rows(names, *, seeds=(0,), duration: float | None = None,
 
     Examples
     --------
+    A 1 s mission: the NLP's limits are the paper design's peaks over it, too low for an
+    excursion, and the typed reason names the binding limit and the change that would do:
+
     >>> row, = nlp_geometry_rows(["two-zones"], duration=1.0)
-    >>> row["family"], row["infeasible"].startswith("the state cannot be certified inside F")
+    >>> row["family"], "the speed limit binds, short by" in row["infeasible"]
     ('optimal', True)
     """
     from planner.nlp import NlpOptions
