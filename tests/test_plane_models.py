@@ -358,3 +358,98 @@ def test_the_best_certified_alternative_feature_is_kept():
     assert out.solution.share == 0.60 and out.segments == [0.60]
     assert [a.outcome for a in out.attempts] == [Outcome.CERTIFIED, Outcome.NOT_CERTIFIED,
                                                  Outcome.CERTIFIED]
+
+
+# -- keeping out of the other members of a union ---------------------------------------------
+KEEP_OUT = [Disk((0.5, -0.3), 0.8)] + ELLIPSES + POLYGONS
+
+
+def _keep_out(model):
+    """The keeping-out rows as a function of their direction ``n``, ``p`` and ``D``."""
+    sink = _Sink()
+    p, D = ca.SX.sym("p", 2), ca.SX.sym("D")
+    rows = model.outside(sink, p, D)
+    (n, _, _), = sink.vars
+    return ca.Function("rows", [n, p, D], [ca.vertcat(*rows)])
+
+
+def _model(region):
+    return member_model(region).base
+
+
+@pytest.mark.parametrize("region", KEEP_OUT)
+def test_the_keeping_out_rows_are_exact_at_the_normal_and_conservative_elsewhere(region):
+    """``sd(p) = max_{|n| <= 1} min_i (n . p - h_i(n))`` outside a convex region: on a fine
+    grid of unit directions the best value is the region's own signed distance, and no
+    direction of the unit disk gives more (so the rows never let ``p`` closer than ``D``)."""
+    rng = np.random.default_rng(5)
+    model = _model(region)
+    lo, hi = np.array(region.bounding_box()).reshape(2, 2)
+    pts = rng.uniform(lo - 1.5, hi + 1.5, (30, 2))
+    sd = np.asarray(region.signed_distance(pts))
+    pts, sd = pts[sd > 0.02], sd[sd > 0.02]
+    ang = np.linspace(0.0, 2 * math.pi, 2001)
+    unit = np.column_stack([np.cos(ang), np.sin(ang)])
+    inner = rng.uniform(-1, 1, (400, 2))
+    inner = inner[np.hypot(inner[:, 0], inner[:, 1]) <= 1.0]
+    f = _keep_out(model)
+    for p, d in zip(pts, sd):
+        # rows are D - (n . p - h_i) after |n|^2 - 1: the value n . p - max_i h_i
+        val = lambda ns: -np.array(f(ns.T, p, 0.0))[1:].max(axis=0)    # noqa: E731
+        k = int(np.argmax(val(unit)))       # refined about the grid's best direction
+        fine = ang[k] + np.linspace(-4e-3, 4e-3, 4001)
+        best = val(np.column_stack([np.cos(fine), np.sin(fine)])).max()
+        assert abs(best - d) <= 4e-6 * max(1.0, d)      # the fine grid: 2e-6 rad
+        assert val(inner).max() <= d + 1e-9
+
+
+@pytest.mark.parametrize("region", KEEP_OUT)
+def test_the_keeping_out_guess_satisfies_the_rows_where_the_point_is_out_by_D(region):
+    rng = np.random.default_rng(6)
+    model = _model(region)
+    lo, hi = np.array(region.bounding_box()).reshape(2, 2)
+    pts = rng.uniform(lo - 1.0, hi + 1.0, (80, 2))
+    sd = np.asarray(region.signed_distance(pts))
+    pts, sd = pts[sd > 0.01], sd[sd > 0.01]
+    guess = model.keep_out.site_guess(pts, 0.999 * sd)
+    rows = np.array(_keep_out(model)(guess.T, pts.T, 0.999 * sd[None, :]))
+    assert rows.shape[1] == len(pts) and np.all(rows <= 1e-9)
+
+
+@pytest.mark.parametrize("region", KEEP_OUT)
+def test_the_keeping_out_rows_are_smooth(region):
+    sink = _Sink()
+    p, v = ca.SX.sym("p", 2), ca.SX.sym("v", 2)
+    rows = _model(region).outside(sink, p, ca.SX.sym("D"), v, 0.05)
+    assert _no_kinks(ca.vertcat(*rows))
+
+
+def test_a_constant_jerk_piece_crosses_a_line_by_at_most_the_keeping_out_sweep():
+    """Between the samples (``h / 2`` apart) the reference crosses a sample's separating line
+    ``n . x = const`` by at most ``delta |n . v| + 7 amax h^2 / 192``, ``delta = h / 4``, on a
+    piece of constant jerk whose end accelerations are within ``amax``
+    (:meth:`planner.nlp.plane.PlaneProgram._clear`); checked densely on random pieces, at the
+    knot and mid-piece samples both ways."""
+    rng = np.random.default_rng(8)
+    m = 4000
+    amax, h = rng.uniform(1.0, 40.0, m), rng.uniform(0.01, 0.3, m)
+
+    def turn():
+        t = rng.uniform(0, 2 * math.pi, m)
+        return np.stack([np.cos(t), np.sin(t)], 1)
+
+    a0 = (amax * rng.uniform(0, 1, m))[:, None] * turn()
+    a1 = (amax * rng.uniform(0, 1, m))[:, None] * turn()
+    p0, v0, n = rng.normal(0, 1, (m, 2)), rng.normal(0, 3, (m, 2)), turn()
+    j = (a1 - a0) / h[:, None]
+    at = lambda t: (p0 + v0 * t + a0 * t * t / 2 + j * t ** 3 / 6,            # noqa: E731
+                    v0 + a0 * t + j * t * t / 2)
+    worst = 0.0
+    for f in (0.0, 0.5, 1.0):            # the samples: a knot, the mid-piece, the next knot
+        ts = (f * h)[:, None]
+        xs, vs = (np.sum(n * z, axis=1)[:, None] for z in at(ts))
+        taus = np.clip(ts + np.linspace(-0.25, 0.25, 41)[None, :] * h[:, None], 0.0, h[:, None])
+        xt = np.stack([np.sum(n * at(taus[:, [k]])[0], axis=1) for k in range(41)], 1)
+        bound = h[:, None] / 4 * np.abs(vs) + 7 * (amax * h * h)[:, None] / 192
+        worst = max(worst, float(((xs - xt) / bound).max()))
+    assert worst <= 1.0 + 1e-12 and worst > 0.5      # sound, and not loose by a factor 2

@@ -257,11 +257,17 @@ class PlaneProgram:
             for expr in self._member_rows(member, p, D, ts):
                 self._con(expr, -ca.inf, 0.0, f"inside {tag}")
 
-    def _member_rows(self, member, p, D, t):
-        """Rows ``<= 0`` that put ``p`` inside ``member`` by ``D`` at ``t`` (its model's,
-        :mod:`planner.nlp.plane_models`); a site of lifted rows keeps them for :meth:`repair`."""
+    def _member_rows(self, member, p, D, t, outside=None):
+        """Rows ``<= 0`` that put ``p`` inside ``member`` by ``D`` at ``t`` (``outside = (v,
+        delta)``: out of it by ``D``, also ``delta`` before and after at the velocity ``v``),
+        its model's (:mod:`planner.nlp.plane_models`); a site of lifted rows keeps them for
+        :meth:`repair`."""
         n = len(self._sites)
-        rows = self.models[member].inside(self._lifter, p, D, t)
+        model = self.models[member]
+        if outside is None:
+            rows = model.inside(self._lifter, p, D, t)
+        else:
+            rows = model.outside(self._lifter, p, D, t, *outside)
         if len(self._sites) > n:
             model, q, Dq, sym = self._sites[-1]
             self._sites[-1] = (model, q, Dq, sym, ca.vertcat(*rows))
@@ -295,6 +301,25 @@ class PlaneProgram:
             gap = (sd * sd - reach * reach) / (2.0 * reach + 1e-9)
             self._con(rate + _GATE * relu(gap), 0.02, ca.inf, f"single crossing {tag}")
 
+    def _clear(self, member, samples, h, e1, e2, offset, tag, t0):
+        """A transition's samples (of the region ``member`` it leaves or enters) outside every
+        other member of ``F`` by the reach and the margin, between the samples too.
+
+        The samples (knots and mid-pieces) are ``h / 2`` apart, so every time is within
+        ``delta = h / 4`` of one, where the reach is at most its value ``delta`` later (it
+        grows) and the reference has crossed the sample's separating line by at most
+        ``delta |n . v| + 7 amax h^2 / 192`` (a piece's jerk is at most ``2 amax / h``:
+        ``amax delta^2 / 2 + (2 amax / h) delta^3 / 6``)."""
+        others = [j for j in range(len(self.models)) if j != member]
+        delta = 0.25 * h
+        amax = self.params[10]
+        for tau, p, v in samples if others else ():
+            D = (self.bm.reach(*self.bm.grow(e1, e2, offset + tau + delta))
+                 + self.options.margin + 7.0 / 192.0 * amax * h * h)
+            for j in others:
+                for expr in self._member_rows(j, p, D, t0 + offset + tau, outside=(v, delta)):
+                    self._con(expr, -ca.inf, 0.0, f"clear {tag}")
+
     def _lift(self, k, t, e1, e2):
         tv = self._var(f"t{k + 1}", -ca.inf, ca.inf)
         e1v = self._var(f"E1_{k + 1}", -ca.inf, ca.inf)
@@ -323,9 +348,13 @@ class PlaneProgram:
             E1p, E2p = bm.grow(e1, e2, T1 + r * T2)
             self._con(path.sd(t + T1 + r * T2) - bm.reach(E1p, E2p), opt.margin, ca.inf,
                       f"outside {tag}")
-        # condition 6 in both transitions
+        # condition 6 in both transitions, and clear of the union's other members (a state
+        # in the reach there would cross into F the wrong way)
         self._crossing(m_out, S1, e1, e2, 0.0, True, f"{tag} exit", t)
         self._crossing(m_back, S3, e1, e2, T1 + T2, False, f"{tag} return", t)
+        for m, samples, h, offset, name in ((m_out, S1, h1, 0.0, "exit"),
+                                            (m_back, S3, h3, T1 + T2, "return")):
+            self._clear(m, samples, h, e1, e2, offset, f"{tag} {name}", t)
         # conditions 1 and 3 at its end
         e1n, e2n = bm.grow(e1, e2, Tx)
         self._con(bm.V(e1n, e2n) / pb.V_M, -ca.inf, 1.0 - opt.v_margin, f"V_M {tag}")

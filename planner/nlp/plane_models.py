@@ -17,6 +17,14 @@ Each member of ``F`` gives the program two things (:mod:`planner.nlp.plane`):
     cubic in ``nu``; scaled by the minor semi-axis). ``nu`` is kept ``NU_GAP`` below
     ``1/q_max``: conservative there only.
 
+- **keeping out** ``sd(p) >= D`` (an excursion's transitions clear of the other members of a
+  union), lifted by the support function ``h``: a direction ``n`` with ``|n|^2 <= 1`` and
+  ``n . p - h(n) >= D``. For a convex region ``sd(p) = max_{|n| <= 1} (n . p - h(n))`` outside
+  it, so the rows are exact at the outward normal of the closest point and conservative
+  elsewhere; ``h`` is ``n . c + R`` on a disk (``R |n| <= R``), ``n . c + sqrt(n' M n)`` on an
+  ellipse (``M`` its shape matrix), ``max_i n . W_i + rho`` on a rounded polygon (``W_i`` its
+  arcs' centres): one smooth row per term, no max in the graph;
+
 - **condition 6's model** of the boundary near a sample (:meth:`crossing`): a signed distance
   for the band's gate and the range of the normal speeds ``nu(b) . v`` over the boundary points
   ``b`` within the reach. A polygon's is that of one boundary feature per transition (an edge
@@ -41,7 +49,7 @@ import numpy as np
 from ..motion import MovingRegion
 from ..regions import Disk, Ellipse
 
-__all__ = ["FEATURE", "R_MIN", "NU_GAP", "MemberModel", "DiskModel", "EllipseModel",
+__all__ = ["FEATURE", "R_MIN", "NU_GAP", "MemberModel", "KeepOut", "DiskModel", "EllipseModel",
            "PolygonModel", "MovingModel", "member_model", "saturation", "normal_range"]
 
 FEATURE = 14
@@ -116,6 +124,55 @@ class MemberModel:
         the site's point ``p`` (``(n, 2)``) is inside by ``D`` (``(n,)``); ``None``: none."""
         return None
 
+    def support_terms(self, n) -> list:
+        """Expressions whose largest bounds the support function ``h(n)`` for ``|n| <= 1``,
+        exactly at ``|n| = 1``."""
+        raise NotImplementedError
+
+    def outside(self, lift, p, D, v=None, delta=0.0):
+        """Rows ``<= 0`` that put ``p`` outside the region by ``D`` (:class:`KeepOut`): a
+        lifted direction ``n``, ``|n|^2 <= 1``, and ``D - (n . p - h) <= 0`` per support term.
+
+        With a velocity ``v`` the half-plane ``n . x >= h + D`` must also hold ``delta``
+        before and after: ``D`` grows by ``delta |n . v|`` (the motion across the separating
+        line; the caller adds the acceleration's share)."""
+        n = lift("lift n", 2, -1.0, 1.0)
+        lift.site(self.keep_out, p, D, (n,))
+        if v is not None:
+            D = D + delta * _abs(ca.dot(n, v), 1e-6)
+        return [ca.sumsqr(n) - 1.0] + [D - (ca.dot(n, p) - h) for h in self.support_terms(n)]
+
+    @property
+    def keep_out(self) -> "KeepOut":
+        """The start's guess of the keeping-out rows' direction (one object per model)."""
+        if "_keep_out" not in self.__dict__:
+            self._keep_out = KeepOut(self.region)
+        return self._keep_out
+
+
+class KeepOut:
+    """The keeping-out rows' site guess: ``n`` the outward unit normal at the region's closest
+    point to ``p`` (from the deepest point where ``p`` is inside), which makes the rows hold
+    wherever ``sd(p) >= D``.
+
+    Examples
+    --------
+    >>> KeepOut(Disk((0.0, 0.0), 1.0)).site_guess([[3.0, 4.0]], [0.5]).round(6).tolist()
+    [[0.6, 0.8]]
+    """
+
+    def __init__(self, region):
+        self.region = region
+
+    def site_guess(self, p, D):
+        p = np.atleast_2d(np.asarray(p, float))
+        away = p - self.region.closest_point(p)
+        inside = np.asarray(self.region.signed_distance(p)) <= 0
+        away[inside] = p[inside] - np.asarray(self.region.deepest_point, float)
+        norm = np.hypot(away[:, 0], away[:, 1])
+        return np.where(norm[:, None] > 1e-12, away / np.maximum(norm, 1e-12)[:, None],
+                        np.array([1.0, 0.0]))
+
 
 class DiskModel(MemberModel):
     """A disk: the smoothed distance from its centre; condition 6 about its centre."""
@@ -127,6 +184,9 @@ class DiskModel(MemberModel):
 
     def inside(self, lift, p, D):
         return [ca.sqrt(ca.sumsqr(p - self.c) + _SMOOTH ** 2) - self.R + D]
+
+    def support_terms(self, n):
+        return [ca.dot(n, self.c) + self.R]
 
     def crossing(self, p, v, reach, F):
         w = p - self.c
@@ -163,6 +223,11 @@ class EllipseModel(MemberModel):
         nu = lift("lift nu", 1, 1e-9, self.nu_max)
         lift.site(self, p, D, (nu,))
         return [-self.row(self._y(p), D / self.b, nu)]
+
+    def support_terms(self, n):
+        nl = ca.DM(self.R).T @ n
+        return [ca.dot(n, ca.DM(self.c))
+                + ca.sqrt((self.ax[0] * nl[0]) ** 2 + (self.ax[1] * nl[1]) ** 2 + 1e-12)]
 
     def site_guess(self, p, D):
         y = ((np.atleast_2d(p) - self.c) @ self.R / self.b).T[:, :, None]   # (2, n, 1)
@@ -206,6 +271,9 @@ class PolygonModel(MemberModel):
         rows.append((ca.sumsqr(p - q) - r * r) / (2.0 * max(self.rho, R_MIN)))
         rows.append(R_MIN - r)
         return rows
+
+    def support_terms(self, n):
+        return [ca.dot(n, ca.DM(w)) + self.rho for w in self.W]
 
     def site_guess(self, p, D):
         """``s`` the least the rows allow, ``q`` the farthest point towards ``p`` on the segment
@@ -305,6 +373,12 @@ class MovingModel:
     def inside(self, lift, p, D, t=None):
         return self.base.inside(lift, self.moving.to_body(p, t), D)
 
+    def outside(self, lift, p, D, t=None, v=None, delta=0.0):
+        if v is None:
+            return self.base.outside(lift, self.moving.to_body(p, t), D)
+        q, qd, _ = self.moving.state_to_body(p, v, ca.DM.zeros(2), t)
+        return self.base.outside(lift, q, D, qd, delta)
+
     def crossing(self, p, v, reach, F, t=None):
         q, qd, _ = self.moving.state_to_body(p, v, ca.DM.zeros(2), t)
         sd, lo, hi = self.base.crossing(q, qd, reach, F)
@@ -345,6 +419,9 @@ class _Static:
 
     def inside(self, lift, p, D, t=None):
         return self.base.inside(lift, p, D)
+
+    def outside(self, lift, p, D, t=None, v=None, delta=0.0):
+        return self.base.outside(lift, p, D, v, delta)
 
     def crossing(self, p, v, reach, F, t=None):
         return self.base.crossing(p, v, reach, F)
