@@ -19,6 +19,7 @@ from planner import nlp
 from planner.nlp import cache as program_cache
 from planner.plan import online_policy
 from sim import simulate
+from sim.metrics import TIMED
 from sim.montecarlo import montecarlo
 
 from .harness import Timing, repeat, timed
@@ -547,7 +548,7 @@ def montecarlo_distributed(*, runs: int = 1000, duration: float = 30.0, workers:
     def same(a, b):
         a, b = a.as_dict(), b.as_dict()
         return all(a[k] == b[k] or (math.isnan(a[k]) and math.isnan(b[k])) for k in a
-                   if k != "solve_ms_median")
+                   if k not in TIMED)
 
     def cluster_cpu(client, spawned):
         total = sum(t.user + t.system for t in client.run(os.times).values())

@@ -509,7 +509,7 @@ def _table(sc, cmp) -> str:
     names = list(rep["designs"])
     rows = ["on_path_share", "tracked_share", "certified_tracked_share", "avg_max_dwell_s",
             "avg_min_dwell_s", "out_in_ratio", "crossings_per_cycle", "max_V", "violations",
-            "fallbacks", "solve_ms_median"]
+            "fallbacks", "solve_ms_median", "solve_ms_p95"]
     lines = [f"{sc.name}: {len(cmp.seeds)} runs, disturbance {cmp.disturbance}, tolerance "
              f"{sc.design.tolerance:g} m, objective {sc.design.objective}"
              + (f" ({sc.design.error_model} error model)" if sc.design.objective == "tracked"

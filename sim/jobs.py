@@ -193,7 +193,8 @@ class RunFailure:
 
 @dataclass(frozen=True)
 class JobResult:
-    """What a job sends back: figures, never logs (a few hundred bytes a run).
+    """What a job sends back: figures, never logs (a few hundred bytes a run, and 8 bytes per
+    planning solve: :attr:`~sim.metrics.RunFigures.solve_times_ms`).
 
     Attributes
     ----------

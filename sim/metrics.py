@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import bisect
 import math
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -13,8 +13,8 @@ from planner.problem import as_problem
 from planner.records import ItemAccess
 from planner.reference import curve_sample, curve_table
 
-__all__ = ["FIGURES", "RunFigures", "Violations", "figures", "average", "average_figures",
-           "certified_tracked_time",
+__all__ = ["FIGURES", "TIMED", "SOLVE_PERCENTILE", "RunFigures", "Violations", "figures",
+           "average", "average_figures", "certified_tracked_time", "solve_times",
            "cycle_crossings", "crossings_per_cycle", "violations", "violations_of",
            "reference_peaks", "Tally", "figures_from_tally"]
 
@@ -49,11 +49,21 @@ class RunFigures(ItemAccess):
     peak_speed, peak_accel : float
         Continuous peaks of the reference's position part.
     solve_ms_median : float
-        Median planning time of the run's switches (ms).
+        Median planning time of the run's solves (ms): each switch's solve and its replans
+        (``ExcursionRecord.solve_ms`` and ``.replans`` of the schedule); 0 without any.
+        Averaged over runs (:func:`average`), the median of all the runs' solves pooled.
+    solve_ms_p95 : float
+        The same solves' 95th percentile (ms; :data:`SOLVE_PERCENTILE`, ``numpy.percentile``'s
+        linear interpolation); 0 without any. Averaged over runs, the pooled solves'
+        percentile (:func:`average`).
     fallbacks : int
         Switches at which the NLP found no certified plan and a certified fallback flew
         instead (``len(policy.fallbacks)``: :mod:`planner.nlp.fallback`; summed over runs).
         A safety net, not a result: 0 for a design that plans every switch itself.
+    solve_times_ms : tuple of float or None
+        The run's solve times themselves (ms, in schedule order), which :func:`average` pools;
+        not a figure (not in :data:`FIGURES`, ``as_dict`` or comparisons), ``None`` where they
+        were not carried (figures built from a report's numbers).
 
     Examples
     --------
@@ -80,15 +90,23 @@ class RunFigures(ItemAccess):
     peak_speed: float
     peak_accel: float
     solve_ms_median: float
+    solve_ms_p95: float
     fallbacks: int = 0
+    solve_times_ms: tuple | None = field(default=None, repr=False, compare=False)
 
     def as_dict(self) -> dict:
-        """The figures by name, in report order (JSON-ready)."""
-        return asdict(self)
+        """The figures by name, in report order (JSON-ready; without ``solve_times_ms``)."""
+        return {k: getattr(self, k) for k in FIGURES}
 
 
-FIGURES = tuple(f.name for f in fields(RunFigures))
+FIGURES = tuple(f.name for f in fields(RunFigures) if f.name != "solve_times_ms")
 """Names of the figures, in report order."""
+
+TIMED = ("solve_ms_median", "solve_ms_p95")
+"""The wall-clock figures: the only ones that differ between two runs of the same seed."""
+
+SOLVE_PERCENTILE = 95.0
+"""The percentile of ``solve_ms_p95``."""
 
 _MAXIMA = ("max_z_norm", "max_V", "peak_speed", "peak_accel")
 _SUMS = ("violations", "fallbacks")
@@ -372,14 +390,30 @@ def _plan_figures(policy, T: float) -> dict:
     sched = policy.schedule
     ex = [r.duration for r in sched if r.kind == "excursion" and r.t0 + r.duration <= T + 1e-9]
     st = [r.duration for r in sched if r.kind == "stable" and r.t0 + r.duration <= T + 1e-9]
-    solve = [r.solve_ms for r in sched] + [ms for r in sched for ms in r.replans]
+    solve = solve_times(policy)
     avg_max = float(np.mean(ex)) if ex else math.nan
     avg_min = float(np.mean(st)) if st else math.nan
     return {"on_path_share": policy.reference.on_path_time(0.0, T) / T,
             "out_in_ratio": avg_max / avg_min if st and ex else math.nan,
             "avg_max_dwell_s": avg_max, "avg_min_dwell_s": avg_min,
             "cycles": max(1, len(_excursions(sched, T))),
-            "solve_ms_median": float(np.median(solve)) if solve else 0.0}
+            "solve_times_ms": solve, **_solve_stats(solve)}
+
+
+def solve_times(policy) -> tuple:
+    """The planning times of a run's solves (ms): each schedule record's ``solve_ms``, then
+    every record's replans, as :class:`RunFigures` counts them."""
+    sched = policy.schedule
+    return tuple(float(r.solve_ms) for r in sched) + tuple(
+        float(ms) for r in sched for ms in r.replans)
+
+
+def _solve_stats(solve) -> dict:
+    """``solve_ms_median`` and ``solve_ms_p95`` of solve times (0 without any)."""
+    if not len(solve):
+        return {"solve_ms_median": 0.0, "solve_ms_p95": 0.0}
+    return {"solve_ms_median": float(np.median(solve)),
+            "solve_ms_p95": float(np.percentile(solve, SOLVE_PERCENTILE))}
 
 
 def certified_tracked_time(policy, problem, t_end: float, tol: float | None = None, *,
@@ -468,7 +502,9 @@ def figures_from_tally(tally: Tally, policy, problem, *, allowed=None,
         peak_speed=float(vs),
         peak_accel=float(va),
         solve_ms_median=plan["solve_ms_median"],
-        fallbacks=len(getattr(policy, "fallbacks", ())))
+        solve_ms_p95=plan["solve_ms_p95"],
+        fallbacks=len(getattr(policy, "fallbacks", ())),
+        solve_times_ms=plan["solve_times_ms"])
 
 
 # -- the public figures -------------------------------------------------------------------------
@@ -518,8 +554,14 @@ def figures(log, problem, *, tol: float | None = None) -> RunFigures:
 
 
 def average(per_run) -> RunFigures:
-    """Figures averaged over runs (``violations`` summed, maxima taken as maxima, the rest
-    averaged over the runs where they are defined).
+    """Figures averaged over runs (``violations`` and ``fallbacks`` summed, maxima taken as
+    maxima, the solve times pooled, the rest averaged over the runs where they are defined).
+
+    ``solve_ms_median`` and ``solve_ms_p95`` are the median and the 95th percentile of every
+    run's solves together (``solve_times_ms`` concatenated, carried on). Where some run does
+    not carry its times (figures built from a report's numbers), they cannot be pooled:
+    ``solve_ms_median`` is then the mean of the runs' medians and ``solve_ms_p95`` the worst
+    run's p95 (the largest), and ``solve_times_ms`` is ``None``.
 
     Examples
     --------
@@ -530,6 +572,9 @@ def average(per_run) -> RunFigures:
     >>> avg = average(per)
     >>> avg.peak_speed == max(f.peak_speed for f in per)
     True
+    >>> pooled = per[0].solve_times_ms + per[1].solve_times_ms
+    >>> avg.solve_ms_p95 == float(np.percentile(pooled, 95))
+    True
     """
     per = list(per_run)
     out = {}
@@ -537,11 +582,15 @@ def average(per_run) -> RunFigures:
         vals = [getattr(p, key) for p in per]
         if key in _SUMS:
             out[key] = int(sum(vals))
-        elif key in _MAXIMA:
+        elif key in _MAXIMA or key == "solve_ms_p95":     # the p95 unpooled: the worst run's
             out[key] = float(max(vals))
         else:
             vals = np.asarray(vals, float)
             out[key] = float(np.nanmean(vals)) if np.any(~np.isnan(vals)) else math.nan
+    times = [p.solve_times_ms for p in per]
+    if all(t is not None for t in times):
+        pooled = tuple(ms for t in times for ms in t)
+        out.update(_solve_stats(pooled), solve_times_ms=pooled)
     return RunFigures(**out)
 
 

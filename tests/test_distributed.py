@@ -10,10 +10,11 @@ import pytest
 from dwellplan.cli import main
 from sim.distributed import connect, run_jobs
 from sim.jobs import Design, jobs_for
+from sim.metrics import TIMED as METRIC_TIMED
 
 pytestmark = pytest.mark.slow
 
-TIMED = ("solve_ms_median_mean", "solve_ms_median_std")   # wall-clock figures
+TIMED = tuple(f"{k}_{s}" for k in METRIC_TIMED for s in ("mean", "std"))   # wall-clock
 
 
 def _table(path):
@@ -76,7 +77,7 @@ def test_a_killed_worker_loses_no_run():
         for a, b in zip(figs, got[tag]):
             a, b = a.as_dict(), b.as_dict()
             assert all(a[k] == b[k] or (math.isnan(a[k]) and math.isnan(b[k])) for k in a
-                       if k != "solve_ms_median"), (tag, a, b)
+                       if k not in METRIC_TIMED), (tag, a, b)
 
 
 def test_optimize_with_workers_gives_the_same_report(tmp_path):
@@ -96,5 +97,5 @@ def test_optimize_with_workers_gives_the_same_report(tmp_path):
 def _untimed(o):
     """A report without its wall-clock figures."""
     if isinstance(o, dict):
-        return {k: _untimed(v) for k, v in o.items() if k != "solve_ms_median"}
+        return {k: _untimed(v) for k, v in o.items() if k not in METRIC_TIMED}
     return [_untimed(v) for v in o] if isinstance(o, list) else o

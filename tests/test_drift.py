@@ -12,6 +12,7 @@ from planner import SmootherstepPolicy
 from planner.drift import Drift, DriftError, function_name, import_function, parse_expression
 from planner.scenario import BUILTIN_SCENARIOS, ScenarioError, System
 from sim.closed_loop import simulate
+from sim.metrics import TIMED
 
 SIM = BUILTIN_SCENARIOS["paper-simulation"]()
 HALF = ("0.5 * x1", "0.5 * x2", "0.5 * x3")
@@ -268,7 +269,9 @@ def test_a_job_carries_an_expression_drift_as_text():
     here = montecarlo("rotating-current", Design("smootherstep"), [3], duration=3.0,
                       progress=False).figures[0]
     there = run_job(job).figures[0].as_dict()
-    there.pop("solve_ms_median"), (here := here.as_dict()).pop("solve_ms_median")
+    here = here.as_dict()
+    for k in TIMED:
+        there.pop(k), here.pop(k)
     assert there == here        # bit-identical but the wall-clock solve time
 
 

@@ -11,10 +11,8 @@ from planner.policy import PhaseRecord, Policy
 from planner.reference import PATH, Segment
 from sim import SimulationError, simulate
 from sim.closed_loop import _zoh
-from sim.metrics import FIGURES, figures
+from sim.metrics import FIGURES, TIMED, figures
 from sim.montecarlo import montecarlo
-
-TIMED = {"solve_ms_median"}   # wall-clock figures: not reproducible
 
 
 def same(a, b) -> bool:

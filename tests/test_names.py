@@ -13,6 +13,7 @@ import planner
 from planner.nlp import NlpOptions
 from planner.policy import UncertifiedPlanWarning
 from planner.scenario import BUILTIN_SCENARIOS, ScenarioError, load_scenario
+from sim.metrics import TIMED
 
 
 def test_the_nlp_family_smootherstep_is_a_deprecated_alias_of_paper_blends():
@@ -88,7 +89,7 @@ def test_the_same_seed_gives_the_same_figures_under_any_runs(tmp_path):
     assert alone["nlp_limits"] == batch["nlp_limits"]
     assert alone["seeds"] == [3] and batch["seeds"] == [0, 1, 2, 3]
     a, b = alone["per_run"]["nlp"][0], batch["per_run"]["nlp"][3]
-    timed = {"solve_ms_median"}
+    timed = set(TIMED)
     assert {k: v for k, v in a.items() if k not in timed} == \
         {k: v for k, v in b.items() if k not in timed}
 

@@ -6,9 +6,9 @@ import pytest
 
 from planner.nlp import NlpOptions
 from planner.plan import online_policy
+from sim.metrics import TIMED
 from sim.montecarlo import montecarlo
 
-TIMED = {"solve_ms_median"}   # wall-clock figures: not reproducible
 LIMITS = dict(vmax=5.54, amax=39.3)
 
 
