@@ -25,13 +25,16 @@ def paper_exp():
 SLOW_DOCTESTS = {"dwellplan.front.main", "dwellplan.figures.moving_region",
                  "dwellplan.studies.moving.online_certificates",
                  "dwellplan.studies.geometry.smoothing_peaks",
-                 "dwellplan.studies.geometry.nlp_geometry_rows"}
+                 "dwellplan.studies.geometry.nlp_geometry_rows",
+                 "dwellplan.studies.geometry_table.command_table"}
 """Doctests of the full tier only: ``dwellplan.front.main`` has a quick test of the same code
 path (tests/test_tracking.py::test_front_command_prints_one_table_per_disturbance);
 ``dwellplan.figures.moving_region`` runs closed loops of both designs and
 ``dwellplan.studies.moving.online_certificates`` the NLP's (tens of seconds);
 ``smoothing_peaks`` and ``nlp_geometry_rows`` of ``dwellplan.studies.geometry`` (2 s each) run
-in notebook 05 as well, and their quick sibling ``geometry_rows`` stays in the quick tier."""
+in notebook 05 as well, and their quick sibling ``geometry_rows`` stays in the quick tier;
+``dwellplan.studies.geometry_table.command_table`` runs an ``optimize`` command (10 s of
+CPU), as its quick sibling tests/test_geometry_table.py does."""
 
 
 def pytest_collection_modifyitems(config, items):

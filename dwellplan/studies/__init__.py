@@ -8,7 +8,10 @@ A notebook prints them and draws them with :mod:`planner.plotting`.
 - :mod:`.geometry`: the geometries (05);
 - :mod:`.tracking`: the tracking front (06);
 - :mod:`.moving`: a moving region's online certificates (07);
-- :mod:`.own_dynamics`: a user's own drift (08).
+- :mod:`.own_dynamics`: a user's own drift (08);
+- :mod:`.geometry_table`: the README's geometry table, each built-in through ``optimize``
+  (``python -m dwellplan.studies.geometry_table``; not imported here, so that ``-m`` runs it
+  cleanly).
 
 Every number a notebook shows is computed here (or in ``planner`` and ``sim``); the notebooks
 only call these functions, print their results and draw them.
