@@ -95,9 +95,21 @@ class CommandRow:
     message: str = ""
 
     def cells(self) -> dict:
-        """The row as :data:`COLUMNS` -> text."""
+        """The row as :data:`COLUMNS` -> text: shares to 3 decimals, other numbers to 3
+        significant digits (solve times of 1 s and more in whole ms), ``-`` where missing.
+
+        Examples
+        --------
+        >>> row = CommandRow("convoy", "optimize convoy", 0, 40.46, nlp_solve_ms_median=281.4,
+        ...                  nlp_solve_ms_p95=1637.2, nlp_on_path_share=0.39412)
+        >>> c = row.cells()
+        >>> c["NLP solve median / p95 (ms)"], c["NLP on-path / tracked share"], c["exit"]
+        ('281 / 1637', '0.394 / -', '0')
+        """
         pair = lambda a, b: f"{format_value(a)} / {format_value(b)}"  # noqa: E731
         share = lambda v: "-" if not math.isfinite(v) else f"{v:.3f}"  # noqa: E731
+        ms = lambda v: (format_value(v) if not math.isfinite(v) or v < 1e3  # noqa: E731
+                        else f"{v:.0f}")
         if self.offline_certified is None:
             offline = "-"
         elif self.offline_replaced:
@@ -112,7 +124,7 @@ class CommandRow:
             format_value(self.on_path_ratio),
             pair(self.nlp_violations, self.paper_violations),
             format_value(self.nlp_fallbacks),
-            pair(self.nlp_solve_ms_median, self.nlp_solve_ms_p95),
+            f"{ms(self.nlp_solve_ms_median)} / {ms(self.nlp_solve_ms_p95)}",
             offline,
             str(self.exit_status) if self.exit_status == 0 else f"{self.exit_status} (below)",
             f"{self.cpu_s:.1f}")))
