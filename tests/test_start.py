@@ -94,12 +94,18 @@ def test_the_nlp_plans_from_the_default_start(lab):
 
 @pytest.mark.slow     # 3 s: the move to the deepest point and a solve first; quick sibling:
 #                       test_the_offline_nlp_names_the_start_on_the_papers_disk
-def test_the_nlp_names_the_start_when_it_cannot(lab):
+def test_the_nlp_certifies_a_far_start_by_the_deepest_point_and_names_one_it_cannot(lab):
+    """The paper's start in the lab (``||e1(0)|| = 1.612`` at depth 0.708 m): the plan moves
+    to the deepest point, holds and is certified (it failed condition 2 by ``Vbar = 1.095e-4
+    > V_T`` while the brake's samples had no room between them); an estimate 2 m off the
+    state cannot be certified anywhere in ``F``, and the error names the start."""
     sc = planner.load_scenario(lab)
     opt = NlpOptions(transitions="optimal")
     far = sc.replace(PAPER_START)
     assert far.derived == {}                       # the replaced keys are no longer derived
-    _names_the_start(far, opt)
+    assert planner.plan(far, "nlp", cycles=1, options=opt).certificate.passed
+    _names_the_start(sc.replace({"system.x0": (0.1, 0.2, 0.0),
+                                 "system.xhat0": (1.7, 1.4, 0.5236)}), opt)
 
 
 def _names_the_start(sc, options):

@@ -77,7 +77,7 @@ WARM_MU_MAX = 1e-3
 """The warm solves' adaptive barrier is capped here: uncapped, it rose to 10^0.8 from spliced
 starts and two warm SXS solves hit the iteration limit that end in 53 and 41 capped."""
 
-BRAKE_MARGIN = 2e-2
+BRAKE_MARGIN = 5e-3
 """Extra depth margin of a brake's samples (m)."""
 
 _GATE = 40.0
@@ -237,17 +237,21 @@ class PlaneProgram:
         """Condition 2 at samples ``(tau, p, v)``: certainly inside, the bound decaying, by
         the depth margin (and ``extra``); ``t0 + offset + tau`` is a sample's time.
 
-        In a moving region, with the samples (knots and mid-pieces, ``h / 2`` apart) covering
-        the transition: every time is within ``h / 4`` of a sample, where the depth is at most
-        ``|q'| h / 4`` less (``q'`` the body-frame velocity) and the reach at most its value
-        ``h / 4`` earlier (it decays). So the sample is held that much deeper: between samples
-        the reference moves relative to the boundary, and the brake rides the reach (a plan on
-        carrier failed its certificate by 3 cm between samples 60 ms apart without it)."""
+        With the samples (knots and mid-pieces, ``h / 2`` apart) covering the transition
+        (``h`` given): every time is within ``h / 4`` of a sample, where the depth is at most
+        about ``|q'| h / 4`` less (``q'`` the velocity, a moving region's in its body frame:
+        the first-order term; the certificate judges the rest) and the reach at most its
+        value ``h / 4`` earlier (it decays). So the sample is held that much deeper: between
+        samples the reference moves relative to the boundary, and the brake rides the reach
+        (a plan on carrier failed its certificate by 3 cm between samples 60 ms apart
+        without it; on a rounded polygon of the fuzz a 1.36 s brake of 0.227 s pieces left
+        the certainly-inside set for 56 ms, by 0.3 mm, and its ``Vbar`` ended at 1.37 V_T)."""
         bm, opt = self.bm, self.options
         for tau, p, v in samples:
             ts = t0 + offset + tau
-            if self.moving and h is not None:
-                _, qd, _ = self.models[member].moving.state_to_body(p, v, ca.DM.zeros(2), ts)
+            if h is not None:
+                qd = (self.models[member].moving.state_to_body(p, v, ca.DM.zeros(2), ts)[1]
+                      if self.moving else v)
                 E1s, E2s = bm.decay(e1, e2, offset + ca.fmax(tau - 0.25 * h, 0.0))
                 D = (bm.reach(E1s, E2s) + opt.margin + extra
                      + 0.25 * h * ca.sqrt(ca.sumsqr(qd) + 1e-6))
