@@ -182,7 +182,7 @@ def _scenario(kind):
                         BUILTIN_SCENARIOS["paper-simulation"]())
 
 
-_SLOW = pytest.mark.slow    # about 4 s (the ellipse: 281 iterations), 5.5 s (convoy: its
+_SLOW = pytest.mark.slow    # about 3 s (the ellipse: 102 iterations), 5.5 s (convoy: its
 #                            moving path's distance table is built first) and 2.5 s (the
 #                            rounded rectangle: the rounded polygon's lifted rows, quick) of CPU
 
