@@ -53,8 +53,12 @@ def test_no_proof_claimed_where_certified_plans_exist(pb):
     the diagnosis there proves nothing, and says how much time is to spare."""
     dg = diagnose(pb, pb.tight, *pb.exit_state(), "S", vmax=5.54, amax=39.3)
     assert not dg.definite and "no bound here proves it infeasible" in dg.message
-    Tmax = float(pb.tight.max_dwell(*pb.exit_state()))
-    reach = float(pb.tight.reach(*pb.tight.grow(*pb.exit_state(), Tmax)))
+    # a stable phase may last past V_T: the bound from where it settles (sliding mode: 0)
+    best = pb.tight.decay(*pb.exit_state(), 60.0)
+    assert float(best[1]) < 1e-30
+    Tmax = float(pb.tight.max_dwell(*best))
+    assert Tmax > float(pb.tight.max_dwell(*pb.exit_state()))
+    reach = float(pb.tight.reach(*pb.tight.grow(*best, Tmax)))
     need = sum(max(SPEED_PEAK * D / 5.54, math.sqrt(ACCEL_PEAK * D / 39.3))
                for D in (pb.path_clearance, pb.path_clearance + reach))
     assert f"max dwell {Tmax:.3g} s, transitions need at least {need:.3g} s" in dg.message
@@ -82,11 +86,12 @@ def test_the_time_budget_names_the_binding_limit_the_margin_and_the_limit_that_w
 def test_where_neither_limit_alone_would_do_both_are_named(pb):
     """1.3 m/s and 1 m/s^2 (tests/malformed/infeasible_limits.toml): each transition's time
     is the larger of a speed term (1 / v) and an accel term (1 / sqrt(a)); both limits scaled
-    by f and f^2 with f = need / T_max shorten every term by f."""
+    by f and f^2 with f = need / T_max shorten every term by f. T_max from where the bound
+    settles in a stable phase that lasts past V_T (sliding mode: e2 -> 0)."""
     E1, E2 = pb.exit_state()
     dg = diagnose(pb, pb.tight, E1, E2, "S", vmax=1.3, amax=1.0)
-    Tmax = float(pb.tight.max_dwell(E1, E2))
-    reach = float(pb.tight.reach(*pb.tight.grow(E1, E2, Tmax)))
+    Tmax = float(pb.tight.max_dwell(0.0, 0.0))
+    reach = float(pb.tight.reach(*pb.tight.grow(0.0, 0.0, Tmax)))
     need = sum(max(SPEED_PEAK * D / 1.3, math.sqrt(ACCEL_PEAK * D / 1.0))
                for D in (pb.path_clearance, pb.path_clearance + reach))
     f = need / Tmax

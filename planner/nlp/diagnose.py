@@ -9,7 +9,7 @@ import numpy as np
 
 from ..policy import FailureKind, PlanningError
 
-__all__ = ["Diagnosis", "diagnose", "planning_error", "SPEED_PEAK", "ACCEL_PEAK"]
+__all__ = ["Diagnosis", "diagnose", "planning_error", "turn_time", "SPEED_PEAK", "ACCEL_PEAK"]
 
 SPEED_PEAK = 1.875
 """Largest ``S'(r)`` of the smootherstep: a blend's peak speed over its mean."""
@@ -87,32 +87,58 @@ def diagnose(problem, bm, E1: float, E2: float, start: str, vmax=None,
         if bm.V(e1, e2) > pb.V_T:
             return Diagnosis(f"V_T = {pb.V_T:g} is not reachable inside F: the bound settles at "
                              f"{bm.V(e1, e2):.4g} (raise V_T)", True)
-        E1, E2 = pb.exit_state()
+        # a stable phase may last past V = V_T (the exit state), the bound decaying further:
+        # what proves anything is the max dwell from where it settles, the least bound
+        E1, E2 = (float(v) for v in bm.decay(*pb.exit_state(), 60.0))
     Tmax = float(bm.max_dwell(E1, E2))
+    if start == "S":
+        at_VT = float(bm.max_dwell(*pb.exit_state()))
+        small = lambda x: f"{x:.3g}" if x > 1e-12 else "0"  # noqa: E731
+        settled = (f" (after a stable phase long enough for the bound to settle at ||e1|| = "
+                   f"{small(E1)}, ||e2|| = {small(E2)}; {at_VT:.3g} s from V = V_T)")
+    else:
+        settled = ""
     reach_end = float(bm.reach(*bm.grow(E1, E2, Tmax)))
-    need = t_min(gap) + t_min(gap + reach_end)
+    any_shape = not peaks[1]
+    # turning at the accel limit outside F bounds the time on one convex region standing still
+    # (the distance to it is convex there; not to a union's other member, nor a moving region)
+    turns = any_shape and len(pb.geometry.members) == 1 and not pb.geometry.moving
+
+    def total(v, a, reach=reach_end):
+        """The transitions' least time: a rest-to-rest move's out and back (the blend
+        families), or, for transitions of any shape (:func:`turn_time`), out to the path and
+        back across the boundary, then to the reach's depth at the speed limit."""
+        if any_shape:
+            return 2.0 * turn_time(gap, v, a if turns else None) + (reach / v if v else 0.0)
+        return t_min(gap, v, a) + t_min(gap + reach, v, a)
+
+    need = total(vmax, amax)
     limits = f"(speed limit {_fmt(vmax)} m/s, accel limit {_fmt(amax)} m/s^2)"
+    how = ""
+    if turns and amax and vmax:
+        how = (f" ({2 * turn_time(gap, vmax, amax):.3g} s out to the path and back across the "
+               f"boundary, turning at the accel limit, then {reach_end / vmax:.3g} s to the "
+               f"reach's depth {reach_end:.3g} m)")
+
     def raise_to(T, other="V_M"):
         """The limits that would bring the transitions' least time within ``T``."""
-        total = lambda v, a: t_min(gap, v, a) + t_min(gap + reach_end, v, a)  # noqa: E731
         out = []
         if vmax:
             v = _least(lambda v: total(v, amax) <= T, vmax)
             if v is not None:
                 out.append(f"the speed limit to at least {v:.3g} m/s")
-        if amax and peaks[1]:
+        if amax and (peaks[1] or turns):
             a = _least(lambda a: total(vmax, a) <= T, amax)
             if a is not None:
                 out.append(f"the accel limit to at least {a:.3g} m/s^2")
-        if not out and vmax and amax and peaks[1]:
+        if not out and vmax and amax and (peaks[1] or turns):
             # neither alone: both, each term of the time shortened by f = need / T
             f = need / T
             out.append(f"both, the speed limit to at least {vmax * f:.3g} m/s and the accel "
                        f"limit to at least {amax * f * f:.3g} m/s^2")
         return "raise " + (" or ".join(out) + f", or {other}" if out else other)
 
-    which = ("the speed limit" if t_min(gap, vmax, None) >= t_min(gap, None, amax)
-             else "the accel limit")
+    which = ("the speed limit" if total(vmax, None) >= total(None, amax) else "the accel limit")
     if reach_end > R:
         Tfit = float(bm.fit_time(E1, E2, R))
         if need > Tfit:
@@ -120,21 +146,62 @@ def diagnose(problem, bm, E1: float, E2: float, start: str, vmax=None,
                              f"{limits} but the cushion fits inside F (depth {R:g} m at most) "
                              f"only for {Tfit:.3g} s outside: {which} binds, short by "
                              f"{need - Tfit:.3g} s; {raise_to(Tfit, 'deepen F')}", True)
-    if need > Tmax:
+    if need > Tmax and (not any_shape or _short_throughout(
+            bm, E1, E2, Tmax, 2.0 * turn_time(gap, vmax, amax if turns else None), vmax)):
         return Diagnosis(f"the excursion needs {need:.3g} s to reach the path and return "
-                         f"{limits} but the max dwell is {Tmax:.3g} s: {which} binds, short "
-                         f"by {need - Tmax:.3g} s; {raise_to(Tmax)}", True)
+                         f"{limits}{how} but the max dwell is {Tmax:.3g} s{settled}: {which} "
+                         f"binds, "
+                         f"short by {need - Tmax:.3g} s; {raise_to(Tmax)}", True)
     crossing = _crossing_limit(pb, E1, E2, gap, vmax, amax, peaks, Tmax)
     if crossing is not None:
         return Diagnosis(crossing, True)
-    exit_state = np.allclose((E1, E2), pb.exit_state(), rtol=1e-9, atol=1e-12)
-    source = (pb.describe_errors(E1, E2, "exit") if exit_state else
+    source = (f"{pb.describe_errors(*pb.exit_state(), 'exit')}, or less{settled}"
+              if start == "S" else
               f"the bound state where the excursion starts, ||e1|| = {E1:.4g}, ||e2|| = "
               f"{E2:.4g}")
     return Diagnosis(f"no certified plan found from {source} "
                      f"(max dwell {Tmax:.3g} s, transitions need at least {need:.3g} s "
                      f"{limits}: {Tmax - need:.3g} s to spare; no bound here proves it "
                      f"infeasible: the solver did not find it)", False)
+
+
+def turn_time(D: float, v=None, a=None) -> float:
+    """The least time a reference takes from a convex region's boundary out to ``D`` from it
+    and at rest in the normal direction there (and, reversed, back), whatever its shape and
+    start speed: outside ``F`` the signed distance ``z`` has ``|z'| <= v`` and ``z'' >= -a``
+    (the distance to a convex set is convex: ``z'' = n . p'' + p'^T H p'``, ``H >= 0``), so
+    ``z' <= min(v, a (t_peak - t))``: ``sqrt(2 D / a)`` where ``D <= v^2 / (2 a)``, else
+    ``D / v + v / (2 a)``.
+
+    Examples
+    --------
+    >>> round(turn_time(1.0, 1.5, 8.0), 6), turn_time(1.0, 2.0), round(turn_time(1.0, a=8.0), 6)
+    (0.760417, 0.5, 0.5)
+    """
+    if v and a:
+        return math.sqrt(2.0 * D / a) if D <= v * v / (2.0 * a) else D / v + v / (2.0 * a)
+    if v:
+        return D / v
+    if a:
+        return math.sqrt(2.0 * D / a)
+    return 0.0
+
+
+def _short_throughout(bm, E1, E2, Tmax, outside, vmax, n: int = 400) -> bool:
+    """No end time ``T <= Tmax`` of an excursion meets ``T >= outside + reach(T) / vmax``
+    (the time outside, then inward to the reach's depth at ``T``): checked on a grid of
+    ``T``, each interval's end against the least reach over it (the reach is convex: its
+    least value ``r(s*)`` where ``s*`` lies inside, else at an end)."""
+    from .settle import lowest_reach
+
+    if not vmax:
+        return outside > Tmax
+    s_star, r_star = lowest_reach(bm, E1, E2)
+    T = np.linspace(0.0, Tmax, n + 1)
+    r = np.asarray(bm.reach(*bm.grow(E1, E2, T)), float)
+    low = np.minimum(r[:-1], r[1:])
+    low = np.where((T[:-1] <= s_star) & (s_star <= T[1:]), np.minimum(low, r_star), low)
+    return bool(np.all(T[1:] < outside + low / vmax))
 
 
 def _least(ok, x0: float):
@@ -236,6 +303,8 @@ def planning_error(problem, bm, E1, E2, start, vmax, amax, attempts,
     dg = diagnose(problem, bm, E1, E2, start, vmax, amax, peaks)
     infeasible = dg.definite or any(a.infeasible for a in attempts)
     lines = "; ".join(dict.fromkeys(str(a) for a in attempts))
-    return PlanningError(f"{dg.message} [{lines}]",
+    said = (f" [{lines}]" if lines else
+            " (not solved: the bound proves it)" if dg.definite else "")
+    return PlanningError(dg.message + said,
                          FailureKind.INFEASIBLE if infeasible else FailureKind.SOLVER, attempts,
                          proven=dg.definite)    # a bound proves that no certified plan exists

@@ -13,11 +13,12 @@ from ..certificate import certify
 from ..policy import FailureKind, PhaseRecord, PlanningError, PlanningWarning, Policy
 from ..problem import as_problem
 from ..reference import Reference, Segment
-from .diagnose import planning_error
+from .diagnose import diagnose, planning_error
 from .ladder import best_alternative, climb
 from .offline import STARTS, OfflinePlan
 from .options import NlpOptions
 from .plane import PlaneStart, program
+from .settle import LimitInfeasible, move_time, settle_point
 from .unpack import phases_to_segments
 
 __all__ = ["PlanePolicy", "plan_offline_plane", "end_state", "hold_segment", "move_segment",
@@ -84,12 +85,7 @@ def move_segment(t0: float, a, b, member: int, vmax=None, amax=None) -> Segment:
     (1.0, (1.0, 0.0))
     """
     a, b = np.asarray(a, float), np.asarray(b, float)
-    D = float(np.hypot(*(b - a)))
-    T = 0.2
-    if vmax:
-        T = max(T, 1.875 * D / vmax)
-    if amax:
-        T = max(T, math.sqrt(10.0 / math.sqrt(3.0) * D / amax))
+    T = float(move_time(float(np.hypot(*(b - a))), vmax, amax))
     d = b - a
     coeffs = (tuple(a), (0.0, 0.0), (0.0, 0.0), tuple(10.0 * d / T ** 3),
               tuple(-15.0 * d / T ** 4), tuple(6.0 * d / T ** 5))
@@ -138,46 +134,46 @@ def _candidates(pb, pattern, start_member):
             for c in itertools.product(range(n), repeat=X)]
 
 
-def to_deepest(pb, bm, margin: float, t: float, p, m: int, e1: float, e2: float, vmax=None,
-               amax=None):
-    """The move of a reference at rest at ``p`` (time ``t``) to member ``m``'s deepest point and
-    the hold there until the bound from the errors ``(e1, e2)`` falls to ``V_T`` (at that depth
-    less ``margin``): ``(segments, duration, state at their end)``. In a moving region both are
-    written in its frame (:meth:`planner.motion.MovingRegion.move`, ``ride``), the move's
-    body-frame speed and acceleration under the limits less the region's own (the world's are at
-    most their sum). A proven :class:`PlanningError` when the bound never falls there.
+def settle_at(pb, bm, margin: float, t: float, p, m: int, e1: float, e2: float, vmax=None,
+              amax=None):
+    """The move of a reference at rest at ``p`` (time ``t``) to where it settles in member
+    ``m`` (:func:`planner.nlp.settle.settle_point`: the deepest point where the move there
+    certifies, else the point where the state is certainly inside soonest) and the hold there
+    until the bound from the errors ``(e1, e2)`` fits its depth less ``margin``: ``(segments,
+    duration, state at their end)``. In a moving region both are written in its frame
+    (:meth:`planner.motion.MovingRegion.move`, ``ride``), the move's body-frame speed and
+    acceleration under the limits less the region's own (the world's are at most their sum).
+    A :class:`PlanningError` (infeasible) when no point certifies: proven when the bound
+    never falls to the member's depth, and naming the limits and the margin in seconds when a
+    quicker move would do.
     """
     member = pb.geometry.members[m]
+    say = lambda where: pb.uncertifiable(e1, e2, t, where)  # noqa: E731
     if pb.geometry.moving:
         a = member.to_body(np.asarray(p, float), t)
-        deep = np.asarray(member.region.deepest_point, float)
         ext = member.extent()
-        vmax = None if vmax is None else vmax - member.motion.peak_speed(ext)
-        amax = None if amax is None else amax - member.motion.peak_accel(ext)
+        sv, sa = member.motion.peak_speed(ext), member.motion.peak_accel(ext)
+        vmax = None if vmax is None else vmax - sv
+        amax = None if amax is None else amax - sa
         if (vmax is not None and vmax <= 0) or (amax is not None and amax <= 0):
             raise PlanningError(f"the region moves as fast as the limits allow the reference "
-                                f"(speed {member.motion.peak_speed(ext):.4g} m/s, acceleration "
-                                f"{member.motion.peak_accel(ext):.4g} m/s^2)")
-        T = move_segment(t, a, deep, m, vmax, amax).duration
+                                f"(speed {sv:.4g} m/s, acceleration {sa:.4g} m/s^2)")
+        st = settle_point(member.region, a, bm, e1, e2, margin, vmax, amax, uncertifiable=say,
+                          limits_note=f" less the region's own speed {sv:.3g} m/s and "
+                                      f"acceleration {sa:.3g} m/s^2")
     else:
-        deep = np.asarray(member.deepest_point, float)
-        move = move_segment(t, p, deep, m, vmax, amax)
-        T = move.duration
-    e1m, e2m = (float(v) for v in bm.grow(e1, e2, T))
-    depth = member.max_depth
-    rest = float(bm.hold_time(e1m, e2m, depth - margin))
-    if not math.isfinite(rest):
-        raise PlanningError(pb.uncertifiable(e1, e2, t, f"even at the deepest point "
-                                                     f"(depth {depth:.3g} m)"),
-                            proven=True)    # the bound never falls to V_T inside F
+        st = settle_point(member, p, bm, e1, e2, margin, vmax, amax, uncertifiable=say)
+    deep, T, rest = np.asarray(st.point, float), st.move, st.hold
     if not pb.geometry.moving:
-        pre = [move] + ([hold_segment(t + T, t + T + rest, deep, m, depth)] if rest else [])
+        move = move_segment(t, p, deep, m, vmax, amax)
+        pre = [move] + ([hold_segment(t + T, t + T + rest, deep, m, st.depth)] if rest else [])
         return pre, T + rest, PlaneStart.rest(tuple(deep))
     pre = [Segment(s0, s0 + h, None, None, "hold", member=m,
                    curve=tuple(tuple(map(float, c)) for c in cc))
            for s0, h, cc in member.move(a, deep, t, T)]
     if rest:
-        pre += rest_segments(pb.geometry, t + T, t + T + rest, end_state(pre[-1]).p, m, depth)
+        pre += rest_segments(pb.geometry, t + T, t + T + rest, end_state(pre[-1]).p, m,
+                             st.depth)
     e = end_state(pre[-1])
     return pre, T + rest, PlaneStart(e.p, e.v, e.a, rides=True)
 
@@ -221,6 +217,7 @@ class PlanePolicy(Policy):
         self.fallbacks = []
         self.remaining = []
         self.learner = self.make_learner()
+        self._proof = None     # the diagnosis from the exit state, once (planner.nlp.diagnose)
 
     # -- planning ------------------------------------------------------------------------------
     def _plan(self, kind, t, e1, e2):
@@ -237,6 +234,11 @@ class PlanePolicy(Policy):
             pre, hold = self.settle(t, e1, e2)
             if hold > 0:
                 E1, E2 = (float(v) for v in bm.grow(e1, e2, hold))
+        if pattern[0] in "RS":    # a bound that proves no excursion from the exit state
+            if self._proof is None:     # (the same at every stable switch): no solve
+                self._proof = diagnose(pb, bm, E1, E2, "S", self.vmax, self.amax, PEAKS)
+            if self._proof.definite:
+                raise planning_error(pb, bm, E1, E2, "S", self.vmax, self.amax, (), PEAKS)
         relaxed = not any(r.kind == "excursion" for r in self.schedule)
         best, attempts = None, []
         for members in _candidates(pb, pattern, self.member):
@@ -278,8 +280,8 @@ class PlanePolicy(Policy):
 
     def settle(self, t, e1, e2):
         """Segments that bring the reference, at rest, to where the state is certainly inside:
-        a hold where it is, or (when the reach never fits there) a move to the region's deepest
-        point and a hold there; and their duration."""
+        a hold where it is, or (when the reach never fits there) a move and a hold where it settles
+        (:func:`settle_at`); and their duration."""
         pb, opt, bm = self.problem, self.options, self.cbm
         depth = -float(pb.geometry.signed_distance(np.asarray(self.state.p, float), t,
                                                    member=self.member))
@@ -291,7 +293,7 @@ class PlanePolicy(Policy):
                 e = end_state(pre[-1])
                 self.state = PlaneStart(e.p, e.v, e.a, rides=True)
             return pre, hold
-        pre, T, self.state = to_deepest(pb, bm, opt.margin, t, self.state.p, self.member, e1,
+        pre, T, self.state = settle_at(pb, bm, opt.margin, t, self.state.p, self.member, e1,
                                         e2, self.vmax, self.amax)
         return pre, T
 
@@ -439,11 +441,16 @@ def plan_offline_plane(problem, *, cycles: int | None = None, options: NlpOption
                 first = end_state(pre[-1])
         else:       # as the online policy: the move to the deepest point and a hold there
             try:
-                pre, hold, first = to_deepest(pb, bm, 2 * options.margin, 0.0, point, member,
+                pre, hold, first = settle_at(pb, bm, 2 * options.margin, 0.0, point, member,
                                               E1, E2, vmax, amax)
+            except LimitInfeasible:     # a quicker move would do: it says so
+                raise
             except PlanningError:
                 raise PlanningError(pb.start_failure(E1, E2, depth), proven=True) from None
         e1, e2 = ((float(v) for v in bm.grow(E1, E2, hold)) if hold > 0 else (E1, E2))
+    start_kind = pattern[0].replace("R", "S")
+    if diagnose(pb, bm, e1, e2, start_kind, vmax, amax, PEAKS).definite:    # proven: no solve
+        raise planning_error(pb, bm, e1, e2, start_kind, vmax, amax, (), PEAKS)
     members = _offline_members(pb, bm, pattern, hold, e1, e2)
     prog = program(pb, pattern, options, members, member)
     if start == "exit":

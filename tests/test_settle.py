@@ -1,0 +1,159 @@
+"""Where a reference at rest settles under the limits (issue 29 item 7): a certified point when
+one exists, else a typed infeasibility naming the limit and the margin in seconds, checked
+against an independent computation (bisection on the move's duration through the bound
+model's own ``grow`` and ``hold_time``; the move's time from its closed form)."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from planner.nlp.diagnose import turn_time
+from planner.nlp.settle import (ACCEL_PEAK, SPEED_PEAK, LimitInfeasible, last_time, move_time,
+                                settle_point)
+from planner.policy import PlanningError
+from planner.problem import as_problem
+from planner.regions import Rectangle
+
+START = (-0.7608, -0.2922)
+"""mocap-rectangle's reference start (the anchor at the 0.9 m cushion, 0.708 m deep)."""
+ERRORS = (1.612, 0.3317)
+"""Its initial errors from the built-in's x0 and xhat0."""
+MARGIN = 0.002
+
+
+@pytest.fixture(scope="module")
+def bm():
+    return as_problem("mocap-rectangle").bound_model("tight")
+
+
+@pytest.fixture(scope="module")
+def F():
+    return Rectangle((0.0, 0.0), (3.0, 2.0), corner_radius=0.3)
+
+
+def _certifies_after(bm, T, depth):
+    """The hold after a move of ``T`` s ends: the bound grown over the move, then
+    ``hold_time`` at ``depth`` less the margin (finite: the state is certainly inside)."""
+    e1, e2 = (float(v) for v in bm.grow(*ERRORS, T))
+    return math.isfinite(float(bm.hold_time(e1, e2, depth - MARGIN)))
+
+
+def _depth(F, q):
+    return -float(F.signed_distance(np.asarray(q, float)))
+
+
+def test_the_lab_limits_move_to_a_nearer_point_that_certifies(bm, F):
+    """At 1.5 m/s and 8 m/s^2 the move to the deepest point (0.5, 0) takes 1.62 s and the
+    bound never falls after it; a point 0.9 m deep 0.27 m away certifies after 0.43 s."""
+    deep = np.asarray(F.deepest_point)
+    T_deep = float(move_time(np.hypot(*(deep - START)), 1.5, 8.0))
+    assert T_deep == pytest.approx(1.6178, abs=1e-4)
+    assert not _certifies_after(bm, T_deep, F.max_depth)
+    st = settle_point(F, START, bm, *ERRORS, MARGIN, 1.5, 8.0)
+    assert not st.deepest
+    D = float(np.hypot(*(st.point - START)))
+    assert st.move == pytest.approx(max(0.2, SPEED_PEAK * D / 1.5,
+                                        math.sqrt(ACCEL_PEAK * D / 8.0)), rel=1e-12)
+    assert st.depth == pytest.approx(_depth(F, st.point), abs=1e-12)
+    # independently: after the move and the hold the reach fits the depth less the margin
+    e1, e2 = (float(v) for v in bm.grow(*ERRORS, st.move + st.hold))
+    assert float(bm.reach(e1, e2)) <= st.depth - MARGIN + 1e-9
+    assert st.move + st.hold < T_deep
+
+
+def test_without_limits_the_deepest_point_is_kept(bm, F):
+    """Where the move to the deepest point certifies, it is the target (as before)."""
+    st = settle_point(F, START, bm, *ERRORS, MARGIN)
+    assert st.deepest and st.move == 0.2
+    assert _certifies_after(bm, 0.2, F.max_depth)
+
+
+def test_last_time_is_where_the_hold_stops_certifying(bm):
+    """``last_time`` against bisection on the move's duration through ``grow``/``hold_time``."""
+    for level in (0.8, 0.95, 1.0):
+        s2 = float(last_time(bm, *ERRORS, level))
+        lo, hi = 0.9, 5.0        # past the reach's least point (0.82 s): certifies, then not
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            e1, e2 = (float(v) for v in bm.grow(*ERRORS, mid))
+            lo, hi = ((mid, hi) if math.isfinite(float(bm.hold_time(e1, e2, level)))
+                      else (lo, mid))
+        assert s2 == pytest.approx(lo, abs=1e-9)
+    assert math.isnan(float(last_time(bm, *ERRORS, 0.7)))     # below the least reach, 0.743
+
+
+@pytest.mark.parametrize("vmax, amax, binding", [(0.05, 8.0, "speed"), (1.5, 0.2, "acceleration")])
+def test_a_move_too_slow_is_a_typed_infeasibility_with_the_margin(bm, F, vmax, amax, binding):
+    """The nearest candidate's move time against the last time the bound allows: the margin
+    in seconds, checked by bisection on the move's duration; the limit it names is where
+    the search starts to certify."""
+    with pytest.raises(LimitInfeasible) as info:
+        settle_point(F, START, bm, *ERRORS, MARGIN, vmax, amax)
+    exc = info.value
+    assert exc.kind == "infeasible" and exc.binding == binding
+    msg = str(exc)
+    assert f"(the {binding} limit binds)" in msg
+    assert f"short by {exc.margin:.3g} s" in msg and exc.margin > 0
+    # independently: the depth the message names certifies after a move of `allowed` s, and
+    # no later (bisection on T through grow and hold_time)
+    assert f"a point {exc.depth:.3g} m deep" in msg
+    assert exc.depth == pytest.approx(_depth(F, exc.point), abs=1e-12)
+    s = np.linspace(0.0, 3.0, 30001)          # the reach's least point, by a scan
+    lo = float(s[np.argmin(bm.reach(*bm.grow(*ERRORS, s)))])
+    assert _certifies_after(bm, lo, exc.depth)
+    hi = 5.0
+    for _ in range(50):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if _certifies_after(bm, mid, exc.depth) else (lo, mid)
+    assert exc.allowed == pytest.approx(lo, abs=1e-9)
+    assert not _certifies_after(bm, exc.move, exc.depth)
+    # the limit it names: just above it a point certifies, just below none does
+    if binding == "speed":
+        assert f"raise the speed limit to at least {exc.speed:.3g} m/s" in msg
+        settle_point(F, START, bm, *ERRORS, MARGIN, exc.speed * 1.002, amax)
+        with pytest.raises(LimitInfeasible):
+            settle_point(F, START, bm, *ERRORS, MARGIN, exc.speed * 0.99, amax)
+    else:
+        assert f"raise the acceleration limit to at least {exc.accel:.3g} m/s^2" in msg
+        settle_point(F, START, bm, *ERRORS, MARGIN, vmax, exc.accel * 1.002)
+        with pytest.raises(LimitInfeasible):
+            settle_point(F, START, bm, *ERRORS, MARGIN, vmax, exc.accel * 0.98)
+
+
+def test_proven_only_where_no_reference_could_do_it(bm, F):
+    """0.05 m/s: the nearest point deep enough (0.745 m, 0.037 m away) is reached no sooner
+    than 0.74 s at any shape, before the bound's 0.84 s: not proven. 0.03 m/s: 1.24 s, and
+    no point is deep enough by then: proven."""
+    with pytest.raises(LimitInfeasible) as slow:
+        settle_point(F, START, bm, *ERRORS, MARGIN, 0.05, 8.0)
+    assert not slow.value.proven
+    with pytest.raises(LimitInfeasible) as slower:
+        settle_point(F, START, bm, *ERRORS, MARGIN, 0.03, 8.0)
+    assert slower.value.proven
+
+
+def test_no_depth_lets_the_bound_fall_names_the_start(bm, F):
+    """Errors whose least reach exceeds the member's depth: the start's fault, proven."""
+    with pytest.raises(PlanningError) as info:
+        settle_point(F, START, bm, 3.0, 1.0, MARGIN, 1.5, 8.0)
+    assert not isinstance(info.value, LimitInfeasible)
+    assert info.value.proven and "even at the deepest point (depth 1 m)" in str(info.value)
+
+
+@pytest.mark.parametrize("v, a", [(1.5, 8.0), (0.3, 8.0), (1.5, 0.5), (2.0, None), (None, 8.0)])
+def test_turn_time_against_the_bang_bang_profile(v, a):
+    """The least time to cover D ending at zero normal speed, z' <= min(v, a (T - t)):
+    the distance that profile covers in T, inverted by brentq."""
+    D = 1.0
+
+    def covered(T):
+        if a is None:
+            return v * T
+        if v is None or T <= v / a:
+            return 0.5 * a * T * T
+        return v * v / (2 * a) + v * (T - v / a)
+
+    assert turn_time(D, v, a) == pytest.approx(brentq(lambda T: covered(T) - D, 0, 100),
+                                               rel=1e-9)
