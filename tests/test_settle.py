@@ -7,14 +7,16 @@ import math
 
 import numpy as np
 import pytest
+from command import optimize
 from scipy.optimize import brentq
 
-from planner.nlp.diagnose import turn_time
+from planner.nlp.diagnose import diagnose, turn_time
 from planner.nlp.settle import (ACCEL_PEAK, SPEED_PEAK, LimitInfeasible, last_time, move_time,
                                 settle_point)
 from planner.policy import PlanningError
 from planner.problem import as_problem
 from planner.regions import Rectangle
+from planner.scenario import load_scenario, scenario_to_toml
 
 START = (-0.7608, -0.2922)
 """mocap-rectangle's reference start (the anchor at the 0.9 m cushion, 0.708 m deep)."""
@@ -157,3 +159,112 @@ def test_turn_time_against_the_bang_bang_profile(v, a):
 
     assert turn_time(D, v, a) == pytest.approx(brentq(lambda T: covered(T) - D, 0, 100),
                                                rel=1e-9)
+
+
+def _lab_file(tmp_path, speed, accel):
+    """mocap-rectangle as ``optimize mocap-rectangle --show-scenario`` prints it, with a lab
+    robot's limits set, as a user writes them."""
+    text = scenario_to_toml(load_scenario("mocap-rectangle"))
+    text = text.replace("# speed is not set (m/s)", f"speed = {speed}").replace(
+        "# accel is not set (m/s^2)", f"accel = {accel}")
+    f = tmp_path / "lab.toml"
+    f.write_text(text)
+    return f
+
+
+def test_the_lab_limits_a_little_lower_are_a_proven_infeasibility_in_one_line(tmp_path):
+    """At 1.4 m/s and 8 m/s^2 the start settles (a point 0.9 m deep) and the first stable
+    switch's diagnosis proves that no excursion fits: out to the route (1.61 m from F) and back
+    across the boundary, turning at the accel limit, 2 (1.61 / 1.4 + 1.4 / 16) s, then the
+    reach's depth at 1.4 m/s, against the max dwell from where the bound settles: exit 2, the
+    limit, the margin in seconds and the limit that would do, without a solve."""
+    pb = as_problem(load_scenario(_lab_file(tmp_path, 1.4, 8.0)))
+    gap, bm = pb.path_clearance, pb.bound_model("tight")
+    Tmax = float(bm.max_dwell(0.0, 0.0))
+    reach = float(bm.reach(*bm.grow(0.0, 0.0, Tmax)))
+    need = 2 * (gap / 1.4 + 1.4 / 16.0) + reach / 1.4
+    # the speed limit that would do: need(v) = Tmax, by brentq on the same closed form
+    v_star = brentq(lambda v: 2 * (gap / v + v / 16.0) + reach / v - Tmax, 1.4, 10.0)
+    r = optimize(str(_lab_file(tmp_path, 1.4, 8.0)), "--design", "nlp", "--runs", "1",
+                 "--duration", "2", "--no-figures", "--out", str(tmp_path / "o"))
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    line = r.stderr.strip().splitlines()[-1]
+    assert line.startswith("optimize: infeasible scenario: the excursion needs ")
+    for text in (f"needs {need:.3g} s", "(speed limit 1.4 m/s, accel limit 8 m/s^2)",
+                 f"the max dwell is {Tmax:.3g} s", f"short by {need - Tmax:.3g} s",
+                 f"raise the speed limit to at least {v_star:.3g} m/s",
+                 "not solved: the bound proves it"):
+        assert text in line, text
+
+
+def test_the_policy_settles_the_lab_start_within_the_limits(tmp_path):
+    """The online policy's settle on the lab file: the move and hold of settle_point, at most
+    1.5 m/s and 8 m/s^2 along it (sampled), ending at rest where the state is certified."""
+    from planner.kinematics import curve_state
+    from planner.nlp import NlpOptions
+    from planner.nlp.plane_plans import PlanePolicy
+
+    pb = as_problem(load_scenario(_lab_file(tmp_path, 1.5, 8.0)))
+    pol = PlanePolicy(pb, NlpOptions(transitions="optimal"))
+    E1, E2 = pb.initial_errors(pb.point_at_depth(pb.design.cushion, 0.0, pol.member))
+    st = settle_point(pb.geometry.members[pol.member], pol.state.p, pol.cbm, E1, E2,
+                      pol.options.margin, 1.5, 8.0)
+    pre, T = pol.settle(0.0, E1, E2)
+    assert T == pytest.approx(st.move + st.hold, abs=1e-12) and pol.state.at_rest
+    assert np.allclose(pol.state.p, st.point)
+    move = pre[0]
+    c = [np.asarray(move.curve, float)[k] for k in range(len(move.curve))]
+    for tau in np.linspace(0.0, move.duration, 201):
+        _, v, a = curve_state(c, tau)
+        assert np.hypot(*v) <= 1.5 * (1 + 1e-9) and np.hypot(*a) <= 8.0 * (1 + 1e-9)
+    e1, e2 = (float(x) for x in pol.cbm.grow(E1, E2, T))
+    assert float(pol.cbm.reach(e1, e2)) <= st.depth - pol.options.margin + 1e-9
+
+
+def test_the_lab_limits_are_a_proven_condition_6_infeasibility_with_its_margin(tmp_path):
+    """At 1.5 m/s and 8 m/s^2: out to the route (1.61 m) and back to the band's edge
+    (sd = reach, the reach at its largest from V = V_T), turning at the accel limit, takes
+    s = turn(gap) + turn(gap - reach(s)); by then condition 6 asks more inward speed than
+    1.5 m/s. Written out independently: reach(s) = sqrt(2 V_T) (exp(-k1 s) + exp(c s))
+    + dbar (exp(c s) - 1) / c, need(T) = (c + k2) dbar (exp(c T) - 1) / c + dbar (1 + sqrt 2),
+    turn(D) = D / v + v / (2 a) (D > v^2 / 2a), the roots by brentq."""
+    from planner.nlp.plane_plans import PEAKS
+
+    pb = as_problem(load_scenario(_lab_file(tmp_path, 1.5, 8.0)))
+    tb, gap = pb.tight, pb.path_clearance
+    E = math.sqrt(2 * pb.V_T)
+
+    def reach(s):
+        return (E * (math.exp(-tb.k1 * s) + math.exp(tb.c * s))
+                + tb.dbar * math.expm1(tb.c * s) / tb.c)
+
+    def turn(D, v, a):
+        return math.sqrt(2 * D / a) if D <= v * v / (2 * a) else D / v + v / (2 * a)
+
+    def t_band(v, a):
+        return brentq(lambda s: s - turn(gap, v, a) - turn(max(gap - reach(s), 0.0), v, a),
+                      0.0, 10.0)
+
+    def need(T):
+        return (tb.c + tb.k2) * tb.dbar * math.expm1(tb.c * T) / tb.c + tb.dbar * (1 + 2 ** .5)
+
+    T_lb, T_allow = t_band(1.5, 8.0), brentq(lambda T: need(T) - 1.5, 0.0, 10.0)
+    v_star = brentq(lambda v: need(t_band(v, 8.0)) - v, 1.5, 10.0)
+    a_star = brentq(lambda a: need(t_band(1.5, a)) - 1.5, 8.0, 1e3)
+    dg = diagnose(pb, pb.bound_model("tight"), *pb.exit_state(), "S", 1.5, 8.0,
+                  PEAKS)
+    assert dg.definite
+    for text in (f"at least {T_lb:.3g} s after leaving", f"pushed out at {need(T_lb):.3g} m/s",
+                 f"back within {T_allow:.3g} s of leaving", f"short by {T_lb - T_allow:.3g} s",
+                 f"speed limit to at least {v_star:.3g} m/s",
+                 f"accel limit to at least {a_star:.3g} m/s^2"):
+        assert text in dg.message, text
+    # the time budget alone does not prove it here (2.754 s needed of at most 2.803 s)
+    assert "max dwell" not in dg.message
+    # through the command: one line, exit 2, without a solve
+    r = optimize(str(_lab_file(tmp_path, 1.5, 8.0)), "--design", "nlp", "--runs", "1",
+                 "--duration", "2", "--no-figures", "--out", str(tmp_path / "o"))
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    line = r.stderr.strip().splitlines()[-1]
+    assert line.startswith("optimize: infeasible scenario: condition 6 against the speed limit")
+    assert f"short by {T_lb - T_allow:.3g} s" in line and "not solved" in line

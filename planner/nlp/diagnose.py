@@ -152,7 +152,10 @@ def diagnose(problem, bm, E1: float, E2: float, start: str, vmax=None,
                          f"{limits}{how} but the max dwell is {Tmax:.3g} s{settled}: {which} "
                          f"binds, "
                          f"short by {need - Tmax:.3g} s; {raise_to(Tmax)}", True)
-    crossing = _crossing_limit(pb, E1, E2, gap, vmax, amax, peaks, Tmax)
+    # the largest bound an excursion starts from: the exit state's (V <= V_T, so neither norm
+    # above sqrt(2 V_T)), or the measured one
+    upper = ((math.sqrt(2.0 * pb.V_T),) * 2 if start == "S" else (E1, E2))
+    crossing = _crossing_limit(pb, E1, E2, gap, vmax, amax, peaks, Tmax, upper, turns)
     if crossing is not None:
         return Diagnosis(crossing, True)
     source = (f"{pb.describe_errors(*pb.exit_state(), 'exit')}, or less{settled}"
@@ -241,22 +244,50 @@ def _lowest_at_boundary(tb, E1: float, E2: float):
     return 0.0, min(E2, floor)
 
 
-def _crossing_limit(pb, E1, E2, gap, vmax, amax, peaks, Tmax):
+def _band_time(tb, gap, v, a, upper):
+    """For transitions of any shape: the least time after leaving ``F`` at which the return
+    reaches the band's outer edge (``sd = reach``): out to the route (``gap`` from ``F``) and
+    from there back to ``sd = reach(s)``, each :func:`turn_time` at the limits (``a = None``:
+    the speed term alone), the reach at its largest, grown from ``upper``. The least ``s`` with
+    ``s >= turn(gap) + turn(gap - reach(s))``: the right side falls as the reach grows, so
+    bisection on ``[0, rhs(0)]``."""
+    E1u, E2u = upper
+
+    def rhs(t):
+        r = float(tb.tight_e1(E1u, t) + tb.tight_e2_out(E2u, t))
+        return turn_time(gap, v, a) + turn_time(max(gap - r, 0.0), v, a)
+
+    lo, hi = 0.0, rhs(0.0)
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if mid >= rhs(mid) else (mid, hi)
+    return lo
+
+
+def _crossing_limit(pb, E1, E2, gap, vmax, amax, peaks, Tmax, upper=None, turns=False):
     """Condition 6 against the speed limit: the return crosses into ``F`` at least as late as
     the exit takes to reach the route (``gap`` from ``F``) at the limits, and there it must move
     inward faster than :func:`_crossing_need`; the reference's normal speed is at most
-    ``vmax``. The message when no plan can meet it, with the margin in seconds (the time
-    outside after which the crossing asks more than the limit, against the time to reach the
-    route) and the speed limit that would do; ``None`` when the bound does not prove it."""
+    ``vmax``. For transitions of any shape (``peaks[1] = 0``) the time is that of
+    :func:`_band_time` (out and back to the band's edge; turning at the accel limit where
+    ``turns``), the reach grown from ``upper`` (the largest bound the excursion can start
+    from; default ``(E1, E2)``). The message when no plan can meet it, with the margin in
+    seconds (the time outside after which the crossing asks more than the limit, against the
+    least time outside) and the speed limit that would do; ``None`` when the bound does not
+    prove it."""
     tb = pb.tight
     if not vmax or tb.rate < 0 or pb.geometry.moving:   # (a moving boundary has its own speed)
         return None
     e1, e2 = _lowest_at_boundary(tb, E1, E2)
+    any_shape = not peaks[1]
+    upper = (E1, E2) if upper is None else upper
 
-    def t_reach(v):
-        out = peaks[0] * gap / v
-        if amax and peaks[1]:
-            out = max(out, math.sqrt(peaks[1] * gap / amax))
+    def t_reach(v, a=amax, g=gap):
+        if any_shape:
+            return _band_time(tb, g, v, a if turns else None, upper)
+        out = peaks[0] * g / v
+        if a and peaks[1]:
+            out = max(out, math.sqrt(peaks[1] * g / a))
         return out
 
     T_lb = t_reach(vmax)
@@ -280,6 +311,34 @@ def _crossing_limit(pb, E1, E2, gap, vmax, amax, peaks, Tmax):
         v_lo, v_hi = (mid, v_hi) if _crossing_need(tb, e1, e2, t_reach(mid)) > mid else \
             (v_lo, mid)
     need_v = _crossing_need(tb, e1, e2, T_lb)
+    if any_shape:
+        # the route's clearance whose least time outside is T_allow (it rises with the gap)
+        g_lo, g_hi = 0.0, gap
+        for _ in range(60):
+            mid = 0.5 * (g_lo + g_hi)
+            g_lo, g_hi = (mid, g_hi) if t_reach(vmax, g=mid) <= T_allow else (g_lo, mid)
+        near = g_lo
+        accel = ""
+        if turns and amax and _crossing_need(tb, e1, e2, t_reach(vmax, None)) <= vmax:
+            a_lo, a_hi = amax, amax
+            while _crossing_need(tb, e1, e2, t_reach(vmax, a_hi)) > vmax:
+                a_lo, a_hi = a_hi, 2 * a_hi
+            for _ in range(60):
+                mid = 0.5 * (a_lo + a_hi)
+                a_lo, a_hi = ((mid, a_hi) if _crossing_need(tb, e1, e2, t_reach(vmax, mid))
+                              > vmax else (a_lo, mid))
+            accel = f", or the accel limit to at least {a_hi:.3g} m/s^2"
+        how = (f"turning at the accel limit {amax:g} m/s^2" if turns and amax else
+               "at the speed limit")
+        return (f"condition 6 against the speed limit: the route is {gap:.4g} m from F, so the "
+                f"return reaches the edge of the band where a state may be on the boundary "
+                f"(sd = reach) at least {T_lb:.3g} s after leaving (out to the route and back, "
+                f"{how}), and by then a state on the boundary may be pushed out at "
+                f"{need_v:.3g} m/s, faster than the reference may cross back (speed limit "
+                f"{vmax:g} m/s): it would have to be back within {T_allow:.3g} s of leaving, "
+                f"short by {T_lb - T_allow:.3g} s. Raise the speed limit to at least "
+                f"{v_hi:.3g} m/s{accel}, or bring the route within {near:.3g} m of F "
+                f"({gap - near:.3g} m closer)")
     # the route's clearance that the speed limit would allow: reached within T_allow
     near = T_allow * vmax / peaks[0]
     if amax and peaks[1]:
