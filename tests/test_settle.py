@@ -261,6 +261,12 @@ def test_the_lab_limits_are_a_proven_condition_6_infeasibility_with_its_margin(t
         assert text in dg.message, text
     # the time budget alone does not prove it here (2.754 s needed of at most 2.803 s)
     assert "max dwell" not in dg.message
+    # the limits it names are where this bound stops proving it
+    bm = pb.bound_model("tight")
+    for v, a in ((v_star * 1.001, 8.0), (1.5, a_star * 1.001)):
+        assert not diagnose(pb, bm, *pb.exit_state(), "S", v, a, PEAKS).definite
+    for v, a in ((v_star * 0.999, 8.0), (1.5, a_star * 0.999)):
+        assert diagnose(pb, bm, *pb.exit_state(), "S", v, a, PEAKS).definite
     # through the command: one line, exit 2, without a solve
     r = optimize(str(_lab_file(tmp_path, 1.5, 8.0)), "--design", "nlp", "--runs", "1",
                  "--duration", "2", "--no-figures", "--out", str(tmp_path / "o"))
@@ -268,3 +274,34 @@ def test_the_lab_limits_are_a_proven_condition_6_infeasibility_with_its_margin(t
     line = r.stderr.strip().splitlines()[-1]
     assert line.startswith("optimize: infeasible scenario: condition 6 against the speed limit")
     assert f"short by {T_lb - T_allow:.3g} s" in line and "not solved" in line
+
+
+def test_no_proof_claimed_on_a_route_0_6_m_outside_a_4_x_3_rectangle(tmp_path):
+    """The issue's second example as a new user writes it: at the like-for-like limits the
+    paper design's run gives the NLP (8.471 m/s, 128.3 m/s^2, measured) and at a lab robot's
+    (1.5 m/s, 8 m/s^2) no bound proves it infeasible, and optimize certifies both closed loops
+    (0 violations, 0 fallbacks; 286 s and 82 s of CPU, not run here)."""
+    from planner.nlp.plane_plans import PEAKS
+
+    f = tmp_path / "near-route.toml"
+    f.write_text(NEAR_ROUTE)
+    pb = as_problem(load_scenario(f))
+    assert pb.path_clearance == pytest.approx(0.6, abs=1e-3)
+    for v, a in ((8.471, 128.3), (1.5, 8.0)):
+        dg = diagnose(pb, pb.bound_model("tight"), *pb.exit_state(), "S", v, a, PEAKS)
+        assert not dg.definite and "s to spare" in dg.message
+
+
+NEAR_ROUTE = """name = "near-route"
+[region]
+kind = "rectangle"
+center = [0.0, 0.0]
+size = [4.0, 3.0]
+corner_radius = 0.3
+[path]
+kind = "waypoints"
+points = [[-2.6, -2.1], [2.6, -2.1], [2.6, 2.1], [-2.6, 2.1]]
+speed = 1.2
+closed = true
+corner_radius = 0.3
+"""

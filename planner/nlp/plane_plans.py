@@ -25,8 +25,9 @@ __all__ = ["PlanePolicy", "plan_offline_plane", "end_state", "hold_segment", "mo
            "rest_segments", "rest_start", "start_point"]
 
 PEAKS = (1.0, 0.0)
-"""The diagnosis's lower bound on a transition's time: the speed limit alone (the program's
-transitions may start and end at any speed)."""
+"""The diagnosis's lower bound on a transition's time: for transitions of any shape and end
+speed, the program's: the speed limit, and on one convex region standing still the turn at the
+accel limit (:func:`planner.nlp.diagnose.turn_time`)."""
 
 
 def end_state(segment: Segment) -> PlaneStart:
@@ -439,7 +440,7 @@ def plan_offline_plane(problem, *, cycles: int | None = None, options: NlpOption
             pre = rest_segments(pb.geometry, 0.0, hold, point, member, depth) if hold > 0 else []
             if pre:
                 first = end_state(pre[-1])
-        else:       # as the online policy: the move to the deepest point and a hold there
+        else:       # as the online policy: a move and a hold where the state settles
             try:
                 pre, hold, first = settle_at(pb, bm, 2 * options.margin, 0.0, point, member,
                                               E1, E2, vmax, amax)
