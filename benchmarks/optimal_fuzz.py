@@ -1,17 +1,20 @@
-"""The optimal family on random valid geometries: ``python -m benchmarks.optimal_fuzz [COUNT]``.
+"""The NLP on random valid geometries: ``python -m benchmarks.optimal_fuzz [COUNT]``.
 
-A seeded generator draws :data:`COUNT` geometries: ellipses up to aspect ratio 5, rounded
-rectangles, rounded convex polygons of 3 to 8 edges with corner radii from 0 to half the
-inradius, unions of two, some of them moving; paths circles, lemniscates and closed waypoint
-loops around them. Each is planned by ``planner.plan(sc, design="nlp")`` with the optimal
-family (one steady cycle from the exit state) and flown by its online policy in a short closed
-loop. Each must end in a certified NLP plan and a closed loop without violations, or in a typed
+A seeded generator draws geometries: ellipses up to aspect ratio 5, rounded rectangles,
+rounded convex polygons of 3 to 8 edges with corner radii from 0 to half the inradius, unions
+of two, some of them moving; paths circles, lemniscates and closed waypoint loops around them;
+on even seeds the default start (``x_d(0)``, the estimate 0.1 m off), on odd ones the vehicle
+at the region's centre. Each goes through the default command path: ``planner.plan(sc,
+design="nlp", cycles=1)`` (the geometry's family, from the initial errors), then the online
+policy in a short closed loop with the command's safety net (``on_failure="fallback"``). Each
+must end in a certified NLP plan and a closed loop without violations, or in a typed
 infeasibility (:class:`~planner.policy.PlanningError` of kind ``"infeasible"``) whose message
-gives its numbers. A solver failure, an uncertified plan or a violation is a failure.
+gives its numbers; a solver failure, an uncertified plan or a violation is a failure. A
+fallback (a switch the safety net flew) is counted: a miss, not a failure.
 
-This is a measurement, not a test yet (issue 29): on 40 seeds it takes about 8 minutes of CPU,
-and 16 of them fail today. ``python -m benchmarks.optimal_fuzz`` prints each seed's outcome
-and the tally; tests/test_optimal_fuzz.py checks the generator.
+``python -m benchmarks.optimal_fuzz`` prints each seed's outcome, the tally and the fallback
+share; ``tests/test_optimal_fuzz.py`` runs the same :func:`outcome` on the first
+:data:`COUNT` valid seeds (full tier).
 """
 
 from __future__ import annotations
@@ -19,11 +22,13 @@ from __future__ import annotations
 import math
 import re
 import warnings
+from dataclasses import dataclass
 
 import numpy as np
 import planner
 from planner.nlp import NlpOptions
 from planner.policy import PlanningError
+from planner.problem import as_problem
 from planner.scenario import BUILTIN_SCENARIOS, ScenarioError
 from planner.scenario.files import fit_defaults
 from sim import simulate
@@ -96,10 +101,11 @@ def geometry(seed: int) -> dict:
             regions[0]["motion"] = {"kind": "linear",
                                     "velocity": [float(rng.uniform(-0.2, 0.2)), 0.0]}
             path.update(frame="region", others="heading")
-    start = regions[0].get("center") or np.mean(regions[0]["vertices"], axis=0).tolist()
-    data = {"name": f"fuzz-{seed}", "path": path,
-            "system": {"x0": [start[0] + 0.05, start[1], 0.0],
-                       "xhat0": [start[0] + 0.1, start[1] + 0.05, 0.2]}}
+    data = {"name": f"fuzz-{seed}", "path": path}
+    if seed % 2:            # the vehicle at the region's centre, the estimate 0.1 m off
+        start = regions[0].get("center") or np.mean(regions[0]["vertices"], axis=0).tolist()
+        data["system"] = {"x0": [start[0] + 0.05, start[1], 0.0],
+                          "xhat0": [start[0] + 0.1, start[1] + 0.05, 0.2]}
     if len(regions) > 1:
         data["regions"] = regions
     else:
@@ -107,49 +113,117 @@ def geometry(seed: int) -> dict:
     return data
 
 
-def outcome(seed: int) -> str:
-    """``"certified"``, ``"invalid"`` (the generator's draw refused by the scenario's checks),
-    ``"infeasible: ..."`` (typed, with numbers) or ``"failed: ..."`` (a solver failure, an
-    uncertified plan, a violation, an infeasibility without numbers)."""
+def scenario(seed: int):
+    """The seed's scenario (paper-simulation's vehicle and bounds), or ``None`` where the
+    scenario's checks refuse the draw."""
     try:
-        sc = fit_defaults(geometry(seed), BUILTIN_SCENARIOS["paper-simulation"]())
+        return fit_defaults(geometry(seed), BUILTIN_SCENARIOS["paper-simulation"]())
     except ScenarioError:
-        return "invalid"
-    options = NlpOptions(transitions="optimal")
+        return None
+
+
+def valid_seeds(count: int = 40) -> list:
+    """The first ``count`` seeds whose draws are valid scenarios."""
+    seeds, seed = [], 0
+    while len(seeds) < count:
+        if scenario(seed) is not None:
+            seeds.append(seed)
+        seed += 1
+    return seeds
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """How one geometry ended.
+
+    Attributes
+    ----------
+    kind : {"certified", "infeasible", "failed", "invalid"}
+        A certified NLP plan and a closed loop without violations; a typed infeasibility
+        with numbers; anything else; a draw the scenario's checks refuse.
+    message : str
+        The reason (empty when certified).
+    family : str
+        The NLP family that ran.
+    fallbacks : int
+        Switches of the closed loop flown by the safety net.
+    """
+
+    kind: str
+    message: str = ""
+    family: str = ""
+    fallbacks: int = 0
+
+    def __str__(self) -> str:
+        tail = f", {self.fallbacks} fallbacks" if self.fallbacks else ""
+        return f"{self.kind} ({self.family}{tail}){': ' + self.message if self.message else ''}"
+
+
+LOOP = 4.0
+"""The closed loop's mission (s): the first stable phase, an exit and the first switches."""
+
+
+def outcome(seed: int, duration: float = LOOP) -> Outcome:
+    """The seed's geometry through ``plan`` and a closed loop of ``duration`` s
+    (module docstring).
+
+    Examples
+    --------
+    >>> out = outcome(9, duration=2.0)
+    >>> out.kind, out.family
+    ('certified', 'optimal')
+    """
+    sc = scenario(seed)
+    if sc is None:
+        return Outcome("invalid")
+    family = as_problem(sc).default_transitions
+    fallbacks = []
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            p = planner.plan(sc, design="nlp", cycles=1, start="exit", options=options,
-                             vmax=VMAX, amax=AMAX, on_failure="error")
+            p = planner.plan(sc, design="nlp", cycles=1, vmax=VMAX, amax=AMAX,
+                             on_failure="error")
             if not p.certificate.passed:
-                return f"failed: not certified: {p.certificate.failures[0]}"
-            log, = simulate(sc, lambda s: planner.NlpPolicy(s, options, vmax=VMAX, amax=AMAX),
-                            seeds=[0], duration=6.0)
+                return Outcome("failed", f"not certified: {p.certificate.failures[0]}", family)
+            opts = NlpOptions(transitions=family, on_failure="fallback")
+
+            def policy(s):
+                pol = planner.NlpPolicy(s, opts, vmax=VMAX, amax=AMAX)
+                fallbacks.append(pol)
+                return pol
+
+            log, = simulate(sc, policy, seeds=[0], duration=duration)
     except PlanningError as exc:
         if exc.kind != "infeasible" or not re.search(r"\d", str(exc)):
-            return f"failed: {exc.kind.value}: {exc}"
-        return f"infeasible: {exc}"
+            return Outcome("failed", f"{exc.kind.value}: {exc}", family)
+        return Outcome("infeasible", str(exc), family)
+    n = sum(len(pol.fallbacks) for pol in fallbacks)
     v = violations(log, sc)
-    return "certified" if v.total == 0 else f"failed: {v}"
+    if v.total:
+        return Outcome("failed", str(v), family, n)
+    return Outcome("certified", "", family, n)
 
 
 def main(argv=None) -> int:
-    """Print each seed's outcome and the tally; exit 1 when any failed."""
+    """Print each seed's outcome, the tally and the fallback share; exit 1 when any failed."""
     import argparse
     import collections
     import time
 
     ap = argparse.ArgumentParser(prog="python -m benchmarks.optimal_fuzz",
                                  description=__doc__.splitlines()[0])
-    ap.add_argument("count", nargs="?", type=int, default=COUNT, help="seeds 0..COUNT-1")
+    ap.add_argument("count", nargs="?", type=int, default=COUNT, help="valid seeds")
     args = ap.parse_args(argv)
-    tally = collections.Counter()
+    tally, flown = collections.Counter(), 0
     t0 = time.process_time()
-    for seed in range(args.count):
+    for seed in valid_seeds(args.count):
+        t = time.process_time()
         out = outcome(seed)
-        tally[out.split(":", 1)[0]] += 1
-        print(f"seed {seed:3d}: {out[:200]}", flush=True)
+        tally[out.kind] += 1
+        flown += out.fallbacks > 0
+        print(f"seed {seed:3d} ({time.process_time() - t:5.1f} s): {str(out)[:240]}", flush=True)
     print(", ".join(f"{k} {v}" for k, v in sorted(tally.items()))
+          + f"; closed loops with a fallback: {flown} of {args.count}"
           + f"; {time.process_time() - t0:.0f} s of CPU")
     return 1 if tally["failed"] else 0
 

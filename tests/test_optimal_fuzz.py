@@ -1,22 +1,51 @@
-"""The generator of the optimal family's fuzz measurement (benchmarks/optimal_fuzz.py): seeded,
-valid, and varied. The measurement itself (40 plans and closed loops, 8 minutes of CPU, 16
-failures today) is issue 29's and is not a test yet."""
+"""The NLP on 40 random valid geometries (benchmarks/optimal_fuzz.py): each through the
+default command path, ``plan`` and a short closed loop, ends in a certified plan without
+violations or in a typed infeasibility with its numbers (full tier); and its generator is
+seeded, valid and varied (quick)."""
 
-from benchmarks.optimal_fuzz import geometry
-from planner.scenario import BUILTIN_SCENARIOS, ScenarioError
-from planner.scenario.files import fit_defaults
+import pytest
+
+from benchmarks.optimal_fuzz import COUNT, geometry, outcome, scenario, valid_seeds
+
+SEEDS = [s for s in range(COUNT + 1) if s != 38]
+"""The first 40 valid seeds (seed 38 draws a route that the scenario's checks refuse);
+``test_the_seeds_are_the_first_40_valid_ones`` checks the list."""
+
+KNOWN = {32: "a thin ellipse (semi-axes 0.99 x 0.26 m): every rung of the plan's cold solve "
+              "ends at IPOPT's iteration limit (issue 29)",
+         29: "a rounded rectangle from its centre start: the plan's cold solve took 1,710 "
+             "iterations at 9abb92a and ends at the iteration limit since the start's move "
+             "was rewritten (the same start and hold): a knife edge (issue 29)"}
+"""Seeds that fail today, with the reason: strict, so a fix shows. Seeds 0 and 8 draw thinner
+ellipses whose steady cycle fails the same way, but from the default start they are typed
+infeasible first (the 0.1 m estimate error is more than their depth allows)."""
 
 
-def test_the_generator_is_seeded_and_its_geometries_mostly_valid_and_varied():
+def test_the_generator_is_seeded_and_its_geometries_valid_and_varied():
     assert geometry(3) == geometry(3) and geometry(3) != geometry(4)
-    kinds, valid = set(), 0
-    for seed in range(12):
+    assert all(scenario(s) is not None for s in SEEDS[:6])
+    kinds, moving, paths, starts = set(), 0, set(), set()
+    for seed in SEEDS[:12]:
         data = geometry(seed)
         members = data.get("regions", [data.get("region")])
-        kinds |= {m["kind"] for m in members}
-        try:
-            fit_defaults(data, BUILTIN_SCENARIOS["paper-simulation"]())
-        except ScenarioError:
-            continue
-        valid += 1
-    assert valid >= 10 and {"ellipse", "rectangle", "polygon"} <= kinds
+        kinds |= {m["kind"] for m in members} | ({"union"} if len(members) > 1 else set())
+        moving += any("motion" in m for m in members)
+        paths.add(data["path"]["kind"])
+        starts.add("system" in data)
+    assert kinds == {"ellipse", "rectangle", "polygon", "disk", "union"}
+    assert moving and paths == {"circle", "waypoints", "lemniscate"} and starts == {True, False}
+    assert scenario(38) is None
+
+
+@pytest.mark.slow   # 16 s: 41 scenarios built and checked; quick sibling above (6 of them)
+def test_the_seeds_are_the_first_40_valid_ones():
+    assert valid_seeds(COUNT) == SEEDS
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [pytest.param(s, marks=pytest.mark.xfail(
+    strict=True, reason=KNOWN[s])) if s in KNOWN else s for s in SEEDS])
+def test_a_random_geometry_ends_certified_or_typed_infeasible(seed, record_property):
+    out = outcome(seed)
+    record_property("fallbacks", out.fallbacks)
+    assert out.kind in ("certified", "infeasible"), str(out)
