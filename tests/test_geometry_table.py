@@ -16,6 +16,8 @@ def _children_cpu() -> float:
     return use.ru_utime + use.ru_stime
 
 
+@pytest.mark.slow   # 13 s: a whole optimize command; quick siblings: the failing command's row
+#                    and the partial report below, which run the same code paths
 def test_a_row_is_the_commands_report_and_its_cpu(tmp_path):
     """One scenario, one run of a 3 s mission (in 2 s the paper design never reaches the path):
     the row's figures are the report's, its ratio the two shares' quotient, its CPU the
