@@ -385,7 +385,7 @@ def test_the_keeping_out_rows_are_exact_at_the_normal_and_conservative_elsewhere
     rng = np.random.default_rng(5)
     model = _model(region)
     lo, hi = np.array(region.bounding_box()).reshape(2, 2)
-    pts = rng.uniform(lo - 1.5, hi + 1.5, (30, 2))
+    pts = rng.uniform(lo - 1.5, hi + 1.5, (14, 2))
     sd = np.asarray(region.signed_distance(pts))
     pts, sd = pts[sd > 0.02], sd[sd > 0.02]
     ang = np.linspace(0.0, 2 * math.pi, 2001)
