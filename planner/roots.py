@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-__all__ = ["bisect", "bracket", "first_crossing"]
+__all__ = ["bisect", "bracket", "first_crossing", "least_satisfying"]
 
 HALVINGS = 80
 """Halvings of every bisection: the bracket shrinks by ``2**-80``, below double precision for
@@ -103,3 +103,29 @@ def first_crossing(h, shape, *, start: float = 1.0, limit: float = 1e6):
     with np.errstate(over="ignore", invalid="ignore"):
         root = bisect(h, np.zeros(shape), safe)
     return np.where(finite, root, math.inf)
+
+
+def least_satisfying(ok, x0: float, *, rtol: float = 1e-4, limit: float = 1e4):
+    """The least ``x >= x0`` with ``ok(x)``, for a scalar predicate ``ok`` that stays true
+    once true (a limit high enough, a margin wide enough): ``x0`` itself, else doubling to a
+    bracket and bisecting it to ``rtol`` relative (the upper end, where ``ok`` holds);
+    ``None`` where ``ok`` fails up to ``limit * x0``.
+
+    Examples
+    --------
+    >>> round(least_satisfying(lambda v: v * v >= 2.0, 1.0, rtol=1e-9), 6)
+    1.414214
+    >>> least_satisfying(lambda v: v >= 1.0, 3.0), least_satisfying(lambda v: False, 1.0)
+    (3.0, None)
+    """
+    if ok(x0):
+        return x0
+    lo, hi = x0, 2.0 * x0
+    while not ok(hi):
+        lo, hi = hi, 2.0 * hi
+        if hi > limit * x0:
+            return None
+    while hi - lo > rtol * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if ok(mid) else (mid, hi)
+    return hi

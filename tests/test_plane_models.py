@@ -377,6 +377,15 @@ def _model(region):
     return member_model(region).base
 
 
+def _outside(region, n, seed, pad, least):
+    """``n`` random points about ``region`` (its box padded by ``pad``), those at least
+    ``least`` outside it, and their signed distances."""
+    lo, hi = np.array(region.bounding_box()).reshape(2, 2)
+    pts = np.random.default_rng(seed).uniform(lo - pad, hi + pad, (n, 2))
+    sd = np.asarray(region.signed_distance(pts))
+    return pts[sd > least], sd[sd > least]
+
+
 @pytest.mark.parametrize("region", KEEP_OUT)
 def test_the_keeping_out_rows_are_exact_at_the_normal_and_conservative_elsewhere(region):
     """``sd(p) = max_{|n| <= 1} min_i (n . p - h_i(n))`` outside a convex region: on a fine
@@ -384,10 +393,7 @@ def test_the_keeping_out_rows_are_exact_at_the_normal_and_conservative_elsewhere
     direction of the unit disk gives more (so the rows never let ``p`` closer than ``D``)."""
     rng = np.random.default_rng(5)
     model = _model(region)
-    lo, hi = np.array(region.bounding_box()).reshape(2, 2)
-    pts = rng.uniform(lo - 1.5, hi + 1.5, (14, 2))
-    sd = np.asarray(region.signed_distance(pts))
-    pts, sd = pts[sd > 0.02], sd[sd > 0.02]
+    pts, sd = _outside(region, 14, 7, 1.5, 0.02)
     ang = np.linspace(0.0, 2 * math.pi, 2001)
     unit = np.column_stack([np.cos(ang), np.sin(ang)])
     inner = rng.uniform(-1, 1, (400, 2))
@@ -405,12 +411,8 @@ def test_the_keeping_out_rows_are_exact_at_the_normal_and_conservative_elsewhere
 
 @pytest.mark.parametrize("region", KEEP_OUT)
 def test_the_keeping_out_guess_satisfies_the_rows_where_the_point_is_out_by_D(region):
-    rng = np.random.default_rng(6)
     model = _model(region)
-    lo, hi = np.array(region.bounding_box()).reshape(2, 2)
-    pts = rng.uniform(lo - 1.0, hi + 1.0, (80, 2))
-    sd = np.asarray(region.signed_distance(pts))
-    pts, sd = pts[sd > 0.01], sd[sd > 0.01]
+    pts, sd = _outside(region, 80, 6, 1.0, 0.01)
     guess = model.keep_out.site_guess(pts, 0.999 * sd)
     rows = np.array(_keep_out(model)(guess.T, pts.T, 0.999 * sd[None, :]))
     assert rows.shape[1] == len(pts) and np.all(rows <= 1e-9)

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..policy import FailureKind, PlanningError
+from ..roots import least_satisfying
 
 __all__ = ["Diagnosis", "diagnose", "planning_error", "turn_time", "SPEED_PEAK", "ACCEL_PEAK"]
 
@@ -208,19 +209,8 @@ def _short_throughout(bm, E1, E2, Tmax, outside, vmax, n: int = 400) -> bool:
 
 
 def _least(ok, x0: float):
-    """The least ``x >= x0`` with ``ok(x)`` (``ok`` monotone), to 1e-4 relative, or ``None``
-    when none is found below ``1e4 x0``."""
-    if ok(x0):
-        return x0
-    lo, hi = x0, 2 * x0
-    while not ok(hi):
-        lo, hi = hi, 2 * hi
-        if hi > 1e4 * x0:
-            return None
-    while hi - lo > 1e-4 * hi:
-        mid = 0.5 * (lo + hi)
-        lo, hi = (lo, mid) if ok(mid) else (mid, hi)
-    return hi
+    """:func:`planner.roots.least_satisfying` to 1e-4 relative, ``None`` past 1e4 ``x0``."""
+    return least_satisfying(ok, x0, rtol=1e-4, limit=1e4)
 
 
 def _crossing_need(tb, E1: float, E2: float, s: float) -> float:

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..policy import PlanningError
-from ..roots import bisect, bracket
+from ..roots import bisect, bracket, least_satisfying
 
 __all__ = ["MOVE_FLOOR", "Settle", "LimitInfeasible", "move_time", "lowest_reach", "last_time",
            "settle_point"]
@@ -248,17 +248,8 @@ def _fits_with(region, p, bm, E1, E2, margin, vmax, amax, first=None) -> bool:
 
 
 def _least(ok, x0: float):
-    """The least ``x >= x0`` with ``ok(x)`` (monotone), to 1e-3 relative; ``None`` below 1e3
-    ``x0``."""
-    lo, hi = x0, 2.0 * x0
-    while not ok(hi):
-        lo, hi = hi, 2.0 * hi
-        if hi > 1e3 * x0:
-            return None
-    while hi - lo > 1e-3 * hi:
-        mid = 0.5 * (lo + hi)
-        lo, hi = (lo, mid) if ok(mid) else (mid, hi)
-    return hi
+    """:func:`planner.roots.least_satisfying` to 1e-3 relative, ``None`` past 1e3 ``x0``."""
+    return least_satisfying(ok, x0, rtol=1e-3, limit=1e3)
 
 
 def _proven(region, p, bm, E1, E2, vmax, amax) -> bool:
