@@ -611,20 +611,23 @@ class PlaneProgram:
         x[self._times] += dt
         return x
 
-    def spliced(self, t0, E1, E2, start: PlaneStart, same=None, last=None) -> WarmStart:
+    def spliced(self, t0, E1, E2, start: PlaneStart, same=None, last=None, vmax=None,
+                amax=None) -> WarmStart:
         """A start for a solve at ``t0``: ``same``, this program's last solution (moved by
         :meth:`shifted`), or :meth:`initial_guess`; its leading phases replaced by the phases
         that ``last = (program, warm start)``, the latest solve (of any pattern, whose first
         phase has just been flown), planned after its first one: the receding horizon, exact
         in any geometry. The phases after the spliced ones are guessed anew from where the
         spliced ones end (continuous: a splice onto ``same``'s later phases broke the
-        continuity rows by up to 5.5), and the lifted variables repaired where their rows
+        continuity rows by up to 5.5), within the limits ``vmax`` and ``amax`` (default the
+        problem's: the guess after mocap-rectangle's splices broke the solve's like-for-like
+        acceleration limit by 13-74 m/s^2), and the lifted variables repaired where their rows
         fail. Multipliers are those of ``same`` (zeros without it)."""
         if same is not None:
             x, lam_x, lam_g = self.shifted(same, t0), same.lam_x.copy(), same.lam_g.copy()
             g = same.g.copy() if same.g is not None else None
         else:
-            x = self.initial_guess(t0, E1, E2, start)
+            x = self.initial_guess(t0, E1, E2, start, vmax, amax)
             lam_x, lam_g = np.zeros(self.n_var), np.zeros(self.lbg.size)
             g = None
         # the rows' values at the solutions spliced in: which lay on their bounds (a row of
@@ -653,7 +656,7 @@ class PlaneProgram:
                 t, e1, e2 = x[stop - 3:stop]
                 z = x[stop - 9:stop - 3].copy()
                 z[4:] *= _ACCEL_SCALE
-                x = self._guess(x, n, t0, t, e1, e2, z)
+                x = self._guess(x, n, t0, t, e1, e2, z, vmax, amax)
                 lam_x[self.slices[n][0].start:self.n_base] = 0.0
                 lam_g[self.slices[n][1].start:] = 0.0
                 g[self.slices[n][1].start:] = np.nan
@@ -773,6 +776,13 @@ class PlaneProgram:
         # certified at a lower share)
         alts.sort(key=lambda a: a[0])
         return choice, tuple(a for _, a in alts[:1])
+
+    def _crossing_holds(self, x, p, features=None, tol: float = 1e-6) -> bool:
+        """Whether the point ``x`` keeps condition 6's rows (on ``features``, else on the
+        crossings read off ``x``) to ``tol``."""
+        choice = features if features is not None else self._choice(x, p)[0]
+        g = self.constraints(x, self.with_features(p, choice))[self._crossing_rows]
+        return bool(np.all(g >= self.lbg[self._crossing_rows] - tol))
 
     @staticmethod
     def _same(a: dict, b: dict) -> bool:
@@ -914,7 +924,9 @@ class PlaneProgram:
         ``warm``: start from that solution (moved by :meth:`shifted`) and its multipliers;
         ``guess``: from that point; neither: :meth:`initial_guess`. The lifted variables are
         repaired where their rows fail (:meth:`repair`). From a point without multipliers the
-        program is first solved without condition 6. Condition 6 is on the crossing feature
+        program is first solved without condition 6, then from that optimum with its
+        multipliers where it keeps condition 6 and without them (the cold barrier) where it
+        does not. Condition 6 is on the crossing feature
         per transition read off the start (or that relaxed solution), solved again once if the
         solution's crossing has moved to another feature; ``features`` (tag -> ``F``) fixes
         them instead. ``rate``: the tracked objective's error model, as
@@ -946,7 +958,12 @@ class PlaneProgram:
             first = self._solver(**relaxed)
             iters += int(self._solver.stats().get("iter_count", 0))
             if self._solver.stats().get("success", False):
-                args.update(x0=first["x"], lam_x0=first["lam_x"], lam_g0=first["lam_g"])
+                args["x0"] = first["x"]
+                if self._crossing_holds(np.array(first["x"]).ravel(), p, features):
+                    # a warm start (with multipliers) only from a point the rows keep: from
+                    # the relaxed optimum that broke condition 6 (by 0.57-5.1 on fuzz seeds
+                    # 13-31), it took 65-1000 iterations where the cold barrier took 53-334
+                    args.update(lam_x0=first["lam_x"], lam_g0=first["lam_g"])
         if solver is None:
             solver = self._warm_solver if "lam_x0" in args else self._solver
         x_at = np.array(args["x0"]).ravel()

@@ -248,7 +248,8 @@ class PlanePolicy(Policy):
             same = self.warm.get(key)
             warm = None
             if same is not None or self._last is not None:
-                warm = prog.spliced(t + hold, E1, E2, self.state, same, self._last)
+                warm = prog.spliced(t + hold, E1, E2, self.state, same, self._last,
+                                    self.vmax, self.amax)
             rungs = ((["warm"] if same is not None else []) + (["last point"] if warm else [])
                      + ["cold", "continuous", "perturbed"])
             common = dict(
