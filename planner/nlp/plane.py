@@ -69,6 +69,13 @@ WARM_ITERATIONS = 150
 """IPOPT's iteration limit of a warm solve (from a solution and its multipliers) in a moving
 region; the ladder's next rung follows."""
 
+STATIC_WARM_ITERATIONS = 300
+"""IPOPT's iteration limit of the warm solver (from a solution and its multipliers) in a static
+region; the ladder's next rung follows. Over 30 s missions the warm solves that succeeded took
+52-209 iterations on mocap-rectangle (22 solves), 26-192 on convoy's and carrier's and 65-296 on
+two-zones' but one of 835; two-zones' four that failed ran to the limit of 1000 (5-11 s of
+CPU per switch)."""
+
 PLANE_MU_INIT = 1e-6
 """IPOPT's initial barrier parameter of a cold solve here (IPOPT's default: 0.1; 1e-3 before
 the rows were smooth: from 1e-6 the relaxed passes took 1.3 to 6 times fewer iterations)."""
@@ -497,6 +504,7 @@ class PlaneProgram:
         # warm solves start at the last optimum: the adaptive barrier update stays there
         warm = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_strategy": "adaptive",
                 "ipopt.mu_max": WARM_MU_MAX,
+                **({} if self.moving else {"ipopt.max_iter": STATIC_WARM_ITERATIONS}),
                 "ipopt.warm_start_bound_push": 1e-6, "ipopt.warm_start_mult_bound_push": 1e-6}
         warm.update(self.options.solver_options)
         self._warm_solver = ca.nlpsol("plane_program_warm", "ipopt", nlp, {**opts, **warm})
