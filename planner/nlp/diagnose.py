@@ -9,6 +9,7 @@ import numpy as np
 
 from ..policy import FailureKind, PlanningError
 from ..roots import least_satisfying
+from .settle import lowest_reach
 
 __all__ = ["Diagnosis", "diagnose", "planning_error", "turn_time", "SPEED_PEAK", "ACCEL_PEAK"]
 
@@ -196,8 +197,6 @@ def _short_throughout(bm, E1, E2, Tmax, outside, vmax, n: int = 400) -> bool:
     (the time outside, then inward to the reach's depth at ``T``): checked on a grid of
     ``T``, each interval's end against the least reach over it (the reach is convex: its
     least value ``r(s*)`` where ``s*`` lies inside, else at an end)."""
-    from .settle import lowest_reach
-
     if not vmax:
         return outside > Tmax
     s_star, r_star = lowest_reach(bm, E1, E2)
