@@ -785,10 +785,9 @@ class PlaneProgram:
         alts.sort(key=lambda a: a[0])
         return choice, tuple(a for _, a in alts[:1])
 
-    def _crossing_holds(self, x, p, features=None, tol: float = 1e-6) -> bool:
-        """Whether the point ``x`` keeps condition 6's rows (on ``features``, else on the
-        crossings read off ``x``) to ``tol``."""
-        choice = features if features is not None else self._choice(x, p)[0]
+    def _crossing_holds(self, x, p, choice: dict, tol: float = 1e-6) -> bool:
+        """Whether the point ``x`` keeps condition 6's rows on the crossing features
+        ``choice`` (tag -> ``F``) to ``tol``."""
         g = self.constraints(x, self.with_features(p, choice))[self._crossing_rows]
         return bool(np.all(g >= self.lbg[self._crossing_rows] - tol))
 
@@ -958,7 +957,7 @@ class PlaneProgram:
         else:
             args["x0"] = self.initial_guess(t0, E1, E2, start, vmax, amax)
         tic = time.perf_counter()
-        iters = 0
+        iters, first = 0, None
         if "lam_x0" not in args:
             # from a guess: first without the crossing condition (smooth and easy), then all
             # of it from there
@@ -967,15 +966,17 @@ class PlaneProgram:
             iters += int(self._solver.stats().get("iter_count", 0))
             if self._solver.stats().get("success", False):
                 args["x0"] = first["x"]
-                if self._crossing_holds(np.array(first["x"]).ravel(), p, features):
-                    # a warm start (with multipliers) only from a point the rows keep: from
-                    # the relaxed optimum that broke condition 6 (by 0.57-5.1 on fuzz seeds
-                    # 13-31), it took 65-1000 iterations where the cold barrier took 53-334
-                    args.update(lam_x0=first["lam_x"], lam_g0=first["lam_g"])
-        if solver is None:
-            solver = self._warm_solver if "lam_x0" in args else self._solver
+            else:
+                first = None
         x_at = np.array(args["x0"]).ravel()
         choice, alts = (features, ()) if features is not None else self._choice(x_at, p)
+        if first is not None and self._crossing_holds(x_at, p, choice):
+            # a warm start (with multipliers) only from a point the rows keep: from the
+            # relaxed optimum that broke condition 6 (by 0.57-5.1 on 6 fuzz seeds), it took
+            # 65-1000 iterations where the cold barrier took 53-334
+            args.update(lam_x0=first["lam_x"], lam_g0=first["lam_g"])
+        if solver is None:
+            solver = self._warm_solver if "lam_x0" in args else self._solver
         fast_path = self.options.fast_path if fast_path is None else fast_path
         if warm is not None and guess is None and fast_path:
             fast = warm_newton(self, x_at, warm, p, choice, t0, tic, fixed=features is not None)
