@@ -56,7 +56,7 @@ def _newton_start(prog, args, kw):
     :meth:`PlaneProgram.solve` makes them."""
     p = prog.parameters(*args, kw["vmax"], kw["amax"])
     x0 = prog.repair(prog.continuous(prog.shifted(kw["warm"], args[0]), p), p)
-    return p, x0, prog._choice(x0, p)[0]
+    return p, x0, prog.crossing_choice(x0, p)[0]
 
 
 def test_the_fast_path_finds_ipopts_optimum_on_the_same_warm_problem(cold):
@@ -141,7 +141,7 @@ def test_the_sparse_kkt_system_is_the_derivative_of_the_programs_rows(cold):
     x, lam = ws.x, ws.lam_g
     E1, E2, start, vmax, amax = cold[4]
     p0 = prog.parameters(0.0, E1, E2, start, vmax, amax)
-    p = kkt.newton_parameters(prog.with_features(p0, prog._choice(x, p0)[0]))
+    p = kkt.newton_parameters(prog.with_features(p0, prog.crossing_choice(x, p0)[0]))
     A = np.flatnonzero(np.abs(lam) > 1e-8)
     grad, g, JA, H = kkt.kkt_system(x, lam, p, A)
     assert np.allclose(g, prog.constraints(x, p), atol=1e-12)

@@ -660,10 +660,7 @@ class PlaneProgram:
                 n = k + 1
             if 0 < n < len(self.pattern):
                 # the rest guessed from the spliced phases' end state, continuous with them
-                stop = self.slices[n - 1][0].stop
-                t, e1, e2 = x[stop - 3:stop]
-                z = x[stop - 9:stop - 3].copy()
-                z[4:] *= _ACCEL_SCALE
+                t, e1, e2, z = self.phase_end(x, n - 1)
                 x = self._guess(x, n, t0, t, e1, e2, z, vmax, amax)
                 lam_x[self.slices[n][0].start:self.n_base] = 0.0
                 lam_g[self.slices[n][1].start:] = 0.0
@@ -672,6 +669,15 @@ class PlaneProgram:
         x[self._iD] = x[self.lifted[-1][0]] - t0
         x = self.repair(x, self.parameters(t0, E1, E2, start))
         return WarmStart(x, lam_x, lam_g, t0, g)
+
+    def phase_end(self, x, k: int):
+        """``(t, e1, e2, z)`` at the end of phase ``k`` of the point ``x``: the time, the bound
+        state and the reference's state ``z = (p, v, a)`` (the accelerations in m/s^2)."""
+        stop = self.slices[k][0].stop
+        t, e1, e2 = (float(v) for v in x[stop - 3:stop])
+        z = np.array(x[stop - 9:stop - 3], float)
+        z[4:] *= _ACCEL_SCALE
+        return t, e1, e2, z
 
     # -- the lifted variables and the crossing features ------------------------------------
     def lift_var(self, name, n, lo, hi):
@@ -769,7 +775,7 @@ class PlaneProgram:
                 p[14 + FEATURE * i:14 + FEATURE * (i + 1)] = choice[tag]
         return p
 
-    def _choice(self, x, p):
+    def crossing_choice(self, x, p):
         """The nearest feature per transition, and the alternative: the same with one
         transition's next feature where it lies within :data:`JUNCTION` of the crossing (the
         transition nearest a junction only)."""
@@ -969,7 +975,7 @@ class PlaneProgram:
             else:
                 first = None
         x_at = np.array(args["x0"]).ravel()
-        choice, alts = (features, ()) if features is not None else self._choice(x_at, p)
+        choice, alts = (features, ()) if features is not None else self.crossing_choice(x_at, p)
         if first is not None and self._crossing_holds(x_at, p, choice):
             # a warm start (with multipliers) only from a point the rows keep: from the
             # relaxed optimum that broke condition 6 (by 0.57-5.1 on 6 fuzz seeds), it took
@@ -989,7 +995,7 @@ class PlaneProgram:
         success = bool(stats.get("success", False))
         xv = np.array(sol["x"]).ravel()
         if success and features is None:
-            moved, alts = self._choice(xv, args["p"])
+            moved, alts = self.crossing_choice(xv, args["p"])
             if not self._same(moved, choice):
                 # the crossing moved to another feature: once more, warm, on that one
                 again = self._warm_solver(**dict(args, x0=sol["x"], lam_x0=sol["lam_x"],
@@ -1000,7 +1006,7 @@ class PlaneProgram:
                 if st.get("success", False):
                     sol, stats, choice = again, st, moved
                     xv = np.array(sol["x"]).ravel()
-                    _, alts = self._choice(xv, self.with_features(p, moved))
+                    _, alts = self.crossing_choice(xv, self.with_features(p, moved))
         ms = (time.perf_counter() - tic) * 1e3
         status = stats.get("return_status", "unknown")
         pf = self.with_features(p, choice)

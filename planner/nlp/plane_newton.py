@@ -89,7 +89,7 @@ def warm_newton(prog, x0, warm: WarmStart, p, choice: dict, t0: float, tic: floa
     xv, lam_x, lam_g, gv = fast
     alts = ()
     if not fixed:
-        moved, alts = prog._choice(xv, pf)
+        moved, alts = prog.crossing_choice(xv, pf)
         if not prog._same(moved, choice):
             return None  # the crossing moved to another feature: IPOPT solves it again on it
     ms = (time.perf_counter() - tic) * 1e3

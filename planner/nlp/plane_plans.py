@@ -14,10 +14,11 @@ from ..policy import FailureKind, PhaseRecord, PlanningError, PlanningWarning, P
 from ..problem import as_problem
 from ..reference import Reference, Segment
 from .diagnose import diagnose, planning_error
-from .ladder import best_alternative, climb
+from .ladder import Attempt, LadderResult, Outcome, best_alternative, climb
 from .offline import STARTS, OfflinePlan
 from .options import NlpOptions
 from .plane import PlaneStart, program
+from .plane_receding import chunks, receding_point, receding_solution
 from .settle import LimitInfeasible, move_time, settle_point
 from .unpack import phases_to_segments
 
@@ -379,6 +380,31 @@ class PlanePolicy(Policy):
                                   iterations=sol.iterations)
 
 
+def _receding(prog, res, common):
+    """``res`` with the plan laid from short solves (:mod:`planner.nlp.plane_receding`)
+    tried after it: the result, certified, or ``res`` with the attempt added. A solve of the
+    long program from that point is not tried: on a rounded pentagon's 10-cycle plan it ran to
+    IPOPT's iteration limit (1085 iterations) from a point whose rows held to 1e-8."""
+    if len(chunks(prog.pattern)) < 2:     # one cycle: the short program is the long one
+        return res
+    at = {k: common[k] for k in ("t0", "E1", "E2", "vmax", "amax")}
+    point = receding_point(prog, at["t0"], at["E1"], at["E2"], common["depth"], at["vmax"],
+                           at["amax"])
+    if point is None:
+        tried = Attempt("receding horizon", "a short solve failed", Outcome.SOLVER_FAILED)
+        return LadderResult(None, [], None, res.attempts + (tried,), res.warm_start)
+    sol = receding_solution(prog, point, at["t0"], at["E1"], at["E2"], common["depth"],
+                            at["vmax"], at["amax"])
+    segs = common["segments_of"](sol)
+    cert = common["certify"](segs, type(prog.problem.limits)(at["vmax"], at["amax"]))
+    if cert.passed:
+        tried = Attempt("receding horizon", sol.status, Outcome.CERTIFIED, solve_ms=sol.solve_ms)
+        return LadderResult(sol, segs, cert, res.attempts + (tried,), sol.warm_start)
+    tried = Attempt("receding horizon", sol.status, Outcome.NOT_CERTIFIED, cert.failures[0],
+                    sol.solve_ms)
+    return LadderResult(None, [], None, res.attempts + (tried,), res.warm_start)
+
+
 def _offline_members(pb, bm, pattern, t, E1, E2):
     """The region each excursion of an offline plan returns to: the one nearest the path at
     the end of the excursion of the paper-like schedule (its dwell times from the bounds)."""
@@ -464,8 +490,14 @@ def plan_offline_plane(problem, *, cycles: int | None = None, options: NlpOption
                                           limits=lim, first_stable_relaxed=start == "initial"))
     # no alternative crossing features offline: on mocap-rectangle's 6-cycle plan one took
     # 222 warm iterations (15.7 -> 29.8 s of CPU) for a lower share (0.4147 against 0.4165)
-    res = climb(prog, ["cold", "continuous", "perturbed"], rng=np.random.default_rng(0),
-                **common)
+    rng = np.random.default_rng(0)
+    res = climb(prog, ["cold"], rng=rng, **common)
+    if not res.found:       # each cycle planned alone, as online, then the other guesses
+        res = _receding(prog, res, common)
+    if not res.found:
+        more = climb(prog, ["continuous", "perturbed"], rng=rng, **common)
+        res = LadderResult(more.solution, more.segments, more.certificate,
+                           res.attempts + more.attempts, more.warm_start)
     if not res.found:
         raise planning_error(pb, bm, e1, e2, pattern[0].replace("R", "S"), vmax, amax,
                              res.attempts, PEAKS)

@@ -1,0 +1,80 @@
+"""The receding-horizon point of a long "optimal" program and its rung in the offline plan."""
+
+import numpy as np
+import pytest
+
+from planner.nlp import NlpOptions
+from planner.nlp.plane import program
+from planner.nlp.plane_plans import plan_offline_plane, rest_start
+from planner.nlp.plane_receding import (RECEDING_STATUS, chunks, receding_point,
+                                        receding_solution)
+from planner.problem import as_problem
+
+OPTIMAL = NlpOptions(transitions="optimal")
+VMAX, AMAX = 5.54, 39.3     # the smootherstep design's peaks on paper-simulation
+
+
+def test_chunks_cover_the_pattern_once_each_ending_after_an_excursion():
+    for pattern in ("RXS", "RXSXSXS", "XS", "XSXSXS", "SXSXS"):
+        parts = chunks(pattern)
+        assert [k for ch in parts for k in ch] == list(range(len(pattern)))
+        assert all(pattern[ch[-1]] == "X" for ch in parts[:-1])
+        assert pattern[parts[-1][-1]] == "S" and pattern[parts[-1][-2]] == "X"
+    for bad in ("RS", "RXSX", ""):
+        with pytest.raises(ValueError, match="pattern"):
+            chunks(bad)
+
+
+@pytest.fixture(scope="module")
+def exit_start():
+    pb = as_problem("paper-simulation")
+    first = rest_start(pb.geometry, pb.point_at_depth(pb.exit_depth(), 0.0, 0)[:2], 0.0, 0)
+    return pb, first, pb.exit_state()
+
+
+def test_the_laid_point_is_each_short_solve_end_to_end_and_a_point_of_the_long_program(
+        exit_start):
+    pb, first, (E1, E2) = exit_start
+    long = program(pb, "XSXS", OPTIMAL)
+    pt = receding_point(long, 0.0, E1, E2, first, vmax=VMAX, amax=AMAX)
+    assert pt is not None and pt.violation <= 1e-6
+    # independently: the first short program alone, from the same start
+    short = program(pb, "XSXS"[:1] + "S", OPTIMAL)
+    sol = short.solve(0.0, E1, E2, first, vmax=VMAX, amax=AMAX)
+    assert sol.success
+    (wa, _), (wb, _) = long.slices[0], short.slices[0]
+    assert np.allclose(pt.x[wa], sol.warm_start.x[wb], atol=1e-9)
+    # the long program's own rows, evaluated here, hold at the laid point (bounds too)
+    p = long.parameters(0.0, E1, E2, first, VMAX, AMAX)
+    g = long.constraints(pt.x, long.with_features(p, long.crossing_choice(pt.x, p)[0]))
+    assert np.all(g >= long.lbg - 1e-6) and np.all(g <= long.ubg + 1e-6)
+    assert np.all(pt.x >= long.lbw - 1e-9) and np.all(pt.x <= long.ubw + 1e-9)
+    # the share is the long program's: on-path time over the horizon, from its own sums
+    res = receding_solution(long, pt, 0.0, E1, E2, first, VMAX, AMAX)
+    on_path = sum(pt.x[i] for i, nm in enumerate(long.names) if nm.startswith("T2 "))
+    assert res.status == RECEDING_STATUS and res.success
+    t_end = long.phase_end(pt.x, len(long.pattern) - 1)[0]
+    assert res.share == pytest.approx(on_path / (t_end - 0.0), rel=1e-9)
+
+
+def test_an_offline_plan_whose_solves_fail_is_laid_cycle_by_cycle_and_certified(monkeypatch):
+    """The cold rung of the long program fails (forced): the receding-horizon plan is the
+    offline plan, certified by the same certificate, and the attempts say so."""
+    pb = as_problem("paper-simulation")
+    long = program(pb, "R" + "XS" * 2, OPTIMAL)
+    real = type(long).solve
+
+    def failing(self, *a, **kw):
+        sol = real(self, *a, **kw)
+        if self is long:
+            return type(sol)(sol.phases, sol.share, "Maximum_Iterations_Exceeded", False,
+                             sol.iterations, sol.solve_ms)
+        return sol
+
+    monkeypatch.setattr(type(long), "solve", failing)
+    off = plan_offline_plane(pb, cycles=2, vmax=VMAX, amax=AMAX, options=OPTIMAL)
+    assert off.certificate.passed and off.solution.status == RECEDING_STATUS
+    names = [a.name for a in off.attempts]
+    assert names[0] == "cold" and names[-1] == "receding horizon"
+    assert str(off.attempts[-1]) == "receding horizon: certified"
+    assert 0.0 < off.solution.share < 1.0
