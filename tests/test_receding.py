@@ -8,6 +8,7 @@ from planner.nlp.plane import program
 from planner.nlp.plane_plans import plan_offline_plane, rest_start
 from planner.nlp.plane_receding import (RECEDING_STATUS, chunks, receding_point,
                                         receding_solution)
+from planner.policy import PlanningError
 from planner.problem import as_problem
 
 OPTIMAL = NlpOptions(transitions="optimal")
@@ -78,3 +79,20 @@ def test_an_offline_plan_whose_solves_fail_is_laid_cycle_by_cycle_and_certified(
     assert names[0] == "cold" and names[-1] == "receding horizon"
     assert str(off.attempts[-1]) == "receding horizon: certified"
     assert 0.0 < off.solution.share < 1.0
+
+
+def test_where_a_short_solve_fails_too_the_ladder_goes_on_and_says_what_failed(monkeypatch):
+    pb = as_problem("paper-simulation")
+    real = type(program(pb, "RXS", OPTIMAL)).solve
+
+    def failing(self, *a, **kw):
+        sol = real(self, *a, **kw)
+        return type(sol)(sol.phases, sol.share, "Maximum_Iterations_Exceeded", False,
+                         sol.iterations, sol.solve_ms)
+
+    monkeypatch.setattr(type(program(pb, "RXS", OPTIMAL)), "solve", failing)
+    with pytest.raises(PlanningError) as err:
+        plan_offline_plane(pb, cycles=2, vmax=VMAX, amax=AMAX, options=OPTIMAL)
+    msg = str(err.value)
+    assert "receding horizon: IPOPT Maximum_Iterations_Exceeded (the RXS from t = " in msg
+    assert msg.index("cold") < msg.index("receding horizon") < msg.index("continuous")

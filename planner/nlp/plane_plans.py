@@ -18,7 +18,7 @@ from .ladder import Attempt, LadderResult, Outcome, best_alternative, climb
 from .offline import STARTS, OfflinePlan
 from .options import NlpOptions
 from .plane import PlaneStart, program
-from .plane_receding import chunks, receding_point, receding_solution
+from .plane_receding import RecedingFailed, chunks, receding_point, receding_solution
 from .settle import LimitInfeasible, move_time, settle_point
 from .unpack import phases_to_segments
 
@@ -384,14 +384,19 @@ def _receding(prog, res, common):
     """``res`` with the plan laid from short solves (:mod:`planner.nlp.plane_receding`)
     tried after it: the result, certified, or ``res`` with the attempt added. A solve of the
     long program from that point is not tried: on a rounded pentagon's 10-cycle plan it ran to
-    IPOPT's iteration limit (1085 iterations) from a point whose rows held to 1e-8."""
+    IPOPT's iteration limit (1085 iterations) from a point whose rows held to 1e-8. It comes
+    before the ``"continuous"`` rung: there that rung failed too, and the plan took 116 s of
+    CPU with this one after it against 56 s before it; on two-zones' 6-cycle plan, where
+    ``"continuous"`` certifies, the chain's first short solve fails first (2000 iterations,
+    8.4 s)."""
     if len(chunks(prog.pattern)) < 2:     # one cycle: the short program is the long one
         return res
     at = {k: common[k] for k in ("t0", "E1", "E2", "vmax", "amax")}
-    point = receding_point(prog, at["t0"], at["E1"], at["E2"], common["depth"], at["vmax"],
-                           at["amax"])
-    if point is None:
-        tried = Attempt("receding horizon", "a short solve failed", Outcome.SOLVER_FAILED)
+    try:
+        point = receding_point(prog, at["t0"], at["E1"], at["E2"], common["depth"], at["vmax"],
+                               at["amax"])
+    except RecedingFailed as exc:
+        tried = Attempt("receding horizon", str(exc), Outcome.SOLVER_FAILED)
         return LadderResult(None, [], None, res.attempts + (tried,), res.warm_start)
     sol = receding_solution(prog, point, at["t0"], at["E1"], at["E2"], common["depth"],
                             at["vmax"], at["amax"])

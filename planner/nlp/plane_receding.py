@@ -21,7 +21,8 @@ import numpy as np
 from .plane import PlaneStart, program
 from .program import ProgramSolution, WarmStart
 
-__all__ = ["RECEDING_STATUS", "RecedingPoint", "chunks", "receding_point", "receding_solution"]
+__all__ = ["RECEDING_STATUS", "RecedingFailed", "RecedingPoint", "chunks", "receding_point",
+           "receding_solution"]
 
 RECEDING_STATUS = "Receding_Horizon"
 """The status of a solution laid end to end from short solves (no solve of its own)."""
@@ -80,11 +81,32 @@ def chunks(pattern: str) -> list:
     return out
 
 
+class RecedingFailed(RuntimeError):
+    """No point laid: a short solve failed on every start, or the laid point breaks a row of
+    the long program; the message says which."""
+
+
+def _short_solve(short, t, e1, e2, state, vmax, amax, warm):
+    """``(solution, iterations, ms)``: the short program solved warm from ``warm`` (its last
+    solution here), else from its paper-like guess; the first that succeeds, else the last
+    failure. The guess made continuous is not tried as well: on two-zones' 6-cycle plan the
+    chain then failed later (its ``SXS`` from 5.53 s), and the offline plan, which the long
+    program's ``"continuous"`` rung certifies, took 95.3 s of CPU instead of 51.4 s."""
+    its, ms, sol = 0, 0.0, None
+    for start in (["warm"] if warm is not None else []) + ["cold"]:
+        kw = {"warm": warm} if start == "warm" else {}
+        sol = short.solve(t, e1, e2, state, vmax=vmax, amax=amax, **kw)
+        its, ms = its + sol.iterations, ms + sol.solve_ms
+        if sol.success:
+            break
+    return sol, its, ms
+
+
 def receding_point(long, t0, E1, E2, start: PlaneStart, vmax=None, amax=None):
     """The point of the program ``long`` laid from short solves, one per :func:`chunks` chunk,
-    each from where the one before it ends (warm from the last solution of the same short
-    program, else from its guess), or ``None`` where a short solve fails or the point breaks
-    a row of ``long`` by more than :data:`FEASIBLE`.
+    each from where the one before it ends (:func:`_short_solve`'s starts). Raises
+    :class:`RecedingFailed` where a short solve fails or the laid point breaks a row of
+    ``long`` by more than :data:`FEASIBLE`.
 
     Examples
     --------
@@ -112,21 +134,17 @@ def receding_point(long, t0, E1, E2, start: PlaneStart, vmax=None, amax=None):
         short_members = tuple(mem[k] for k in ch) + (() if tail else (mem[ch[-1]],))
         short = program(pb, short_pattern, opt, short_members, where)
         key = (short_pattern, short_members, where)
-        sol = None
-        if key in last:
-            sol = short.solve(t, e1, e2, state, vmax=vmax, amax=amax, warm=last[key])
-            its, ms = its + sol.iterations, ms + sol.solve_ms
-        if sol is None or not sol.success:
-            sol = short.solve(t, e1, e2, state, vmax=vmax, amax=amax)
-            its, ms = its + sol.iterations, ms + sol.solve_ms
+        sol, n, cost = _short_solve(short, t, e1, e2, state, vmax, amax, last.get(key))
+        its, ms = its + n, ms + cost
         if not sol.success:
-            return None
+            raise RecedingFailed(f"{sol.status} (the {short_pattern} from t = {t:.4g} s)")
         ws = last[key] = sol.warm_start
         for j, k in enumerate(ch):
             (wa, ga), (wb, gb) = long.slices[k], short.slices[j]
             la, lb = long.lift_slices[k], short.lift_slices[j]
             if wa.stop - wa.start != wb.stop - wb.start or la.stop - la.start != lb.stop - lb.start:
-                return None     # not the same phase (another member's lifted rows)
+                raise RecedingFailed(f"the {short_pattern}'s phase {j} is not the long "
+                                     f"program's phase {k}")
             x[wa], lam_x[wa] = ws.x[wb], ws.lam_x[wb]
             x[la], lam_x[la] = ws.x[lb], ws.lam_x[lb]
             lam_g[ga] = ws.lam_g[gb]
@@ -142,7 +160,8 @@ def receding_point(long, t0, E1, E2, start: PlaneStart, vmax=None, amax=None):
     gx = long.constraints(x, pf)
     violation = float(np.max(np.maximum(long.lbg - gx, gx - long.ubg), initial=0.0))
     if not violation <= FEASIBLE:
-        return None
+        raise RecedingFailed(f"the laid point breaks a row of the long program by "
+                             f"{violation:.3g} > {FEASIBLE:g}")
     return RecedingPoint(x, WarmStart(x, lam_x, lam_g, t0, g), its, ms, violation)
 
 
