@@ -5,6 +5,7 @@ import pytest
 
 from planner.nlp import NlpOptions
 from planner.nlp.plane import program
+from planner.nlp.program import ProgramSolution
 from planner.nlp.plane_plans import plan_offline_plane, rest_start
 from planner.nlp.plane_receding import (RECEDING_STATUS, chunks, receding_point,
                                         receding_solution)
@@ -33,6 +34,7 @@ def exit_start():
     return pb, first, pb.exit_state()
 
 
+@pytest.mark.slow   # 6 s (the quick tier: receding_point's example, and the rung below)
 def test_the_laid_point_is_each_short_solve_end_to_end_and_a_point_of_the_long_program(
         exit_start):
     pb, first, (E1, E2) = exit_start
@@ -58,21 +60,24 @@ def test_the_laid_point_is_each_short_solve_end_to_end_and_a_point_of_the_long_p
     assert res.share == pytest.approx(on_path / (t_end - 0.0), rel=1e-9)
 
 
+def _fail_the_long_program(monkeypatch, long):
+    """Every solve of ``long`` fails at once (no solve run); other programs solve as usual."""
+    real = type(long).solve
+
+    def failing(self, *a, **kw):
+        if self is long:
+            return ProgramSolution((), 0.0, "Maximum_Iterations_Exceeded", False, 0, 0.0)
+        return real(self, *a, **kw)
+
+    monkeypatch.setattr(type(long), "solve", failing)
+
+
+@pytest.mark.slow   # 4-8 s (the quick tier: the rung's failure below, receding_point's example)
 def test_an_offline_plan_whose_solves_fail_is_laid_cycle_by_cycle_and_certified(monkeypatch):
     """The cold rung of the long program fails (forced): the receding-horizon plan is the
     offline plan, certified by the same certificate, and the attempts say so."""
     pb = as_problem("paper-simulation")
-    long = program(pb, "R" + "XS" * 2, OPTIMAL)
-    real = type(long).solve
-
-    def failing(self, *a, **kw):
-        sol = real(self, *a, **kw)
-        if self is long:
-            return type(sol)(sol.phases, sol.share, "Maximum_Iterations_Exceeded", False,
-                             sol.iterations, sol.solve_ms)
-        return sol
-
-    monkeypatch.setattr(type(long), "solve", failing)
+    _fail_the_long_program(monkeypatch, program(pb, "R" + "XS" * 2, OPTIMAL))
     off = plan_offline_plane(pb, cycles=2, vmax=VMAX, amax=AMAX, options=OPTIMAL)
     assert off.certificate.passed and off.solution.status == RECEDING_STATUS
     names = [a.name for a in off.attempts]
@@ -83,16 +88,48 @@ def test_an_offline_plan_whose_solves_fail_is_laid_cycle_by_cycle_and_certified(
 
 def test_where_a_short_solve_fails_too_the_ladder_goes_on_and_says_what_failed(monkeypatch):
     pb = as_problem("paper-simulation")
-    real = type(program(pb, "RXS", OPTIMAL)).solve
-
-    def failing(self, *a, **kw):
-        sol = real(self, *a, **kw)
-        return type(sol)(sol.phases, sol.share, "Maximum_Iterations_Exceeded", False,
-                         sol.iterations, sol.solve_ms)
-
-    monkeypatch.setattr(type(program(pb, "RXS", OPTIMAL)), "solve", failing)
+    monkeypatch.setattr(type(program(pb, "RXS", OPTIMAL)), "solve", lambda self, *a, **kw:
+                        ProgramSolution((), 0.0, "Maximum_Iterations_Exceeded", False, 0, 0.0))
     with pytest.raises(PlanningError) as err:
         plan_offline_plane(pb, cycles=2, vmax=VMAX, amax=AMAX, options=OPTIMAL)
     msg = str(err.value)
     assert "receding horizon: IPOPT Maximum_Iterations_Exceeded (the RXS from t = " in msg
     assert msg.index("cold") < msg.index("receding horizon") < msg.index("continuous")
+
+
+def _pentagon(tmp_path):
+    """docs/DESIGN.md's rounded pentagon (the file its offline-plan note and the README run)."""
+    import re
+    from pathlib import Path
+
+    from planner import load_scenario
+
+    design = (Path(__file__).resolve().parents[1] / "docs" / "DESIGN.md").read_text()
+    text, = [b for b in re.findall(r"```toml\n(.*?)```", design, flags=re.S)
+             if 'name = "my-pentagon"' in b]
+    (tmp_path / "pent.toml").write_text(text)
+    return load_scenario(tmp_path / "pent.toml")
+
+
+def test_the_documented_pentagon_loads_as_a_rounded_polygon_inside_its_path(tmp_path):
+    sc = _pentagon(tmp_path)
+    pb = as_problem(sc)
+    assert sc.region.kind == "polygon" and len(sc.region.vertices) == 5
+    assert sc.region.corner_radius == 0.2 and sc.design.cycles == 10
+    # the path (a 2.3 m circle) lies outside F everywhere: every excursion leaves it
+    t = np.linspace(0.0, pb.geometry.path.period, 200)
+    pts = np.stack([v[:, :2] for v in [pb.geometry.path_state(t)[0]]])[0]
+    assert np.all(np.asarray(pb.geometry.signed_distance(pts, 0.0)) > 0.9)
+
+
+@pytest.mark.slow   # the short solves and the certificate on the documented polygon
+def test_the_documented_pentagon_is_laid_cycle_by_cycle_into_a_certified_plan(tmp_path,
+                                                                            monkeypatch):
+    """Its 2-cycle plan, the long program made to fail, at the smootherstep design's limits
+    there (6.51 m/s, 30.9 m/s^2)."""
+    pb = as_problem(_pentagon(tmp_path))
+    _fail_the_long_program(monkeypatch, program(pb, "R" + "XS" * 2, OPTIMAL))
+    off = plan_offline_plane(pb, cycles=2, vmax=6.51, amax=30.9, options=OPTIMAL)
+    assert off.certificate.passed and off.solution.status == RECEDING_STATUS
+    assert str(off.attempts[-1]) == "receding horizon: certified"
+    assert 0.0 < off.solution.share < 1.0
