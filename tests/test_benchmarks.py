@@ -89,3 +89,33 @@ def test_the_excursion_switches_are_read_from_the_solve_records():
                for i, (prog, t) in enumerate(flow)]
     switches = suite.excursion_switches(records)
     assert [[r.solution for r in s] for s in switches] == [[1, 3], [5], [7]]
+
+
+def test_schedule_replay_reads_the_durations_lines_of_a_log():
+    from benchmarks.schedule_replay import durations_from_log
+
+    log = ("============ slowest durations ============\n"
+           "3.50s setup    tests/test_a.py::test_x[1]\n"
+           "1.25s call     tests/test_a.py::test_x[1]\n"
+           "0.25s teardown tests/test_a.py::test_x[1]\n"
+           "12.00s call     notebooks/n.ipynb::n.ipynb\n"
+           "(3 durations < 0.005s hidden.)\n")
+    assert durations_from_log(log) == {"tests/test_a.py::test_x[1]": 5.0,
+                                       "notebooks/n.ipynb::n.ipynb": 12.0}
+
+
+@pytest.mark.slow   # 5 s: two pytest-xdist workers started twice
+def test_schedule_replay_gives_each_worker_the_work_it_ran(tmp_path):
+    """Four items of 1, 1, 1 and 5 s on two workers: all 8 s are run once, and work stealing
+    leaves no worker more than the longest item ahead of the other."""
+    from benchmarks.schedule_replay import replay
+
+    (tmp_path / "test_four.py").write_text(
+        "import pytest\n\n@pytest.mark.parametrize('k', range(4))\ndef test_k(k):\n"
+        "    raise AssertionError('a replay runs no test')\n")
+    durations = {f"test_four.py::test_k[{k}]": s for k, s in enumerate((1.0, 1.0, 1.0, 5.0))}
+    for dist in ("load", "worksteal"):
+        res = replay(durations, dist=dist, scale=0.1, root=tmp_path)
+        assert sorted(res) == ["gw0", "gw1"]
+        work = sorted(r["work"] for r in res.values())
+        assert sum(work) == pytest.approx(8.0) and work[1] - work[0] <= 5.0
