@@ -13,8 +13,9 @@ gives its numbers; a solver failure, an uncertified plan or a violation is a fai
 fallback (a switch the safety net flew) is counted: a miss, not a failure.
 
 ``python -m benchmarks.optimal_fuzz`` prints each seed's outcome, the tally and the fallback
-share; ``tests/test_optimal_fuzz.py`` runs the same :func:`outcome` on the first
-:data:`COUNT` valid seeds (full tier).
+share (``--offline CYCLES --seeds 1,22``: those seeds' offline plans of that many cycles);
+``tests/test_optimal_fuzz.py`` runs the same :func:`outcome` on the first :data:`COUNT` valid
+seeds (full tier).
 """
 
 from __future__ import annotations
@@ -204,8 +205,63 @@ def outcome(seed: int, duration: float = LOOP) -> Outcome:
     return Outcome("certified", "", family, n)
 
 
+@dataclass(frozen=True)
+class OfflineOutcome:
+    """How a seed's offline plan of several cycles ended.
+
+    Attributes
+    ----------
+    kind : str
+        ``"certified"``, ``"infeasible"`` (a typed error naming its numbers) or ``"failed"``.
+    status : str
+        The plan's solver status (``"Receding_Horizon"``: laid cycle by cycle), else ``""``.
+    share : float
+        Its planned on-path share (``nan`` without a plan).
+    attempts : tuple of str
+        The ladder's attempts.
+    """
+
+    kind: str
+    status: str = ""
+    share: float = math.nan
+    attempts: tuple = ()
+
+    def __str__(self) -> str:
+        head = f"{self.kind} {self.status} {self.share:.4f}" if self.status else self.kind
+        return f"{head} [{'; '.join(self.attempts)}]"
+
+
+def offline_outcome(seed: int, cycles: int) -> OfflineOutcome:
+    """The seed's offline plan of ``cycles`` cycles from the initial errors, with its
+    geometry's family (:func:`planner.nlp.plan_offline`, the fuzz's limits).
+
+    Examples
+    --------
+    >>> str(offline_outcome(9, 1)).startswith("certified Solve_Succeeded")
+    True
+    """
+    from planner.nlp import plan_offline
+
+    sc = scenario(seed)
+    if sc is None:
+        return OfflineOutcome("invalid")
+    family = as_problem(sc).default_transitions
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            off = plan_offline(sc, cycles=cycles, options=NlpOptions(transitions=family),
+                               vmax=VMAX, amax=AMAX)
+    except PlanningError as exc:
+        kind = "infeasible" if exc.kind == "infeasible" else "failed"
+        return OfflineOutcome(kind, attempts=(str(exc).splitlines()[0][:200],))
+    kind = "certified" if off.certificate.passed else "failed"
+    return OfflineOutcome(kind, off.solution.status, off.solution.share,
+                          tuple(str(a) for a in off.attempts))
+
+
 def main(argv=None) -> int:
-    """Print each seed's outcome, the tally and the fallback share; exit 1 when any failed."""
+    """Print each seed's outcome, the tally and the fallback share; exit 1 when any failed.
+    With ``--offline CYCLES``: each seed's offline plan of that many cycles instead."""
     import argparse
     import collections
     import time
@@ -213,10 +269,26 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m benchmarks.optimal_fuzz",
                                  description=__doc__.splitlines()[0])
     ap.add_argument("count", nargs="?", type=int, default=COUNT, help="valid seeds")
+    ap.add_argument("--offline", type=int, metavar="CYCLES",
+                    help="the offline plan of CYCLES cycles only, per seed")
+    ap.add_argument("--seeds", help="these seeds (comma-separated) instead of the first COUNT "
+                                    "valid ones")
     args = ap.parse_args(argv)
+    seeds = ([int(s) for s in args.seeds.split(",")] if args.seeds
+             else valid_seeds(args.count))
     tally, flown = collections.Counter(), 0
     t0 = time.process_time()
-    for seed in valid_seeds(args.count):
+    if args.offline is not None:
+        for seed in seeds:
+            t = time.process_time()
+            out = offline_outcome(seed, args.offline)
+            tally[out.kind] += 1
+            print(f"seed {seed:3d} ({time.process_time() - t:5.1f} s): {str(out)[:300]}",
+                  flush=True)
+        print(", ".join(f"{k} {v}" for k, v in sorted(tally.items()))
+              + f"; {time.process_time() - t0:.0f} s of CPU")
+        return 1 if tally["failed"] else 0
+    for seed in seeds:
         t = time.process_time()
         out = outcome(seed)
         tally[out.kind] += 1

@@ -49,3 +49,14 @@ def test_a_random_geometry_ends_certified_or_typed_infeasible(seed, record_prope
     out = outcome(seed)
     record_property("fallbacks", out.fallbacks)
     assert out.kind in ("certified", "infeasible"), str(out)
+
+
+@pytest.mark.slow   # 3 s: one seed's 1-cycle offline plan
+def test_the_offline_mode_prints_each_seeds_plan_and_its_status(capsys):
+    from benchmarks.optimal_fuzz import main, offline_outcome
+
+    assert main(["--offline", "1", "--seeds", "9"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].startswith("seed   9 (") and "certified Solve_Succeeded 0." in out[0]
+    assert out[1].startswith("certified 1;")
+    assert offline_outcome(38, 1).kind == "invalid"
