@@ -53,7 +53,7 @@ def test_the_laid_point_is_each_short_solve_end_to_end_and_a_point_of_the_long_p
     assert np.all(g >= long.lbg - 1e-6) and np.all(g <= long.ubg + 1e-6)
     assert np.all(pt.x >= long.lbw - 1e-9) and np.all(pt.x <= long.ubw + 1e-9)
     # the share is the long program's: on-path time over the horizon, from its own sums
-    res = receding_solution(long, pt, 0.0, E1, E2, first, VMAX, AMAX)
+    res = receding_solution(long, pt)
     on_path = sum(pt.x[i] for i, nm in enumerate(long.names) if nm.startswith("T2 "))
     assert res.status == RECEDING_STATUS and res.success
     t_end = long.phase_end(pt.x, len(long.pattern) - 1)[0]
@@ -118,7 +118,7 @@ def test_the_documented_pentagon_loads_as_a_rounded_polygon_inside_its_path(tmp_
     assert sc.region.corner_radius == 0.2 and sc.design.cycles == 10
     # the path (a 2.3 m circle) lies outside F everywhere: every excursion leaves it
     t = np.linspace(0.0, pb.geometry.path.period, 200)
-    pts = np.stack([v[:, :2] for v in [pb.geometry.path_state(t)[0]]])[0]
+    pts = pb.geometry.path_state(t)[0][:, :2]
     assert np.all(np.asarray(pb.geometry.signed_distance(pts, 0.0)) > 0.9)
 
 

@@ -649,14 +649,8 @@ class PlaneProgram:
                 if (j >= len(prog.pattern) or prog.pattern[j] != kind or kind == "R"
                         or prog.members[j] != m):
                     break
-                (wa, ga), (wb, gb) = self.slices[k], prog.slices[j]
-                la, lb = self.lift_slices[k], prog.lift_slices[j]
-                if la.stop - la.start != lb.stop - lb.start:
+                if not self.take_phase(k, prog, j, ws, x, lam_x, lam_g, g):
                     break
-                x[wa], lam_x[wa] = ws.x[wb], ws.lam_x[wb]
-                x[la], lam_x[la] = ws.x[lb], ws.lam_x[lb]
-                lam_g[ga] = ws.lam_g[gb]
-                g[ga] = ws.g[gb] if ws.g is not None else np.nan
                 n = k + 1
             if 0 < n < len(self.pattern):
                 # the rest guessed from the spliced phases' end state, continuous with them
@@ -669,6 +663,21 @@ class PlaneProgram:
         x[self._iD] = x[self.lifted[-1][0]] - t0
         x = self.repair(x, self.parameters(t0, E1, E2, start))
         return WarmStart(x, lam_x, lam_g, t0, g)
+
+    def take_phase(self, k: int, other, j: int, ws: WarmStart, x, lam_x, lam_g, g) -> bool:
+        """Phase ``j`` of the solution ``ws`` of the program ``other`` (its point, multipliers
+        and row values) written into phase ``k`` of the arrays ``x, lam_x, lam_g, g`` of this
+        one, in place; ``False``, nothing written, where the two phases differ in size
+        (another member's lifted rows)."""
+        (wa, ga), (wb, gb) = self.slices[k], other.slices[j]
+        la, lb = self.lift_slices[k], other.lift_slices[j]
+        if wa.stop - wa.start != wb.stop - wb.start or la.stop - la.start != lb.stop - lb.start:
+            return False
+        x[wa], lam_x[wa] = ws.x[wb], ws.lam_x[wb]
+        x[la], lam_x[la] = ws.x[lb], ws.lam_x[lb]
+        lam_g[ga] = ws.lam_g[gb]
+        g[ga] = ws.g[gb] if ws.g is not None else np.nan
+        return True
 
     def phase_end(self, x, k: int):
         """``(t, e1, e2, z)`` at the end of phase ``k`` of the point ``x``: the time, the bound

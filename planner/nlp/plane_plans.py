@@ -398,8 +398,7 @@ def _receding(prog, res, common):
     except RecedingFailed as exc:
         tried = Attempt("receding horizon", str(exc), Outcome.SOLVER_FAILED)
         return LadderResult(None, [], None, res.attempts + (tried,), res.warm_start)
-    sol = receding_solution(prog, point, at["t0"], at["E1"], at["E2"], common["depth"],
-                            at["vmax"], at["amax"])
+    sol = receding_solution(prog, point)
     segs = common["segments_of"](sol)
     cert = common["certify"](segs, type(prog.problem.limits)(at["vmax"], at["amax"]))
     if cert.passed:

@@ -48,6 +48,8 @@ class RecedingPoint:
         Their wall time (ms).
     violation : float
         The largest violation of the long program's rows at ``x``.
+    parameters : ndarray
+        The long program's parameters there, with the crossing features nearest ``x``.
     """
 
     x: np.ndarray
@@ -55,6 +57,7 @@ class RecedingPoint:
     iterations: int
     solve_ms: float
     violation: float
+    parameters: np.ndarray
 
 
 def chunks(pattern: str) -> list:
@@ -140,16 +143,9 @@ def receding_point(long, t0, E1, E2, start: PlaneStart, vmax=None, amax=None):
             raise RecedingFailed(f"{sol.status} (the {short_pattern} from t = {t:.4g} s)")
         ws = last[key] = sol.warm_start
         for j, k in enumerate(ch):
-            (wa, ga), (wb, gb) = long.slices[k], short.slices[j]
-            la, lb = long.lift_slices[k], short.lift_slices[j]
-            if wa.stop - wa.start != wb.stop - wb.start or la.stop - la.start != lb.stop - lb.start:
+            if not long.take_phase(k, short, j, ws, x, lam_x, lam_g, g):
                 raise RecedingFailed(f"the {short_pattern}'s phase {j} is not the long "
                                      f"program's phase {k}")
-            x[wa], lam_x[wa] = ws.x[wb], ws.lam_x[wb]
-            x[la], lam_x[la] = ws.x[lb], ws.lam_x[lb]
-            lam_g[ga] = ws.lam_g[gb]
-            if ws.g is not None:
-                g[ga] = ws.g[gb]
         t, e1, e2, z = short.phase_end(ws.x, len(ch) - 1)
         state = PlaneStart(tuple(map(float, z[0:2])), tuple(map(float, z[2:4])),
                            tuple(map(float, z[4:6])))
@@ -162,15 +158,12 @@ def receding_point(long, t0, E1, E2, start: PlaneStart, vmax=None, amax=None):
     if not violation <= FEASIBLE:
         raise RecedingFailed(f"the laid point breaks a row of the long program by "
                              f"{violation:.3g} > {FEASIBLE:g}")
-    return RecedingPoint(x, WarmStart(x, lam_x, lam_g, t0, g), its, ms, violation)
+    return RecedingPoint(x, WarmStart(x, lam_x, lam_g, t0, g), its, ms, violation, pf)
 
 
-def receding_solution(long, point: RecedingPoint, t0, E1, E2, start: PlaneStart, vmax=None,
-                      amax=None) -> ProgramSolution:
+def receding_solution(long, point: RecedingPoint) -> ProgramSolution:
     """``point`` as a solution of ``long`` (status :data:`RECEDING_STATUS`): its phases,
     share, the short solves' iterations and time, and its warm start."""
-    p = long.parameters(t0, E1, E2, start, vmax, amax)
-    pf = long.with_features(p, long.crossing_choice(point.x, p)[0])
-    return ProgramSolution(long.unpack(point.x, pf), long.share_of(point.x), RECEDING_STATUS,
-                           True, point.iterations, point.solve_ms, point.warm_start)
-
+    return ProgramSolution(long.unpack(point.x, point.parameters), long.share_of(point.x),
+                           RECEDING_STATUS, True, point.iterations, point.solve_ms,
+                           point.warm_start)
