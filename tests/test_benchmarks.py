@@ -119,3 +119,23 @@ def test_schedule_replay_gives_each_worker_the_work_it_ran(tmp_path):
         assert sorted(res) == ["gw0", "gw1"]
         work = sorted(r["work"] for r in res.values())
         assert sum(work) == pytest.approx(8.0) and work[1] - work[0] <= 5.0
+
+
+def test_mission_solves_counts_the_missions_own_solves(capsys):
+    """``benchmarks.mission_solves``: its counts are the recorder's, of the same mission; bad
+    seeds are one line and exit status 2."""
+    from benchmarks.mission_solves import LIMIT_STATUS, main, mission_solves
+    from planner.nlp import record_solves
+
+    with record_solves() as rec:
+        m = mission_solves("paper-simulation", 0, duration=4.0)
+    assert m.solves == len(rec.records) > 0
+    assert m.iterations == sum(r.iterations for r in rec.records) > 0
+    assert m.at_limit == sum(r.status == LIMIT_STATUS for r in rec.records) == 0
+    assert m.fast == sum(r.status == "Active_Set_Newton" for r in rec.records)
+    assert 0.0 < m.on_path < 1.0 and m.violations == 0 and m.fallbacks == 0
+    assert f"{m.iterations} iterations" in str(m)
+    with pytest.raises(SystemExit) as exc:
+        main(["paper-simulation", "--seeds", "0,x"])
+    assert exc.value.code == 2
+    assert "--seeds: comma-separated integers" in capsys.readouterr().err

@@ -9,7 +9,7 @@ from planner.certificate import certify
 from planner.nlp import NlpOptions, record_solves
 from planner.nlp.ladder import Outcome, climb
 from planner.nlp.plane import PlaneStart, program
-from planner.nlp.plane_newton import FAST_STATUS, PlaneKKT, warm_newton
+from planner.nlp.plane_newton import FAST_FAILED, FAST_STATUS, PlaneKKT, warm_newton
 from planner.nlp.unpack import phases_to_segments
 from planner.problem import as_problem
 from planner.reference import Reference
@@ -98,6 +98,48 @@ def test_an_active_set_that_changes_is_left_to_ipopt(cold):
     assert sol.success and sol.status != FAST_STATUS
     assert sol.iterations == alone.iterations and sol.share == alone.share
     assert np.array_equal(sol.warm_start.x, alone.warm_start.x)
+
+
+def test_the_fast_path_alone_never_runs_ipopt(cold):
+    """``fast_only``: the fast path's plan where it takes the point (the same as the warm
+    solve's), a failed solve of no iterations where it does not; never a solve without a
+    warm start."""
+    name, _, prog, _, _ = cold
+    args, kw = _warm_problem(cold)
+    with record_solves() as rec:
+        alone = prog.solve(*args, **kw, fast_only=True)
+    assert [r.method for r in rec.records] == ["newton"]
+    assert alone.status == FAST_STATUS and alone.share == prog.solve(*args, **kw).share
+    args, kw = _warm_problem(cold, **CHANGED[name])
+    with record_solves() as rec:
+        refused = prog.solve(*args, **kw, fast_only=True)
+    assert (refused.success, refused.status, refused.iterations) == (False, FAST_FAILED, 0)
+    assert refused.warm_start is None and rec.records[0].solution is refused
+    with pytest.raises(ValueError, match="fast_only needs a warm start"):
+        prog.solve(*args, vmax=kw["vmax"], amax=kw["amax"], fast_only=True)
+
+
+def test_the_ladders_fast_rung_then_ipopt_from_the_same_start(cold):
+    """The ``"fast"`` rung, not taken: the ``"warm"`` rung after it is IPOPT's solve from
+    the same warm start, without trying the fast path again (the same iterations and point
+    as a warm solve with the fast path off)."""
+    name, pb, prog, _, (E1, _, _, vmax, _) = cold
+    args, kw = _warm_problem(cold, **CHANGED[name])
+    t0, _, E2, start = args
+    with record_solves() as rec:
+        res = climb(prog, ["fast", "warm"], t0=t0, E1=E1, E2=E2, depth=start,
+                    vmax=kw["vmax"], amax=kw["amax"], warm=kw["warm"],
+                    segments_of=lambda sol: phases_to_segments(t0, 0.0, sol.phases),
+                    certify=lambda segs, lim: certify(Reference(pb.geometry, list(segs)), pb,
+                                                      E1, E2, limits=lim,
+                                                      first_stable_relaxed=False))
+    assert [str(a).split(":")[0] for a in res.attempts][:2] == ["fast", "warm"]
+    assert str(res.attempts[0]) == "fast: Newton's point not taken"
+    assert res.attempts[0].outcome is Outcome.SOLVER_FAILED
+    assert rec.records[1].kwargs["fast_path"] is False
+    alone = prog.solve(*args, **kw, fast_path=False)
+    assert rec.records[1].iterations == alone.iterations
+    assert np.array_equal(rec.records[1].solution.warm_start.x, alone.warm_start.x)
 
 
 @pytest.mark.parametrize("claimed", [1.0, 3.0])

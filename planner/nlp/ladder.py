@@ -34,7 +34,7 @@ class Attempt:
     Attributes
     ----------
     name : str
-        ``"warm"``, ``"last point"``, ``"start"``, ``"cold"``, ``"continuous"``,
+        ``"fast"``, ``"warm"``, ``"last point"``, ``"start"``, ``"cold"``, ``"continuous"``,
         ``"perturbed"``, ``"tightened"`` or ``"alternative"`` (:func:`best_alternative`).
     status : str
         IPOPT's return status (``"Active_Set_Newton"``: the fast path).
@@ -55,6 +55,8 @@ class Attempt:
 
     def __str__(self) -> str:
         if self.outcome is Outcome.SOLVER_FAILED:
+            if self.name == "fast":
+                return "fast: Newton's point not taken"
             return f"{self.name}: IPOPT {self.status}"
         if self.outcome is Outcome.NOT_CERTIFIED:
             return f"{self.name}: certificate: {self.failure}"
@@ -105,9 +107,12 @@ def climb(program, rungs, *, t0, E1, E2, depth, radial_speed=0.0, vmax=None, ama
     ----------
     program : ExcursionProgram
     rungs : list of str
-        ``"warm"`` (from ``warm``, with multipliers), ``"last point"`` (``warm``'s solution
-        alone), ``"start"`` (the point ``start``, no multipliers), ``"cold"`` (the paper-like
-        guess), ``"continuous"`` (that guess made continuous, the ``"optimal"`` family's
+        ``"fast"`` (from ``warm`` by the warm fast path alone, no IPOPT: the ``"optimal"``
+        family's ``solve(..., fast_only=True)``; its point becomes the next rungs' start only
+        where certified, and a ``"warm"`` rung after it is IPOPT's alone), ``"warm"`` (from
+        ``warm``, with multipliers), ``"last point"`` (``warm``'s solution alone),
+        ``"start"`` (the point ``start``, no multipliers), ``"cold"`` (the paper-like guess),
+        ``"continuous"`` (that guess made continuous, the ``"optimal"`` family's
         :meth:`~planner.nlp.plane.PlaneProgram.continuous`), ``"perturbed"`` (that guess times
         uniform factors in ``[0.8, 1.2]`` from ``rng``).
     t0, E1, E2, depth, radial_speed
@@ -136,6 +141,10 @@ def climb(program, rungs, *, t0, E1, E2, depth, radial_speed=0.0, vmax=None, ama
         kw = {}
         if name in ("warm", "tightened"):
             kw["warm"] = latest
+            if any(a.name == "fast" for a in attempts):
+                kw["fast_path"] = False     # it was tried from there and not taken
+        elif name == "fast":
+            kw.update(warm=latest, fast_only=True)
         elif name == "last point":
             kw["guess"] = np.clip(program.shifted(latest, t0), program.lbw, program.ubw)
         elif name == "start":
@@ -156,9 +165,10 @@ def climb(program, rungs, *, t0, E1, E2, depth, radial_speed=0.0, vmax=None, ama
             attempts.append(Attempt(name, sol.status, Outcome.SOLVER_FAILED,
                                     solve_ms=sol.solve_ms, infeasible=sol.infeasible))
             continue
-        latest = sol.warm_start
         segs = segments_of(sol)
         cert = certify(segs, type(program.problem.limits)(vmax, amax))
+        if name != "fast" or cert.passed:   # the fast path's point: only where certified
+            latest = sol.warm_start
         if cert.passed:
             attempts.append(Attempt(name, sol.status, Outcome.CERTIFIED, solve_ms=sol.solve_ms))
             return LadderResult(sol, segs, cert, tuple(attempts), latest)

@@ -46,7 +46,7 @@ from .options import NlpOptions
 from .plane_path import path_model
 from .plane_starts import at_depth, continuous, quintic_guess
 from .plane_models import FEATURE, member_model
-from .plane_newton import warm_newton
+from .plane_newton import FAST_FAILED, warm_newton
 from .program import Builder, ProgramSolution, WarmStart, tracked_time
 from .recorder import recorded
 from .unpack import Piece, PlannedExcursion, PlannedStable
@@ -79,6 +79,19 @@ CPU per switch)."""
 PLANE_MU_INIT = 1e-6
 """IPOPT's initial barrier parameter of a cold solve here (IPOPT's default: 0.1; 1e-3 before
 the rows were smooth: from 1e-6 the relaxed passes took 1.3 to 6 times fewer iterations)."""
+
+ACCEPTABLE = {"ipopt.acceptable_tol": 1e-5, "ipopt.acceptable_iter": 10,
+              "ipopt.acceptable_constr_viol_tol": 1e-8}
+"""IPOPT's acceptable termination of a cold solve (its relaxed pass and the full program
+from it): 10 iterations in a row within 1e-5 of a KKT point, the rows held to 1e-8. On
+two-zones' 30 s mission (seed 0) five of its 24 relaxed passes ran to the iteration limit
+(1000) with the objective settled to 8 digits by iteration 350: the dual infeasibility
+stayed at 2e-6 to 8e-6 while a keeping-out row's direction ``n`` wandered along a flat
+valley (steps of 0.2, no change in the objective). With it those 24 passes took 7,243
+iterations against 10,066, two of them at the limit, to the same objectives. The certificate
+judges the plan as before. IPOPT's own ``acceptable_constr_viol_tol`` (1e-2) would let the
+rows go; the warm solver keeps IPOPT's defaults (acceptable termination changed none of its
+solves there)."""
 
 WARM_MU_MAX = 1e-3
 """The warm solves' adaptive barrier is capped here: uncapped, it rose to 10^0.8 from spliced
@@ -499,6 +512,7 @@ class PlaneProgram:
             # solve that the adaptive one capped at the same barrier took in tens (a 30 s
             # mission: 23.7 s of solving against 7.4 s)
             cold.update({"ipopt.mu_strategy": "adaptive", "ipopt.mu_max": WARM_MU_MAX})
+        cold.update(ACCEPTABLE)
         cold.update(self.options.solver_options)
         self._solver = ca.nlpsol("plane_program", "ipopt", nlp, {**opts, **cold})
         # warm solves start at the last optimum: the adaptive barrier update stays there
@@ -938,7 +952,7 @@ class PlaneProgram:
     @recorded
     def solve(self, t0, E1, E2, depth: PlaneStart, *, vmax=None, amax=None, warm=None,
               guess=None, radial_speed: float = 0.0, rate=None,
-              features=None, fast_path=None) -> ProgramSolution:
+              features=None, fast_path=None, fast_only: bool = False) -> ProgramSolution:
         """Solve from the bound state ``(E1, E2)`` at ``t0``, the reference in the state
         ``depth`` (a :class:`PlaneStart`; the name is the ladder's, which calls every family
         alike; ``radial_speed`` is unused: the start state holds the velocity).
@@ -954,8 +968,12 @@ class PlaneProgram:
         them instead. ``rate``: the tracked objective's error model, as
         :meth:`planner.nlp.ExcursionProgram.solve`. A warm solve first tries Newton's method
         on the last solve's active set (:mod:`planner.nlp.plane_newton`; ``fast_path``: whether,
-        default the options'), IPOPT where its point is not taken.
+        default the options'), IPOPT where its point is not taken; with ``fast_only`` (and
+        ``warm``) IPOPT does not run: a fast path that is not taken is a failed solve of status
+        :data:`FAST_FAILED` and no iterations.
         """
+        if fast_only and warm is None:
+            raise ValueError("fast_only needs a warm start (warm=...)")
         start = depth
         p = self.parameters(t0, E1, E2, start, vmax, amax, rate)
         args = dict(p=p, lbx=self.lbw, ubx=self.ubw, lbg=self.lbg, ubg=self.ubg)
@@ -997,6 +1015,9 @@ class PlaneProgram:
             fast = warm_newton(self, x_at, warm, p, choice, t0, tic, fixed=features is not None)
             if fast is not None:
                 return fast
+        if fast_only:
+            return ProgramSolution((), float("nan"), FAST_FAILED, False, 0,
+                                   (time.perf_counter() - tic) * 1e3)
         args["p"] = self.with_features(p, choice)
         sol = solver(**args)
         stats = solver.stats()

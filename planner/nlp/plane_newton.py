@@ -21,10 +21,14 @@ import numpy as np
 from .newton import SparseKKT, active_set_newton
 from .program import ProgramSolution, WarmStart
 
-__all__ = ["FAST_STATUS", "ROUNDS", "PlaneKKT", "warm_newton"]
+__all__ = ["FAST_FAILED", "FAST_STATUS", "ROUNDS", "PlaneKKT", "warm_newton"]
 
 FAST_STATUS = "Active_Set_Newton"
 """The status of a solution the fast path returned (the blend families' too)."""
+
+FAST_FAILED = "Fast_Path_Not_Taken"
+"""The status of a fast-path-only solve (``PlaneProgram.solve(..., fast_only=True)``, the
+ladder's ``"fast"`` rung) whose Newton point was not taken: IPOPT did not run."""
 
 ROUNDS = 4
 """Active sets the fast path tries (the last solve's, then up to three changes of it, each

@@ -136,6 +136,36 @@ def _candidates(pb, pattern, start_member):
             for c in itertools.product(range(n), repeat=X)]
 
 
+def _rungs_after(rungs: list, worked: str | None, warm: bool) -> list:
+    """The ladder's rungs for a program whose last certified plan came from the rung
+    ``worked``: where that was a start of its own (``"cold"``, ``"continuous"`` or
+    ``"perturbed"``: the last solution did not serve), that rung comes first, after the fast
+    path alone (``"fast"``, where there is a warm start: ``warm``); else ``rungs`` as they
+    are.
+
+    On two-zones the excursion to the other zone is such a program: its spliced warm start
+    broke the acceleration rows by 20 to 1000 m/s^2, its warm solve ran to the iteration cap
+    (300) at 8 of 11 switches of a 30 s mission, and its cold solve certified in about 140
+    iterations. Over four missions (seeds 2 to 5) this order took 58,406 iterations against
+    62,867, 43 solves at an iteration limit against 54, at the same shares. A program whose
+    last plan came from its last solution (``"warm"``, ``"last point"``) keeps the order:
+    moving ``"last point"`` first as well doubled mocap-rectangle's iterations (1,123 to
+    2,232), where the warm solve serves.
+
+    Examples
+    --------
+    >>> _rungs_after(["warm", "last point", "cold", "continuous"], "cold", True)
+    ['fast', 'cold', 'warm', 'last point', 'continuous']
+    >>> _rungs_after(["warm", "last point", "cold"], "last point", True)
+    ['warm', 'last point', 'cold']
+    >>> _rungs_after(["cold", "continuous", "perturbed"], "continuous", False)
+    ['continuous', 'cold', 'perturbed']
+    """
+    if worked not in ("cold", "continuous", "perturbed") or worked not in rungs:
+        return rungs
+    return (["fast"] if warm else []) + [worked] + [r for r in rungs if r != worked]
+
+
 def settle_at(pb, bm, margin: float, t: float, p, m: int, e1: float, e2: float, vmax=None,
               amax=None):
     """The move of a reference at rest at ``p`` (time ``t``) to where it settles in member
@@ -215,6 +245,7 @@ class PlanePolicy(Policy):
                                 [list(pb.geometry.position)], 0.0, self.member)
         self.warm = {}
         self._last = None     # (program, warm start) of the latest certified solve
+        self.certified_by = {}  # (pattern, start region, regions) -> the rung of its last plan
         self.certificates = []
         self.fallbacks = []
         self.remaining = []
@@ -253,6 +284,8 @@ class PlanePolicy(Policy):
                                     self.vmax, self.amax)
             rungs = ((["warm"] if same is not None else []) + (["last point"] if warm else [])
                      + ["cold", "continuous", "perturbed"])
+            rungs = _rungs_after(rungs, self.certified_by.get((pattern, self.member, members)),
+                             same is not None)
             common = dict(
                 t0=t + hold, E1=E1, E2=E2, depth=self.state, vmax=self.vmax, amax=self.amax,
                 segments_of=lambda sol: pre + phases_to_segments(t + hold, 0.0, sol.phases),
@@ -261,6 +294,8 @@ class PlanePolicy(Policy):
                 rate=self.error_rate())
             res = climb(prog, rungs, warm=warm, rng=np.random.default_rng(len(self.schedule)),
                         **common)
+            if res.found and res.attempts[-1].name != "fast":
+                self.certified_by[(pattern, self.member, members)] = res.attempts[-1].name
             res = best_alternative(prog, res, **common)
             if res.warm_start is not None:
                 self.warm[key] = res.warm_start
