@@ -121,6 +121,7 @@ def test_schedule_replay_gives_each_worker_the_work_it_ran(tmp_path):
         assert sum(work) == pytest.approx(8.0) and work[1] - work[0] <= 5.0
 
 
+@pytest.mark.slow   # 6 s: a 4 s mission of the optimal family
 def test_mission_solves_counts_the_missions_own_solves(capsys):
     """``benchmarks.mission_solves``: its counts are the recorder's, of the same mission; bad
     seeds are one line and exit status 2."""

@@ -94,7 +94,8 @@ def _short_solve(short, t, e1, e2, state, vmax, amax, warm):
     solution here), else from its paper-like guess; the first that succeeds, else the last
     failure. The guess made continuous is not tried as well: on two-zones' 6-cycle plan the
     chain then failed later (its ``SXS`` from 5.53 s), and the offline plan, which the long
-    program's ``"continuous"`` rung certifies, took 95.3 s of CPU instead of 51.4 s."""
+    program's ``"continuous"`` rung certified (before the cold solves' acceptable
+    termination), took 95.3 s of CPU instead of 51.4 s."""
     its, ms, sol = 0, 0.0, None
     for start in (["warm"] if warm is not None else []) + ["cold"]:
         kw = {"warm": warm} if start == "warm" else {}
