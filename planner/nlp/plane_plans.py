@@ -143,10 +143,11 @@ def _rungs_after(rungs: list, worked: str | None, warm: bool) -> list:
     path alone (``"fast"``, where there is a warm start: ``warm``); else ``rungs`` as they
     are.
 
-    On two-zones the excursion to the other zone is such a program: its spliced warm start
-    broke the acceleration rows by 20 to 1000 m/s^2, its warm solve ran to the iteration cap
-    (300) at 8 of 11 switches of a 30 s mission, and its cold solve certified in about 140
-    iterations. Over four missions (seeds 2 to 5) this order took 58,406 iterations against
+    On two-zones the choice of regions that loses at a switch is such a program: over a 30 s
+    mission (seed 0) its spliced warm start broke a brake's acceleration rows by 4 to 1000
+    m/s^2 at 10 excursion switches, 7 of those warm solves ran to the iteration cap (300), and
+    its cold solves certified in 90 to 140 iterations. Over four missions (seeds 2 to 5, both
+    with the cold solves' acceptable termination) this order took 58,406 iterations against
     62,867, 43 solves at an iteration limit against 54, at the same shares. A program whose
     last plan came from its last solution (``"warm"``, ``"last point"``) keeps the order:
     moving ``"last point"`` first as well doubled mocap-rectangle's iterations (1,123 to
