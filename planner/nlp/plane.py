@@ -47,6 +47,7 @@ from .plane_path import path_model
 from .plane_starts import at_depth, continuous, quintic_guess
 from .plane_models import FEATURE, member_model
 from .plane_newton import FAST_FAILED, warm_newton
+from .plane_solvers import solvers
 from .program import Builder, ProgramSolution, WarmStart, tracked_time
 from .recorder import recorded
 from .unpack import Piece, PlannedExcursion, PlannedStable
@@ -64,38 +65,6 @@ _REGULARISE = 1e-10
 
 _TIE_BREAK = 1e-3
 """Weight of the stable phases' braking and launching time in the objective (per second)."""
-
-WARM_ITERATIONS = 150
-"""IPOPT's iteration limit of a warm solve (from a solution and its multipliers) in a moving
-region; the ladder's next rung follows."""
-
-STATIC_WARM_ITERATIONS = 300
-"""IPOPT's iteration limit of the warm solver (from a solution and its multipliers) in a static
-region; the ladder's next rung follows. Over 30 s missions the warm solves that succeeded took
-52-209 iterations on mocap-rectangle (22 solves), 26-192 on convoy's and carrier's and 65-296 on
-two-zones' but one of 835; two-zones' four that failed ran to the limit of 1000 (5-11 s of
-CPU per switch)."""
-
-PLANE_MU_INIT = 1e-6
-"""IPOPT's initial barrier parameter of a cold solve here (IPOPT's default: 0.1; 1e-3 before
-the rows were smooth: from 1e-6 the relaxed passes took 1.3 to 6 times fewer iterations)."""
-
-ACCEPTABLE = {"ipopt.acceptable_tol": 1e-5, "ipopt.acceptable_iter": 10,
-              "ipopt.acceptable_constr_viol_tol": 1e-8}
-"""IPOPT's acceptable termination of a cold solve (its relaxed pass and the full program
-from it): 10 iterations in a row within 1e-5 of a KKT point, the rows held to 1e-8. On
-two-zones' 30 s mission (seed 0) five of its 24 relaxed passes ran to the iteration limit
-(1000) with the objective settled to 8 digits by iteration 350: the dual infeasibility
-stayed at 2e-6 to 8e-6 while a keeping-out row's direction ``n`` wandered along a flat
-valley (steps of 0.2, no change in the objective). With it those 24 passes took 7,243
-iterations against 10,066, two of them at the limit, to the same objectives. The certificate
-judges the plan as before. IPOPT's own ``acceptable_constr_viol_tol`` (1e-2) would let the
-rows go; the warm solver keeps IPOPT's defaults (acceptable termination changed none of its
-solves there)."""
-
-WARM_MU_MAX = 1e-3
-"""The warm solves' adaptive barrier is capped here: uncapped, it rose to 10^0.8 from spliced
-starts and two warm SXS solves hit the iteration limit that end in 53 and 41 capped."""
 
 BRAKE_MARGIN = 5e-3
 """Extra depth margin of a brake's samples (m)."""
@@ -499,35 +468,9 @@ class PlaneProgram:
         W, G, p = ca.vertcat(*self.w), ca.vertcat(*self.g), ca.vertcat(*self.params)
         f = -P / D + _REGULARISE * self._jerk2 + _TIE_BREAK * self._moving
         self.fast = None     # the warm fast path's KKT system (planner.nlp.plane_newton)
-        opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
-                "ipopt.tol": 1e-8, "ipopt.max_iter": 1000, "ipopt.mu_strategy": "monotone"}
-        opts.update(self.options.solver_options)
         nlp = {"x": W, "p": p, "f": f, "g": G}
-        # cold solves (from a guess) start with a small barrier parameter: from IPOPT's 0.1,
-        # starts 1e-9 apart ended differently (Restoration_Failed, or another local optimum;
-        # tests/test_knife_edges.py)
-        cold = {"ipopt.mu_init": PLANE_MU_INIT}
-        if self.moving:
-            # in a moving region the monotone update took 895 iterations on a relaxed SXS
-            # solve that the adaptive one capped at the same barrier took in tens (a 30 s
-            # mission: 23.7 s of solving against 7.4 s)
-            cold.update({"ipopt.mu_strategy": "adaptive", "ipopt.mu_max": WARM_MU_MAX})
-        cold.update(ACCEPTABLE)
-        cold.update(self.options.solver_options)
-        self._solver = ca.nlpsol("plane_program", "ipopt", nlp, {**opts, **cold})
-        # warm solves start at the last optimum: the adaptive barrier update stays there
-        warm = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_strategy": "adaptive",
-                "ipopt.mu_max": WARM_MU_MAX,
-                **({} if self.moving else {"ipopt.max_iter": STATIC_WARM_ITERATIONS}),
-                "ipopt.warm_start_bound_push": 1e-6, "ipopt.warm_start_mult_bound_push": 1e-6}
-        warm.update(self.options.solver_options)
-        self._warm_solver = ca.nlpsol("plane_program_warm", "ipopt", nlp, {**opts, **warm})
-        self._capped = None
-        if self.moving:     # a warm start that does not converge soon is not one: the ladder
-            # goes on to its next rung (built on first use)
-            capped = {**opts, **warm, "ipopt.max_iter": WARM_ITERATIONS,
-                      **self.options.solver_options}
-            self._capped = lambda: ca.nlpsol("plane_program_capped", "ipopt", nlp, capped)
+        self._solver, self._warm_solver, self._capped = solvers(nlp, self.options.solver_options,
+                                                                self.moving)
         outs, layout = [], []
         for kind, summary, pieces in self.phases:
             outs += summary

@@ -424,8 +424,8 @@ def _receding(prog, res, common):
     before the ``"continuous"`` rung: there that rung failed too, and the plan took 116 s of
     CPU with this one after it against 56 s before it; on two-zones' 6-cycle plan, where
     ``"continuous"`` certified before the cold solves' acceptable termination
-    (:data:`planner.nlp.plane.ACCEPTABLE`; ``"cold"`` certifies it since), the chain's first
-    short solve failed first (2000 iterations, 8.4 s)."""
+    (:data:`planner.nlp.plane_solvers.ACCEPTABLE`; ``"cold"`` certifies it since), the
+    chain's first short solve failed first (2000 iterations, 8.4 s)."""
     if len(chunks(prog.pattern)) < 2:     # one cycle: the short program is the long one
         return res
     at = {k: common[k] for k in ("t0", "E1", "E2", "vmax", "amax")}
