@@ -5,6 +5,7 @@ import pytest
 from benchmarks import suite
 
 
+@pytest.mark.slow     # 1.3 s
 def test_slsqp_baseline_finds_the_nlp_optimum():
     """SciPy SLSQP on the excursion program written in numpy: the same optimum as IPOPT."""
     res = suite.replan_slsqp(solves=2, cold=1)

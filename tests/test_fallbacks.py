@@ -53,6 +53,7 @@ def test_a_starved_nlp_flies_the_paper_design_certified_and_counts_it(paper_sim)
     _continuous(pol.reference, [t for t, _ in log.switches[1:]])
 
 
+@pytest.mark.slow     # 2 s: a closed loop
 def test_a_plan_that_solves_leaves_no_fallback(paper_sim):
     log, said = _run(paper_sim, NlpOptions(on_failure="fallback"), 3.0)
     assert not log.policy.fallbacks and not said and figures(log, paper_sim).fallbacks == 0

@@ -49,6 +49,7 @@ def free_plan():
     return planner.plan(sc, "nlp", cycles=2, vmax=VMAX, amax=AMAX, start="exit", options=FREE)
 
 
+@pytest.mark.slow     # 3.3 s with its plan
 def test_free_transitions_pay_and_stay_certified(paper_sim, free_plan):
     quintic = planner.plan(paper_sim, "nlp", cycles=2, vmax=VMAX, amax=AMAX, start="exit",
                            options=NlpOptions(transitions="quintic"))

@@ -184,11 +184,11 @@ def _scenario(kind):
 
 _SLOW = pytest.mark.slow    # about 3 s (the ellipse: 102 iterations), 5.5 s (convoy: its
 #                            moving path's distance table is built first) and 2.5 s (the
-#                            rounded rectangle: the rounded polygon's lifted rows, quick) of CPU
+#                            rounded rectangle and the rounded polygon) of CPU
 
 
 @pytest.mark.parametrize("kind", ["disk", pytest.param("rounded rectangle", marks=_SLOW),
-                                  "rounded polygon",
+                                  pytest.param("rounded polygon", marks=_SLOW),
                                   pytest.param("ellipse", marks=_SLOW), "carrier",
                                   pytest.param("convoy", marks=_SLOW)])
 def test_the_optimal_familys_cold_solve_is_no_knife_edge_on_any_region_kind(kind):

@@ -66,6 +66,7 @@ def test_the_estimator_starts_at_the_worst_case_follows_a_change_and_keeps_the_b
     assert est.samples[-1].rate > 0.1 and est.rate <= 0.1
 
 
+@pytest.mark.slow     # 2.2 s: a closed loop
 def test_a_constant_drift_gives_its_rate_back_in_closed_loop(paper_sim):
     """d = (0.03, 0.03, 0.03) at every step, f = 0.5 x: outside F the position error grows
     exactly by the law at rate ||P d|| = 0.03 sqrt(2) (up to the direction of the small

@@ -24,8 +24,8 @@ def same(a, b) -> bool:
 
 @pytest.mark.parametrize("kind, extra", [
     ("uniform", {}),
-    ("bounded", {"measurement_noise": 0.003}),
-    ("adversarial", {"actuator_lag": 0.01}),
+    pytest.param("bounded", {"measurement_noise": 0.003}, marks=pytest.mark.slow),   # 1.2 s
+    pytest.param("adversarial", {"actuator_lag": 0.01}, marks=pytest.mark.slow),
 ])
 def test_montecarlo_figures_equal_figures_of_logged_runs(paper_sim, kind, extra):
     sc = paper_sim.replace(disturbance__bound=paper_sim.dbar) if kind == "bounded" else paper_sim

@@ -125,6 +125,7 @@ def test_drift_field_frames_the_moving_region_and_the_path(carrier):
 
 
 # -- the animation ------------------------------------------------------------------------------
+@pytest.mark.slow     # 1.1 s
 @pytest.mark.skipif(not matplotlib.animation.writers.is_available("pillow"),
                     reason="Pillow is not installed: matplotlib's GIF writer is unavailable")
 def test_animation_writes_a_gif_with_one_frame_per_step(carrier, tmp_path):

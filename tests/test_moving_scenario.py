@@ -392,6 +392,7 @@ def test_a_sharp_polygon_near_a_moving_member_is_not_refused():
             motion=Motion(kind="linear", velocity=(0.05, 0.0))))})
 
 
+@pytest.mark.slow     # 2.1 s
 def test_random_motions_build_or_refuse_in_one_line():
     rng = np.random.default_rng(22)
     regions = [{"kind": "disk", "radius": 0.8},

@@ -94,6 +94,7 @@ def test_the_same_seed_gives_the_same_figures_under_any_runs(tmp_path):
         {k: v for k, v in b.items() if k not in timed}
 
 
+@pytest.mark.slow     # 1.8 s: a run of the command
 def test_a_run_on_a_pipe_prints_progress_lines(monkeypatch, capsys, tmp_path):
     """stderr is not a terminal under pytest: progress comes as lines (here one per update;
     :data:`sim.progress.EVERY_S` apart otherwise), and nothing is written without --out."""

@@ -131,6 +131,7 @@ def test_options_are_validated():
         NlpOptions(transitions="bang")
 
 
+@pytest.mark.slow     # 2.6 s; the quick tier has test_fallbacks'
 def test_failed_solves_fall_back_to_a_certified_paper_phase(paper_sim):
     """IPOPT stopped after 2 iterations: retries fail, the certified fallback flies."""
     from planner.nlp import NlpPolicy

@@ -219,6 +219,7 @@ def test_unusable_output_paths_are_refused_before_running(tmp_path, monkeypatch,
     assert called == [] and tree(tmp_path) == before
 
 
+@pytest.mark.slow     # 3 s: two NLP runs of the command
 def test_no_solver_output_without_verbose(small, tmp_path, capfd):
     import json
 
@@ -268,6 +269,7 @@ def _starve(monkeypatch):
     monkeypatch.setattr(report, "compare", lambda *a, **k: real(*a, **{**k, "options": starved}))
 
 
+@pytest.mark.slow     # 3 s; the quick tier has test_fallbacks'
 def test_cli_a_starved_nlp_falls_back_and_its_offline_plan_is_the_paper_designs(
         small, tmp_path, monkeypatch, capsys):
     """One IPOPT iteration with the command's on_failure="fallback": the closed loop flies the

@@ -26,6 +26,9 @@ POLYGONS = [Rectangle((0.0, 0.0), (4.0, 3.0), corner_radius=0.3),
             Polygon([(0, 0), (2, 0), (1, 2)]),
             Polygon([(math.cos(a), math.sin(a)) for a in np.linspace(0, 2 * math.pi, 6)[:-1]],
                     corner_radius=0.4)]
+SOME_POLYGONS = [POLYGONS[0], pytest.param(POLYGONS[1], marks=pytest.mark.slow),
+                 pytest.param(POLYGONS[2], marks=pytest.mark.slow), POLYGONS[3]]
+"""The polygons, two of them in the full run only (a sampled check takes 1-1.5 s each)."""
 
 
 def _points(region, n, rng):
@@ -110,7 +113,7 @@ def test_the_polygon_rows_are_smooth(region):
     assert not _no_kinks(region.signed_distance(p))
 
 
-@pytest.mark.parametrize("region", POLYGONS)
+@pytest.mark.parametrize("region", SOME_POLYGONS)
 def test_the_lifted_polygon_rows_are_conservative(region):
     """Any ``(q, s)`` within the bounds where the rows hold puts ``p`` inside by ``D``
     (``sd(P_in)`` is 1-Lipschitz): random lifted points that satisfy them, checked against the
@@ -129,7 +132,7 @@ def test_the_lifted_polygon_rows_are_conservative(region):
     assert checked > 20
 
 
-@pytest.mark.parametrize("region", POLYGONS)
+@pytest.mark.parametrize("region", SOME_POLYGONS)
 def test_the_lifted_polygon_rows_are_exact(region):
     """Every point inside by ``D`` has the witness of the exactness argument (``q`` its
     closest point in ``P_in`` and ``s = 0``, or ``q = p`` and ``s = D - rho``, each ``s``

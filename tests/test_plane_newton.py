@@ -30,7 +30,8 @@ CHANGED = {"paper-simulation": dict(dE2=1.0, dt=0.0, dv=0.7),
 round of Newton on the last one's does not reach it): a lower speed limit, a later start."""
 
 
-@pytest.fixture(scope="module", params=["paper-simulation", "mocap-rectangle"])
+@pytest.fixture(scope="module", params=[
+    "paper-simulation", pytest.param("mocap-rectangle", marks=pytest.mark.slow)])  # 1.5-2 s each
 def cold(request):
     """A disk and a rounded rectangle: the program over "XS", solved cold from the exit
     state."""

@@ -97,7 +97,8 @@ def test_plan_certified_tracked_share_grows_with_the_tolerance_up_to_the_on_path
 
 
 @pytest.mark.parametrize("transitions, tol", [
-    ("paper-blends", 0.1), pytest.param("paper-blends", 0.2, marks=pytest.mark.slow),
+    pytest.param("paper-blends", 0.1, marks=pytest.mark.slow),       # 2.5 s each
+    pytest.param("paper-blends", 0.2, marks=pytest.mark.slow),
     pytest.param("quintic", 0.1, marks=pytest.mark.slow),
     pytest.param("free", 0.1, marks=pytest.mark.slow)])
 def test_tracked_objective_raises_the_certified_tracked_share(transitions, tol):
