@@ -250,3 +250,63 @@ def test_the_policy_without_options_takes_the_geometrys_family():
     assert isinstance(NlpPolicy("mocap-rectangle"), PlanePolicy)
     pol = NlpPolicy("paper-simulation")
     assert not isinstance(pol, PlanePolicy) and pol.options.transitions == "paper-blends"
+
+
+def _fake_ladder(monkeypatch, certifies):
+    """The policy's ladder on two-zones without solving: ``certifies[members]`` names the rung
+    that certifies that choice of regions (``None``: none does); the climbs are recorded."""
+    from types import SimpleNamespace
+
+    from planner.nlp import plane_plans
+    from planner.nlp.ladder import Attempt, LadderResult, Outcome
+
+    calls = []
+
+    def climb(prog, rungs, **kw):
+        calls.append((prog.members, list(rungs)))
+        tried = []
+        for r in rungs:
+            if certifies[prog.members] == r:
+                sol = SimpleNamespace(share=0.1 * (1 + prog.members[-1]), warm_start=None,
+                                      members=prog.members)
+                return LadderResult(sol, [], "certificate",
+                                    tuple(tried + [Attempt(r, "", Outcome.CERTIFIED)]), None)
+            tried.append(Attempt(r, "Maximum_Iterations_Exceeded", Outcome.SOLVER_FAILED))
+        return LadderResult(None, [], None, tuple(tried), None)
+
+    monkeypatch.setattr(plane_plans, "climb", climb)
+    monkeypatch.setattr(plane_plans, "best_alternative", lambda prog, res, **kw: res)
+    monkeypatch.setattr(plane_plans, "program",
+                        lambda pb, pattern, opt, members, start: SimpleNamespace(members=members))
+    pol = PlanePolicy("two-zones", NlpOptions(transitions="optimal"))
+    return pol, calls
+
+
+@pytest.mark.parametrize("certifies, climbs, chosen", [
+    # the choice that goes on to the other zone certifies cold: the first one's continuous
+    # and perturbed guesses are not tried
+    ({(0, 0, 0): "perturbed", (0, 1, 1): "cold"},
+     [((0, 0, 0), ["cold"]), ((0, 1, 1), ["cold"])], (0, 1, 1)),
+    # neither certifies cold: each climbs its deep rungs, and the larger share is kept
+    ({(0, 0, 0): "perturbed", (0, 1, 1): "continuous"},
+     [((0, 0, 0), ["cold"]), ((0, 1, 1), ["cold"]),
+      ((0, 0, 0), ["continuous", "perturbed"]), ((0, 1, 1), ["continuous", "perturbed"])],
+     (0, 1, 1)),
+    ({(0, 0, 0): "perturbed", (0, 1, 1): None},
+     [((0, 0, 0), ["cold"]), ((0, 1, 1), ["cold"]),
+      ((0, 0, 0), ["continuous", "perturbed"]), ((0, 1, 1), ["continuous", "perturbed"])],
+     (0, 0, 0))])
+def test_a_union_climbs_the_deep_rungs_only_where_no_choice_of_regions_certified(
+        monkeypatch, certifies, climbs, chosen):
+    pol, calls = _fake_ladder(monkeypatch, certifies)
+    E1, E2 = pol.problem.exit_state()
+    sol, _, _ = pol._plan("S", 0.0, E1, E2)
+    assert calls == climbs and sol.members == chosen
+
+
+def test_a_union_with_no_certified_choice_says_what_each_tried(monkeypatch):
+    pol, calls = _fake_ladder(monkeypatch, {(0, 0, 0): None, (0, 1, 1): None})
+    E1, E2 = pol.problem.exit_state()
+    with pytest.raises(planner.PlanningError, match="perturbed"):
+        pol._plan("S", 0.0, E1, E2)
+    assert len(calls) == 4

@@ -136,6 +136,34 @@ def _candidates(pb, pattern, start_member):
             for c in itertools.product(range(n), repeat=X)]
 
 
+DEEP_RUNGS = ("continuous", "perturbed")
+"""The rungs an online switch tries on a choice of regions only where no choice certified at
+its other rungs (:func:`_passes`)."""
+
+
+def _passes(rungs: list, worked: str | None) -> tuple:
+    """``(first, deep)``: the rungs every choice of regions climbs first, and the
+    :data:`DEEP_RUNGS` kept for a second pass, climbed only where no choice certified in the
+    first (``worked``, the rung of the choice's last certified plan, stays in the first).
+
+    With one region there is one choice, and its ladder is one climb of all its rungs. On a
+    union, a choice whose warm and cold solves failed waits: on the fuzz's seed 31 (a
+    disk and an ellipse, a lemniscate), the first plan's choice that returns to the disk
+    failed cold at the iteration limit, then its continuous guess ran to the limit too (30.7 s
+    of CPU), and its perturbed guess certified after 1,112 iterations, while the choice that
+    goes on to the ellipse certified cold in 224.
+
+    Examples
+    --------
+    >>> _passes(["warm", "last point", "cold", "continuous", "perturbed"], None)
+    (['warm', 'last point', 'cold'], ['continuous', 'perturbed'])
+    >>> _passes(["fast", "continuous", "warm", "cold", "perturbed"], "continuous")
+    (['fast', 'continuous', 'warm', 'cold'], ['perturbed'])
+    """
+    deep = [r for r in rungs if r in DEEP_RUNGS and r != worked]
+    return [r for r in rungs if r not in deep], deep
+
+
 def _rungs_after(rungs: list, worked: str | None, warm: bool) -> list:
     """The ladder's rungs for a program whose last certified plan came from the rung
     ``worked``: where that was a start of its own (``"cold"``, ``"continuous"`` or
@@ -274,8 +302,9 @@ class PlanePolicy(Policy):
             if self._proof.definite:
                 raise planning_error(pb, bm, E1, E2, "S", self.vmax, self.amax, (), PEAKS)
         relaxed = not any(r.kind == "excursion" for r in self.schedule)
-        best, attempts = None, []
-        for members in _candidates(pb, pattern, self.member):
+        best, attempts, deeper = None, [], []
+        choices = _candidates(pb, pattern, self.member)
+        for members in choices:
             prog = program(pb, pattern, opt, members, self.member)
             key = (pattern, members)
             same = self.warm.get(key)
@@ -285,8 +314,9 @@ class PlanePolicy(Policy):
                                     self.vmax, self.amax)
             rungs = ((["warm"] if same is not None else []) + (["last point"] if warm else [])
                      + ["cold", "continuous", "perturbed"])
-            rungs = _rungs_after(rungs, self.certified_by.get((pattern, self.member, members)),
-                             same is not None)
+            worked = self.certified_by.get((pattern, self.member, members))
+            rungs = _rungs_after(rungs, worked, same is not None)
+            rungs, deep = _passes(rungs, worked) if len(choices) > 1 else (rungs, [])
             common = dict(
                 t0=t + hold, E1=E1, E2=E2, depth=self.state, vmax=self.vmax, amax=self.amax,
                 segments_of=lambda sol: pre + phases_to_segments(t + hold, 0.0, sol.phases),
@@ -295,15 +325,26 @@ class PlanePolicy(Policy):
                 rate=self.error_rate())
             res = climb(prog, rungs, warm=warm, rng=np.random.default_rng(len(self.schedule)),
                         **common)
-            if res.found and res.attempts[-1].name != "fast":
-                self.certified_by[(pattern, self.member, members)] = res.attempts[-1].name
-            res = best_alternative(prog, res, **common)
-            if res.warm_start is not None:
-                self.warm[key] = res.warm_start
-            attempts += list(res.attempts)
-            if res.found and (best is None or res.solution.share > best.solution.share):
-                best, best_prog = res, prog
+            if not res.found and deep:
+                deeper.append((members, prog, res, deep, common))
+                continue
+            best, attempts = self._keep(pattern, members, prog, res, common, best, attempts)
+        if best is None:        # no choice of regions certified: the deep rungs, each choice
+            for members, prog, res, deep, common in deeper:
+                more = climb(prog, deep, rng=np.random.default_rng(len(self.schedule)),
+                             **common)
+                res = LadderResult(more.solution, more.segments, more.certificate,
+                                   res.attempts + more.attempts,
+                                   more.warm_start or res.warm_start)
+                best, attempts = self._keep(pattern, members, prog, res, common, best,
+                                            attempts)
+        else:
+            for members, _, res, _, _ in deeper:
+                attempts += list(res.attempts)
+                if res.warm_start is not None:
+                    self.warm[(pattern, members)] = res.warm_start
         if best is not None:
+            best, best_prog = best
             self._last = (best_prog, best.solution.warm_start)
             self.certificates.append(best.certificate)
             return best.solution, best.segments, hold
@@ -316,6 +357,19 @@ class PlanePolicy(Policy):
             self.fallbacks.append((t, tuple(attempts)))
             return None
         raise error
+
+    def _keep(self, pattern, members, prog, res, common, best, attempts):
+        """Take one choice of regions' ladder result: remember its rung and warm start, try
+        its crossing's alternatives, and keep ``(result, program)`` of the largest share."""
+        if res.found and res.attempts[-1].name != "fast":
+            self.certified_by[(pattern, self.member, members)] = res.attempts[-1].name
+        res = best_alternative(prog, res, **common)
+        if res.warm_start is not None:
+            self.warm[(pattern, members)] = res.warm_start
+        attempts = attempts + list(res.attempts)
+        if res.found and (best is None or res.solution.share > best[0].solution.share):
+            best = (res, prog)
+        return best, attempts
 
     def settle(self, t, e1, e2):
         """Segments that bring the reference, at rest, to where the state is certainly inside:
