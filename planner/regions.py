@@ -300,7 +300,7 @@ class Disk(_Convex):
     def __post_init__(self):
         c = pair(self.center, "center")
         set_fields(self, center=(float(c[0]), float(c[1])), radius=positive(self.radius, "radius"))
-        set_fields(self, _c=c)
+        set_fields(self, _c=c, _cx=float(c[0]), _cy=float(c[1]))
 
     def _project(self, p):
         w = p - self._c
@@ -313,6 +313,19 @@ class Disk(_Convex):
         q, shape = self._flat(p)
         w = q - self._c
         return (np.sqrt(dot(w, w)) - self.radius <= 0).reshape(shape)
+
+    def contains_point(self, x: float, y: float) -> bool:
+        """:meth:`contains` of the one point ``(x, y)``, in Python floats, by the same
+        arithmetic.
+
+        Examples
+        --------
+        >>> F = Disk((0.0, 0.0), 1.0)
+        >>> F.contains_point(0.6, 0.8), F.contains_point(1.0, 0.1)
+        (True, False)
+        """
+        dx, dy = x - self._cx, y - self._cy
+        return math.sqrt(dx * dx + dy * dy) - self.radius <= 0
 
     # -- CasADi: the NLP's disk ----------------------------------------------------------------
     def signed_distance(self, p):
@@ -641,16 +654,30 @@ class _RoundedPolygon(_Convex):
         b = dot(A, V)
         c, r = _chebyshev(A, b)
         set_fields(self, _V=V, _A=A, _T=T, _W=W, _Lin=Lin, _bin=b - rho, _rho=float(rho),
-             _cheb=(c, r))
+             _cheb=(c, r), _edges=tuple(zip(*(x.tolist() for x in (
+                 A[:, 0], A[:, 1], b - rho, W[:, 0], W[:, 1], T[:, 0], T[:, 1], Lin)))))
+
+    def _offsets(self, q):
+        """``b_in - A q``, per point and edge ``(N, k)``: >= 0 inside the inner polygon. The
+        products and sums are written out (not a matrix product, whose kernel may fuse them
+        differently), so one point's arithmetic in :meth:`contains_point` is the same."""
+        A = self._A
+        return self._bin[None, :] - (q[:, :1] * A[:, 0] + q[:, 1:] * A[:, 1])
+
+    def _along(self, q):
+        """Per point and edge ``(N, k)``: the coordinate along the edge's direction from its
+        arc centre (written out, as :meth:`_offsets`)."""
+        W, T = self._W, self._T
+        return (q[:, :1] - W[:, 0]) * T[:, 0] + (q[:, 1:] - W[:, 1]) * T[:, 1]
 
     def _classify(self, p):
         """Per point: signed distance, closest point, ``u`` (outward unit), vertex flag, foot."""
         A, T, W, Lin, rho = self._A, self._T, self._W, self._Lin, self._rho
-        h = self._bin[None, :] - p @ A.T                                   # (N, k), >= 0 inside
+        h = self._offsets(p)                                               # (N, k), >= 0 inside
         inside = np.all(h >= 0, axis=1)
         rows = np.arange(p.shape[0])
         e_in = np.argmin(h, axis=1)
-        tau = np.einsum("nkj,kj->nk", p[:, None, :] - W[None], T)
+        tau = self._along(p)
         tauc = np.clip(tau, 0.0, Lin)
         foot = W[None] + tauc[..., None] * T[None]
         diff = p[:, None, :] - foot
@@ -693,17 +720,44 @@ class _RoundedPolygon(_Convex):
         [True, True, False, True, False]
         """
         q, shape = self._flat(p)
-        A, T, W, Lin, rho = self._A, self._T, self._W, self._Lin, self._rho
-        h = self._bin[None, :] - q @ A.T
+        T, W, Lin, rho = self._T, self._W, self._Lin, self._rho
+        h = self._offsets(q)
         out = np.all(h >= 0, axis=1)
         near = ~out & (np.min(h, axis=1) >= -(rho + _SURE))
         if np.any(near):        # the distance to the inner polygon, as _classify finds it
-            tau = np.einsum("nkj,kj->nk", q[:, None, :] - W[None], T)
+            tau = self._along(q)
             foot = W[None] + np.clip(tau, 0.0, Lin)[..., None] * T[None]
             diff = q[:, None, :] - foot
             dist = np.sqrt(np.sum(diff * diff, axis=-1))
             out |= near & (np.min(dist, axis=1) - rho <= 0)
         return out.reshape(shape)
+
+    def contains_point(self, x: float, y: float) -> bool:
+        """:meth:`contains` of the one point ``(x, y)``, in Python floats, by the same
+        arithmetic: a closed loop of one or two runs asks it at every step, where the array
+        form's calls cost more than the arithmetic.
+
+        Examples
+        --------
+        >>> F = Rectangle((0.0, 0.0), (4.0, 2.0), corner_radius=0.5)
+        >>> [F.contains_point(*q) for q in ([0.0, 0.0], [1.8, 0.8], [1.9, 0.9], [2.0, 0.0],
+        ...                                 [2.1, 0.0])]
+        [True, True, False, True, False]
+        """
+        hmin = math.inf
+        for a0, a1, b, *_ in self._edges:
+            hmin = min(hmin, b - (a0 * x + a1 * y))
+        if hmin >= 0:
+            return True
+        rho = self._rho
+        if hmin < -(rho + _SURE):
+            return False
+        dmin = math.inf
+        for _, _, _, w0, w1, t0, t1, lin in self._edges:
+            tc = min(max((x - w0) * t0 + (y - w1) * t1, 0.0), lin)
+            dx, dy = x - (w0 + tc * t0), y - (w1 + tc * t1)
+            dmin = min(dmin, math.sqrt(dx * dx + dy * dy))
+        return dmin - rho <= 0
 
     def signed_distance(self, p):
         """Exact signed distance, negative inside; also of a CasADi point (a 2x1 column):
@@ -976,6 +1030,22 @@ class Union(_Region):
     def contains(self, p):
         """In some member: ``signed_distance(p) <= 0`` (the least member's)."""
         return np.logical_or.reduce([r.contains(p) for r in self.regions])
+
+    @property
+    def contains_point(self):
+        """:meth:`contains` of one point ``(x, y)`` in Python floats (a callable), where every
+        member has one (disks and rounded polygons); else ``None``.
+
+        Examples
+        --------
+        >>> F = Union([Disk((0.0, 0.0), 1.0), Rectangle((3.0, 0.0), (2.0, 2.0))])
+        >>> F.contains_point(0.5, 0.0), F.contains_point(3.9, 0.0), F.contains_point(1.5, 0.0)
+        (True, True, False)
+        """
+        tests = [getattr(r, "contains_point", None) for r in self.regions]
+        if None in tests:
+            return None
+        return lambda x, y: any(test(x, y) for test in tests)
 
     def _all(self, p):
         return [r._project(p) for r in self.regions]

@@ -384,6 +384,8 @@ class Batch:
         self.hg = self.dbar ** 2 / g.eps
         region = self.geo.region
         self.disk = isinstance(region, Disk)
+        # one point at a time in Python floats (rounded polygons, unions of them and disks)
+        self._point_in = getattr(region, "contains_point", None) if not self.geo.moving else None
         if self.geo.moving:     # a disk member needs no rotation: |q - o| = |p - o - c|
             self._disk_in = [sqrt_threshold(float(m.region.radius))
                              if isinstance(m.region, Disk) else None for m in self.geo.members]
@@ -628,8 +630,13 @@ class Batch:
                 out |= dx * dx + dy * dy <= q_in
                 continue
             co, si = pose[2][j], pose[3][j]
-            body = np.stack([ox + co * dx + si * dy, oy - si * dx + co * dy], axis=-1)
-            out |= m.region.contains(body)
+            bx, by = ox + co * dx + si * dy, oy - si * dx + co * dy
+            test = getattr(m.region, "contains_point", None)
+            if test is not None and self.R <= _SCALAR_RUNS:
+                for r in range(self.R):
+                    out[r] |= test(float(bx[r]), float(by[r]))
+                continue
+            out |= m.region.contains(np.stack([bx, by], axis=-1))
         return out
 
     def _inside(self, p, out, k=None):
@@ -649,6 +656,10 @@ class Batch:
             d *= d
             np.add(d[0], d[1], out=q)
             return np.less_equal(q, self.q_in, out=out)
+        if self._point_in is not None and self.R <= _SCALAR_RUNS:
+            for r in range(self.R):
+                out[r] = self._point_in(float(p[0, r]), float(p[1, r]))
+            return out
         out[:] = self.geo.region.contains(p.T)      # sd_F <= 0, without the closest points
         return out
 

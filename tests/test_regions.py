@@ -617,3 +617,24 @@ def test_contains_is_the_sign_of_the_signed_distance_bit_for_bit(name, F, sample
     one = [bool(F.contains(p[None])[0]) for p in P[::37]]
     assert one == [bool(F.signed_distance(p[None])[0] <= 0) for p in P[::37]]
     assert F.contains(P.reshape(-1, 1, 2)).shape == (len(P), 1)
+
+
+@pytest.mark.parametrize("region", [
+    Disk((0.3, -0.2), 0.7), Rectangle((0.0, 0.0), (4.0, 3.0), corner_radius=0.3),
+    Polygon([(0, 0), (3, 0), (4, 2), (1, 3)], corner_radius=0.2), Polygon([(0, 0), (2, 0), (1, 2)]),
+    Union([Disk((-2.0, 0.0), 0.6), Rectangle((1.0, 0.0), (2.0, 1.0), corner_radius=0.5)])])
+def test_one_point_at_a_time_is_the_array_test(region):
+    """``contains_point`` (Python floats, the closed loop's test for one or two runs) answers
+    as ``contains`` on points spread over the box, on points within 1e-12 of the boundary,
+    and on the boundary points themselves."""
+    rng = np.random.default_rng(7)
+    lo, hi = np.array(region.bounding_box()).reshape(2, 2)
+    p = rng.uniform(lo - 0.5, hi + 0.5, (3000, 2))
+    _, q, _ = region._project(p) if not isinstance(region, Union) else region._pick(p)[1]
+    n = rng.normal(size=(3000, 2))
+    near = q + 1e-12 * n / np.linalg.norm(n, axis=1)[:, None]
+    pts = np.concatenate([p, q, near])
+    want = region.contains(pts)
+    got = np.array([region.contains_point(float(x), float(y)) for x, y in pts])
+    assert np.array_equal(got, want)
+    assert 0.2 < want[:3000].mean() < 0.9 and 0 < want[3000:].mean() < 1
