@@ -13,3 +13,7 @@ its cold solve, offline plan and whole switch, and one excursion of it written a
 repeats; the machine may be shared, so the report also gives the load average and the CPU time
 of the batched runs.
 """
+
+from dwellplan.threads import one_blas_thread
+
+one_blas_thread()       # before numpy and CasADi load (python -m benchmarks...)

@@ -199,6 +199,9 @@ def main(argv=None) -> int:
     plan) exits 2 (infeasible) or 3 (solver) after the parts that finished are written;
     any other error writes nothing.
     """
+    from .threads import one_blas_thread
+
+    one_blas_thread()       # before numpy and CasADi load: their arrays here are small
     try:
         args = _parser().parse_args(argv)
     except SystemExit as exc:  # --help (0) or a usage error (2, one line already printed)

@@ -2,9 +2,13 @@
 
 import os
 
-import matplotlib
-import numpy as np
-import pytest
+from dwellplan.threads import one_blas_thread
+
+one_blas_thread()       # before numpy loads, here and in the notebooks' kernels
+
+import matplotlib  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
 
 matplotlib.use("Agg")
 os.environ["DWELLPLAN_PROGRESS_EVERY"] = "inf"   # no progress lines in the commands tests run

@@ -1,12 +1,13 @@
 """The ``"optimal"`` family's IPOPT settings: its cold, warm and capped solvers, built once
-per program (:class:`planner.nlp.plane.PlaneProgram`), and the measurements behind them."""
+per program (:class:`planner.nlp.plane.PlaneProgram`), and the measurements behind them; the
+derivatives one program's solvers share (:func:`derivatives_of`, the blend families' too)."""
 
 from __future__ import annotations
 
 import casadi as ca
 
 __all__ = ["ACCEPTABLE", "PLANE_MU_INIT", "STATIC_WARM_ITERATIONS", "WARM_ITERATIONS",
-           "WARM_MU_MAX", "solvers"]
+           "WARM_MU_MAX", "derivatives_of", "solvers"]
 
 WARM_ITERATIONS = 150
 """IPOPT's iteration limit of a warm solve (from a solution and its multipliers) in a moving
@@ -39,6 +40,35 @@ solves there)."""
 WARM_MU_MAX = 1e-3
 """The warm solves' adaptive barrier is capped here: uncapped, it rose to 10^0.8 from spliced
 starts and two warm SXS solves hit the iteration limit that end in 53 and 41 capped."""
+
+
+def derivatives_of(solver) -> dict:
+    """The derivative functions IPOPT's ``solver`` made of its program (the objective's
+    gradient, the rows' Jacobian, the Lagrangian's Hessian), as the options that hand them to
+    another solver of the same program, which then does not differentiate it again; ``{}``
+    where the solver has none of them (a quasi-Newton Hessian).
+
+    Building mocap-rectangle's 6-cycle offline program's second solver took 2.28 s of CPU, and
+    0.27 s with these (the solves are the same: the same functions).
+
+    Examples
+    --------
+    >>> x = ca.SX.sym("x")
+    >>> nlp = {"x": x, "f": (x - 1) ** 2, "g": x}
+    >>> first = ca.nlpsol("a", "ipopt", nlp, {"ipopt.print_level": 0, "print_time": False})
+    >>> sorted(derivatives_of(first))
+    ['grad_f', 'hess_lag', 'jac_g']
+    >>> again = ca.nlpsol("b", "ipopt", nlp, {"ipopt.print_level": 0, "print_time": False,
+    ...                                       "ipopt.sb": "yes", **derivatives_of(first)})
+    >>> round(float(again(x0=3.0, lbg=-10, ubg=10)["x"]), 6)
+    1.0
+    """
+    try:
+        return {"grad_f": solver.get_function("nlp_grad_f"),
+                "jac_g": solver.get_function("nlp_jac_g"),
+                "hess_lag": solver.get_function("nlp_hess_l")}
+    except RuntimeError:
+        return {}
 
 
 def solvers(nlp: dict, solver_options: dict, moving: bool) -> tuple:
@@ -75,10 +105,12 @@ def solvers(nlp: dict, solver_options: dict, moving: bool) -> tuple:
             **({} if moving else {"ipopt.max_iter": STATIC_WARM_ITERATIONS}),
             "ipopt.warm_start_bound_push": 1e-6, "ipopt.warm_start_mult_bound_push": 1e-6}
     warm.update(solver_options)
-    warm_solver = ca.nlpsol("plane_program_warm", "ipopt", nlp, {**opts, **warm})
+    derivatives = derivatives_of(cold_solver)       # differentiated once
+    warm_solver = ca.nlpsol("plane_program_warm", "ipopt", nlp, {**opts, **derivatives, **warm})
     capped_solver = None
     if moving:     # a warm start that does not converge soon is not one: the ladder
         # goes on to its next rung (built on first use)
-        capped = {**opts, **warm, "ipopt.max_iter": WARM_ITERATIONS, **solver_options}
+        capped = {**opts, **derivatives, **warm, "ipopt.max_iter": WARM_ITERATIONS,
+                  **solver_options}
         capped_solver = lambda: ca.nlpsol("plane_program_capped", "ipopt", nlp, capped)  # noqa: E731
     return cold_solver, warm_solver, capped_solver

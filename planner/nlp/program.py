@@ -24,6 +24,7 @@ from .families import FAMILIES
 from .evaluate import BufferedFunction
 from .newton import active_set_newton
 from .options import NlpOptions
+from .plane_solvers import derivatives_of
 from .recorder import recorded
 from .unpack import unpack
 
@@ -564,7 +565,7 @@ class ExcursionProgram:
                     "ipopt.warm_start_bound_push": 1e-6, "ipopt.warm_start_mult_bound_push": 1e-6}
             warm.update(self.options.solver_options)
             self._warm_solver = ca.nlpsol("excursion_program_warm", "ipopt", nlp,
-                                          {**base, **warm})
+                                          {**base, **derivatives_of(self._solver), **warm})
         self._iP, self._iD = len(b.w) - 2, len(b.w) - 1   # the share is P / D
         # every number of the solution's phases in one function: summaries, then pieces
         outs, layout = [], []
