@@ -113,3 +113,16 @@ def test_python_m_planner_still_runs_the_command_with_a_deprecation_notice():
     assert r.stderr.splitlines() == ["optimize: warning: 'python -m planner' is deprecated and "
                                      "goes in the next release: use 'python -m dwellplan' or "
                                      "the 'optimize' command"]
+
+
+def test_the_command_runs_one_blas_thread_unless_the_user_chose(monkeypatch, capsys):
+    import os
+
+    from dwellplan.threads import BLAS_THREAD_VARIABLES
+
+    for name in BLAS_THREAD_VARIABLES:
+        monkeypatch.delenv(name, raising=False)
+    monkeypatch.setenv("OMP_NUM_THREADS", "3")
+    assert main(["--version"]) == 0
+    assert os.environ["OPENBLAS_NUM_THREADS"] == "1" and os.environ["MKL_NUM_THREADS"] == "1"
+    assert os.environ["OMP_NUM_THREADS"] == "3"
