@@ -13,14 +13,13 @@ smooth. Points are ``(..., 2)`` numpy arrays or, for a disk and a circle (the NL
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from .motion import MovingRegion, MovingUnion
 from .paths import CirclePath
-from .regions import BoundaryFrame, Disk, is_symbolic
+from .regions import BoundaryFrame, Disk, cosine_range, is_symbolic
 
 __all__ = ["Geometry", "BoundaryFrame", "Disk", "CirclePath", "is_symbolic",
            "normal_speed_range", "smoothed_frame"]
@@ -301,16 +300,18 @@ def normal_speed_range(region, p, v, radius, t=None):
             cos_a = (R * R + D * D - radius * radius) / (2.0 * R * D)
         near = (np.abs(D - R) <= radius) | (D == 0) & (radius >= R)
         alpha = np.where(D > 0, np.arccos(np.clip(cos_a, -1.0, 1.0)), np.pi)
-        speed = np.hypot(v[:, 0], v[:, 1])
-        psi = np.arctan2(v[:, 1], v[:, 0])
-        off = np.angle(np.exp(1j * (psi - phi)))      # the direction of v from the arc's middle
         # nu(theta) . v = |v| cos(theta - psi) over theta in [phi - alpha, phi + alpha]
-        ends = speed * np.cos(np.abs(off) - alpha)     # at the arc's end nearer to psi
-        far = speed * np.cos(np.abs(off) + alpha)      # at the other end
-        hi = np.where(np.abs(off) <= alpha, speed, np.maximum(ends, far))
-        anti = math.pi - np.abs(off)                   # the angle from the arc to -v
-        lo = np.where(anti <= alpha, -speed, np.minimum(ends, far))
+        lo, hi = cosine_range(np.hypot(v[:, 0], v[:, 1]), np.arctan2(v[:, 1], v[:, 0]),
+                              phi - alpha, phi + alpha)
         return np.where(near, lo, np.inf), np.where(near, hi, -np.inf)
+    if hasattr(region, "normal_speed_range"):       # a rounded polygon: exact
+        return region.normal_speed_range(p, v, radius)
+    if len(region.members) > 1:     # a union: over its members' boundaries
+        lo, hi = np.full(p.shape[0], np.inf), np.full(p.shape[0], -np.inf)
+        for m in region.members:
+            a, b = normal_speed_range(m, p, v, radius)
+            lo, hi = np.minimum(lo, a), np.maximum(hi, b)
+        return lo, hi
     bpts = np.concatenate([np.asarray(m.boundary_points(2000), float)[:-1]
                            for m in region.members])
     nu = -np.asarray(region.inward_normal(bpts), float)

@@ -625,6 +625,27 @@ def _chebyshev(A, b):
     return best[:2].copy(), float(best[2])
 
 
+def cosine_range(speed, psi, a, b):
+    """The least and the largest ``speed cos(theta - psi)`` over ``theta`` in ``[a, b]``
+    (``b - a`` in ``[0, 2 pi]``): at an end of the interval, or ``speed`` (``-speed``) where
+    ``psi`` (``psi + pi``) lies inside it. It is ``nu(theta) . v`` over an arc of outward
+    normals ``nu(theta) = (cos theta, sin theta)`` for ``v = speed (cos psi, sin psi)``.
+
+    Examples
+    --------
+    >>> lo, hi = cosine_range(2.0, 0.0, np.array([-0.5, 1.0]), np.array([0.5, 2.0]))
+    >>> np.round(lo, 6).tolist(), np.round(hi, 6).tolist()
+    ([1.755165, -0.832294], [2.0, 1.080605])
+    """
+    mid, half = 0.5 * (a + b), 0.5 * (b - a)
+    off = np.abs(np.angle(np.exp(1j * (psi - mid))))     # psi's angle from the middle
+    ends = speed * np.cos(off - half)                     # at the end nearer to psi
+    far = speed * np.cos(off + half)                      # at the other end
+    hi = np.where(off <= half, speed, np.maximum(ends, far))
+    lo = np.where(math.pi - off <= half, -speed, np.minimum(ends, far))
+    return lo, hi
+
+
 class _RoundedPolygon(_Convex):
     """Convex polygon with corners rounded by arcs of radius ``rho``: ``P_in (+) disk(rho)``.
 
@@ -731,6 +752,69 @@ class _RoundedPolygon(_Convex):
             dist = np.sqrt(np.sum(diff * diff, axis=-1))
             out |= near & (np.min(dist, axis=1) - rho <= 0)
         return out.reshape(shape)
+
+    def normal_speed_range(self, p, v, radius):
+        """The least and the largest ``nu(b) . v`` over the boundary points ``b`` within
+        ``radius`` of ``p`` (``nu``: the outward unit normal), exactly; ``(+inf, -inf)`` where
+        none is that near (:func:`planner.geometry.normal_speed_range`).
+
+        The boundary is the edges, each at its own normal, and the corner arcs (centre
+        ``W``, radius ``rho``), whose normals sweep from one edge's to the next: the arc's
+        points within ``radius`` of ``p`` are those with ``cos(theta - beta) >= (D^2 + rho^2
+        - radius^2) / (2 rho D)`` (``p - W = D (cos beta, sin beta)``). A sharp corner
+        (``rho = 0``) within ``radius`` gives its whole cone of normals.
+
+        Examples
+        --------
+        >>> F = Rectangle((0.0, 0.0), (4.0, 3.0), corner_radius=0.3)
+        >>> lo, hi = F.normal_speed_range(np.array([[0.0, -1.5], [1.9, -1.5], [0.0, 0.0]]),
+        ...                               np.array([[0.0, -1.0], [1.0, 0.0], [1.0, 0.0]]),
+        ...                               np.array([0.1, 0.5, 0.1]))
+        >>> np.round(lo, 4).tolist(), np.round(hi, 4).tolist()
+        ([1.0, 0.0, inf], [1.0, 1.0, -inf])
+        """
+        p, v = np.atleast_2d(np.asarray(p, float)), np.atleast_2d(np.asarray(v, float))
+        r = np.broadcast_to(np.asarray(radius, float), p.shape[:1])[:, None]
+        A, T, W, Lin, rho = self._A, self._T, self._W, self._Lin, self._rho
+        lo = np.full(p.shape[0], np.inf)
+        hi = np.full(p.shape[0], -np.inf)
+        # the edges: from W + rho A along T for Lin, at the normal A
+        S = W + rho * A
+        s = np.clip(self._along(p), 0.0, Lin)        # (N, k): along each edge (A . T = 0)
+        dx = p[:, :1] - (S[:, 0] + s * T[:, 0])
+        dy = p[:, 1:] - (S[:, 1] + s * T[:, 1])
+        near = np.sqrt(dx * dx + dy * dy) <= r
+        val = v[:, :1] * A[:, 0] + v[:, 1:] * A[:, 1]
+        lo = np.minimum(lo, np.where(near, val, np.inf).min(axis=1))
+        hi = np.maximum(hi, np.where(near, val, -np.inf).max(axis=1))
+        # the corner arcs: normals from the previous edge's to this one's (counter-clockwise)
+        phi = np.arctan2(A[:, 1], A[:, 0])
+        start = np.roll(phi, 1)
+        turn = np.mod(phi - start, 2 * np.pi)
+        wx, wy = p[:, :1] - W[:, 0], p[:, 1:] - W[:, 1]
+        D = np.sqrt(wx * wx + wy * wy)
+        if rho > 0:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                c = (D * D + rho * rho - r * r) / (2.0 * rho * D)
+            c = np.where(D > 0, c, np.where(rho <= r, -1.0, 2.0))
+            alpha = np.arccos(np.clip(c, -1.0, 1.0))
+            some = c <= 1.0
+            beta = np.mod(np.arctan2(wy, wx) - start, 2 * np.pi)   # from the arc's start
+        else:           # a sharp corner: its whole cone of normals, where it is that near
+            some = D <= r
+            alpha, beta = np.full_like(D, np.pi), np.zeros_like(D)
+        speed = np.sqrt(v[:, 0] * v[:, 0] + v[:, 1] * v[:, 1])[:, None]
+        psi = np.arctan2(v[:, 1], v[:, 0])[:, None]
+        for m in (-2 * np.pi, 0.0, 2 * np.pi):  # the window [beta - alpha, beta + alpha] + m
+            a0 = np.maximum(0.0, beta - alpha + m)
+            a1 = np.minimum(turn, beta + alpha + m)
+            ok = some & (a0 <= a1)
+            if not np.any(ok):
+                continue
+            lw, hw = cosine_range(speed, psi, start + a0, start + a1)
+            lo = np.minimum(lo, np.where(ok, lw, np.inf).min(axis=1))
+            hi = np.maximum(hi, np.where(ok, hw, -np.inf).max(axis=1))
+        return lo, hi
 
     def contains_point(self, x: float, y: float) -> bool:
         """:meth:`contains` of the one point ``(x, y)``, in Python floats, by the same

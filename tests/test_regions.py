@@ -638,3 +638,47 @@ def test_one_point_at_a_time_is_the_array_test(region):
     got = np.array([region.contains_point(float(x), float(y)) for x, y in pts])
     assert np.array_equal(got, want)
     assert 0.2 < want[:3000].mean() < 0.9 and 0 < want[3000:].mean() < 1
+
+
+def _dense_boundary(region, h=2e-4):
+    """An independent dense outline of a rounded polygon: its corner arcs from
+    ``boundary_points`` and the straight edges between them, interpolated every ``h``."""
+    arcs = np.asarray(region.boundary_points(4000), float)
+    out = [arcs[:1]]
+    for a, b in zip(arcs[:-1], arcs[1:]):
+        n = max(1, int(np.ceil(np.linalg.norm(b - a) / h)))
+        out.append(a + (b - a) * (np.arange(1, n + 1) / n)[:, None])
+    return np.concatenate(out)
+
+
+@pytest.mark.parametrize("region", [
+    Rectangle((0.0, 0.0), (4.0, 3.0), corner_radius=0.3),
+    Polygon([(0, 0), (3, 0), (4, 2), (1, 3)], corner_radius=0.2),
+    Polygon([(math.cos(a), math.sin(a)) for a in np.linspace(0, 2 * math.pi, 6)[:-1]],
+            corner_radius=0.4)])
+def test_the_polygons_normal_speed_range_is_the_dense_boundarys(region):
+    """Condition 6's range of ``nu . v`` over the boundary within a radius, against a dense
+    outline (edges included: before, the sample held only the corner arcs, and a point at an
+    edge's middle found no boundary near). The exact range lies within the dense outline's
+    over radii ``r - 2h`` and ``r + 2h``."""
+    from planner.geometry import normal_speed_range
+
+    rng = np.random.default_rng(3)
+    h = 2e-4
+    B = _dense_boundary(region, h)
+    nu = -np.asarray(region.inward_normal(B), float)
+    lo_box, hi_box = np.array(region.bounding_box()).reshape(2, 2)
+    p = rng.uniform(lo_box - 0.4, hi_box + 0.4, (300, 2))
+    v = rng.normal(size=(300, 2))
+    r = rng.uniform(0.05, 0.6, 300)
+    lo, hi = normal_speed_range(region, p, v, r)
+    d = np.hypot(p[:, None, 0] - B[None, :, 0], p[:, None, 1] - B[None, :, 1])
+    proj = v @ nu.T
+    inner, outer = d <= (r - 2 * h)[:, None], d <= (r + 2 * h)[:, None]
+    lo_in, hi_in = np.where(inner, proj, np.inf).min(1), np.where(inner, proj, -np.inf).max(1)
+    lo_out, hi_out = np.where(outer, proj, np.inf).min(1), np.where(outer, proj, -np.inf).max(1)
+    tol = 1e-3 * np.hypot(v[:, 0], v[:, 1])
+    assert np.all(lo <= lo_in + tol) and np.all(hi >= hi_in - tol)
+    assert np.all(lo >= lo_out - tol) and np.all(hi <= hi_out + tol)
+    edge_middle = np.isfinite(lo_in) & np.isfinite(lo)
+    assert edge_middle.sum() > 100 and np.isinf(lo[~np.isfinite(lo_out)]).all()
