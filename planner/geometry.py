@@ -13,6 +13,7 @@ smooth. Points are ``(..., 2)`` numpy arrays or, for a disk and a circle (the NL
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -249,6 +250,16 @@ class Geometry:
         return val.copy(), np.zeros_like(val), np.zeros_like(val)
 
 
+@functools.lru_cache(maxsize=64)
+def _boundary_normals(region):
+    """A convex region's dense boundary sample (2000 points) and its outward normals, made
+    once per region (read-only)."""
+    bpts = np.asarray(region.boundary_points(2000), float)[:-1]
+    nu = -np.asarray(region.inward_normal(bpts), float)
+    bpts.flags.writeable = nu.flags.writeable = False
+    return bpts, nu
+
+
 def normal_speed_range(region, p, v, radius, t=None):
     """The least and the largest ``nu(b) . v`` over the boundary points ``b`` within ``radius``
     of ``p`` (``nu``: the outward unit normal at ``b``); ``(+inf, -inf)`` where no boundary point
@@ -257,8 +268,10 @@ def normal_speed_range(region, p, v, radius, t=None):
 
     It bounds how fast a point that may be anywhere within ``radius`` of ``p`` and on the
     boundary moves across it when it moves at ``v`` (the certificate's condition 6). For a disk
-    the boundary points near ``p`` are an arc and the range is in closed form; otherwise it is
-    taken over a dense sample of the boundary.
+    the boundary points near ``p`` are an arc and the range is in closed form, for a rounded or
+    sharp polygon too (:meth:`planner.regions.Polygon.normal_speed_range`); for an ellipse it
+    is taken over a dense sample of the boundary (2000 points), at the rows within ``radius``
+    of the boundary.
 
     Parameters
     ----------
@@ -312,16 +325,17 @@ def normal_speed_range(region, p, v, radius, t=None):
             a, b = normal_speed_range(m, p, v, radius)
             lo, hi = np.minimum(lo, a), np.maximum(hi, b)
         return lo, hi
-    bpts = np.concatenate([np.asarray(m.boundary_points(2000), float)[:-1]
-                           for m in region.members])
-    nu = -np.asarray(region.inward_normal(bpts), float)
+    bpts, nu = _boundary_normals(region)
     lo = np.full(p.shape[0], np.inf)
     hi = np.full(p.shape[0], -np.inf)
-    for a in range(0, p.shape[0], 256):          # in blocks: memory ~ 256 x boundary samples
-        pb, vb, rb = p[a:a + 256], v[a:a + 256], radius[a:a + 256]
+    # no boundary point is nearer than |sd|: only the rows within reach of the boundary
+    rows = np.flatnonzero(np.abs(region.signed_distance(p)) <= radius + 1e-9)
+    for a in range(0, rows.size, 256):          # in blocks: memory ~ 256 x boundary samples
+        k = rows[a:a + 256]
+        pb, vb, rb = p[k], v[k], radius[k]
         dist = np.hypot(pb[:, None, 0] - bpts[None, :, 0], pb[:, None, 1] - bpts[None, :, 1])
-        proj = vb @ nu.T
+        proj = vb[:, :1] * nu[:, 0] + vb[:, 1:] * nu[:, 1]
         inside = dist <= rb[:, None]
-        lo[a:a + 256] = np.where(inside, proj, np.inf).min(axis=1)
-        hi[a:a + 256] = np.where(inside, proj, -np.inf).max(axis=1)
+        lo[k] = np.where(inside, proj, np.inf).min(axis=1)
+        hi[k] = np.where(inside, proj, -np.inf).max(axis=1)
     return lo, hi

@@ -682,3 +682,26 @@ def test_the_polygons_normal_speed_range_is_the_dense_boundarys(region):
     assert np.all(lo >= lo_out - tol) and np.all(hi <= hi_out + tol)
     edge_middle = np.isfinite(lo_in) & np.isfinite(lo)
     assert edge_middle.sum() > 100 and np.isinf(lo[~np.isfinite(lo_out)]).all()
+
+
+def test_the_ellipses_normal_speed_range_is_its_samples_at_every_row():
+    """An ellipse's range is taken over its 2000 boundary samples at the rows within reach of
+    the boundary only: every row equals the range over all samples, and far rows are
+    ``(+inf, -inf)``."""
+    from planner.geometry import normal_speed_range
+
+    F = Ellipse((0.3, -0.2), (1.2, 0.7), 0.5)
+    rng = np.random.default_rng(5)
+    p = rng.uniform(-2.0, 2.0, (400, 2))
+    v = rng.normal(size=(400, 2))
+    r = rng.uniform(0.05, 0.5, 400)
+    lo, hi = normal_speed_range(F, p, v, r)
+    B = np.asarray(F.boundary_points(2000), float)[:-1]
+    nu = -np.asarray(F.inward_normal(B), float)
+    d = np.hypot(p[:, None, 0] - B[None, :, 0], p[:, None, 1] - B[None, :, 1])
+    near = d <= r[:, None]
+    proj = v @ nu.T
+    assert np.array_equal(np.isinf(lo), ~near.any(1)) and np.array_equal(np.isinf(hi), ~near.any(1))
+    assert np.allclose(lo, np.where(near, proj, np.inf).min(1), rtol=0, atol=1e-15)
+    assert np.allclose(hi, np.where(near, proj, -np.inf).max(1), rtol=0, atol=1e-15)
+    assert 50 < np.isfinite(lo).sum() < 350
