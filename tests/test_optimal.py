@@ -310,3 +310,28 @@ def test_a_union_with_no_certified_choice_says_what_each_tried(monkeypatch):
     with pytest.raises(planner.PlanningError, match="perturbed"):
         pol._plan("S", 0.0, E1, E2)
     assert len(calls) == 4
+
+
+@pytest.mark.slow   # 2 s: two programs built
+def test_a_warm_start_of_the_other_start_regions_program_is_not_taken_where_its_rows_differ(
+        tmp_path):
+    """On a union of a rounded pentagon and a disk the programs of one pattern and regions
+    from either start region differ in rows; the policy's one warm start per pattern and
+    regions serves only the program of its sizes (before, the fast path failed on the arrays'
+    shapes: an internal error of ``optimize`` on this geometry)."""
+    from planner.nlp.plane_plans import _fitting
+
+    f = tmp_path / "lab.toml"
+    f.write_text('name = "lab"\n'
+                 '[[regions]]\nkind = "polygon"\ncorner_radius = 0.25\n'
+                 'vertices = [[-1.5, -1.0], [1.2, -1.3], [1.8, 0.6], [0.0, 1.6], [-1.7, 0.5]]\n'
+                 '[[regions]]\nkind = "disk"\ncenter = [4.5, 0.3]\nradius = 0.7\n'
+                 '[path]\nkind = "waypoints"\npoints = [[-2.6, -2.0], [2.6, -2.2], [6.0, -1.2], '
+                 '[6.2, 1.8], [2.4, 2.6], [-2.4, 2.4]]\n')
+    pb = as_problem(planner.load_scenario(f))
+    opt = NlpOptions(transitions="optimal")
+    from_pentagon, from_disk = (program(pb, "XS", opt, (1, 1), m) for m in (0, 1))
+    assert from_pentagon.lbg.size != from_disk.lbg.size
+    E1, E2 = pb.exit_state()
+    warm = from_pentagon.spliced(0.0, E1, E2, PlaneStart.rest((4.5, 0.3)), vmax=5.5, amax=38.0)
+    assert _fitting(warm, from_pentagon) is warm and _fitting(warm, from_disk) is None

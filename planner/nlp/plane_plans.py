@@ -136,6 +136,32 @@ def _candidates(pb, pattern, start_member):
             for c in itertools.product(range(n), repeat=X)]
 
 
+def _fitting(warm, prog):
+    """``warm``, the last solution of the program of the same pattern and regions, where its
+    sizes are ``prog``'s; else ``None``.
+
+    The policy keeps one warm start per pattern and regions returned to, from either start
+    region: a start, which the certificate judges. Programs from two start regions of one
+    kind and size have the same variables and rows (two-zones: keyed by the start region as
+    well, a 30 s mission took 100 s of CPU against 78 s). Members of other sizes give other
+    rows: a rounded pentagon's exit has 627 rows where a disk's has 559, and the warm start of
+    one made the other's fast path fail on the arrays' shapes (an internal error, found on a
+    union of a pentagon and a disk).
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace as NS
+    >>> prog = NS(n_var=3, lbg=np.zeros(2))
+    >>> _fitting(NS(x=np.zeros(3), lam_g=np.zeros(2)), prog) is not None
+    True
+    >>> _fitting(NS(x=np.zeros(3), lam_g=np.zeros(4)), prog) is None
+    True
+    """
+    if warm is None or warm.x.size != prog.n_var or warm.lam_g.size != prog.lbg.size:
+        return None
+    return warm
+
+
 DEEP_RUNGS = ("continuous", "perturbed")
 """The rungs an online switch tries on a choice of regions only where no choice certified at
 its other rungs (:func:`_passes`)."""
@@ -307,7 +333,7 @@ class PlanePolicy(Policy):
         for members in choices:
             prog = program(pb, pattern, opt, members, self.member)
             key = (pattern, members)
-            same = self.warm.get(key)
+            same = _fitting(self.warm.get(key), prog)
             warm = None
             if same is not None or self._last is not None:
                 warm = prog.spliced(t + hold, E1, E2, self.state, same, self._last,
