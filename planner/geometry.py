@@ -319,7 +319,7 @@ def normal_speed_range(region, p, v, radius, t=None):
         return np.where(near, lo, np.inf), np.where(near, hi, -np.inf)
     if hasattr(region, "normal_speed_range"):       # a rounded polygon: exact
         return region.normal_speed_range(p, v, radius)
-    if len(region.members) > 1:     # a union: over its members' boundaries
+    if not (len(region.members) == 1 and region.members[0] is region):   # a union: each member
         lo, hi = np.full(p.shape[0], np.inf), np.full(p.shape[0], -np.inf)
         for m in region.members:
             a, b = normal_speed_range(m, p, v, radius)

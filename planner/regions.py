@@ -830,7 +830,10 @@ class _RoundedPolygon(_Convex):
         """
         hmin = math.inf
         for a0, a1, b, *_ in self._edges:
-            hmin = min(hmin, b - (a0 * x + a1 * y))
+            h = b - (a0 * x + a1 * y)
+            if h != h:          # NaN: outside, as contains (min would pass it by)
+                return False
+            hmin = min(hmin, h)
         if hmin >= 0:
             return True
         rho = self._rho

@@ -276,8 +276,8 @@ def _fake_ladder(monkeypatch, certifies):
 
     monkeypatch.setattr(plane_plans, "climb", climb)
     monkeypatch.setattr(plane_plans, "best_alternative", lambda prog, res, **kw: res)
-    monkeypatch.setattr(plane_plans, "program",
-                        lambda pb, pattern, opt, members, start: SimpleNamespace(members=members))
+    monkeypatch.setattr(plane_plans, "program", lambda pb, pattern, opt, members, start:
+                        SimpleNamespace(members=members, n_var=4, lbg=np.zeros(3)))
     pol = PlanePolicy("two-zones", NlpOptions(transitions="optimal"))
     return pol, calls
 
@@ -335,3 +335,16 @@ def test_a_warm_start_of_the_other_start_regions_program_is_not_taken_where_its_
     E1, E2 = pb.exit_state()
     warm = from_pentagon.spliced(0.0, E1, E2, PlaneStart.rest((4.5, 0.3)), vmax=5.5, amax=38.0)
     assert _fitting(warm, from_pentagon) is warm and _fitting(warm, from_disk) is None
+
+
+def test_a_warm_start_of_other_sizes_is_left_out_of_the_ladder(monkeypatch):
+    """A warm start kept for the pattern and regions whose sizes are not the program's (the
+    other start region's program on members of other sizes) is not spliced: the ladder
+    starts cold, where splicing it failed on the arrays' shapes."""
+    from types import SimpleNamespace
+
+    pol, calls = _fake_ladder(monkeypatch, {(0, 0, 0): "cold", (0, 1, 1): "cold"})
+    pol.warm[("RXS", (0, 0, 0))] = SimpleNamespace(x=np.zeros(5), lam_g=np.zeros(3))
+    E1, E2 = pol.problem.exit_state()
+    pol._plan("S", 0.0, E1, E2)
+    assert calls == [((0, 0, 0), ["cold"]), ((0, 1, 1), ["cold"])]

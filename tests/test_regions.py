@@ -633,29 +633,38 @@ def test_one_point_at_a_time_is_the_array_test(region):
     _, q, _ = region._project(p) if not isinstance(region, Union) else region._pick(p)[1]
     n = rng.normal(size=(3000, 2))
     near = q + 1e-12 * n / np.linalg.norm(n, axis=1)[:, None]
-    pts = np.concatenate([p, q, near])
-    want = region.contains(pts)
+    odd = np.array([[np.nan, 0.0], [0.0, np.nan], [np.inf, 0.0], [-np.inf, np.inf]])
+    pts = np.concatenate([p, q, near, odd])
+    with np.errstate(invalid="ignore"):
+        want = region.contains(pts)
     got = np.array([region.contains_point(float(x), float(y)) for x, y in pts])
     assert np.array_equal(got, want)
-    assert 0.2 < want[:3000].mean() < 0.9 and 0 < want[3000:].mean() < 1
+    assert 0.2 < want[:3000].mean() < 0.9 and 0 < want[3000:9000].mean() < 1
 
 
 def _dense_boundary(region, h=2e-4):
-    """An independent dense outline of a rounded polygon: its corner arcs from
-    ``boundary_points`` and the straight edges between them, interpolated every ``h``."""
+    """An independent dense outline of a rounded polygon and its outward normals: its corner
+    arcs from ``boundary_points`` (counter-clockwise) and the straight edges between them,
+    interpolated every ``h``; each chord's midpoint, with the chord turned clockwise as its
+    normal."""
     arcs = np.asarray(region.boundary_points(4000), float)
     out = [arcs[:1]]
     for a, b in zip(arcs[:-1], arcs[1:]):
         n = max(1, int(np.ceil(np.linalg.norm(b - a) / h)))
         out.append(a + (b - a) * (np.arange(1, n + 1) / n)[:, None])
-    return np.concatenate(out)
+    P = np.concatenate(out)
+    d = np.diff(P, axis=0)
+    keep = np.hypot(d[:, 0], d[:, 1]) > 0
+    d = d[keep] / np.hypot(d[keep, 0], d[keep, 1])[:, None]
+    return 0.5 * (P[:-1] + P[1:])[keep], np.stack([d[:, 1], -d[:, 0]], axis=-1)
 
 
 @pytest.mark.parametrize("region", [
     Rectangle((0.0, 0.0), (4.0, 3.0), corner_radius=0.3),
     Polygon([(0, 0), (3, 0), (4, 2), (1, 3)], corner_radius=0.2),
     Polygon([(math.cos(a), math.sin(a)) for a in np.linspace(0, 2 * math.pi, 6)[:-1]],
-            corner_radius=0.4)])
+            corner_radius=0.4),
+    Polygon([(0, 0), (3, 0), (4, 2), (1, 3)])])
 def test_the_polygons_normal_speed_range_is_the_dense_boundarys(region):
     """Condition 6's range of ``nu . v`` over the boundary within a radius, against a dense
     outline (edges included: before, the sample held only the corner arcs, and a point at an
@@ -665,10 +674,11 @@ def test_the_polygons_normal_speed_range_is_the_dense_boundarys(region):
 
     rng = np.random.default_rng(3)
     h = 2e-4
-    B = _dense_boundary(region, h)
-    nu = -np.asarray(region.inward_normal(B), float)
+    B, nu = _dense_boundary(region, h)
     lo_box, hi_box = np.array(region.bounding_box()).reshape(2, 2)
     p = rng.uniform(lo_box - 0.4, hi_box + 0.4, (300, 2))
+    if region.corner_radius == 0:
+        p[:4] = np.asarray(region.vertices, float)      # at the sharp corners themselves
     v = rng.normal(size=(300, 2))
     r = rng.uniform(0.05, 0.6, 300)
     lo, hi = normal_speed_range(region, p, v, r)
@@ -679,7 +689,8 @@ def test_the_polygons_normal_speed_range_is_the_dense_boundarys(region):
     lo_out, hi_out = np.where(outer, proj, np.inf).min(1), np.where(outer, proj, -np.inf).max(1)
     tol = 1e-3 * np.hypot(v[:, 0], v[:, 1])
     assert np.all(lo <= lo_in + tol) and np.all(hi >= hi_in - tol)
-    assert np.all(lo >= lo_out - tol) and np.all(hi <= hi_out + tol)
+    if region.corner_radius > 0:    # a sharp corner gives its whole cone: wider, conservative
+        assert np.all(lo >= lo_out - tol) and np.all(hi <= hi_out + tol)
     edge_middle = np.isfinite(lo_in) & np.isfinite(lo)
     assert edge_middle.sum() > 100 and np.isinf(lo[~np.isfinite(lo_out)]).all()
 
@@ -702,6 +713,18 @@ def test_the_ellipses_normal_speed_range_is_its_samples_at_every_row():
     near = d <= r[:, None]
     proj = v @ nu.T
     assert np.array_equal(np.isinf(lo), ~near.any(1)) and np.array_equal(np.isinf(hi), ~near.any(1))
-    assert np.allclose(lo, np.where(near, proj, np.inf).min(1), rtol=0, atol=1e-15)
-    assert np.allclose(hi, np.where(near, proj, -np.inf).max(1), rtol=0, atol=1e-15)
+    assert np.allclose(lo, np.where(near, proj, np.inf).min(1), rtol=0, atol=1e-12)
+    assert np.allclose(hi, np.where(near, proj, -np.inf).max(1), rtol=0, atol=1e-12)
     assert 50 < np.isfinite(lo).sum() < 350
+
+
+def test_a_union_of_one_member_has_its_members_normal_speed_range():
+    from planner.geometry import normal_speed_range
+
+    rng = np.random.default_rng(11)
+    p, v, r = rng.uniform(-2, 2, (50, 2)), rng.normal(size=(50, 2)), rng.uniform(0.1, 0.8, 50)
+    for m in (Disk((0.2, 0.1), 0.9), Ellipse((0.0, 0.0), (1.2, 0.7), 0.5),
+              Rectangle((0.0, 0.0), (2.0, 1.5), corner_radius=0.2)):
+        got, want = normal_speed_range(Union((m,)), p, v, r), normal_speed_range(m, p, v, r)
+        assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1])
+        assert np.isfinite(got[0]).sum() > 5

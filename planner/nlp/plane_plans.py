@@ -179,6 +179,9 @@ def _passes(rungs: list, worked: str | None) -> tuple:
     of CPU), and its perturbed guess certified after 1,112 iterations, while the choice that
     goes on to the ellipse certified cold in 224.
 
+    The second pass is a climb of its own: it starts at the switch's limits, not at limits a
+    ``"tightened"`` retry of the first pass shrank, and may tighten once itself.
+
     Examples
     --------
     >>> _passes(["warm", "last point", "cold", "continuous", "perturbed"], None)
