@@ -315,19 +315,21 @@ def test_a_union_with_no_certified_choice_says_what_each_tried(monkeypatch):
 @pytest.mark.slow   # 2 s: two programs built
 def test_a_warm_start_of_the_other_start_regions_program_is_not_taken_where_its_rows_differ(
         tmp_path):
-    """On a union of a rounded pentagon and a disk the programs of one pattern and regions
-    from either start region differ in rows; the policy's one warm start per pattern and
-    regions serves only the program of its sizes (before, the fast path failed on the arrays'
-    shapes: an internal error of ``optimize`` on this geometry)."""
+    """On docs/DESIGN.md's union of a rounded pentagon and a disk (the file the README runs
+    through ``optimize``) the programs of one pattern and regions from either start region
+    differ in rows; the policy's one warm start per pattern and regions serves only the
+    program of its sizes (before, the fast path failed on the arrays' shapes: an internal
+    error of ``optimize`` on this geometry)."""
+    import re
+    from pathlib import Path
+
     from planner.nlp.plane_plans import _fitting
 
+    design = (Path(__file__).resolve().parents[1] / "docs" / "DESIGN.md").read_text()
+    block, = [b for b in re.findall(r"```toml\n(.*?)```", design, flags=re.S)
+              if 'name = "my-lab"' in b]
     f = tmp_path / "lab.toml"
-    f.write_text('name = "lab"\n'
-                 '[[regions]]\nkind = "polygon"\ncorner_radius = 0.25\n'
-                 'vertices = [[-1.5, -1.0], [1.2, -1.3], [1.8, 0.6], [0.0, 1.6], [-1.7, 0.5]]\n'
-                 '[[regions]]\nkind = "disk"\ncenter = [4.5, 0.3]\nradius = 0.7\n'
-                 '[path]\nkind = "waypoints"\npoints = [[-2.6, -2.0], [2.6, -2.2], [6.0, -1.2], '
-                 '[6.2, 1.8], [2.4, 2.6], [-2.4, 2.4]]\n')
+    f.write_text(block)
     pb = as_problem(planner.load_scenario(f))
     opt = NlpOptions(transitions="optimal")
     from_pentagon, from_disk = (program(pb, "XS", opt, (1, 1), m) for m in (0, 1))

@@ -17,11 +17,11 @@ TESTED = {
     USAGE: ("dwellplan.plan(", "planner.plan(", "record_solves", "sweep(", "[grid]"),
     ROOT / "docs" / "own_dynamics.md": ('drift = "expression"', "System("),
     ROOT / "docs" / "own-lab.md": ("[region]", "dwellplan.load_scenario("),
-    ROOT / "docs" / "DESIGN.md": ('name = "my-pentagon"',),
+    ROOT / "docs" / "DESIGN.md": ('name = "my-pentagon"', 'name = "my-lab"'),
 }
 """Per page, a string of each Python and TOML block a test runs (the tests here find their
 block by it; tests/test_drift.py runs own_dynamics.md's, tests/test_own_lab.py own-lab.md's,
-tests/test_receding.py DESIGN.md's)."""
+tests/test_receding.py and tests/test_optimal.py DESIGN.md's)."""
 
 
 def _blocks(kind: str, page: Path = README) -> list[str]:
