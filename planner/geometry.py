@@ -89,7 +89,7 @@ def smoothed_frame(frame_at, t, tau: float) -> BoundaryFrame:
     p, pd, pdd = mean(fr.point)
     n, nd, ndd = mean(fr.normal)
     out = BoundaryFrame(p, pd, pdd, n, nd, ndd)
-    return out._reshape(shape)
+    return out.reshape(shape)
 
 
 @dataclass(frozen=True)

@@ -10,16 +10,13 @@ from typing import ClassVar
 import casadi as ca
 import numpy as np
 
+from .boundary_frame import BoundaryFrame, is_symbolic, radial_unit, select_frames, smooth_frame
 from .checks import dot, finite, pair, positive, set_fields
 from .polygons import check_polygon, max_corner_radius
 
 __all__ = ["BoundaryFrame", "Disk", "Ellipse", "Rectangle", "Polygon", "Union", "REGION_KINDS",
            "is_symbolic"]
 
-
-def is_symbolic(x) -> bool:
-    """True for CasADi symbols and expressions."""
-    return isinstance(x, (ca.SX, ca.MX, ca.DM))
 
 _EPS = float(np.finfo(float).eps)
 _SURE = 1e-9
@@ -41,94 +38,6 @@ def _points(p, name="p"):
 def _rot(angle):
     c, s = math.cos(angle), math.sin(angle)
     return np.array([[c, -s], [s, c]])
-
-
-# ----------------------------------------------------------------------------------------------
-# the moving closest point
-
-
-@dataclass(frozen=True, eq=False)
-class BoundaryFrame:
-    """The closest boundary point ``x_b(t)`` and inward unit normal ``n(t)`` with their rates.
-
-    All fields are arrays of shape ``(..., 2)``: ``point`` ``x_b``, ``velocity`` ``x_b'``,
-    ``acceleration`` ``x_b''``, ``normal`` ``n``, ``normal_rate`` ``n'``, ``normal_accel`` ``n''``.
-
-    Examples
-    --------
-    >>> f = Disk((0.0, 0.0), 1.0).boundary_frame([2.0, 0.0], [0.0, 2.0], [0.0, 0.0])
-    >>> [(v + 0.0).tolist() for v in (f.point, f.velocity, f.normal)]
-    [[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]]
-    """
-
-    point: np.ndarray
-    velocity: np.ndarray
-    acceleration: np.ndarray
-    normal: np.ndarray
-    normal_rate: np.ndarray
-    normal_accel: np.ndarray
-
-    def _reshape(self, shape):
-        return BoundaryFrame(*(np.reshape(v, shape + (2,)) for v in (
-            self.point, self.velocity, self.acceleration,
-            self.normal, self.normal_rate, self.normal_accel)))
-
-    def as_tuple(self):
-        """``(x_b, x_b', x_b'', n, n', n'')``, as :func:`planner.kinematics.blend_state`
-        takes it."""
-        return (self.point, self.velocity, self.acceleration, self.normal, self.normal_rate,
-                self.normal_accel)
-
-    def offset(self, depth):
-        """Position, velocity and acceleration of the anchor ``x_b + depth n``."""
-        if not is_symbolic(depth) and not is_symbolic(self.point):
-            depth = np.asarray(depth, float)
-            if depth.ndim:
-                depth = depth[..., None]
-        return (self.point + depth * self.normal, self.velocity + depth * self.normal_rate,
-                self.acceleration + depth * self.normal_accel)
-
-
-def _select_frames(frames, idx):
-    """Row ``k`` from ``frames[idx[k]]`` (flat frames, ``(N, 2)`` fields)."""
-    rows = np.arange(idx.size)
-    names = ("point", "velocity", "acceleration", "normal", "normal_rate", "normal_accel")
-    return BoundaryFrame(*(np.stack([getattr(f, m) for f in frames])[idx, rows] for m in names))
-
-
-def _smooth_frame(xb, n, kappa, kappa_s, d, qd, qdd):
-    """Frame of a C2 boundary from curvature ``kappa`` and its arc-length rate ``kappa_s``.
-
-    The query point is ``q = x_b - d n`` (``d`` the signed distance, ``n`` inward); with the
-    counter-clockwise unit tangent ``T`` (``n = perp(T)``, ``T' = kappa n``, ``n' = -kappa T``
-    per arc length ``sigma``): ``sigma' = T.q' / (1 + d kappa)`` and
-    ``sigma'' = (T.q'' + 2 kappa sigma' n.q' - d kappa_s sigma'^2) / (1 + d kappa)``.
-    At a centre of curvature (``1 + d kappa = 0``: a disk's centre, an ellipse's evolute) the
-    map is singular and the rates are not finite.
-    """
-    T = np.stack([n[..., 1], -n[..., 0]], axis=-1)
-    den = 1.0 + d * kappa
-    with np.errstate(divide="ignore", invalid="ignore"):
-        s1 = dot(T, qd) / den
-        s2 = (dot(T, qdd) + 2.0 * kappa * s1 * dot(n, qd) - d * kappa_s * s1 * s1) / den
-    k_s1 = kappa * s1
-    v = s1[..., None] * T
-    a = s2[..., None] * T + (k_s1 * s1)[..., None] * n
-    nd = -k_s1[..., None] * T
-    ndd = -(kappa_s * s1 * s1 + kappa * s2)[..., None] * T - (k_s1 * k_s1)[..., None] * n
-    return BoundaryFrame(xb, v, a, n, nd, ndd)
-
-
-def _radial(w, wd, wdd):
-    """Unit vector ``u = w/|w|`` with its first two time derivatives (``|w| > 0``)."""
-    r = np.sqrt(dot(w, w))
-    r = np.where(r > 0, r, 1.0)
-    u = w / r[..., None]
-    a = dot(u, wd)
-    ud = (wd - u * a[..., None]) / r[..., None]
-    udd = (wdd - 2.0 * ud * a[..., None]
-           - u * (dot(ud, wd) + dot(u, wdd))[..., None]) / r[..., None]
-    return u, ud, udd
 
 
 # ----------------------------------------------------------------------------------------------
@@ -225,7 +134,7 @@ class _Region:
         q, qd, qdd = np.broadcast_arrays(_points(q, "q"), _points(qd, "qd"), _points(qdd, "qdd"))
         shape = q.shape[:-1]
         f = self._frame(q.reshape(-1, 2), qd.reshape(-1, 2), qdd.reshape(-1, 2))
-        return f._reshape(shape)
+        return f.reshape(shape)
 
     def offset_point(self, q, qd, qdd, depth):
         """The point ``x_b + depth * n`` with its velocity and acceleration (the cushion point).
@@ -359,7 +268,7 @@ class Disk(_Convex):
     def _frame(self, q, qd, qdd):
         d, xb, n = self._project(q)
         k = np.full(d.shape, 1.0 / self.radius)
-        return _smooth_frame(xb, n, k, np.zeros_like(d), d, qd, qdd)
+        return smooth_frame(xb, n, k, np.zeros_like(d), d, qd, qdd)
 
     def _support(self, u):
         return u @ self._c + self.radius * np.sqrt(dot(u, u))
@@ -569,7 +478,7 @@ class Ellipse(_Convex):
         sd, x, n_loc, c, s, w = self._project_local(q)
         kappa = a * b / w ** 3
         kappa_s = -3.0 * a * b * (a * a - b * b) * s * c / w ** 6
-        return _smooth_frame(self._c + x @ self._R.T, n_loc @ self._R.T, kappa, kappa_s, sd,
+        return smooth_frame(self._c + x @ self._R.T, n_loc @ self._R.T, kappa, kappa_s, sd,
                              qd, qdd)
 
     def _support(self, u):
@@ -890,7 +799,7 @@ class _RoundedPolygon(_Convex):
         nd = np.zeros_like(q)
         ndd = np.zeros_like(q)
         if np.any(vertex):
-            _, ud, udd = _radial(q[vertex] - foot[vertex], qd[vertex], qdd[vertex])
+            _, ud, udd = radial_unit(q[vertex] - foot[vertex], qd[vertex], qdd[vertex])
             v[vertex] = self._rho * ud
             a[vertex] = self._rho * udd
             nd[vertex] = -ud
@@ -1154,7 +1063,7 @@ class Union(_Region):
 
     def _frame(self, q, qd, qdd):
         idx = self._pick(q)[0]
-        return _select_frames([r._frame(q, qd, qdd) for r in self.regions], idx)
+        return select_frames([r._frame(q, qd, qdd) for r in self.regions], idx)
 
     @property
     def max_depth(self) -> float:
