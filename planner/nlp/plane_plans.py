@@ -144,9 +144,9 @@ def _fitting(warm, prog):
     region: a start, which the certificate judges. Programs from two start regions of one
     kind and size have the same variables and rows (two-zones: keyed by the start region as
     well, a 30 s mission took 100 s of CPU against 78 s). Members of other sizes give other
-    rows: a rounded pentagon's exit has 627 rows where a disk's has 559, and the warm start of
-    one made the other's fast path fail on the arrays' shapes (an internal error, found on a
-    union of a pentagon and a disk).
+    rows: on a union of a rounded pentagon and a disk, the ``XS`` program that returns to the
+    disk has 465 rows from the pentagon and 533 from the disk, and the warm start of one made
+    the other's fast path fail on the arrays' shapes (an internal error).
 
     Examples
     --------
