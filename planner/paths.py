@@ -346,6 +346,11 @@ class Lemniscate(_Path):
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(16)
 
+_RECENT, _RECENT_SIZE = 2, 65536
+"""A waypoint route keeps its last two evaluations of up to this many times: the reference's
+sample asks the path's state and its heading, rate and acceleration at the same times, and
+each evaluation inverts the arc length by Newton steps."""
+
 
 @dataclass(frozen=True)
 class WaypointRoute(_Path):
@@ -506,6 +511,21 @@ class WaypointRoute(_Path):
 
     def _derivs(self, t):
         t = np.asarray(t, dtype=float)
+        if t.size > _RECENT_SIZE:
+            return self._derivs_at(t)
+        recent = self.__dict__.get("_recent", ())
+        for key, val in recent:
+            if key.shape == t.shape and np.array_equal(key, t):
+                break
+        else:       # the reference asks the same times several times
+            val = self._derivs_at(t)
+            set_fields(self, _recent=((t.copy(), val),) + recent[:_RECENT - 1])
+        return tuple(a.copy() for a in val)
+
+    def __getstate__(self):
+        return {k: v for k, v in self.__dict__.items() if k != "_recent"}
+
+    def _derivs_at(self, t):
         shape = t.shape
         t = t.ravel()
         V = self.speed

@@ -727,8 +727,8 @@ class _RoundedPolygon(_Convex):
 
     def contains_point(self, x: float, y: float) -> bool:
         """:meth:`contains` of the one point ``(x, y)``, in Python floats, by the same
-        arithmetic: a closed loop of one or two runs asks it at every step, where the array
-        form's calls cost more than the arithmetic.
+        arithmetic: a closed loop of a few runs asks it at every step, where the array form's
+        calls cost more than the arithmetic.
 
         Examples
         --------

@@ -43,6 +43,12 @@ _SCALAR_RUNS = 2
 """Up to this many runs, the reference is evaluated run by run in Python floats (the same
 arithmetic as the array evaluation, so results do not depend on the batch size)."""
 
+_SCALAR_INSIDE = 16
+"""Up to this many runs, the inside test of a region with a one-point test
+(``contains_point``: polygons, unions) asks it run by run: cheaper there than the array
+call (mocap-rectangle's region, random points, best of 5: 5 runs 14 against 53 us per
+step, 16 runs 39 against 56 us, 20 runs 50 against 58 us; the same answer)."""
+
 _SWITCH_EPS = 1e-9
 """A scheduled switch is due at the first step not earlier than its time minus this (s)."""
 
@@ -632,7 +638,7 @@ class Batch:
             co, si = pose[2][j], pose[3][j]
             bx, by = ox + co * dx + si * dy, oy - si * dx + co * dy
             test = getattr(m.region, "contains_point", None)
-            if test is not None and self.R <= _SCALAR_RUNS:
+            if test is not None and self.R <= _SCALAR_INSIDE:
                 for r in range(self.R):
                     out[r] |= test(float(bx[r]), float(by[r]))
                 continue
@@ -656,7 +662,7 @@ class Batch:
             d *= d
             np.add(d[0], d[1], out=q)
             return np.less_equal(q, self.q_in, out=out)
-        if self._point_in is not None and self.R <= _SCALAR_RUNS:
+        if self._point_in is not None and self.R <= _SCALAR_INSIDE:
             for r in range(self.R):
                 out[r] = self._point_in(float(p[0, r]), float(p[1, r]))
             return out

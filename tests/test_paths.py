@@ -217,6 +217,31 @@ def test_closed_route_is_periodic():
     assert WaypointRoute(LOOP + [LOOP[0]], 0.7).points == g.points
 
 
+def test_route_keeps_recent_evaluations_safely():
+    """A waypoint route keeps its last evaluations (the reference asks the same times for the
+    state, the heading and its rates): the answer is the one computed anew, at the times
+    asked (not a kept one of other times), the caller's arrays are its own, and a pickled
+    route does not carry them."""
+    import pickle
+
+    g, fresh = WaypointRoute(LOOP, 0.7), WaypointRoute(LOOP, 0.7)
+    t = np.linspace(-1.0, 3 * g.period, 500)
+    want = fresh._derivs_at(t)
+    for _ in range(3):
+        got = g._derivs(t)
+        assert all(np.array_equal(x, y) for x, y in zip(got, want))
+        got[0][:] += 1.0                        # mutating a returned array changes nothing
+    assert np.array_equal(g.heading_rate(t), fresh.heading_rate(t))
+    t2 = t.copy()
+    t2[7] += 1e-3                               # other times: evaluated, not the kept ones
+    moved = g.position(t2)
+    assert np.array_equal(moved, fresh._derivs_at(t2)[0])
+    assert not np.array_equal(moved[7], want[0][7]) and np.array_equal(moved[8:], want[0][8:])
+    back = pickle.loads(pickle.dumps(g))
+    assert "_recent" not in back.__dict__ and back == g
+    assert np.array_equal(back.position(t), want[0])
+
+
 def test_open_route_clamps():
     g = WaypointRoute(ZIGZAG, 1.3, closed=False)
     D = g.duration

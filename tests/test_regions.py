@@ -624,7 +624,7 @@ def test_contains_is_the_sign_of_the_signed_distance_bit_for_bit(name, F, sample
     Polygon([(0, 0), (3, 0), (4, 2), (1, 3)], corner_radius=0.2), Polygon([(0, 0), (2, 0), (1, 2)]),
     Union([Disk((-2.0, 0.0), 0.6), Rectangle((1.0, 0.0), (2.0, 1.0), corner_radius=0.5)])])
 def test_one_point_at_a_time_is_the_array_test(region):
-    """``contains_point`` (Python floats, the closed loop's test for one or two runs) answers
+    """``contains_point`` (Python floats, the closed loop's test for up to 16 runs) answers
     as ``contains`` on points spread over the box, on points within 1e-12 of the boundary,
     and on the boundary points themselves."""
     rng = np.random.default_rng(7)
