@@ -326,6 +326,7 @@ def _ellipse_foot(y0, y1, e0, e1):
         hi = np.maximum(np.hypot(A, B), lo)
         s = lo.copy()
         step_old = hi - lo
+        fin = np.zeros(s.shape, bool)
         for _ in range(200):
             r0 = A / (s + D)
             r1 = B / s
@@ -338,9 +339,10 @@ def _ellipse_foot(y0, y1, e0, e1):
             sn = np.where(bad, np.sqrt(lo) * np.sqrt(hi), sn)
             step = np.abs(sn - s)
             done = (step <= 2.0 * _EPS * s) | (f == 0)
-            s = np.where(f == 0, s, sn)
+            s = np.where(fin | (f == 0), s, sn)     # a converged point stays where it ended:
+            fin |= done                             # its answer is the same in any batch
             step_old = step
-            if np.all(done):
+            if np.all(fin):
                 break
         x0[g] = e0 * A / (s + D)
         x1[g] = e1 * B / s
@@ -438,9 +440,22 @@ class Ellipse(_Convex):
             x1, x0 = _ellipse_foot(z1, z0, b, a)
         return np.stack([s0 * x0, s1 * x1], axis=-1)
 
+    def _to_local(self, p):
+        """``(p - c) R``, the points in the ellipse's frame, the products written out (a
+        matrix product's kernel may round a batch otherwise than one point)."""
+        d0, d1 = p[:, 0] - self._c[0], p[:, 1] - self._c[1]
+        R = self._R
+        return np.stack([d0 * R[0, 0] + d1 * R[1, 0], d0 * R[0, 1] + d1 * R[1, 1]], axis=-1)
+
+    def _turn_back(self, x):
+        """``x R^T``: local vectors in the world frame (written out, as :meth:`_to_local`)."""
+        R = self._R
+        return np.stack([x[:, 0] * R[0, 0] + x[:, 1] * R[0, 1],
+                         x[:, 0] * R[1, 0] + x[:, 1] * R[1, 1]], axis=-1)
+
     def _project_local(self, p):
         a, b = self.semi_axes
-        y = (p - self._c) @ self._R
+        y = self._to_local(p)
         x = self._local_foot(y)
         dist = np.sqrt(dot(y - x, y - x))
         g = (y[:, 0] / a) ** 2 + (y[:, 1] / b) ** 2 - 1.0
@@ -462,7 +477,7 @@ class Ellipse(_Convex):
         """
         q, shape = self._flat(p)
         a, b = self.semi_axes
-        y = (q - self._c) @ self._R
+        y = self._to_local(q)
         g = (y[:, 0] / a) ** 2 + (y[:, 1] / b) ** 2 - 1.0
         out = g < 0
         if np.any(~out & (g <= _SURE)):
@@ -471,15 +486,15 @@ class Ellipse(_Convex):
 
     def _project(self, p):
         sd, x, n_loc, *_ = self._project_local(p)
-        return sd, self._c + x @ self._R.T, n_loc @ self._R.T
+        return sd, self._c + self._turn_back(x), self._turn_back(n_loc)
 
     def _frame(self, q, qd, qdd):
         a, b = self.semi_axes
         sd, x, n_loc, c, s, w = self._project_local(q)
         kappa = a * b / w ** 3
         kappa_s = -3.0 * a * b * (a * a - b * b) * s * c / w ** 6
-        return smooth_frame(self._c + x @ self._R.T, n_loc @ self._R.T, kappa, kappa_s, sd,
-                             qd, qdd)
+        return smooth_frame(self._c + self._turn_back(x), self._turn_back(n_loc), kappa,
+                            kappa_s, sd, qd, qdd)
 
     def _support(self, u):
         a, b = self.semi_axes

@@ -113,6 +113,15 @@ def test_an_excursion_program_gives_a_certified_phase_on_paper_simulation():
     g = pb.geometry.path_state(np.array([exit_end.t1]))
     end = end_state(exit_end)
     assert np.allclose(end.p, g[0][0], atol=1e-6) and np.allclose(end.v, g[1][0], atol=1e-5)
+    # each piece's depths (found in one call per member) are its end points', one by one
+    T = 0.0
+    for ph in sol.phases:
+        for pc in ph.pieces:
+            if pc.curve is not None:
+                ends = (np.asarray(pc.curve[0]), curve_state(np.asarray(pc.curve), pc.duration)[0])
+                for d, q in zip((pc.start, pc.end), ends):
+                    assert d is None or d == -float(pb.geometry.signed_distance(q, T, pc.member))
+            T += pc.duration
 
 
 @pytest.mark.slow

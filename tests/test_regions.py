@@ -642,6 +642,29 @@ def test_one_point_at_a_time_is_the_array_test(region):
     assert 0.2 < want[:3000].mean() < 0.9 and 0 < want[3000:9000].mean() < 1
 
 
+@pytest.mark.parametrize("region", [
+    Disk((0.3, -0.2), 0.7), Ellipse((0.5, -1.0), (2.0, 0.4), angle=0.7),
+    Ellipse((2.1, 0.0), (0.6, 0.45), angle=0.3),
+    Rectangle((0.0, 0.0), (4.0, 3.0), corner_radius=0.3),
+    Polygon([(0, 0), (3, 0), (4, 2), (1, 3)], corner_radius=0.2), Polygon([(0, 0), (2, 0), (1, 2)]),
+    Union([Disk((-2.0, 0.0), 0.6), Ellipse((1.0, 0.0), (1.0, 0.5), angle=0.2)])])
+def test_a_point_gets_the_same_answer_alone_or_in_a_batch(region):
+    """Signed distance, closest point and inward normal of a point do not depend on the other
+    points asked with it (a plan's depths are found in one call: the same bits as one by
+    one). The ellipse's Newton iteration keeps each point where it converged, and its
+    rotation is written out, not a matrix product."""
+    rng = np.random.default_rng(11)
+    lo, hi = np.array(region.bounding_box()).reshape(2, 2)
+    p = np.concatenate([rng.uniform(lo - 1.0, hi + 1.0, (200, 2)),
+                        rng.uniform(lo, hi, (200, 2))])
+    sd, q, n = region.signed_distance(p), region.closest_point(p), region.inward_normal(p)
+    for k in range(0, len(p), 7):
+        one = p[k:k + 1]
+        assert region.signed_distance(one)[0] == sd[k]
+        assert np.array_equal(region.closest_point(one)[0], q[k])
+        assert np.array_equal(region.inward_normal(one)[0], n[k])
+
+
 def _dense_boundary(region, h=2e-4):
     """An independent dense outline of a rounded polygon and its outward normals: its corner
     arcs from ``boundary_points`` (counter-clockwise) and the straight edges between them,

@@ -996,15 +996,17 @@ class PlaneProgram:
 
     def unpack(self, xv, p) -> tuple:
         """The planned phases of a point of the program, each piece a curve
-        (:class:`~planner.nlp.unpack.Piece` with ``curve``)."""
+        (:class:`~planner.nlp.unpack.Piece` with ``curve``); the depths of the pieces' end
+        points in one signed-distance call per member."""
         x = np.minimum(np.maximum(xv, self.lbw), self.ubw)
         vals = np.array(self._solution_fun(x, p)).ravel()
         geo = self.problem.geometry
-        out, k = [], 0
+        phases, asks, k = [], [], 0
         t = float(p[0])
 
-        def depth(m, point, at):
-            return float(-geo.signed_distance(np.asarray(point, float), at, member=m))
+        def ask(m, point, at):      # a depth to find: its index in asks
+            asks.append((m, point, at))
+            return len(asks) - 1
 
         for kind, n_sum, pieces in self._layout:
             summary = vals[k:k + n_sum]
@@ -1028,13 +1030,26 @@ class PlaneProgram:
                     t += T
                     continue
                 end, _, _ = curve_state([co[i] for i in range(4)], T)
-                a = None if label == "return" and ps and ps[-1].phase == "path" else \
-                    depth(m, co[0], t)
+                after_path = bool(ps) and isinstance(ps[-1], Piece) and ps[-1].phase == "path"
+                a = None if label == "return" and after_path else ask(m, co[0], t)
                 b = None if label == "exit" and len(ps) == PIECES["exit"] - 1 else \
-                    depth(m, end, t + T)
-                ps.append(Piece(label, a, b, T, member=m,
-                                curve=tuple(tuple(map(float, c)) for c in co)))
+                    ask(m, end, t + T)
+                ps.append((label, a, b, T, m, tuple(tuple(map(float, c)) for c in co)))
                 t += T
+            phases.append((kind, summary, ps))
+        depth = np.empty(len(asks))
+        members = np.array([m for m, _, _ in asks], int)
+        for m in np.unique(members):
+            idx = np.flatnonzero(members == m)
+            pts = np.array([np.asarray(asks[i][1], float) for i in idx]).reshape(-1, 2)
+            ts = np.array([asks[i][2] for i in idx], float)
+            depth[idx] = -np.asarray(geo.signed_distance(pts, ts, member=int(m)), float)
+        out = []
+        for kind, summary, ps in phases:
+            ps = [q if isinstance(q, Piece) else
+                  Piece(q[0], None if q[1] is None else float(depth[q[1]]),
+                        None if q[2] is None else float(depth[q[2]]), q[3], member=q[4],
+                        curve=q[5]) for q in ps]
             last = ps[-1]
             co = np.asarray(last.curve)
             _, v_end, _ = curve_state([co[i] for i in range(co.shape[0])], last.duration)
