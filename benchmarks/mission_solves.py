@@ -121,6 +121,13 @@ def main(argv=None) -> int:
         seeds = [int(s) for s in args.seeds.split(",")]
     except ValueError:
         ap.error(f"--seeds: comma-separated integers, not {args.seeds!r}")
+    from planner.problem import as_problem
+    from planner.scenario import ScenarioError
+
+    try:        # a bad scenario: one line before any mission runs
+        as_problem(args.scenario)
+    except ScenarioError as exc:
+        ap.error(str(exc))
     for seed in seeds:
         print(mission_solves(args.scenario, seed, duration=args.duration,
                              transitions=args.transitions), flush=True)

@@ -125,7 +125,7 @@ def test_schedule_replay_gives_each_worker_the_work_it_ran(tmp_path):
 @pytest.mark.slow   # 6 s: a 4 s mission of the optimal family
 def test_mission_solves_counts_the_missions_own_solves(capsys):
     """``benchmarks.mission_solves``: its counts are the recorder's, of the same mission; bad
-    seeds are one line and exit status 2."""
+    seeds and a bad scenario name are one line and exit status 2."""
     from benchmarks.mission_solves import LIMIT_STATUS, main, mission_solves
     from planner.nlp import record_solves
 
@@ -141,3 +141,8 @@ def test_mission_solves_counts_the_missions_own_solves(capsys):
         main(["paper-simulation", "--seeds", "0,x"])
     assert exc.value.code == 2
     assert "--seeds: comma-separated integers" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exc:        # a bad name: one line, before any mission
+        main(["mocap-rectangle,convoy"])
+    err = capsys.readouterr().err
+    assert exc.value.code == 2 and "scenario = 'mocap-rectangle,convoy'" in err
+    assert "Traceback" not in err
