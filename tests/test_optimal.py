@@ -124,6 +124,33 @@ def test_an_excursion_program_gives_a_certified_phase_on_paper_simulation():
             T += pc.duration
 
 
+def test_a_warm_solve_keeps_to_the_limits_box_which_no_solution_touches():
+    """The warm solve's bounds (``PlaneProgram.box``): each knot's velocity and acceleration
+    components within ``vmax`` and ``amax``, the other variables' bounds the program's; the
+    knots' rows hold them within ``(1 - backoff)`` of the limits, so a solution is strictly
+    inside the box and a warm IPOPT solve from a solution ends where it started."""
+    pb = as_problem("paper-simulation")
+    prog = program(pb, "XS", OPTIMAL)
+    start = PlaneStart((0.976, 0.0), (0.5, 0.0))
+    sol = prog.solve(0.0, 0.0, 0.0139, start, vmax=5.54, amax=37.6)
+    p = prog.parameters(0.0, 0.0, 0.0139, start, 5.54, 37.6)
+    lo, hi = prog.box(p)
+    k = np.asarray(prog._knots)
+    for j, lim in ((2, 5.54), (3, 5.54), (4, 37.6 / 10), (5, 37.6 / 10)):   # a in 10 m/s^2
+        assert np.all(lo[k + j] == -lim) and np.all(hi[k + j] == lim)
+    rest = np.ones(lo.size, bool)
+    for j in (2, 3, 4, 5):
+        rest[k + j] = False
+    assert np.array_equal(lo[rest], prog.lbw[rest]) and np.array_equal(hi[rest], prog.ubw[rest])
+    x = sol.warm_start.x
+    assert np.all(lo < x) and np.all(x < hi)
+    back = 1.0 - OPTIMAL.backoff
+    assert np.max(np.abs(x[k + 2])) <= back * 5.54 + 1e-7
+    again = prog.solve(0.0, 0.0, 0.0139, start, vmax=5.54, amax=37.6, warm=sol.warm_start,
+                       fast_path=False)
+    assert again.success and again.share == pytest.approx(sol.share, abs=1e-7)
+
+
 @pytest.mark.slow
 def test_optimal_is_at_least_free_in_steady_cycles_at_equal_limits():
     pb = as_problem("paper-simulation")

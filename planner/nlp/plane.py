@@ -198,6 +198,7 @@ class PlaneProgram:
                 step[2] = znew
             else:
                 knot = self._var(f"knot {name}", -1e4, 1e4, 6)
+                self._knots.append(len(self.names) - 6)
                 step[5].append(knot)
                 znew = ca.vertcat(knot[0:4], _ACCEL_SCALE * knot[4:6])
             jerk = (znew[4:6] - z[4:6]) / h
@@ -429,6 +430,7 @@ class PlaneProgram:
         self.g, self.lbg, self.ubg, self.tags = [], [], [], []
         self.lifted, self.phases = [], []
         self.features, self._sites, self._pending, self._steps = [], [], [], []
+        self._knots = []        # the first index of each knot's six variables
         self._lifter, self._phase = _Lift(self), 0
         self.on_path, self.total, self._jerk2, self._moving = 0, 0, 0, 0
         names = ("t0", "E1", "E2", "px", "py", "vx", "vy", "ax", "ay", "vmax", "amax", "rate",
@@ -919,7 +921,9 @@ class PlaneProgram:
             raise ValueError("fast_only needs a warm start (warm=...)")
         start = depth
         p = self.parameters(t0, E1, E2, start, vmax, amax, rate)
-        args = dict(p=p, lbx=self.lbw, ubx=self.ubw, lbg=self.lbg, ubg=self.ubg)
+        # a warm solve's iterates kept to the limits' box (from a guess it cost iterations)
+        lbx, ubx = self.box(p) if (warm is not None and guess is None) else (self.lbw, self.ubw)
+        args = dict(p=p, lbx=lbx, ubx=ubx, lbg=self.lbg, ubg=self.ubg)
         solver = None
         if guess is not None:
             args["x0"] = self.repair(guess, p)
@@ -987,6 +991,44 @@ class PlaneProgram:
                         np.array(sol["g"]).ravel()) if success else None)
         return ProgramSolution(self.unpack(xv, pf), self.share_of(xv), status, success,
                                iters, ms, ws, tuple(alts) if success else ())
+
+    def box(self, p) -> tuple:
+        """The variables' bounds of a warm solve with the parameters ``p``: the program's,
+        with each knot's velocity and acceleration components within the limits ``vmax`` and
+        ``amax`` (``p[9]``, ``p[10]``).
+
+        Every knot has the rows ``|v| <= (1 - backoff) vmax`` and ``|a| <= (1 - backoff)
+        amax``, so the box leaves the feasible set as it is and is never active at a
+        solution. It keeps IPOPT's iterates from the accelerations of hundreds of m/s^2 that
+        a brake's knots took in two-zones' warm solves that ran to the iteration limit.
+        The same warm solves (every warm IPOPT solve of a 30 s mission, seed 0, from its
+        recorded start), without and with it: two-zones 5,023 against 4,010 iterations, 9
+        against 5 at the limit (seed 1: 4,940 against 4,774, 7 and 7); convoy 994 against
+        885, 1 against 0; mocap-rectangle 925 against 892. From a guess it cost iterations
+        (two-zones' cold solves 1,159 against 2,162), so those keep the program's bounds.
+
+        Examples
+        --------
+        >>> from planner.problem import as_problem
+        >>> from planner.nlp import NlpOptions
+        >>> prog = program(as_problem("paper-simulation"), "XS", NlpOptions(transitions="optimal"))
+        >>> p = prog.parameters(0.0, 0.0, 0.01, PlaneStart((0.976, 0.0), (0.5, 0.0)), 5.5, 40.0)
+        >>> lo, hi = prog.box(p)
+        >>> k = prog._knots[0]
+        >>> hi[k:k + 6].tolist()
+        [10000.0, 10000.0, 5.5, 5.5, 4.0, 4.0]
+        >>> changed = (lo != prog.lbw) | (hi != prog.ubw)      # the knots' v and a only
+        >>> int(changed.sum()) == 4 * len(prog._knots)
+        True
+        """
+        lo, hi = self.lbw.copy(), self.ubw.copy()
+        if self._knots:
+            k = np.asarray(self._knots)
+            v, a = float(p[9]), float(p[10]) / _ACCEL_SCALE
+            for j, lim in ((2, v), (3, v), (4, a), (5, a)):
+                lo[k + j] = np.maximum(lo[k + j], -lim)
+                hi[k + j] = np.minimum(hi[k + j], lim)
+        return lo, hi
 
     def share_of(self, xv) -> float:
         return float(xv[self._iP] / xv[self._iD])
