@@ -146,3 +146,27 @@ def test_mission_solves_counts_the_missions_own_solves(capsys):
     err = capsys.readouterr().err
     assert exc.value.code == 2 and "scenario = 'mocap-rectangle,convoy'" in err
     assert "Traceback" not in err
+
+
+@pytest.mark.slow   # a 10 s mission of mocap-rectangle and its warm solve, twice (about 10 s)
+def test_warm_box_solves_the_missions_warm_solves_both_ways(capsys):
+    """``benchmarks.warm_box``: the warm IPOPT solves of a mission solved again with the box
+    and with the program's bounds (the box switched off in the block, and back after it); a
+    bad name is one line and exit status 2."""
+    from benchmarks.warm_box import _program_bounds, main, warm_box
+    from planner.nlp import NlpOptions
+    from planner.nlp.plane import PlaneProgram, program
+    from planner.problem import as_problem
+
+    w = warm_box("mocap-rectangle", duration=10.0)
+    assert w.solves >= 1 and w.iterations[0] > 0 and w.failures == (0, 0)
+    assert f"{w.solves} warm IPOPT solves" in str(w)
+    prog = program(as_problem("mocap-rectangle"), "XS", NlpOptions(transitions="optimal"))
+    box = PlaneProgram.box
+    with _program_bounds():
+        lo, hi = prog.box(None)
+        assert PlaneProgram.box is not box and lo is prog.lbw and hi is prog.ubw
+    assert PlaneProgram.box is box
+    with pytest.raises(SystemExit) as exc:
+        main(["no-such-scenario"])
+    assert exc.value.code == 2 and "Traceback" not in capsys.readouterr().err
