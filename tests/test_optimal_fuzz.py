@@ -11,14 +11,16 @@ SEEDS = [s for s in range(COUNT + 1) if s != 38]
 """The first 40 valid seeds (seed 38 draws a route that the scenario's checks refuse);
 ``test_the_seeds_are_the_first_40_valid_ones`` checks the list."""
 
-KNOWN = {32: "a thin ellipse (semi-axes 0.99 x 0.26 m): every rung of the plan's cold solve "
-              "ends at IPOPT's iteration limit (issue 29)",
-         29: "a rounded rectangle from its centre start: the plan's cold solve took 1,710 "
+KNOWN = {29: "a rounded rectangle from its centre start: the plan's cold solve took 1,710 "
              "iterations at 9abb92a and ends at the iteration limit since the start's move "
              "was rewritten (the same start and hold): a knife edge (issue 29)"}
-"""Seeds that fail today, with the reason: strict, so a fix shows. Seeds 0 and 8 draw thinner
-ellipses whose steady cycle fails the same way, but from the default start they are typed
-infeasible first (the 0.1 m estimate error is more than their depth allows)."""
+"""Seeds that fail today, with the reason: strict, so a fix shows. Seed 32 (a thin ellipse,
+semi-axes 0.99 x 0.26 m) failed until 8197661: every rung of its steady cycle's plan ended at
+IPOPT's iteration limit or failed condition 6; it is certified since the ellipse's signed
+distance became the same bits alone or in a batch, which moved its solves: a knife edge too.
+Seeds 0 and 8 draw thinner ellipses whose steady cycle failed the same way, but from the
+default start they are typed infeasible first (the 0.1 m estimate error is more than their
+depth allows)."""
 
 
 def test_the_generator_is_seeded_and_its_geometries_valid_and_varied():
