@@ -24,7 +24,8 @@ from sim.metrics import figures
 
 from .suite import closed_loop_limits
 
-__all__ = ["MissionSolves", "LIMIT_STATUS", "mission_solves", "main"]
+__all__ = ["MissionSolves", "LIMIT_STATUS", "mission_solves", "recorded_mission",
+           "mission_command", "main"]
 
 LIMIT_STATUS = "Maximum_Iterations_Exceeded"
 """IPOPT's status of a solve that ran to its iteration limit (or the warm solver's cap)."""
@@ -78,6 +79,20 @@ class MissionSolves:
                 f"fallbacks; {self.cpu_s:.1f} s of CPU")
 
 
+def recorded_mission(scenario: str, seed: int = 0, *, duration: float = 30.0,
+                     transitions: str = "optimal") -> tuple:
+    """``(log, records, cpu_s)``: one mission of the NLP's online policy with the command's
+    safety net and the closed loop's limits, every solve recorded, and its CPU time."""
+    vmax, amax = closed_loop_limits(scenario)
+    options = NlpOptions(on_failure="fallback", transitions=transitions)
+    tic = time.process_time()
+    with record_solves() as rec, warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        log, = simulate(scenario, lambda s: NlpPolicy(s, options, vmax=vmax, amax=amax),
+                        seeds=[seed], duration=duration)
+    return log, rec.records, time.process_time() - tic
+
+
 def mission_solves(scenario: str, seed: int = 0, *, duration: float = 30.0,
                    transitions: str = "optimal") -> MissionSolves:
     """One mission of ``scenario`` from ``seed``, its solves counted.
@@ -88,16 +103,9 @@ def mission_solves(scenario: str, seed: int = 0, *, duration: float = 30.0,
     >>> m.solves >= 1 and m.at_limit == 0 and m.violations == 0
     True
     """
-    vmax, amax = closed_loop_limits(scenario)
-    options = NlpOptions(on_failure="fallback", transitions=transitions)
-    tic = time.process_time()
-    with record_solves() as rec, warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        log, = simulate(scenario, lambda s: NlpPolicy(s, options, vmax=vmax, amax=amax),
-                        seeds=[seed], duration=duration)
-    cpu = time.process_time() - tic
+    log, records, cpu = recorded_mission(scenario, seed, duration=duration,
+                                         transitions=transitions)
     fig = figures(log, scenario)
-    records = rec.records
     return MissionSolves(scenario, seed, duration, len(records),
                          sum(r.iterations for r in records),
                          sum(r.status == LIMIT_STATUS for r in records),
@@ -105,33 +113,42 @@ def mission_solves(scenario: str, seed: int = 0, *, duration: float = 30.0,
                          fig.on_path_share, fig.tracked_share, fig.violations, fig.fallbacks)
 
 
-def main(argv=None) -> int:
-    """The command line: one line per seed."""
+def mission_command(argv, prog: str, doc: str, run, transitions: bool = True) -> int:
+    """A mission benchmark's command line: ``NAME [--seeds S] [--duration D]
+    [--transitions T]``, a bad seed list or scenario one line and exit status 2 before any
+    mission runs; then ``print(run(scenario, seed, duration=..., [transitions=...]))`` per
+    seed."""
     import argparse
 
-    ap = argparse.ArgumentParser(prog="python -m benchmarks.mission_solves",
-                                 description=__doc__.splitlines()[0])
+    from planner.problem import as_problem
+    from planner.scenario import ScenarioError
+
+    ap = argparse.ArgumentParser(prog=prog, description=doc.splitlines()[0])
     ap.add_argument("scenario", help="a built-in scenario's name or a scenario file")
     ap.add_argument("--seeds", default="0", help="comma-separated seeds (default 0)")
     ap.add_argument("--duration", type=float, default=30.0, help="mission length, s")
-    ap.add_argument("--transitions", default="optimal",
-                    help="the NLP's family (default optimal)")
+    if transitions:
+        ap.add_argument("--transitions", default="optimal",
+                        help="the NLP's family (default optimal)")
     args = ap.parse_args(argv)
     try:
         seeds = [int(s) for s in args.seeds.split(",")]
     except ValueError:
         ap.error(f"--seeds: comma-separated integers, not {args.seeds!r}")
-    from planner.problem import as_problem
-    from planner.scenario import ScenarioError
-
     try:        # a bad scenario: one line before any mission runs
         as_problem(args.scenario)
     except ScenarioError as exc:
         ap.error(str(exc))
+    extra = {"transitions": args.transitions} if transitions else {}
     for seed in seeds:
-        print(mission_solves(args.scenario, seed, duration=args.duration,
-                             transitions=args.transitions), flush=True)
+        print(run(args.scenario, seed, duration=args.duration, **extra), flush=True)
     return 0
+
+
+def main(argv=None) -> int:
+    """The command line: one line per seed."""
+    return mission_command(argv, "python -m benchmarks.mission_solves", __doc__,
+                           mission_solves)
 
 
 if __name__ == "__main__":

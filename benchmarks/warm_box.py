@@ -11,16 +11,12 @@ compared. Iterations do not depend on what else runs on the machine.
 
 from __future__ import annotations
 
-import warnings
 from contextlib import contextmanager
 from dataclasses import dataclass
 
-from planner.nlp import NlpOptions, NlpPolicy, record_solves
 from planner.nlp.plane import PlaneProgram
-from sim import simulate
 
-from .mission_solves import LIMIT_STATUS
-from .suite import closed_loop_limits
+from .mission_solves import LIMIT_STATUS, mission_command, recorded_mission
 
 __all__ = ["WarmBox", "warm_box", "main"]
 
@@ -80,13 +76,8 @@ def warm_box(scenario: str, seed: int = 0, *, duration: float = 30.0) -> WarmBox
     >>> w.solves >= 1 and w.failures == (0, 0)
     True
     """
-    vmax, amax = closed_loop_limits(scenario)
-    options = NlpOptions(on_failure="fallback", transitions="optimal")
-    with record_solves() as rec, warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        simulate(scenario, lambda s: NlpPolicy(s, options, vmax=vmax, amax=amax), seeds=[seed],
-                 duration=duration)
-    warm = [r for r in rec.records if isinstance(r.program, PlaneProgram) and r.start == "warm"
+    _, records, _ = recorded_mission(scenario, seed, duration=duration)
+    warm = [r for r in records if isinstance(r.program, PlaneProgram) and r.start == "warm"
             and not r.kwargs.get("fast_only") and r.method == "ipopt"]
     boxed = [r.solve_again(fast_path=False) for r in warm]
     with _program_bounds():
@@ -102,28 +93,8 @@ def warm_box(scenario: str, seed: int = 0, *, duration: float = 30.0) -> WarmBox
 
 def main(argv=None) -> int:
     """The command line: one line per seed."""
-    import argparse
-
-    from planner.problem import as_problem
-    from planner.scenario import ScenarioError
-
-    ap = argparse.ArgumentParser(prog="python -m benchmarks.warm_box",
-                                 description=__doc__.splitlines()[0])
-    ap.add_argument("scenario", help="a built-in scenario's name or a scenario file")
-    ap.add_argument("--seeds", default="0", help="comma-separated seeds (default 0)")
-    ap.add_argument("--duration", type=float, default=30.0, help="mission length, s")
-    args = ap.parse_args(argv)
-    try:
-        seeds = [int(s) for s in args.seeds.split(",")]
-    except ValueError:
-        ap.error(f"--seeds: comma-separated integers, not {args.seeds!r}")
-    try:        # a bad scenario: one line before any mission runs
-        as_problem(args.scenario)
-    except ScenarioError as exc:
-        ap.error(str(exc))
-    for seed in seeds:
-        print(warm_box(args.scenario, seed, duration=args.duration), flush=True)
-    return 0
+    return mission_command(argv, "python -m benchmarks.warm_box", __doc__, warm_box,
+                           transitions=False)
 
 
 if __name__ == "__main__":

@@ -50,7 +50,7 @@ from .plane_newton import FAST_FAILED, warm_newton
 from .plane_solvers import solvers
 from .program import Builder, ProgramSolution, WarmStart, tracked_time
 from .recorder import recorded
-from .unpack import Piece, PlannedExcursion, PlannedStable
+from .unpack import plane_phases
 
 __all__ = ["PlaneStart", "PlaneProgram", "program", "PIECES", "quintic_guess"]
 
@@ -1038,70 +1038,12 @@ class PlaneProgram:
 
     def unpack(self, xv, p) -> tuple:
         """The planned phases of a point of the program, each piece a curve
-        (:class:`~planner.nlp.unpack.Piece` with ``curve``); the depths of the pieces' end
-        points in one signed-distance call per member."""
+        (:class:`~planner.nlp.unpack.Piece` with ``curve``), by
+        :func:`~planner.nlp.unpack.plane_phases`."""
         x = np.minimum(np.maximum(xv, self.lbw), self.ubw)
         vals = np.array(self._solution_fun(x, p)).ravel()
-        geo = self.problem.geometry
-        phases, asks, k = [], [], 0
-        t = float(p[0])
-
-        def ask(m, point, at):      # a depth to find: its index in asks
-            asks.append((m, point, at))
-            return len(asks) - 1
-
-        for kind, n_sum, pieces in self._layout:
-            summary = vals[k:k + n_sum]
-            k += n_sum
-            ps = []
-            for label, m, on_path in pieces:
-                T = max(float(vals[k]), 0.0)
-                co = vals[k + 1:k + 9].reshape(4, 2)
-                k += 9
-                if on_path:
-                    ps.append(Piece("path", None, None, T, member=m))
-                    t += T
-                    continue
-                if self.moving and label == "stable" and not np.any(co[1:]):
-                    # a hold at rest in the moving region: the riding point's quintics
-                    dq = float(-geo.members[m].region.signed_distance(co[0]))
-                    if T > 0:
-                        ps += [Piece(label, dq, dq, h, member=m,
-                                     curve=tuple(tuple(map(float, c)) for c in cc))
-                               for _, h, cc in geo.members[m].ride(co[0], t, t + T)]
-                    t += T
-                    continue
-                end, _, _ = curve_state([co[i] for i in range(4)], T)
-                after_path = bool(ps) and isinstance(ps[-1], Piece) and ps[-1].phase == "path"
-                a = None if label == "return" and after_path else ask(m, co[0], t)
-                b = None if label == "exit" and len(ps) == PIECES["exit"] - 1 else \
-                    ask(m, end, t + T)
-                ps.append((label, a, b, T, m, tuple(tuple(map(float, c)) for c in co)))
-                t += T
-            phases.append((kind, summary, ps))
-        depth = np.empty(len(asks))
-        members = np.array([m for m, _, _ in asks], int)
-        for m in np.unique(members):
-            idx = np.flatnonzero(members == m)
-            pts = np.array([np.asarray(asks[i][1], float) for i in idx]).reshape(-1, 2)
-            ts = np.array([asks[i][2] for i in idx], float)
-            depth[idx] = -np.asarray(geo.signed_distance(pts, ts, member=int(m)), float)
-        out = []
-        for kind, summary, ps in phases:
-            ps = [q if isinstance(q, Piece) else
-                  Piece(q[0], None if q[1] is None else float(depth[q[1]]),
-                        None if q[2] is None else float(depth[q[2]]), q[3], member=q[4],
-                        curve=q[5]) for q in ps]
-            last = ps[-1]
-            co = np.asarray(last.curve)
-            _, v_end, _ = curve_state([co[i] for i in range(co.shape[0])], last.duration)
-            speed = float(np.hypot(*v_end))
-            if kind == "stable":
-                out.append(PlannedStable(float(summary[0]), last.end, speed, tuple(ps)))
-            else:
-                out.append(PlannedExcursion(*(float(v) for v in summary), last.end, speed,
-                                            tuple(ps)))
-        return tuple(out)
+        return plane_phases(vals, self._layout, float(p[0]), self.problem.geometry,
+                            self.moving, PIECES["exit"])
 
 
 _CACHE: OrderedDict = OrderedDict()
