@@ -194,3 +194,38 @@ def test_the_sparse_kkt_system_is_the_derivative_of_the_programs_rows(cold):
     assert np.allclose(H @ d, (gp[0] - gm[0]) / (2 * h), rtol=1e-4, atol=1e-5)
     assert np.allclose(JA @ d, (gp[1][A] - gm[1][A]) / (2 * h), rtol=1e-4, atol=1e-5)
     assert np.allclose(H.toarray(), H.toarray().T)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_kkt_matrix_filled_by_its_layout_is_scipys_entry_for_entry(seed):
+    """:class:`planner.nlp.newton._SparseLayout` fills the active-set KKT matrix by one sum
+    per Newton iteration: the same compressed-column matrix as scipy's conversion of its
+    triplets (indices, pointers and values, bit for bit), on random structures with held
+    variables and a diagonal of ``H``, and again with new values on the same structure."""
+    import scipy.sparse as sp
+
+    from planner.nlp.newton import _SparseLayout
+
+    rng = np.random.default_rng(seed)
+    n, nA = int(rng.integers(5, 40)), int(rng.integers(1, 20))
+    H = sp.random(n, n, density=0.2, random_state=seed)
+    H = (H + H.T).tocoo()
+    H.setdiag(rng.normal(size=n))
+    H = H.tocoo()
+    JA = sp.random(nA, n, density=0.2, random_state=seed + 100).tocoo()
+    B = np.sort(rng.choice(n, size=int(rng.integers(0, 5)), replace=False))
+    layout = _SparseLayout(H, JA, B)
+    for _ in range(2):
+        nB, N = B.size, n + nA + B.size
+        iB, diag = n + nA + np.arange(nB), np.arange(N)
+        scipys = sp.csc_matrix((
+            np.concatenate([H.data, JA.data, JA.data, np.ones(2 * nB),
+                            np.where(diag < n, 1e-10, -1e-10)]),
+            (np.concatenate([H.row, n + JA.row, JA.col, iB, B, diag]),
+             np.concatenate([H.col, JA.col, n + JA.row, B, iB, diag]))), shape=(N, N))
+        ours = layout.matrix(H, JA)
+        assert ours.has_canonical_format and scipys.has_canonical_format
+        for a, b in ((ours.indptr, scipys.indptr), (ours.indices, scipys.indices),
+                     (ours.data, scipys.data)):
+            assert np.array_equal(a, b)
+        H.data, JA.data = rng.normal(size=H.nnz), rng.normal(size=JA.nnz)

@@ -37,23 +37,46 @@ def _fraction_to_bounds(program, x, dx, B):
     return 1.0 if alpha > 1.0 else 0.9 * alpha
 
 
-def _kkt_step(H, JA, B, res):
+class _SparseLayout:
+    """Where each entry of the active-set KKT matrix ``K`` (:func:`_kkt_step`) lies in its
+    compressed-column arrays, for one structure of ``H``, ``JA`` and ``B``: Newton's
+    iterations on one active set change the values only, and each then fills ``K`` by one
+    sum (``np.bincount``) instead of a sort of its triplets. ``K`` is the matrix scipy's
+    ``coo -> csc`` conversion builds, entry for entry: the entries that share a place are a
+    diagonal of ``H`` and its regularisation, whose sum is exact in either order."""
+
+    def __init__(self, H, JA, B):
+        n, nA, nB = H.shape[0], JA.shape[0], B.size
+        N = n + nA + nB
+        iB, diag = n + nA + np.arange(nB), np.arange(N)
+        rows = np.concatenate([H.row, n + JA.row, JA.col, iB, B, diag])
+        cols = np.concatenate([H.col, JA.col, n + JA.row, B, iB, diag])
+        place, self.where = np.unique(cols.astype(np.int64) * N + rows, return_inverse=True)
+        self.indices = (place % N).astype(np.int32)
+        self.indptr = np.concatenate([[0], np.cumsum(np.bincount(place // N, minlength=N))]
+                                     ).astype(np.int32)
+        self.fixed = np.concatenate([np.ones(2 * nB), np.where(diag < n, 1e-10, -1e-10)])
+        self.N, self.size = N, place.size
+
+    def matrix(self, H, JA):
+        data = np.bincount(self.where, np.concatenate([H.data, JA.data, JA.data, self.fixed]),
+                           minlength=self.size)
+        return sp.csc_matrix((data, self.indices, self.indptr), shape=(self.N, self.N))
+
+
+def _kkt_step(H, JA, B, res, layout=None):
     """The Newton step ``K d = -res`` of the active-set KKT matrix
     ``K = [[H, JA', EB'], [JA, 0, 0], [EB, 0, 0]]`` (``EB`` the rows of the identity at the
     held variables ``B``), dense or sparse as ``H`` is; ``None`` when it is singular or not
     finite. A tiny primal-dual regularisation (1e-10) keeps ``K`` regular when the active
-    constraints are dependent (Newton's residual is still evaluated exactly)."""
+    constraints are dependent (Newton's residual is still evaluated exactly). ``layout``
+    (sparse ``H`` only): the :class:`_SparseLayout` of this structure, else it is made."""
     n, nA, nB = H.shape[0], JA.shape[0], B.size
     if not np.all(np.isfinite(res)):
         return None
     if sp.issparse(H):
-        H, JA, N = H.tocoo(), sp.coo_matrix(JA), n + nA + nB
-        iB, diag = n + nA + np.arange(nB), np.arange(N)
-        K = sp.csc_matrix((
-            np.concatenate([H.data, JA.data, JA.data, np.ones(2 * nB),
-                            np.where(diag < n, 1e-10, -1e-10)]),
-            (np.concatenate([H.row, n + JA.row, JA.col, iB, B, diag]),
-             np.concatenate([H.col, JA.col, n + JA.row, B, iB, diag]))), shape=(N, N))
+        H, JA = H.tocoo(), sp.coo_matrix(JA)
+        K = (layout or _SparseLayout(H, JA, B)).matrix(H, JA)
         if not np.all(np.isfinite(K.data)):
             return None
         try:
@@ -84,7 +107,7 @@ def _newton(program, x, lamA, lamB, A, bA, B, bB, p_dm, tol, max_iter, stall=Fal
     a tenth in two iterations running: no longer Newton's convergence, and each iteration
     costs)."""
     n, m, nA = x.size, program.lbg.size, A.size
-    last, rises = np.inf, 0
+    last, rises, layout = np.inf, 0, None
     for _ in range(max_iter):
         lam = np.zeros(m)
         lam[A] = lamA
@@ -99,7 +122,9 @@ def _newton(program, x, lamA, lamB, A, bA, B, bB, p_dm, tol, max_iter, stall=Fal
         if stall and rises >= 2:
             return None
         last = size
-        step = _kkt_step(H, JA, B, res)
+        if sp.issparse(H) and layout is None:     # one structure on this active set
+            layout = _SparseLayout(H.tocoo(), sp.coo_matrix(JA), B)
+        step = _kkt_step(H, JA, B, res, layout)
         if step is None:
             return None
         done = np.max(np.abs(step)) < 1e-10
