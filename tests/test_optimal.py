@@ -312,8 +312,12 @@ def _fake_ladder(monkeypatch, certifies):
 
     monkeypatch.setattr(plane_plans, "climb", climb)
     monkeypatch.setattr(plane_plans, "best_alternative", lambda prog, res, **kw: res)
+    # a fake program: the latest plan's phases splice onto the choice that returns to the
+    # start region (members[-1] == 0), and onto no other
     monkeypatch.setattr(plane_plans, "program", lambda pb, pattern, opt, members, start:
-                        SimpleNamespace(members=members, n_var=4, lbg=np.zeros(3)))
+                        SimpleNamespace(members=members, n_var=4, lbg=np.zeros(3),
+                                        spliced=lambda *a: "a warm start",
+                                        splice_length=lambda last: int(members[-1] == 0)))
     pol = PlanePolicy("two-zones", NlpOptions(transitions="optimal"))
     return pol, calls
 
@@ -346,6 +350,39 @@ def test_a_union_with_no_certified_choice_says_what_each_tried(monkeypatch):
     with pytest.raises(planner.PlanningError, match="perturbed"):
         pol._plan("S", 0.0, E1, E2)
     assert len(calls) == 4
+
+
+def test_a_choice_whose_warm_start_took_no_phase_of_the_latest_plan_climbs_cold_first(
+        monkeypatch):
+    """On a union, the choice whose first excursion returns elsewhere than the latest plan's
+    has a warm start that is its own solution of an earlier switch, moved: after the fast
+    path, its cold rung comes first. The choice the latest plan splices onto keeps its
+    order."""
+    from types import SimpleNamespace
+
+    pol, calls = _fake_ladder(monkeypatch, {(0, 0, 0): "warm", (0, 1, 1): "cold"})
+    for members in ((0, 0, 0), (0, 1, 1)):
+        pol.warm[("RXS", members)] = SimpleNamespace(x=np.zeros(4), lam_g=np.zeros(3))
+    pol._last = (SimpleNamespace(members=(0, 0, 0)), None)
+    E1, E2 = pol.problem.exit_state()
+    pol._plan("S", 0.0, E1, E2)
+    assert calls == [((0, 0, 0), ["warm", "last point", "cold"]),
+                     ((0, 1, 1), ["fast", "cold", "warm", "last point"])]
+
+
+@pytest.mark.slow   # 2 s: four programs built
+def test_the_latest_plan_splices_onto_the_choice_that_returns_where_it_does():
+    """:meth:`PlaneProgram.splice_length` on two-zones: from the latest plan ``SXS`` in zone 0,
+    its excursion and stable phase go onto the ``XS`` that returns to zone 0, none onto the
+    one that returns to zone 1, and none without a latest plan or onto a program that
+    starts at rest."""
+    pb = as_problem("two-zones")
+    opt = NlpOptions(transitions="optimal")
+    last = (program(pb, "SXS", opt, (0, 0, 0), 0), None)
+    back, across = (program(pb, "XS", opt, members, 0) for members in ((0, 0), (1, 1)))
+    assert back.splice_length(last) == 2 and across.splice_length(last) == 0
+    assert back.splice_length(None) == 0
+    assert program(pb, "RXS", opt, (0, 0, 0), 0).splice_length(last) == 0
 
 
 @pytest.mark.slow   # 2 s: two programs built

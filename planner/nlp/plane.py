@@ -600,18 +600,12 @@ class PlaneProgram:
         # the rows' values at the solutions spliced in: which lay on their bounds (a row of
         # unknown value, NaN, is on none: the fast path takes it as inactive)
         g = np.full(self.lbg.size, np.nan) if g is None else g
-        n = 0
-        if last is not None:
+        n = self.splice_length(last)
+        if n:
             prog, ws = last
-            for k, (kind, m) in enumerate(zip(self.pattern, self.members)):
-                j = k + 1
-                if (j >= len(prog.pattern) or prog.pattern[j] != kind or kind == "R"
-                        or prog.members[j] != m):
-                    break
-                if not self.take_phase(k, prog, j, ws, x, lam_x, lam_g, g):
-                    break
-                n = k + 1
-            if 0 < n < len(self.pattern):
+            for k in range(n):
+                self.take_phase(k, prog, k + 1, ws, x, lam_x, lam_g, g)
+            if n < len(self.pattern):
                 # the rest guessed from the spliced phases' end state, continuous with them
                 t, e1, e2, z = self.phase_end(x, n - 1)
                 x = self._guess(x, n, t0, t, e1, e2, z, vmax, amax)
@@ -623,15 +617,40 @@ class PlaneProgram:
         x = self.repair(x, self.parameters(t0, E1, E2, start))
         return WarmStart(x, lam_x, lam_g, t0, g)
 
+    def splice_length(self, last) -> int:
+        """How many of this program's leading phases :meth:`spliced` takes from ``last =
+        (program, warm start)``, the latest solve: its phases after its first one, while they
+        are of the same kind (not ``"R"``), in the same member and of the same size; 0 without
+        ``last``. On a union, 0 for a choice of regions whose first excursion returns
+        elsewhere than the latest plan's."""
+        if last is None:
+            return 0
+        prog = last[0]
+        n = 0
+        for k, (kind, m) in enumerate(zip(self.pattern, self.members)):
+            j = k + 1
+            if (j >= len(prog.pattern) or prog.pattern[j] != kind or kind == "R"
+                    or prog.members[j] != m or not self._same_size(k, prog, j)):
+                break
+            n = k + 1
+        return n
+
+    def _same_size(self, k: int, other, j: int) -> bool:
+        """Phase ``k`` of this program and phase ``j`` of ``other`` have as many variables,
+        lifted ones too (another member's lifted rows differ)."""
+        (wa, _), (wb, _) = self.slices[k], other.slices[j]
+        la, lb = self.lift_slices[k], other.lift_slices[j]
+        return wa.stop - wa.start == wb.stop - wb.start and la.stop - la.start == lb.stop - lb.start
+
     def take_phase(self, k: int, other, j: int, ws: WarmStart, x, lam_x, lam_g, g) -> bool:
         """Phase ``j`` of the solution ``ws`` of the program ``other`` (its point, multipliers
         and row values) written into phase ``k`` of the arrays ``x, lam_x, lam_g, g`` of this
         one, in place; ``False``, nothing written, where the two phases differ in size
         (another member's lifted rows)."""
+        if not self._same_size(k, other, j):
+            return False
         (wa, ga), (wb, gb) = self.slices[k], other.slices[j]
         la, lb = self.lift_slices[k], other.lift_slices[j]
-        if wa.stop - wa.start != wb.stop - wb.start or la.stop - la.start != lb.stop - lb.start:
-            return False
         x[wa], lam_x[wa] = ws.x[wb], ws.lam_x[wb]
         x[la], lam_x[la] = ws.x[lb], ws.lam_x[lb]
         lam_g[ga] = ws.lam_g[gb]

@@ -193,12 +193,17 @@ def _passes(rungs: list, worked: str | None) -> tuple:
     return [r for r in rungs if r not in deep], deep
 
 
-def _rungs_after(rungs: list, worked: str | None, warm: bool) -> list:
+def _rungs_after(rungs: list, worked: str | None, warm: bool, spliced: bool = True) -> list:
     """The ladder's rungs for a program whose last certified plan came from the rung
     ``worked``: where that was a start of its own (``"cold"``, ``"continuous"`` or
     ``"perturbed"``: the last solution did not serve), that rung comes first, after the fast
     path alone (``"fast"``, where there is a warm start: ``warm``); else ``rungs`` as they
-    are.
+    are. A warm start that took no phase of the latest plan (``spliced`` false: on a union, a
+    choice whose first excursion returns elsewhere than the latest plan's) is the program's
+    own solution of an earlier switch, moved: ``"cold"`` comes first then too, after the fast
+    path. On two-zones' 30 s missions (seeds 0, 1, 2, 6) that took 6,899, 8,781, 6,905 and
+    5,707 iterations against 11,676, 14,886, 14,426 and 13,894, with 1 to 3 solves at an
+    iteration limit against 8 to 10, the shares within 0.0002.
 
     On two-zones the choice of regions that loses at a switch is such a program: over a 30 s
     mission (seed 0) its spliced warm start broke a brake's acceleration rows by 4 to 1000
@@ -218,8 +223,13 @@ def _rungs_after(rungs: list, worked: str | None, warm: bool) -> list:
     ['warm', 'last point', 'cold']
     >>> _rungs_after(["cold", "continuous", "perturbed"], "continuous", False)
     ['continuous', 'cold', 'perturbed']
+    >>> _rungs_after(["warm", "last point", "cold", "continuous"], "warm", True, spliced=False)
+    ['fast', 'cold', 'warm', 'last point', 'continuous']
     """
-    if worked not in ("cold", "continuous", "perturbed") or worked not in rungs:
+    own = ("cold", "continuous", "perturbed")
+    if not spliced and worked not in own:
+        worked = "cold"
+    if worked not in own or worked not in rungs:
         return rungs
     return (["fast"] if warm else []) + [worked] + [r for r in rungs if r != worked]
 
@@ -344,7 +354,9 @@ class PlanePolicy(Policy):
             rungs = ((["warm"] if same is not None else []) + (["last point"] if warm else [])
                      + ["cold", "continuous", "perturbed"])
             worked = self.certified_by.get((pattern, self.member, members))
-            rungs = _rungs_after(rungs, worked, same is not None)
+            rungs = _rungs_after(rungs, worked, same is not None,
+                                 spliced=len(choices) == 1 or same is None
+                                 or prog.splice_length(self._last) > 0)
             rungs, deep = _passes(rungs, worked) if len(choices) > 1 else (rungs, [])
             common = dict(
                 t0=t + hold, E1=E1, E2=E2, depth=self.state, vmax=self.vmax, amax=self.amax,
