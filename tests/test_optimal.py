@@ -322,6 +322,9 @@ def _fake_ladder(monkeypatch, certifies):
     return pol, calls
 
 
+DEEP = ["continuous", "perturbed", "neighbour"]
+
+
 @pytest.mark.parametrize("certifies, climbs, chosen", [
     # the choice that goes on to the other zone certifies cold: the first one's continuous
     # and perturbed guesses are not tried
@@ -330,11 +333,11 @@ def _fake_ladder(monkeypatch, certifies):
     # neither certifies cold: each climbs its deep rungs, and the larger share is kept
     ({(0, 0, 0): "perturbed", (0, 1, 1): "continuous"},
      [((0, 0, 0), ["cold"]), ((0, 1, 1), ["cold"]),
-      ((0, 0, 0), ["continuous", "perturbed"]), ((0, 1, 1), ["continuous", "perturbed"])],
+      ((0, 0, 0), DEEP), ((0, 1, 1), DEEP)],
      (0, 1, 1)),
     ({(0, 0, 0): "perturbed", (0, 1, 1): None},
      [((0, 0, 0), ["cold"]), ((0, 1, 1), ["cold"]),
-      ((0, 0, 0), ["continuous", "perturbed"]), ((0, 1, 1), ["continuous", "perturbed"])],
+      ((0, 0, 0), DEEP), ((0, 1, 1), DEEP)],
      (0, 0, 0))])
 def test_a_union_climbs_the_deep_rungs_only_where_no_choice_of_regions_certified(
         monkeypatch, certifies, climbs, chosen):

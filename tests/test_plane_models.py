@@ -363,6 +363,84 @@ def test_the_best_certified_alternative_feature_is_kept():
                                                  Outcome.CERTIFIED]
 
 
+def test_the_neighbour_rung_solves_on_the_next_feature_of_the_transition_nearest_a_junction():
+    """The ladder's ``"neighbour"`` rung (:func:`planner.nlp.ladder.climb`) solves from the
+    warm start with condition 6 on :meth:`PlaneProgram.neighbour_choice` of its point, fixed;
+    it is skipped, with no attempt, where there is no next feature. On mocap-rectangle at 25.9
+    s of a tracked mission (seed 4, ``--remeasure 0.5``) every other rung failed on the
+    nearest feature (an edge 1.8 mm from the crossing, its corner arc 74 mm) and the warm
+    solve on the arc certified in 22 iterations."""
+    from types import SimpleNamespace
+
+    from planner.nlp.ladder import Outcome, climb
+    from planner.nlp.program import ProgramSolution
+    from planner.scenario import Limits
+
+    seen = []
+
+    class Program:
+        problem = SimpleNamespace(limits=Limits())
+        lbw, ubw = np.zeros(2), np.ones(2)
+
+        def __init__(self, neighbour):
+            self.neighbour = neighbour
+
+        def shifted(self, warm, t0):
+            return np.full(2, 0.5)
+
+        def parameters(self, *args):
+            return np.zeros(3)
+
+        def neighbour_choice(self, x, p):
+            return self.neighbour
+
+        def solve(self, t0, E1, E2, depth, *, vmax, amax, radial_speed, warm=None,
+                  features=None, **kw):
+            seen.append((warm, features))
+            ok = features is not None
+            return ProgramSolution((), 0.4, "Solve_Succeeded" if ok else "Infeasible", ok, 22,
+                                   1.0, "its warm start" if ok else None)
+
+    common = dict(t0=25.9, E1=2e-4, E2=1e-4, depth=None, warm="the spliced start",
+                  segments_of=lambda sol: ["segment"],
+                  certify=lambda segs, lim: SimpleNamespace(passed=True))
+    res = climb(Program({"X0 exit": "arc 1"}), ["warm", "neighbour"], **common)
+    assert seen == [("the spliced start", None), ("the spliced start", {"X0 exit": "arc 1"})]
+    assert [(a.name, a.outcome) for a in res.attempts] == [
+        ("warm", Outcome.SOLVER_FAILED), ("neighbour", Outcome.CERTIFIED)]
+    seen.clear()
+    res = climb(Program(None), ["warm", "neighbour"], **common)
+    assert seen == [("the spliced start", None)] and not res.found
+    assert [a.name for a in res.attempts] == ["warm"]
+
+
+@pytest.mark.slow   # 3 s: a program built
+def test_the_neighbour_choice_moves_one_transition_to_its_next_feature():
+    """:meth:`PlaneProgram.neighbour_choice` on mocap-rectangle's rounded rectangle: the
+    nearest feature per transition, but the transition of the least gap from its nearest to
+    its next feature takes the next one; where that gap is within ``JUNCTION`` it is
+    :meth:`PlaneProgram.crossing_choice`'s alternative."""
+    from planner.nlp.plane import JUNCTION, PlaneStart, program
+
+    pb = as_problem("mocap-rectangle")
+    prog = program(pb, "XS", NlpOptions(transitions="optimal"))
+    for start in (PlaneStart((1.38, 0.36), (3.98, 6.74)), PlaneStart((1.2, -0.9), (0.2, -7.6))):
+        p = prog.parameters(0.0, 2e-4, 1e-4, start, 8.4, 39.5)
+        x = prog.initial_guess(0.0, 2e-4, 1e-4, start, 8.4, 39.5)
+        cands = prog.crossing_candidates(x, p)
+        nearest, alts = prog.crossing_choice(x, p)
+        neighbour = prog.neighbour_choice(x, p)
+        gaps = {t: c[1][0] - c[0][0] for t, c in cands.items() if len(c) > 1}
+        moved = min(gaps, key=gaps.get)
+        for t, c in cands.items():
+            assert np.array_equal(neighbour[t], c[1][1] if t == moved else c[0][1])
+            assert np.array_equal(nearest[t], c[0][1])
+        if gaps[moved] <= JUNCTION:
+            assert len(alts) == 1 and prog._same(alts[0], neighbour)
+        else:
+            assert alts == ()
+
+
 # -- keeping out of the other members of a union ---------------------------------------------
 KEEP_OUT = [Disk((0.5, -0.3), 0.8)] + ELLIPSES + POLYGONS
 

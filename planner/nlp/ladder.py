@@ -114,7 +114,11 @@ def climb(program, rungs, *, t0, E1, E2, depth, radial_speed=0.0, vmax=None, ama
         ``"start"`` (the point ``start``, no multipliers), ``"cold"`` (the paper-like guess),
         ``"continuous"`` (that guess made continuous, the ``"optimal"`` family's
         :meth:`~planner.nlp.plane.PlaneProgram.continuous`), ``"perturbed"`` (that guess times
-        uniform factors in ``[0.8, 1.2]`` from ``rng``).
+        uniform factors in ``[0.8, 1.2]`` from ``rng``), ``"neighbour"`` (the ``"optimal"``
+        family: from ``warm``, else the paper-like guess, with condition 6 on the next
+        feature of the transition nearest a junction however far, fixed:
+        :meth:`~planner.nlp.plane.PlaneProgram.neighbour_choice`; skipped where no
+        transition has one).
     t0, E1, E2, depth, radial_speed
         The start of the program: time, bound state, the reference's depth and radial speed.
     vmax, amax : float, optional
@@ -157,6 +161,14 @@ def climb(program, rungs, *, t0, E1, E2, depth, radial_speed=0.0, vmax=None, ama
             base = program.initial_guess(t0, E1, E2, depth)
             kw["guess"] = np.clip(base * rng.uniform(0.8, 1.2, base.size), program.lbw,
                                   program.ubw)
+        elif name == "neighbour":
+            x0 = (program.shifted(latest, t0) if latest is not None
+                  else program.initial_guess(t0, E1, E2, depth))
+            choice = program.neighbour_choice(x0, program.parameters(t0, E1, E2, depth, vm, am))
+            if choice is None:
+                continue
+            kw.update({"features": choice},
+                      **({"warm": latest} if latest is not None else {"guess": x0}))
         if rate is not None:
             kw["rate"] = rate
         sol = program.solve(t0, E1, E2, depth, vmax=vm, amax=am, radial_speed=radial_speed,

@@ -766,17 +766,30 @@ class PlaneProgram:
         """The nearest feature per transition, and the alternative: the same with one
         transition's next feature where it lies within :data:`JUNCTION` of the crossing (the
         transition nearest a junction only)."""
-        cands = self.crossing_candidates(x, p)
-        choice = {t: c[0][1] for t, c in cands.items()}
-        alts = []
-        for t, c in cands.items():
-            if len(c) > 1 and c[1][0] - c[0][0] <= JUNCTION and c[1][2] is not None:
-                alts.append((c[1][0] - c[0][0], dict(choice, **{t: c[1][1]})))
+        choice, gap, alt = self._nearest_and_next(x, p)
         # the one nearest a junction: each costs a warm solve and a certificate (on
         # mocap-rectangle's 6-cycle plan two doubled the offline CPU, 15.7 -> 30.6 s, both
         # certified at a lower share)
-        alts.sort(key=lambda a: a[0])
-        return choice, tuple(a for _, a in alts[:1])
+        return choice, ((alt,) if alt is not None and gap <= JUNCTION else ())
+
+    def neighbour_choice(self, x, p) -> dict | None:
+        """The nearest feature per transition but one: the transition whose next feature is
+        nearest its crossing takes that one, however far (the ladder's ``"neighbour"`` rung);
+        ``None`` where no transition has a next feature."""
+        return self._nearest_and_next(x, p)[2]
+
+    def _nearest_and_next(self, x, p):
+        """``(choice, gap, alternative)``: the nearest feature per transition; the least gap,
+        over the transitions with a next feature, from the nearest to the next; and the
+        choice with that transition's next feature (the first such transition on a tie;
+        ``None``, and an infinite gap, where there is none)."""
+        cands = self.crossing_candidates(x, p)
+        choice = {t: c[0][1] for t, c in cands.items()}
+        gap, alt = np.inf, None
+        for t, c in cands.items():
+            if len(c) > 1 and c[1][2] is not None and c[1][0] - c[0][0] < gap:
+                gap, alt = c[1][0] - c[0][0], dict(choice, **{t: c[1][1]})
+        return choice, gap, alt
 
     def _crossing_holds(self, x, p, choice: dict, tol: float = 1e-6) -> bool:
         """Whether the point ``x`` keeps condition 6's rows on the crossing features

@@ -162,7 +162,7 @@ def _fitting(warm, prog):
     return warm
 
 
-DEEP_RUNGS = ("continuous", "perturbed")
+DEEP_RUNGS = ("continuous", "perturbed", "neighbour")
 """The rungs an online switch tries on a choice of regions only where no choice certified at
 its other rungs (:func:`_passes`)."""
 
@@ -352,7 +352,7 @@ class PlanePolicy(Policy):
                 warm = prog.spliced(t + hold, E1, E2, self.state, same, self._last,
                                     self.vmax, self.amax)
             rungs = ((["warm"] if same is not None else []) + (["last point"] if warm else [])
-                     + ["cold", "continuous", "perturbed"])
+                     + ["cold", "continuous", "perturbed", "neighbour"])
             worked = self.certified_by.get((pattern, self.member, members))
             rungs = _rungs_after(rungs, worked, same is not None,
                                  spliced=len(choices) == 1 or same is None
