@@ -302,9 +302,10 @@ def _optimal_rows(rep: dict, raw: dict, met, switch_rows) -> list:
         if r.get("infeasible"):
             note = f"no certified plan (typed infeasible): {r['infeasible']}"
         elif r:
-            note = (f"p95 {p95:.3g} ms, {_get(r, 'solves')} warm solves at the closed loop's "
-                    f"exits ({_get(r, 'same_as_closed_loop'):.0%} the closed loop's own solve), "
-                    f"{_get(r, 'failures')} failed; median "
+            note = (f"p95 {p95:.3g} ms, {_get(r, 'solves')} warm switches at the closed "
+                    f"loop's exits, each its ladder's solves summed "
+                    f"({_get(r, 'same_as_closed_loop'):.0%} the closed loop's own solves), "
+                    f"{_get(r, 'failures')} of them failed (a rung climbed past); median "
                     f"{_get(r, 'iterations_median'):.3g} iterations; limits "
                     f"{_get(r, 'vmax'):.3g} m/s, {_get(r, 'amax'):.3g} m/s^2")
         else:

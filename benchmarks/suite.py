@@ -639,11 +639,12 @@ def optimal_exits(scenario, count: int, *, vmax: float, amax: float, duration: f
                   seed: int = 0, max_runs: int = 20, failed_runs: list | None = None) -> list:
     """The warm solves the optimal family's online policy makes at the exits of its closed
     loop: ``count`` excursion switches (or as many as ``max_runs`` runs of ``duration`` s
-    give), each a list (one item per program, a program per choice of the region returned to)
-    of the :class:`~planner.nlp.SolveRecord` of the first solve of the policy's retry ladder
-    (the ``"warm"`` rung: the program's last solution and multipliers, its leading phases from
-    the latest solve, :meth:`planner.nlp.plane.PlaneProgram.spliced`), recorded by
-    :func:`planner.nlp.record_solves`.
+    give), each the list of the :class:`~planner.nlp.SolveRecord` of every solve of the
+    switch, recorded by :func:`planner.nlp.record_solves`: per program (a program per choice of
+    the region returned to) the rungs of the policy's retry ladder as it climbed them, the first
+    from the program's last solution (``"warm"``, or ``"fast"``, the fast path alone: its last
+    solution and multipliers, its leading phases from the latest solve,
+    :meth:`planner.nlp.plane.PlaneProgram.spliced`).
 
     An excursion switch's solves are those of the programs whose pattern starts with an
     excursion (``"XS..."``; a stable phase's start with ``"S"`` or ``"R"``), all from the
@@ -670,13 +671,14 @@ def optimal_exits(scenario, count: int, *, vmax: float, amax: float, duration: f
                 if exc.kind == "infeasible" or failed_runs is None:
                     raise
                 failed_runs.append((seed + run, str(exc).splitlines()[0][:300]))
-        exits += excursion_switches(rec.records)
+        exits += excursion_switches(rec.records, ladder=True)
     return exits[:count]
 
 
-def excursion_switches(records) -> list:
+def excursion_switches(records, ladder: bool = False) -> list:
     """The solves of each excursion switch among ``records`` (in their order): per switch,
-    the first solve of each program (:func:`optimal_exits`)."""
+    the first solve of each program (:func:`optimal_exits`); with ``ladder``, every solve
+    of the switch, each program's rungs as the policy climbed them."""
     switches, t_switch = [], None
     for rec in records:
         if rec.program.pattern[0] != "X":
@@ -685,9 +687,18 @@ def excursion_switches(records) -> list:
         if rec.args[0] != t_switch:
             t_switch = rec.args[0]
             switches.append([])
-        if all(r.program is not rec.program for r in switches[-1]):
+        if ladder or all(r.program is not rec.program for r in switches[-1]):
             switches[-1].append(rec)
     return switches
+
+
+def _firsts(calls) -> list:
+    """The first solve of each program among one switch's solves."""
+    out = []
+    for rec in calls:
+        if all(r.program is not rec.program for r in out):
+            out.append(rec)
+    return out
 
 
 def replan_optimal(*, scenario: str = SCENARIO, solves: int = 20, cold: int = 3,
@@ -696,26 +707,30 @@ def replan_optimal(*, scenario: str = SCENARIO, solves: int = 20, cold: int = 3,
     replans in closed loop (:class:`planner.nlp.plane_plans.PlanePolicy`).
 
     The exits come from closed-loop runs (:func:`optimal_exits`, unmeasured); each is solved
-    again, measured, exactly as the policy solved it there: warm, from the policy's own last
-    solution (spliced with the latest solve), every program of the switch (one per region the
-    excursion may return to; their times summed). ``solves`` exits are collected (runs of
-    ``duration`` s, seeds 0, 1, ...); a run's first exit, not warm, is counted apart.
-    ``cold``: the first ``cold`` exits from the program's initial guess (its two-pass cold
-    solve). The limits are the closed loop's (:func:`closed_loop_limits`).
+    again, measured, exactly as the policy solved it there: every solve of the switch, each
+    program (one per region the excursion may return to) from the policy's own last solution
+    (spliced with the latest solve) and up its retry ladder as far as the policy climbed it,
+    their times summed: the switch's replanning latency. ``solves`` exits are collected (runs
+    of ``duration`` s, seeds 0, 1, ...); a run's first exit, not warm, is counted apart.
+    ``cold``: the first ``cold`` exits, each program's first solve from the program's initial
+    guess (its two-pass cold solve). The limits are the closed loop's
+    (:func:`closed_loop_limits`).
 
     Returns
     -------
     dict
         ``scenario``, ``vmax``, ``amax``, ``warm`` and ``cold`` (timing summaries, ms, of the
         solve as the program reports it), ``warm_wall`` (the whole ``solve`` call),
-        ``iterations_median``, ``failures`` (warm solves that did not succeed),
-        ``warm_statuses``, ``same_as_closed_loop`` (the share of warm solves that took as
-        many iterations as in the closed loop: the same solve), ``warm_cpu_fast`` and
-        ``warm_cpu_ipopt`` (CPU per switch, ms, of the same warm solves with the warm fast
-        path first, :mod:`planner.nlp.plane_newton`, and with IPOPT alone, each solved again
-        side by side in this process), ``fast_served`` of ``fast_solves`` (the warm solves the
-        fast path took; ``fast_share`` their share), ``fast_failures`` (warm solves that
-        failed with the fast path first), ``exits``, ``solves`` (the
+        ``iterations_median``, ``failures`` (solves of the switches that did not succeed: a
+        rung the ladder climbed past), ``warm_statuses``, ``same_as_closed_loop`` (the share of
+        the solves that took as many iterations as in the closed loop: the same solve),
+        ``warm_cpu_fast`` and ``warm_cpu_ipopt`` (CPU per switch, ms, of each program's first
+        solve, a warm one, with the warm fast path first, :mod:`planner.nlp.plane_newton`, and
+        with IPOPT alone, each solved again side by side in this process; a first solve by the
+        fast path alone, the ``"fast"`` rung, is left out of both), ``fast_served`` of
+        ``fast_solves`` (the same first solves the fast path took; ``fast_share`` their
+        share), ``fast_failures`` (those that failed with the fast path first), ``exits``,
+        ``solves`` (the
         warm ones), ``not_warm`` (a run's first exit: its program has no last solution yet;
         left out of ``warm``), ``programs_per_switch``, ``n_var``; or, where the closed loop
         has no certified plan, ``infeasible`` (the typed error's first line); and
@@ -736,23 +751,26 @@ def replan_optimal(*, scenario: str = SCENARIO, solves: int = 20, cold: int = 3,
         return {**out, "infeasible": str(exc).splitlines()[0]}
     # a run's first exit has no last solution of its program yet (the policy starts from the
     # last solve's point, without multipliers): not a warm solve, counted apart
-    warm_exits = [c for c in exits[:solves] if all(r.start == "warm" for r in c)]
+    warm_exits = [c for c in exits[:solves] if all(r.start == "warm" for r in _firsts(c))]
     warm_ms, warm_wall, iters, fails, statuses, same = [], [], [], 0, {}, 0
-    # the fast path against IPOPT alone, side by side: each solve of a switch both ways, CPU
+    # the fast path against IPOPT alone, side by side: each program's first solve both ways
     cpu = {"fast": [], "ipopt": []}
     served = n_solves = fast_failures = 0
     for calls in warm_exits:
         ms = wall = 0.0
         switch_cpu = {"fast": 0.0, "ipopt": 0.0}
+        firsts = _firsts(calls)
         for rec in calls:
-            kw = {k: v for k, v in rec.kwargs.items() if k != "fast_path"}
-            sol, w = timed(rec.program.solve, *rec.args, **kw)
+            sol, w = timed(rec.program.solve, *rec.args, **rec.kwargs)
             same += sol.iterations == rec.iterations
             ms += sol.solve_ms
             wall += w
             iters.append(sol.iterations)
             fails += not sol.success
             statuses[sol.status] = statuses.get(sol.status, 0) + 1
+            if all(rec is not f for f in firsts) or rec.kwargs.get("fast_only"):
+                continue
+            kw = {k: v for k, v in rec.kwargs.items() if k != "fast_path"}
             for name, flag in (("fast", True), ("ipopt", False)):
                 c0 = time.thread_time()
                 again, _ = timed(rec.program.solve, *rec.args, **kw, fast_path=flag)
@@ -768,8 +786,9 @@ def replan_optimal(*, scenario: str = SCENARIO, solves: int = 20, cold: int = 3,
     cold_ms, cold_fails = [], 0
     for calls in exits[:cold]:
         ms = 0.0
-        for rec in calls:
-            kw = {k: v for k, v in rec.kwargs.items() if k not in ("warm", "guess")}
+        for rec in _firsts(calls):
+            kw = {k: v for k, v in rec.kwargs.items()
+                  if k not in ("warm", "guess", "fast_only", "fast_path")}
             sol, _ = timed(rec.program.solve, *rec.args, **kw)
             ms += sol.solve_ms
             cold_fails += not sol.success
@@ -785,7 +804,7 @@ def replan_optimal(*, scenario: str = SCENARIO, solves: int = 20, cold: int = 3,
             "warm_cpu_ipopt": Timing(tuple(cpu["ipopt"])).summary(1e3),
             "fast_served": served, "fast_solves": n_solves,
             "fast_share": served / max(1, n_solves), "fast_failures": fast_failures,
-            "programs_per_switch": max(len(c) for c in exits),
+            "programs_per_switch": max(len(_firsts(c)) for c in exits),
             "n_var": exits[0][0].program.n_var}
 
 

@@ -78,7 +78,7 @@ def test_the_moving_region_row_reads_the_commands_timings():
 
 def test_the_excursion_switches_are_read_from_the_solve_records():
     """Per excursion switch (records of ``X...`` programs at one ``t0``, between stable
-    phases' solves), the first solve of each program, in order."""
+    phases' solves), the first solve of each program, in order; or every solve (the ladder)."""
     from types import SimpleNamespace
 
     from planner.nlp import SolveRecord
@@ -90,6 +90,9 @@ def test_the_excursion_switches_are_read_from_the_solve_records():
                for i, (prog, t) in enumerate(flow)]
     switches = suite.excursion_switches(records)
     assert [[r.solution for r in s] for s in switches] == [[1, 3], [5], [7]]
+    ladders = suite.excursion_switches(records, ladder=True)
+    assert [[r.solution for r in s] for s in ladders] == [[1, 2, 3], [5], [7]]
+    assert [r.solution for r in suite._firsts(ladders[0])] == [1, 3]
 
 
 def test_schedule_replay_reads_the_durations_lines_of_a_log():
