@@ -357,20 +357,53 @@ def test_a_union_with_no_certified_choice_says_what_each_tried(monkeypatch):
 
 def test_a_choice_whose_warm_start_took_no_phase_of_the_latest_plan_climbs_cold_first(
         monkeypatch):
-    """On a union, the choice whose first excursion returns elsewhere than the latest plan's
-    has a warm start that is its own solution of an earlier switch, moved: after the fast
-    path, its cold rung comes first. The choice the latest plan splices onto keeps its
-    order."""
+    """On a union, at an excursion switch, the choice whose first excursion returns
+    elsewhere than the latest plan's has a warm start that is its own solution of an earlier
+    switch, moved: after the fast path, its cold rung comes first. The choice the latest plan
+    splices onto keeps its order, and so does every choice at a start at rest (``RXS``),
+    which splices nothing by design."""
     from types import SimpleNamespace
 
-    pol, calls = _fake_ladder(monkeypatch, {(0, 0, 0): "warm", (0, 1, 1): "cold"})
-    for members in ((0, 0, 0), (0, 1, 1)):
-        pol.warm[("RXS", members)] = SimpleNamespace(x=np.zeros(4), lam_g=np.zeros(3))
+    pol, calls = _fake_ladder(monkeypatch, {(0, 0): "warm", (1, 1): "cold",
+                                            (0, 0, 0): "warm", (0, 1, 1): "warm"})
+    for key in (("XS", (0, 0)), ("XS", (1, 1)), ("RXS", (0, 0, 0)), ("RXS", (0, 1, 1))):
+        pol.warm[key] = SimpleNamespace(x=np.zeros(4), lam_g=np.zeros(3))
     pol._last = (SimpleNamespace(members=(0, 0, 0)), None)
     E1, E2 = pol.problem.exit_state()
+    pol._plan("X", 0.0, E1, E2)
+    assert calls == [((0, 0), ["warm", "last point", "cold"]),
+                     ((1, 1), ["fast", "cold", "warm", "last point"])]
+    calls.clear()
     pol._plan("S", 0.0, E1, E2)
     assert calls == [((0, 0, 0), ["warm", "last point", "cold"]),
-                     ((0, 1, 1), ["fast", "cold", "warm", "last point"])]
+                     ((0, 1, 1), ["warm", "last point", "cold"])]
+
+
+def test_the_deep_rungs_start_from_the_first_passs_last_point_else_the_warm_start(
+        monkeypatch):
+    """Where no choice of regions certified in the first pass, each choice's deep rungs
+    climb from that pass's last point (the ladder result's ``warm_start``), else from the
+    choice's own warm start: the ``"neighbour"`` rung reads its features there."""
+    from types import SimpleNamespace
+
+    from planner.nlp import plane_plans
+
+    pol, calls = _fake_ladder(monkeypatch, {(0, 0): None, (1, 1): "neighbour"})
+    fake, starts = plane_plans.climb, []
+
+    def climb(prog, rungs, warm=None, **kw):
+        starts.append((prog.members, warm))
+        return fake(prog, rungs, **kw)
+
+    monkeypatch.setattr(plane_plans, "climb", climb)
+    for members in ((0, 0), (1, 1)):
+        pol.warm[("XS", members)] = SimpleNamespace(x=np.zeros(4), lam_g=np.zeros(3))
+    pol._last = (SimpleNamespace(members=(0, 0, 0)), None)
+    E1, E2 = pol.problem.exit_state()
+    sol, _, _ = pol._plan("X", 0.0, E1, E2)
+    assert sol.members == (1, 1)
+    assert [c[1] for c in calls[2:]] == [DEEP, DEEP]
+    assert starts[2:] == [((0, 0), "a warm start"), ((1, 1), "a warm start")]
 
 
 @pytest.mark.slow   # 2 s: four programs built

@@ -363,7 +363,8 @@ def test_the_best_certified_alternative_feature_is_kept():
                                                  Outcome.CERTIFIED]
 
 
-def test_the_neighbour_rung_solves_on_the_next_feature_of_the_transition_nearest_a_junction():
+def test_the_neighbour_rung_solves_on_the_next_feature_of_the_transition_nearest_a_junction(
+        monkeypatch):
     """The ladder's ``"neighbour"`` rung (:func:`planner.nlp.ladder.climb`) solves from the
     warm start with condition 6 on :meth:`PlaneProgram.neighbour_choice` of its point, fixed;
     it is skipped, with no attempt, where there is no next feature. On mocap-rectangle at 25.9
@@ -372,6 +373,7 @@ def test_the_neighbour_rung_solves_on_the_next_feature_of_the_transition_nearest
     solve on the arc certified in 22 iterations."""
     from types import SimpleNamespace
 
+    from planner.nlp import ladder
     from planner.nlp.ladder import Outcome, climb
     from planner.nlp.program import ProgramSolution
     from planner.scenario import Limits
@@ -412,6 +414,16 @@ def test_the_neighbour_rung_solves_on_the_next_feature_of_the_transition_nearest
     res = climb(Program(None), ["warm", "neighbour"], **common)
     assert seen == [("the spliced start", None)] and not res.found
     assert [a.name for a in res.attempts] == ["warm"]
+    # a plan that fails only on a limit between the samples: the tightened retry keeps the
+    # neighbour's features (without them the solve would read the nearest ones again)
+    seen.clear()
+    failures = iter([SimpleNamespace(passed=False, failures=["limits"]),
+                     SimpleNamespace(passed=True)])
+    monkeypatch.setattr(ladder, "tightened", lambda cert, vm, am: (vm, am))
+    climb(Program({"X0 exit": "arc 1"}), ["warm", "neighbour"],
+          **dict(common, certify=lambda segs, lim: next(failures)))
+    assert seen == [("the spliced start", None), ("the spliced start", {"X0 exit": "arc 1"}),
+                    ("its warm start", {"X0 exit": "arc 1"})]
 
 
 @pytest.mark.slow   # 3 s: a program built

@@ -35,7 +35,8 @@ class Attempt:
     ----------
     name : str
         ``"fast"``, ``"warm"``, ``"last point"``, ``"start"``, ``"cold"``, ``"continuous"``,
-        ``"perturbed"``, ``"tightened"`` or ``"alternative"`` (:func:`best_alternative`).
+        ``"perturbed"``, ``"neighbour"``, ``"tightened"`` or ``"alternative"``
+        (:func:`best_alternative`).
     status : str
         IPOPT's return status (``"Active_Set_Newton"``: the fast path).
     outcome : Outcome
@@ -115,10 +116,11 @@ def climb(program, rungs, *, t0, E1, E2, depth, radial_speed=0.0, vmax=None, ama
         ``"continuous"`` (that guess made continuous, the ``"optimal"`` family's
         :meth:`~planner.nlp.plane.PlaneProgram.continuous`), ``"perturbed"`` (that guess times
         uniform factors in ``[0.8, 1.2]`` from ``rng``), ``"neighbour"`` (the ``"optimal"``
-        family: from ``warm``, else the paper-like guess, with condition 6 on the next
-        feature of the transition nearest a junction however far, fixed:
-        :meth:`~planner.nlp.plane.PlaneProgram.neighbour_choice`; skipped where no
-        transition has one).
+        family: from the latest start, ``warm`` or the last solution a rung before it
+        found, else the paper-like guess, with condition 6 on the next feature of the
+        transition nearest a junction however far, fixed, read off that start moved to
+        ``t0``: :meth:`~planner.nlp.plane.PlaneProgram.neighbour_choice`; skipped where no
+        transition has one; a ``"tightened"`` retry after it keeps its features).
     t0, E1, E2, depth, radial_speed
         The start of the program: time, bound state, the reference's depth and radial speed.
     vmax, amax : float, optional
@@ -139,12 +141,14 @@ def climb(program, rungs, *, t0, E1, E2, depth, radial_speed=0.0, vmax=None, ama
     rungs = list(rungs)
     attempts = []
     vm, am, was_tightened = vmax, amax, False
-    latest = warm
+    latest, fixed = warm, None      # fixed: the features of the rung a "tightened" retries
     while rungs:
         name = rungs.pop(0)
         kw = {}
         if name in ("warm", "tightened"):
             kw["warm"] = latest
+            if name == "tightened" and fixed is not None:
+                kw["features"] = fixed
             if any(a.name == "fast" for a in attempts):
                 kw["fast_path"] = False     # it was tried from there and not taken
         elif name == "fast":
@@ -191,6 +195,7 @@ def climb(program, rungs, *, t0, E1, E2, depth, radial_speed=0.0, vmax=None, ama
             # a peak between the samples: shrink the sampled limits by the excess, retry
             vm, am = shrunk
             was_tightened = True
+            fixed = kw.get("features")
             rungs.insert(0, "tightened")
     return LadderResult(None, [], None, tuple(attempts), latest)
 

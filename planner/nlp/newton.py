@@ -42,8 +42,10 @@ class _SparseLayout:
     compressed-column arrays, for one structure of ``H``, ``JA`` and ``B``: Newton's
     iterations on one active set change the values only, and each then fills ``K`` by one
     sum (``np.bincount``) instead of a sort of its triplets. ``K`` is the matrix scipy's
-    ``coo -> csc`` conversion builds, entry for entry: the entries that share a place are a
-    diagonal of ``H`` and its regularisation, whose sum is exact in either order."""
+    ``coo -> csc`` conversion builds, entry for entry (the same indices and pointers, the same
+    values but the sign of a zero: the sum starts at ``+0.0``, so an entry of ``-0.0`` off
+    the diagonal is ``+0.0`` here): the entries that share a place are a diagonal of ``H``
+    and its regularisation, whose sum is exact in either order."""
 
     def __init__(self, H, JA, B):
         n, nA, nB = H.shape[0], JA.shape[0], B.size

@@ -199,7 +199,8 @@ def _rungs_after(rungs: list, worked: str | None, warm: bool, spliced: bool = Tr
     ``"perturbed"``: the last solution did not serve), that rung comes first, after the fast
     path alone (``"fast"``, where there is a warm start: ``warm``); else ``rungs`` as they
     are. A warm start that took no phase of the latest plan (``spliced`` false: on a union, a
-    choice whose first excursion returns elsewhere than the latest plan's) is the program's
+    choice whose first excursion returns elsewhere than the latest plan's, not at a start at
+    rest, which splices nothing) is the program's
     own solution of an earlier switch, moved: ``"cold"`` comes first then too, after the fast
     path. On two-zones' 30 s missions (seeds 0, 1, 2, 6) that took 6,899, 8,781, 6,905 and
     5,707 iterations against 11,676, 14,886, 14,426 and 13,894, with 1 to 3 solves at an
@@ -354,9 +355,10 @@ class PlanePolicy(Policy):
             rungs = ((["warm"] if same is not None else []) + (["last point"] if warm else [])
                      + ["cold", "continuous", "perturbed", "neighbour"])
             worked = self.certified_by.get((pattern, self.member, members))
+            # (a start at rest splices nothing, by design: its order stays)
             rungs = _rungs_after(rungs, worked, same is not None,
                                  spliced=len(choices) == 1 or same is None
-                                 or prog.splice_length(self._last) > 0)
+                                 or pattern[0] == "R" or prog.splice_length(self._last) > 0)
             rungs, deep = _passes(rungs, worked) if len(choices) > 1 else (rungs, [])
             common = dict(
                 t0=t + hold, E1=E1, E2=E2, depth=self.state, vmax=self.vmax, amax=self.amax,
@@ -367,20 +369,22 @@ class PlanePolicy(Policy):
             res = climb(prog, rungs, warm=warm, rng=np.random.default_rng(len(self.schedule)),
                         **common)
             if not res.found and deep:
-                deeper.append((members, prog, res, deep, common))
+                deeper.append((members, prog, res, deep, common, warm))
                 continue
             best, attempts = self._keep(pattern, members, prog, res, common, best, attempts)
         if best is None:        # no choice of regions certified: the deep rungs, each choice
-            for members, prog, res, deep, common in deeper:
+            for members, prog, res, deep, common, warm in deeper:
+                # from the first pass's last point, else the choice's warm start (the
+                # "neighbour" rung's start; the guesses' rungs do not read it)
                 more = climb(prog, deep, rng=np.random.default_rng(len(self.schedule)),
-                             **common)
+                             warm=res.warm_start or warm, **common)
                 res = LadderResult(more.solution, more.segments, more.certificate,
                                    res.attempts + more.attempts,
                                    more.warm_start or res.warm_start)
                 best, attempts = self._keep(pattern, members, prog, res, common, best,
                                             attempts)
         else:
-            for members, _, res, _, _ in deeper:
+            for members, _, res, _, _, _ in deeper:
                 attempts += list(res.attempts)
                 if res.warm_start is not None:
                     self.warm[(pattern, members)] = res.warm_start
