@@ -229,3 +229,40 @@ def test_the_kkt_matrix_filled_by_its_layout_is_scipys_entry_for_entry(seed):
                      (ours.data, scipys.data)):
             assert np.array_equal(a, b)
         H.data, JA.data = rng.normal(size=H.nnz), rng.normal(size=JA.nnz)
+
+
+def test_newton_asks_no_hessian_on_the_iteration_that_ends_it():
+    """A program that gives its KKT residual and Hessian apart (``PlaneKKT``) is asked the
+    Hessian only where a Newton step is taken: on an equality-constrained QP, Newton's
+    method ends in one step, two residuals and one Hessian (the same point as IPOPT's)."""
+    import casadi as ca
+
+    from planner.nlp.newton import SparseKKT, active_set_newton
+
+    w, p = ca.SX.sym("w", 2), ca.SX.sym("p")
+    nlp = {"x": w, "p": p, "f": ca.sumsqr(w), "g": w[0] + w[1] - p}
+    kkt = SparseKKT(ca.nlpsol("s", "ipopt", nlp, {"ipopt.print_level": 0, "print_time": False}))
+    asked = {"residual": 0, "hessian": 0}
+
+    class Program:
+        lbw, ubw = np.full(2, -np.inf), np.full(2, np.inf)
+        lbg = ubg = np.zeros(1)
+
+        def kkt_residual(self, x, lam, p, A):
+            asked["residual"] += 1
+            return kkt.residual(x, lam, p, A)
+
+        def kkt_hessian(self, x, lam, p):
+            asked["hessian"] += 1
+            return kkt.hessian(x, lam, p)
+
+        def constraints(self, x, p):
+            return kkt.constraints(x, p)
+
+        def newton_parameters(self, p):
+            return np.asarray(p, float)
+
+    x, lam_x, lam_g, g = active_set_newton(Program(), np.array([1.0, 2.0]), np.zeros(2),
+                                           np.array([-2.0]), [3.0])
+    assert np.allclose(x, [1.5, 1.5]) and np.allclose(lam_g, [-3.0]) and abs(g[0]) < 1e-9
+    assert asked == {"residual": 2, "hessian": 1}

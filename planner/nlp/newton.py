@@ -110,10 +110,16 @@ def _newton(program, x, lamA, lamB, A, bA, B, bB, p_dm, tol, max_iter, stall=Fal
     costs)."""
     n, m, nA = x.size, program.lbg.size, A.size
     last, rises, layout = np.inf, 0, None
+    # a program that gives its Hessian apart (SparseKKT) is not asked it where the residual
+    # ends the loop: the converged or stalled iteration
+    apart = hasattr(program, "kkt_hessian")
     for _ in range(max_iter):
         lam = np.zeros(m)
         lam[A] = lamA
-        grad, gv, JA, H = program.kkt_system(x, lam, p_dm, A)
+        if apart:
+            grad, gv, JA = program.kkt_residual(x, lam, p_dm, A)
+        else:
+            grad, gv, JA, H = program.kkt_system(x, lam, p_dm, A)
         r1 = grad.copy()
         r1[B] += lamB
         res = np.concatenate([r1, gv[A] - bA, x[B] - bB])
@@ -124,6 +130,8 @@ def _newton(program, x, lamA, lamB, A, bA, B, bB, p_dm, tol, max_iter, stall=Fal
         if stall and rises >= 2:
             return None
         last = size
+        if apart:
+            H = program.kkt_hessian(x, lam, p_dm)
         if sp.issparse(H) and layout is None:     # one structure on this active set
             layout = _SparseLayout(H.tocoo(), sp.coo_matrix(JA), B)
         step = _kkt_step(H, JA, B, res, layout)
@@ -155,7 +163,9 @@ def active_set_newton(program, x0, lam_x0, lam_g0, p, *, g0=None, tol=1e-7, max_
     ----------
     program : ExcursionProgram
         Gives the bounds (``lbw, ubw, lbg, ubg``), :meth:`~ExcursionProgram.kkt_system` and
-        :meth:`~ExcursionProgram.constraints`.
+        :meth:`~ExcursionProgram.constraints`; or, instead of ``kkt_system``,
+        ``kkt_residual(x, lam, p, A)`` and ``kkt_hessian(x, lam, p)`` (its parts, the Hessian
+        asked only where a step is taken: :class:`planner.nlp.plane_newton.PlaneKKT`).
     x0, lam_x0, lam_g0 : arrays
         The previous solution and its multipliers (IPOPT's: positive at upper bounds).
     p : array
@@ -262,21 +272,30 @@ class SparseKKT:
 
     def system(self, x, lam, p, A):
         """``(gradient of the Lagrangian, constraints, Jacobian rows A, Hessian of the
-        Lagrangian)`` at ``x`` with the multipliers ``lam``."""
+        Lagrangian)`` at ``x`` with the multipliers ``lam``: :meth:`residual`, then
+        :meth:`hessian`."""
+        return (*self.residual(x, lam, p, A), self.hessian(x, lam, p))
+
+    def residual(self, x, lam, p, A):
+        """``(gradient of the Lagrangian, constraints, Jacobian rows A)`` at ``x`` with the
+        multipliers ``lam``: what Newton's residual and step ask but the Hessian."""
         g, J = self._jac(x, p)
         # the gradient of the Lagrangian: the objective's, plus J' lam
         grad = self._grad(x, p)[1] + np.bincount(self._J[1], J * lam[self._J[0]],
                                                  minlength=self.n)
-        (h,) = self._hess(x, p, 1.0, lam)
         A = np.asarray(A, int)
         where = np.full(self.m, -1)
         where[A] = np.arange(A.size)
         row = where[self._J[0]]
         keep = row >= 0
         JA = sp.coo_matrix((J[keep], (row[keep], self._J[1][keep])), shape=(A.size, self.n))
+        return grad, g, JA
+
+    def hessian(self, x, lam, p):
+        """The Hessian of the Lagrangian ``f + lam' G`` at ``x``, whole and symmetric."""
+        (h,) = self._hess(x, p, 1.0, lam)
         r, c, off = self._H
-        H = sp.coo_matrix((np.concatenate([h, h[off]]), (r, c)), shape=(self.n, self.n))
-        return grad, g, JA, H
+        return sp.coo_matrix((np.concatenate([h, h[off]]), (r, c)), shape=(self.n, self.n))
 
     def constraints(self, x, p) -> np.ndarray:
         """The constraint values at ``x``."""

@@ -40,7 +40,8 @@ to 21 rows), 4 served 7, 8 the same 7. More changes are left to IPOPT."""
 
 class PlaneKKT:
     """What :func:`~planner.nlp.newton.active_set_newton` asks of a program, for a
-    :class:`~planner.nlp.plane.PlaneProgram`: its bounds, its KKT system and constraint
+    :class:`~planner.nlp.plane.PlaneProgram`: its bounds, its KKT system (its residual's
+    parts and its Hessian apart too: Newton's last iteration asks no Hessian) and constraint
     values (:class:`~planner.nlp.newton.SparseKKT` of its warm solver's functions)."""
 
     def __init__(self, prog):
@@ -49,6 +50,12 @@ class PlaneKKT:
 
     def kkt_system(self, x, lam, p, A):
         return self.kkt.system(x, lam, p, A)
+
+    def kkt_residual(self, x, lam, p, A):
+        return self.kkt.residual(x, lam, p, A)
+
+    def kkt_hessian(self, x, lam, p):
+        return self.kkt.hessian(x, lam, p)
 
     def constraints(self, x, p) -> np.ndarray:
         return self.kkt.constraints(x, p)
