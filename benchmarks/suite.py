@@ -687,9 +687,8 @@ def excursion_switches(records, ladder: bool = False) -> list:
         if rec.args[0] != t_switch:
             t_switch = rec.args[0]
             switches.append([])
-        if ladder or all(r.program is not rec.program for r in switches[-1]):
-            switches[-1].append(rec)
-    return switches
+        switches[-1].append(rec)
+    return switches if ladder else [_firsts(calls) for calls in switches]
 
 
 def _firsts(calls) -> list:

@@ -1,13 +1,15 @@
-"""The checks of a convex polygon's vertices (simple, convex, turning at every vertex) and the
-largest corner radius its edges hold."""
+"""The checks of a convex polygon's vertices (simple, convex, turning at every vertex), the
+largest corner radius its edges hold, and the Chebyshev centre of its half-planes."""
 
 from __future__ import annotations
+
+import itertools
 
 import numpy as np
 
 from .checks import dot
 
-__all__ = ["check_polygon", "max_corner_radius"]
+__all__ = ["check_polygon", "max_corner_radius", "chebyshev_centre"]
 
 
 def _segments_meet(p1, p2, q1, q2, tol, eps):
@@ -68,3 +70,29 @@ def max_corner_radius(V):
     Tp = np.roll(T, 1, axis=0)
     tan_half = (Tp[:, 0] * T[:, 1] - Tp[:, 1] * T[:, 0]) / (1.0 + dot(Tp, T))
     return float(np.min(L / (tan_half + np.roll(tan_half, -1))))
+
+
+def chebyshev_centre(A, b):
+    """Exact Chebyshev centre of ``{x : A x <= b}`` (rows of ``A`` unit): ``(centre, radius)``.
+
+    The optimum of ``max r s.t. A x + r <= b`` is a vertex of the LP: three active constraints.
+    Up to 40 edges all triples are solved exactly; beyond, scipy's LP picks the candidates
+    (the 8 tightest constraints at its solution), which are then solved exactly.
+    """
+    k = len(b)
+    idx = np.arange(k)
+    if k > 40:
+        from scipy.optimize import linprog
+        res = linprog(np.r_[0.0, 0.0, -1.0], A_ub=np.c_[A, np.ones(k)], b_ub=b,
+                      bounds=[(None, None)] * 3, method="highs")
+        slack = b - A @ res.x[:2] - res.x[2]
+        idx = np.argsort(slack)[:8]
+    tri = np.array(list(itertools.combinations(idx, 3)))
+    M = np.concatenate([A[tri], np.ones(tri.shape + (1,))], axis=-1)
+    ok = np.abs(np.linalg.det(M)) > 1e-12
+    sol = np.linalg.solve(M[ok], b[tri[ok]][..., None])[..., 0]
+    scale = max(1.0, float(np.max(np.abs(b))))
+    feas = np.all(sol[:, :2] @ A.T + sol[:, 2:3] <= b + 1e-10 * scale, axis=1)
+    sol = sol[feas]
+    best = sol[np.argmax(sol[:, 2])]
+    return best[:2].copy(), float(best[2])

@@ -12,7 +12,7 @@ import numpy as np
 
 from .boundary_frame import BoundaryFrame, is_symbolic, radial_unit, select_frames, smooth_frame
 from .checks import dot, finite, pair, positive, set_fields
-from .polygons import check_polygon, max_corner_radius
+from .polygons import chebyshev_centre, check_polygon, max_corner_radius
 
 __all__ = ["BoundaryFrame", "Disk", "Ellipse", "Rectangle", "Polygon", "Union", "REGION_KINDS",
            "is_symbolic"]
@@ -523,32 +523,6 @@ class Ellipse(_Convex):
 # rounded convex polygons
 
 
-def _chebyshev(A, b):
-    """Exact Chebyshev centre of ``{x : A x <= b}`` (rows of ``A`` unit): ``(centre, radius)``.
-
-    The optimum of ``max r s.t. A x + r <= b`` is a vertex of the LP: three active constraints.
-    Up to 40 edges all triples are solved exactly; beyond, scipy's LP picks the candidates
-    (the 8 tightest constraints at its solution), which are then solved exactly.
-    """
-    k = len(b)
-    idx = np.arange(k)
-    if k > 40:
-        from scipy.optimize import linprog
-        res = linprog(np.r_[0.0, 0.0, -1.0], A_ub=np.c_[A, np.ones(k)], b_ub=b,
-                      bounds=[(None, None)] * 3, method="highs")
-        slack = b - A @ res.x[:2] - res.x[2]
-        idx = np.argsort(slack)[:8]
-    tri = np.array(list(itertools.combinations(idx, 3)))
-    M = np.concatenate([A[tri], np.ones(tri.shape + (1,))], axis=-1)
-    ok = np.abs(np.linalg.det(M)) > 1e-12
-    sol = np.linalg.solve(M[ok], b[tri[ok]][..., None])[..., 0]
-    scale = max(1.0, float(np.max(np.abs(b))))
-    feas = np.all(sol[:, :2] @ A.T + sol[:, 2:3] <= b + 1e-10 * scale, axis=1)
-    sol = sol[feas]
-    best = sol[np.argmax(sol[:, 2])]
-    return best[:2].copy(), float(best[2])
-
-
 def cosine_range(speed, psi, a, b):
     """The least and the largest ``speed cos(theta - psi)`` over ``theta`` in ``[a, b]``
     (``b - a`` in ``[0, 2 pi]``): at an end of the interval, or ``speed`` (``-speed``) where
@@ -597,7 +571,7 @@ class _RoundedPolygon(_Convex):
         W = V + rho * (tan_half[:, None] * T - A)                         # arc centres
         Lin = np.maximum(0.0, L - rho * (tan_half + np.roll(tan_half, -1)))
         b = dot(A, V)
-        c, r = _chebyshev(A, b)
+        c, r = chebyshev_centre(A, b)
         set_fields(self, _V=V, _A=A, _T=T, _W=W, _Lin=Lin, _bin=b - rho, _rho=float(rho),
              _cheb=(c, r), _edges=tuple(zip(*(x.tolist() for x in (
                  A[:, 0], A[:, 1], b - rho, W[:, 0], W[:, 1], T[:, 0], T[:, 1], Lin)))))

@@ -751,3 +751,23 @@ def test_a_union_of_one_member_has_its_members_normal_speed_range():
         got, want = normal_speed_range(Union((m,)), p, v, r), normal_speed_range(m, p, v, r)
         assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1])
         assert np.isfinite(got[0]).sum() > 5
+
+
+@pytest.mark.parametrize("sides", [3, 4, 64])
+def test_the_chebyshev_centre_of_a_polygon_is_its_incircle(sides):
+    """:func:`planner.polygons.chebyshev_centre` against closed forms: a regular polygon's
+    centre and apothem (64 sides: the LP picks the candidates), and a 3-4-5 right triangle's
+    incircle (centre (1, 1), radius 1)."""
+    from planner.polygons import chebyshev_centre
+
+    if sides == 3:
+        A = np.array([[0.0, -1.0], [-1.0, 0.0], [3.0, 4.0]]) / np.array([[1.0], [1.0], [5.0]])
+        b = np.array([0.0, 0.0, 12.0 / 5.0])
+        centre, radius = (1.0, 1.0), 1.0
+    else:
+        th = 2 * np.pi * np.arange(sides) / sides
+        A = np.column_stack([np.cos(th), np.sin(th)])
+        b = 2.0 + A @ np.array([0.3, -0.7])
+        centre, radius = (0.3, -0.7), 2.0
+    c, r = chebyshev_centre(A, b)
+    assert np.allclose(c, centre, atol=1e-9) and abs(r - radius) < 1e-9
