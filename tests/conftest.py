@@ -64,11 +64,12 @@ def _no_progress_lines(monkeypatch):
 
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture
 def dask_scheduler(tmp_path_factory):
     """``(address, worker pid)`` of a ``dask scheduler`` on 127.0.0.1 with ``dask worker
-    --nworkers 2 --nthreads 1``, started as their own processes for the tests that ask for it,
-    and stopped after them (also when they fail)."""
+    --nworkers 2 --nthreads 1``, started as their own processes for the test that asks for it,
+    and stopped after it (also when it fails): an idle cluster's heartbeats would take CPU
+    from the rest of the suite until its end (two tests ask for one, in two modules)."""
     from sim.distributed import spawn_cluster
 
     with spawn_cluster(2, folder=tmp_path_factory.mktemp("dask")) as cluster:
