@@ -508,11 +508,13 @@ def _codegen(sc, options, directory: Path) -> int:
 
 def _table(sc, cmp) -> str:
     """The summary printed on stdout."""
+    from .report import beyond_limits
+
     rep = cmp.report()
     names = list(rep["designs"])
     rows = ["on_path_share", "tracked_share", "certified_tracked_share", "avg_max_dwell_s",
             "avg_min_dwell_s", "out_in_ratio", "crossings_per_cycle", "max_V", "violations",
-            "fallbacks", "solve_ms_median", "solve_ms_p95"]
+            "fallbacks", "peak_speed", "peak_accel", "solve_ms_median", "solve_ms_p95"]
     lines = [f"{sc.name}: {len(cmp.seeds)} runs, disturbance {cmp.disturbance}, tolerance "
              f"{sc.design.tolerance:g} m, objective {sc.design.objective}"
              + (f" ({sc.design.error_model} error model)" if sc.design.objective == "tracked"
@@ -531,6 +533,12 @@ def _table(sc, cmp) -> str:
     if rep.get("nlp_over_smootherstep_on_path"):
         lines.append(f"nlp / smootherstep on-path share: "
                      f"{rep['nlp_over_smootherstep_on_path']:.3f}")
+    for n in names:     # a design beyond the scenario's limits: its shares are not comparable
+        beyond = beyond_limits(rep["designs"][n]["peak_speed"], rep["designs"][n]["peak_accel"],
+                               sc.limits)
+        if beyond:
+            lines.append(f"{n} flew beyond the scenario's limits in closed loop ({beyond}): "
+                         f"its shares are not comparable with a design's within them")
     for name, off in rep["offline"].items():
         instead = (f" (the {off['replaced_by']} design's plan in place of the NLP's, which "
                    f"failed: see report.json)" if "replaced_by" in off else "")

@@ -37,6 +37,7 @@ LOGGED_RUNS = 20
 logs only the first ``LOGGED_RUNS`` runs."""
 
 __all__ = ["Comparison", "compare", "fair_limits", "like_for_like_limits", "LIMIT_SEEDS",
+           "beyond_limits",
            "write_outputs", "write_files", "reference_csv", "PlanMargins", "plan_margins",
            "thin_margins", "THIN_DEPTH_M", "THIN_VM_SHARE"]
 
@@ -163,6 +164,32 @@ def fair_limits(problem, smootherstep_figures: RunFigures | None) -> Limits:
         speed = speed if speed is not None else smootherstep_figures.peak_speed
         accel = accel if accel is not None else smootherstep_figures.peak_accel
     return Limits(speed, accel)
+
+
+def beyond_limits(peak_speed: float, peak_accel: float, limits: Limits,
+                  rtol: float = 1e-6) -> str | None:
+    """Where a closed loop's peaks exceed the scenario's limits, in words; ``None`` where they
+    keep to them (or the scenario sets none).
+
+    The paper's design has no limits: on a scenario that sets them it may fly beyond them,
+    and its on-path share is then not comparable with the NLP's, which keeps to them. A peak
+    above a limit by more than ``rtol`` (relative) counts.
+
+    Examples
+    --------
+    >>> beyond_limits(6.366, 30.83, Limits(speed=2.0, accel=10.0))
+    'peak speed 6.366 m/s > 2 m/s, peak acceleration 30.83 m/s^2 > 10 m/s^2'
+    >>> beyond_limits(2.0 + 1e-12, 9.95, Limits(speed=2.0, accel=10.0)) is None
+    True
+    >>> beyond_limits(6.366, 30.83, Limits()) is None
+    True
+    """
+    words = [f"peak {name} {peak:.4g} {unit} > {limit:g} {unit}"
+             for name, peak, limit, unit in (("speed", peak_speed, limits.speed, "m/s"),
+                                             ("acceleration", peak_accel, limits.accel,
+                                              "m/s^2"))
+             if limit is not None and peak > limit * (1.0 + rtol)]
+    return ", ".join(words) or None
 
 
 @functools.lru_cache(maxsize=32)

@@ -126,3 +126,22 @@ def test_the_command_runs_one_blas_thread_unless_the_user_chose(monkeypatch, cap
     assert main(["--version"]) == 0
     assert os.environ["OPENBLAS_NUM_THREADS"] == "1" and os.environ["MKL_NUM_THREADS"] == "1"
     assert os.environ["OMP_NUM_THREADS"] == "3"
+
+
+def test_a_design_beyond_the_scenarios_limits_is_named_in_the_table(tmp_path):
+    # the paper's design has no limits: on paper-simulation it peaks at about 3 m/s and
+    # 30 m/s^2 (its like-for-like limits), beyond these; without limits no line
+    (tmp_path / "slow.toml").write_text("[limits]\nspeed = 2.0\naccel = 10.0\n")
+    r = run(tmp_path / "slow.toml", "--design", "smootherstep", "--runs", "1", "--duration",
+            "2", "--no-figures")
+    assert r.returncode == 0, r.stderr
+    rows = {ln.split()[0]: ln.split()[1:] for ln in r.stdout.splitlines() if ln.strip()}
+    speed, accel = float(rows["peak_speed"][0]), float(rows["peak_accel"][0])
+    assert speed > 2.0 and accel > 10.0
+    line, = [ln for ln in r.stdout.splitlines() if "beyond" in ln]
+    assert line == (f"smootherstep flew beyond the scenario's limits in closed loop (peak speed "
+                    f"{speed:.4g} m/s > 2 m/s, peak acceleration {accel:.4g} m/s^2 > 10 m/s^2): "
+                    f"its shares are not comparable with a design's within them")
+    plain = run("--design", "smootherstep", "--runs", "1", "--duration", "2", "--no-figures")
+    assert plain.returncode == 0 and "beyond" not in plain.stdout
+    assert float(plain.stdout.split("peak_speed")[1].split()[0]) == pytest.approx(speed)

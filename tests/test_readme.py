@@ -13,7 +13,7 @@ USAGE = ROOT / "docs" / "usage.md"
 
 
 TESTED = {
-    README: ("my-ellipse",),
+    README: ("my-ellipse", "my-triangle"),
     USAGE: ("dwellplan.plan(", "planner.plan(", "record_solves", "sweep(", "[grid]"),
     ROOT / "docs" / "own_dynamics.md": ('drift = "expression"', "System("),
     ROOT / "docs" / "own-lab.md": ("[region]", "dwellplan.load_scenario("),
@@ -51,7 +51,7 @@ def test_readme_geometry_file_loads_with_a_cushion_fitted_to_it(tmp_path):
     (paper-simulation's 0.9 m does not fit), and its command names the file."""
     from planner import load_scenario
 
-    text, = _blocks("toml")
+    text, = [b for b in _blocks("toml") if "my-ellipse" in b]
     (tmp_path / "my-ellipse.toml").write_text(text)
     sc = load_scenario(tmp_path / "my-ellipse.toml")
     assert sc.name == "my-ellipse" and sc.region.kind == "ellipse"
@@ -65,6 +65,22 @@ def test_readme_geometry_file_loads_with_a_cushion_fitted_to_it(tmp_path):
 
     assert as_problem(sc).default_transitions == "optimal"
     assert "the flag is still needed" not in README.read_text()
+
+
+def test_readme_triangle_file_with_limits_names_the_paper_design_beyond_them(tmp_path):
+    """The "limits change the comparison" file: its command names the file, and the paper's
+    design (no limits) flies beyond them, which the table says (a shorter run, one design)."""
+    from command import optimize
+
+    text, = [b for b in _blocks("toml") if "my-triangle" in b]
+    (tmp_path / "tri.toml").write_text(text)
+    assert "`optimize tri.toml --runs 1 --duration 15 --no-figures` exits 0" in README.read_text()
+    r = optimize(tmp_path / "tri.toml", "--design", "smootherstep", "--runs", "1",
+                 "--duration", "6", "--no-figures")
+    assert r.returncode == 0, r.stderr
+    line, = [ln for ln in r.stdout.splitlines() if "beyond" in ln]
+    assert line.startswith("smootherstep flew beyond the scenario's limits in closed loop "
+                           "(peak speed ") and "> 2 m/s, peak acceleration " in line
 
 
 def test_every_python_and_toml_block_of_the_docs_is_run_by_a_test():
