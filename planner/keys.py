@@ -248,9 +248,12 @@ KEYS = {
     },
     "limits": {
         "speed": KeyInfo("m/s", "> the path's own peak speed, or unset", BOTH,
-                         "Limit on the reference's speed (certificate condition 4)."),
+                         "Limit on the reference's speed (certificate condition 4): the NLP "
+                         "plans within it; the smootherstep design has no limits (its "
+                         "certificate checks them, and `optimize` says when its closed loop "
+                         "flew beyond them)."),
         "accel": KeyInfo("m/s^2", "> the path's own peak acceleration, or unset", BOTH,
-                         "Limit on the reference's acceleration (condition 4)."),
+                         "Limit on the reference's acceleration (condition 4), as `speed`."),
     },
     "design": {
         "partition": KeyInfo("", "3 weights summing to 1; `p1, p3 > 0`, `p2 >= 0`", PAPER,
