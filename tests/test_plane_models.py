@@ -226,6 +226,47 @@ def test_a_polygon_arc_feature_range_contains_the_normals_within_the_reach():
     assert checked > 30
 
 
+ELLIPSE_RANGE_MISSES = ("the ellipse's model takes the turn of the normals within the reach "
+                        "from the curvature at the sample's radial projection: off a circle "
+                        "it misses boundary points' normal speeds (README's ellipse's shape: 57 "
+                        "of 249 samples, by up to 1.3 m/s); the certificate, exact, rejects "
+                        "the plans where it matters (a user's 2 x 0.5 m ellipse: condition 6 "
+                        "at the receding horizon's SXS from 4.43 s)")
+
+
+@pytest.mark.parametrize("region", [
+    pytest.param(ELLIPSES[0], marks=pytest.mark.xfail(strict=True, reason=ELLIPSE_RANGE_MISSES)),
+    pytest.param(ELLIPSES[1], marks=pytest.mark.xfail(strict=True, reason=ELLIPSE_RANGE_MISSES)),
+    pytest.param(Ellipse((0.0, 0.0), (2.0, 0.5), 0.3),
+                 marks=pytest.mark.xfail(strict=True, reason=ELLIPSE_RANGE_MISSES)),
+    ELLIPSES[2]])
+def test_an_ellipse_crossing_range_contains_the_normals_within_the_reach(region):
+    """As the polygon's arc above: every boundary point within the reach of a sample near the
+    boundary has its normal's speed inside the model's range. Holds on a circle; off it, not
+    yet (strict: a fix makes these fail until the marks go)."""
+    m = EllipseModel(region)
+    B = region.boundary_points(4000)
+    normals = -region.inward_normal(B)
+    rng = np.random.default_rng(7)
+    misses = checked = 0
+    worst = 0.0
+    for _ in range(300):
+        p = B[rng.integers(len(B))] + rng.normal(0.0, 0.15, 2)
+        v = rng.normal(size=2) * 2
+        reach = rng.uniform(0.02, 0.6)
+        near = np.hypot(*(B - p).T) <= reach
+        if not near.any():
+            continue
+        _, lo, hi = (float(x) for x in m.crossing(ca.DM(p), ca.DM(v), reach, None))
+        speeds = normals[near] @ v
+        miss = max(lo - speeds.min(), speeds.max() - hi)
+        misses += bool(miss > 1e-9)
+        worst = max(worst, miss)
+        checked += 1
+    assert checked > 200 and misses == 0, (f"{misses} of {checked} samples have a normal speed "
+                                           f"outside the range, by up to {worst:.3g} m/s")
+
+
 @pytest.mark.parametrize("name", ["mocap-rectangle",
                                   # the same lifted rows in the body frame (2 s): full tier
                                   pytest.param("convoy", marks=pytest.mark.slow)])
