@@ -67,6 +67,7 @@ def test_readme_geometry_file_loads_with_a_cushion_fitted_to_it(tmp_path):
     assert "the flag is still needed" not in README.read_text()
 
 
+@pytest.mark.slow   # the command on the README's file (3.5 s); tests/test_cli.py's check is quick
 def test_readme_triangle_file_with_limits_names_the_paper_design_beyond_them(tmp_path):
     """The "limits change the comparison" file: its command names the file, and the paper's
     design (no limits) flies beyond them, which the table says (a shorter run, one design)."""
