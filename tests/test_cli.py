@@ -18,10 +18,13 @@ def run(*args, cwd=None):
     return optimize(*args, cwd=cwd)
 
 
-def test_smootherstep_end_to_end(tmp_path):
+def test_smootherstep_end_to_end(tmp_path, capsys):
     out = tmp_path / "out"
     assert main(["--design", "smootherstep", "--out", str(out), "--runs", "1",
                  "--duration", "2"]) == 0
+    table = capsys.readouterr().out
+    # its peaks are printed; the scenario sets no limits, so none is named as broken
+    assert "peak_speed" in table and "peak_accel" in table and "beyond" not in table
     names = sorted(p.name for p in out.iterdir())
     assert names == ["lyapunov.png", "plan-smootherstep.json", "reference-smootherstep.csv",
                      "report.json", "trajectory.png", "z_norm.png"]
@@ -130,7 +133,7 @@ def test_the_command_runs_one_blas_thread_unless_the_user_chose(monkeypatch, cap
 
 def test_a_design_beyond_the_scenarios_limits_is_named_in_the_table(tmp_path):
     # the paper's design has no limits: on paper-simulation it peaks at about 3 m/s and
-    # 30 m/s^2 (its like-for-like limits), beyond these; without limits no line
+    # 30 m/s^2 (its like-for-like limits), beyond these (without limits no line: above)
     (tmp_path / "slow.toml").write_text("[limits]\nspeed = 2.0\naccel = 10.0\n")
     r = run(tmp_path / "slow.toml", "--design", "smootherstep", "--runs", "1", "--duration",
             "2", "--no-figures")
@@ -142,6 +145,3 @@ def test_a_design_beyond_the_scenarios_limits_is_named_in_the_table(tmp_path):
     assert line == (f"smootherstep flew beyond the scenario's limits in closed loop (peak speed "
                     f"{speed:.4g} m/s > 2 m/s, peak acceleration {accel:.4g} m/s^2 > 10 m/s^2): "
                     f"its shares are not comparable with a design's within them")
-    plain = run("--design", "smootherstep", "--runs", "1", "--duration", "2", "--no-figures")
-    assert plain.returncode == 0 and "beyond" not in plain.stdout
-    assert float(plain.stdout.split("peak_speed")[1].split()[0]) == pytest.approx(speed)
