@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from planner.certificate import phase_intervals
+from planner.certificate import LIMIT_RTOL, phase_intervals
 from planner.nlp import NlpOptions
 from planner.plan import DESIGNS, Plan, PlaybackPolicy, plan, playback_duration
 from planner.plotting import figure_png, new_figure
@@ -167,13 +167,13 @@ def fair_limits(problem, smootherstep_figures: RunFigures | None) -> Limits:
 
 
 def beyond_limits(peak_speed: float, peak_accel: float, limits: Limits,
-                  rtol: float = 1e-6) -> str | None:
+                  rtol: float = LIMIT_RTOL) -> str | None:
     """Where a closed loop's peaks exceed the scenario's limits, in words; ``None`` where they
     keep to them (or the scenario sets none).
 
     The paper's design has no limits: on a scenario that sets them it may fly beyond them,
     and its on-path share is then not comparable with the NLP's, which keeps to them. A peak
-    above a limit by more than ``rtol`` (relative) counts.
+    above a limit by more than ``rtol`` (relative) counts, as in the certificate's condition 4.
 
     Examples
     --------

@@ -20,7 +20,13 @@ from .problem import as_problem
 from .reference import PHASES, Reference
 
 __all__ = ["Certificate", "Condition", "Cause", "Failure", "Margins", "certify",
-           "crossing_rates", "phase_intervals", "propagate_e2", "propagate_e2_loop"]
+           "crossing_rates", "phase_intervals", "propagate_e2", "propagate_e2_loop",
+           "LIMIT_RTOL"]
+
+LIMIT_RTOL = 1e-6
+"""A peak speed or acceleration above its limit by more than this (relative) breaks it
+(condition 4; ``optimize``'s table uses the same rule for a closed loop's peaks)."""
+
 
 class Condition(IntEnum):
     """The six conditions of a certified plan (docs/DESIGN.md, section 4).
@@ -488,7 +494,7 @@ def certify(reference: Reference, problem, E1_0: float, E2_0: float, *,
                                    ("accel", Cause.ACCEL, peak_a, limits.accel)):
         if lim is not None:
             m[name] = lim - peak
-            if peak > lim * (1 + 1e-6):
+            if peak > lim * (1 + LIMIT_RTOL):
                 failures.append(Failure(Condition.LIMITS, cause, math.inf,
                                         f"condition 4: peak {name} {peak:.4g} exceeds the limit "
                                         f"{lim:g}"))
