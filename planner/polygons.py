@@ -1,5 +1,6 @@
-"""The checks of a convex polygon's vertices (simple, convex, turning at every vertex), the
-largest corner radius its edges hold, and the Chebyshev centre of its half-planes."""
+"""The checks of a convex polygon's vertices (simple, convex, turning at every vertex), its
+corners' tangent lengths, the largest corner radius its edges hold, and the Chebyshev centre
+of its half-planes."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ import numpy as np
 
 from .checks import dot
 
-__all__ = ["check_polygon", "max_corner_radius", "chebyshev_centre"]
+__all__ = ["check_polygon", "corner_tangents", "max_corner_radius", "chebyshev_centre"]
 
 
 def _segments_meet(p1, p2, q1, q2, tol, eps):
@@ -62,14 +63,29 @@ def check_polygon(V, name="vertices"):
     return V if area > 0 else V[::-1].copy()
 
 
+def corner_tangents(V):
+    """``tan(phi_i / 2)`` per vertex, ``phi_i`` the turn between edges ``i - 1`` and ``i``
+    (``V`` counter-clockwise): an arc of radius ``r`` at vertex ``i`` touches both edges
+    ``r tan(phi_i / 2)`` from it, and its centre is ``r / cos(phi_i / 2)`` inside.
+
+    Examples
+    --------
+    >>> corner_tangents(np.array([(0.0, 0.0), (2.0, 0.0), (2.0, 1.0), (0.0, 1.0)])).round(12)
+    array([1., 1., 1., 1.])
+    >>> round(float(corner_tangents(np.array([(0.0, 0.0), (1.0, 0.0), (0.5, 0.8)]))[2]), 6)
+    1.6
+    """
+    E = np.roll(V, -1, axis=0) - V
+    T = E / np.sqrt(dot(E, E))[:, None]
+    Tp = np.roll(T, 1, axis=0)
+    return (Tp[:, 0] * T[:, 1] - Tp[:, 1] * T[:, 0]) / (1.0 + dot(Tp, T))
+
+
 def max_corner_radius(V):
     """Largest corner radius whose arcs fit on every edge (``V`` counter-clockwise)."""
     E = np.roll(V, -1, axis=0) - V
-    L = np.sqrt(dot(E, E))
-    T = E / L[:, None]
-    Tp = np.roll(T, 1, axis=0)
-    tan_half = (Tp[:, 0] * T[:, 1] - Tp[:, 1] * T[:, 0]) / (1.0 + dot(Tp, T))
-    return float(np.min(L / (tan_half + np.roll(tan_half, -1))))
+    tan_half = corner_tangents(V)
+    return float(np.min(np.sqrt(dot(E, E)) / (tan_half + np.roll(tan_half, -1))))
 
 
 def chebyshev_centre(A, b):

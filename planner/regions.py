@@ -12,7 +12,7 @@ import numpy as np
 
 from .boundary_frame import BoundaryFrame, is_symbolic, radial_unit, select_frames, smooth_frame
 from .checks import dot, finite, pair, positive, set_fields
-from .polygons import chebyshev_centre, check_polygon, max_corner_radius
+from .polygons import chebyshev_centre, check_polygon, corner_tangents, max_corner_radius
 
 __all__ = ["BoundaryFrame", "Disk", "Ellipse", "Rectangle", "Polygon", "Union", "REGION_KINDS",
            "is_symbolic"]
@@ -566,8 +566,7 @@ class _RoundedPolygon(_Convex):
         L = np.sqrt(dot(E, E))
         T = E / L[:, None]
         A = np.stack([T[:, 1], -T[:, 0]], axis=-1)                       # outward normals
-        Tp = np.roll(T, 1, axis=0)                                        # previous edge
-        tan_half = (Tp[:, 0] * T[:, 1] - Tp[:, 1] * T[:, 0]) / (1.0 + dot(Tp, T))
+        tan_half = corner_tangents(V)
         W = V + rho * (tan_half[:, None] * T - A)                         # arc centres
         Lin = np.maximum(0.0, L - rho * (tan_half + np.roll(tan_half, -1)))
         b = dot(A, V)
