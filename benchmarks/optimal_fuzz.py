@@ -63,8 +63,10 @@ def _polygon(rng, c, size):
             "corner_radius": float(rng.uniform(0.0, 1.0) * min(0.5 * inr, 0.95 * fit))}
 
 
-def geometry(seed: int) -> dict:
-    """One valid-looking scenario (a dict for :func:`fit_defaults`) from ``seed``."""
+def geometry(seed: int, sharp: bool = False) -> dict:
+    """One valid-looking scenario (a dict for :func:`fit_defaults`) from ``seed``; with
+    ``sharp`` its rectangles' and polygons' corners sharp (``corner_radius = 0``, as a file
+    without the key makes them)."""
     rng = np.random.default_rng(seed)
     kinds = ["ellipse", "rectangle", "polygon", "two"]
     kind = kinds[seed % len(kinds)]
@@ -102,6 +104,10 @@ def geometry(seed: int) -> dict:
             regions[0]["motion"] = {"kind": "linear",
                                     "velocity": [float(rng.uniform(-0.2, 0.2)), 0.0]}
             path.update(frame="region", others="heading")
+    if sharp:
+        for r in regions:
+            if r["kind"] in ("rectangle", "polygon"):
+                r["corner_radius"] = 0.0
     data = {"name": f"fuzz-{seed}", "path": path}
     if seed % 2:            # the vehicle at the region's centre, the estimate 0.1 m off
         start = regions[0].get("center") or np.mean(regions[0]["vertices"], axis=0).tolist()
@@ -114,11 +120,11 @@ def geometry(seed: int) -> dict:
     return data
 
 
-def scenario(seed: int):
+def scenario(seed: int, sharp: bool = False):
     """The seed's scenario (paper-simulation's vehicle and bounds), or ``None`` where the
     scenario's checks refuse the draw."""
     try:
-        return fit_defaults(geometry(seed), BUILTIN_SCENARIOS["paper-simulation"]())
+        return fit_defaults(geometry(seed, sharp), BUILTIN_SCENARIOS["paper-simulation"]())
     except ScenarioError:
         return None
 
@@ -259,6 +265,64 @@ def offline_outcome(seed: int, cycles: int) -> OfflineOutcome:
                           tuple(str(a) for a in off.attempts))
 
 
+@dataclass(frozen=True)
+class PlanOutcome:
+    """The seed's one-cycle plan from the initial errors (``outcome``'s first step) and its
+    solves.
+
+    Attributes
+    ----------
+    kind : str
+        ``"certified"``, ``"infeasible"`` (a typed error naming its numbers), ``"failed"`` or
+        ``"invalid"``.
+    share : float
+        Its planned on-path share (``nan`` without a plan).
+    iterations, at_limit, solves : int
+        IPOPT iterations over every rung, the solves that ended at the iteration limit, the
+        solves.
+    """
+
+    kind: str
+    share: float = math.nan
+    iterations: int = 0
+    at_limit: int = 0
+    solves: int = 0
+
+    def __str__(self) -> str:
+        return (f"{self.kind} share {self.share:.4f}, {self.iterations} iterations in "
+                f"{self.solves} solves, {self.at_limit} at the iteration limit")
+
+
+def plan_outcome(seed: int, sharp: bool = False) -> PlanOutcome:
+    """``planner.plan(sc, design="nlp", cycles=1)`` of the seed's geometry (``sharp``: its
+    polygons' corners sharp), its solves recorded.
+
+    Examples
+    --------
+    >>> plan_outcome(9).kind
+    'certified'
+    """
+    from planner.nlp import record_solves
+
+    sc = scenario(seed, sharp)
+    if sc is None:
+        return PlanOutcome("invalid")
+    kind, share = "failed", math.nan
+    with record_solves() as rec, warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            p = planner.plan(sc, design="nlp", cycles=1, vmax=VMAX, amax=AMAX,
+                             on_failure="error")
+            kind = "certified" if p.certificate.passed else "failed"
+            share = p.on_path_share
+        except PlanningError as exc:
+            kind = "infeasible" if exc.kind == "infeasible" else "failed"
+    records = rec.records
+    return PlanOutcome(kind, share, sum(r.iterations for r in records),
+                       sum(r.status == "Maximum_Iterations_Exceeded" for r in records),
+                       len(records))
+
+
 def main(argv=None) -> int:
     """Print each seed's outcome, the tally and the fallback share; exit 1 when any failed.
     With ``--offline CYCLES``: each seed's offline plan of that many cycles instead."""
@@ -273,11 +337,27 @@ def main(argv=None) -> int:
                     help="the offline plan of CYCLES cycles only, per seed")
     ap.add_argument("--seeds", help="these seeds (comma-separated) instead of the first COUNT "
                                     "valid ones")
+    ap.add_argument("--plan", action="store_true",
+                    help="the one-cycle plan only, per seed, with its solves' iterations")
+    ap.add_argument("--sharp", action="store_true",
+                    help="the rectangles' and polygons' corners sharp (with --plan)")
     args = ap.parse_args(argv)
     seeds = ([int(s) for s in args.seeds.split(",")] if args.seeds
              else valid_seeds(args.count))
     tally, flown = collections.Counter(), 0
     t0 = time.process_time()
+    if args.plan:
+        totals = collections.Counter()
+        for seed in seeds:
+            t = time.process_time()
+            out = plan_outcome(seed, args.sharp)
+            tally[out.kind] += 1
+            totals.update(iterations=out.iterations, at_limit=out.at_limit)
+            print(f"seed {seed:3d} ({time.process_time() - t:5.1f} s): {out}", flush=True)
+        print(", ".join(f"{k} {v}" for k, v in sorted(tally.items()))
+              + f"; {totals['iterations']} iterations, {totals['at_limit']} at the iteration "
+              f"limit; {time.process_time() - t0:.1f} s of CPU")
+        return 1 if tally["failed"] else 0
     if args.offline is not None:
         for seed in seeds:
             t = time.process_time()

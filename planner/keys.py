@@ -181,7 +181,10 @@ KEYS = {
                             "Polygon: the vertices."),
         "corner_radius": KeyInfo("m", ">= 0, fitting every corner", ALL,
                                  "Rectangle, polygon: each corner rounded by an arc of this "
-                                 "radius."),
+                                 "radius. The NLP's program (the `optimal` family) sees "
+                                 "corners below 0.2 of the largest radius the edges hold "
+                                 "rounded to that, inside the region; the certificate keeps "
+                                 "the region's own corners."),
         "motion": KeyInfo("", "a `[region.motion]` table, or unset", ALL,
                           "The region's rigid motion (see `region.motion`); unset: static."),
     },

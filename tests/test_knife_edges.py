@@ -169,10 +169,14 @@ REGION_KINDS = {
     "rounded rectangle": {"kind": "rectangle", "center": [0.0, 0.0], "size": [2.4, 1.6],
                           "corner_radius": 0.3},
     "rounded polygon": {"kind": "polygon", "vertices": _PENTAGON, "corner_radius": 0.2},
+    "sharp rectangle": {"kind": "rectangle", "center": [0.0, 0.0], "size": [2.4, 1.6],
+                        "angle": 0.4},
+    "sharp polygon": {"kind": "polygon", "vertices": _PENTAGON},
     "ellipse": {"kind": "ellipse", "center": [0.0, 0.0], "semi_axes": [1.2, 0.7], "angle": 0.5},
 }
-"""One region of each kind inside a circle path of 2 m (the README's ellipse among them), the
-file's other keys fitted as ``optimize`` fits them (:func:`planner.scenario.files.fit_defaults`)."""
+"""One region of each kind inside a circle path of 2 m (the README's ellipse among them; the
+polygons sharp too, as a file without ``corner_radius`` makes them), the file's other keys
+fitted as ``optimize`` fits them (:func:`planner.scenario.files.fit_defaults`)."""
 
 
 def _scenario(kind):
@@ -189,6 +193,8 @@ _SLOW = pytest.mark.slow    # about 3 s (the ellipse: 102 iterations), 5.5 s (co
 
 @pytest.mark.parametrize("kind", ["disk", pytest.param("rounded rectangle", marks=_SLOW),
                                   pytest.param("rounded polygon", marks=_SLOW),
+                                  pytest.param("sharp rectangle", marks=_SLOW),
+                                  pytest.param("sharp polygon", marks=_SLOW),
                                   pytest.param("ellipse", marks=_SLOW), "carrier",
                                   pytest.param("convoy", marks=_SLOW)])
 def test_the_optimal_familys_cold_solve_is_no_knife_edge_on_any_region_kind(kind):

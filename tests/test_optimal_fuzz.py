@@ -11,10 +11,12 @@ SEEDS = [s for s in range(COUNT + 1) if s != 38]
 """The first 40 valid seeds (seed 38 draws a route that the scenario's checks refuse);
 ``test_the_seeds_are_the_first_40_valid_ones`` checks the list."""
 
-KNOWN = {29: "a rounded rectangle from its centre start: the plan's cold solve took 1,710 "
-             "iterations at 9abb92a and ends at the iteration limit since the start's move "
-             "was rewritten (the same start and hold): a knife edge (issue 29)"}
-"""Seeds that fail today, with the reason: strict, so a fix shows. Seed 32 (a thin ellipse,
+KNOWN: dict = {}
+"""Seeds that fail today, with the reason: strict, so a fix shows. Seed 29 (a rectangle with
+corners of 6 mm, from its centre) failed until the program saw sharp corners rounded
+(``planner.nlp.plane_models.CORNER_FLOOR``): every rung of its steady cycle's ``RXS`` ended
+at IPOPT's iteration limit (1,127-1,164 iterations each); it is certified since, in 123.
+Seed 32 (a thin ellipse,
 semi-axes 0.99 x 0.26 m) failed until 8197661: every rung of its steady cycle's plan ended at
 IPOPT's iteration limit or failed condition 6; it is certified since the ellipse's signed
 distance became the same bits alone or in a batch, which moved its solves: a knife edge too.
@@ -62,3 +64,14 @@ def test_the_offline_mode_prints_each_seeds_plan_and_its_status(capsys):
     assert out[0].startswith("seed   9 (") and "certified Solve_Succeeded 0." in out[0]
     assert out[1].startswith("certified 1;")
     assert offline_outcome(38, 1).kind == "invalid"
+
+
+@pytest.mark.slow   # 2 s: one seed's one-cycle plan, its corners made sharp
+def test_the_plan_mode_prints_each_seeds_solves_and_the_sharp_rectangle_certifies(capsys):
+    """Seed 29's rectangle with sharp corners (issue 29's wall until the program saw them
+    rounded): certified, no solve at the iteration limit."""
+    from benchmarks.optimal_fuzz import main
+
+    assert main(["--plan", "--sharp", "--seeds", "29"]) == 0
+    line = capsys.readouterr().out.splitlines()[0]
+    assert "certified share" in line and line.endswith(", 0 at the iteration limit"), line

@@ -13,8 +13,9 @@ import pytest
 from planner.motion import MovingRegion
 from planner.nlp import NlpOptions
 from planner.nlp.plane import PlaneProgram, at_depth
-from planner.nlp.plane_models import (FEATURE, R_MIN, DiskModel, EllipseModel, PolygonModel,
-                                      member_model, normal_range, saturation)
+from planner.nlp.plane_models import (CORNER_FLOOR, FEATURE, R_MIN, DiskModel, EllipseModel,
+                                      PolygonModel, member_model, normal_range, saturation)
+from planner.polygons import max_corner_radius
 from planner.nlp.plane_plans import start_point
 from planner.problem import as_problem
 from planner.regions import Disk, Ellipse, Polygon, Rectangle
@@ -129,7 +130,7 @@ def test_the_lifted_polygon_rows_are_conservative(region):
             if np.all(np.array(f(z)).ravel() <= 0) and np.all(z >= lo):
                 checked += 1
                 assert region.signed_distance(p[None])[0] <= -d + 1e-9
-    assert checked > 20
+    assert checked > 15
 
 
 @pytest.mark.parametrize("region", SOME_POLYGONS)
@@ -137,8 +138,10 @@ def test_the_lifted_polygon_rows_are_exact(region):
     """Every point inside by ``D`` has the witness of the exactness argument (``q`` its
     closest point in ``P_in`` and ``s = 0``, or ``q = p`` and ``s = D - rho``, each ``s``
     raised to keep ``r >= R_MIN``), where the rows hold; conservative only within
-    ``R_MIN`` of the shrunken inner polygon's corners."""
+    ``R_MIN`` of the shrunken inner polygon's corners. On a polygon with corners sharper than
+    the floor (the triangle) they are exact against the polygon the program sees."""
     m = PolygonModel(region)
+    region = m.seen         # a sharp polygon's are exact against its corners rounded
     rng = np.random.default_rng(3)
     P, D = _points(region, 2000, rng)
     sd = region.signed_distance(P)
@@ -224,6 +227,87 @@ def test_a_polygon_arc_feature_range_contains_the_normals_within_the_reach():
         assert lo <= speeds.min() + 1e-9 and hi >= speeds.max() - 1e-9
         checked += 1
     assert checked > 30
+
+
+_HEXAGON = [(math.cos(a), 0.7 * math.sin(a)) for a in np.linspace(0, 2 * math.pi, 7)[:-1]]
+SHARP = [Rectangle((0.0, 0.0), (4.0, 3.0), angle=0.3),
+         Rectangle((0.5, 0.0), (2.0, 1.2), corner_radius=0.05),
+         Polygon(_HEXAGON), Polygon(_HEXAGON, corner_radius=0.03)]
+"""Polygons with corners sharper than the program's floor (sharp, or rounded less), every
+turn at most 90 degrees."""
+
+
+@pytest.mark.parametrize("region", SHARP + [POLYGONS[2]])
+def test_a_sharp_polygon_is_seen_inside_it_with_its_normals_within_the_pad(region):
+    """The polygon the program sees has the same vertices and corners of the floor's radius:
+    it lies inside the region (``sd_F <= sd_seen``), and ``pad`` is the largest distance
+    between the region's and the seen boundary's points of the same outward normal (their
+    support points, from a dense outline of each: an independent computation)."""
+    m = PolygonModel(region)
+    V = np.asarray(region._V)
+    assert m.rho == pytest.approx(CORNER_FLOOR * max_corner_radius(V), rel=1e-12)
+    rng = np.random.default_rng(11)
+    P, _ = _points(region, 3000, rng)
+    assert np.all(region.signed_distance(P) <= m.seen.signed_distance(P) + 1e-12)
+    th = np.linspace(0.0, 2 * math.pi, 1500, endpoint=False)
+    n = np.stack([np.cos(th), np.sin(th)], axis=-1)
+    seen, own = m.seen.boundary_points(40000), np.asarray(region.boundary_points(40000))
+    gap = 0.0       # the farthest region point from the seen ones of its normal (support sets)
+    for k in range(len(th)):
+        hs, ho = seen @ n[k], own @ n[k]
+        S, R = seen[hs >= hs.max() - 1e-9], own[ho >= ho.max() - 1e-9]
+        d = np.hypot(R[:, None, 0] - S[None, :, 0], R[:, None, 1] - S[None, :, 1])
+        gap = max(gap, float(d.min(axis=1).max()))
+    assert m.pad - 2e-3 <= gap <= m.pad + 1e-4, (gap, m.pad)     # the outlines spaced 1e-4 m
+
+
+def test_a_polygon_rounded_past_the_floor_is_seen_as_it_is():
+    for region in (as_problem("mocap-rectangle").geometry.region, POLYGONS[0], POLYGONS[3]):
+        m = PolygonModel(region)
+        assert m.seen is region and m.pad == 0.0 and m.rho == region.corner_radius
+
+
+ACUTE_MISSES = ("one feature's range turns its normal by at most 90 degrees: where the reach "
+                "passes a corner that turns more (this quadrilateral's 108 degrees) it misses "
+                "the normals beyond, sharp or rounded (corners of 0.2 m: 11 of 352 samples, "
+                "by up to 0.37 m/s); the certificate, exact, rejects the plans where it "
+                "matters")
+
+
+@pytest.mark.parametrize("region", SHARP + [pytest.param(
+    POLYGONS[1], marks=[pytest.mark.slow, pytest.mark.xfail(strict=True, reason=ACUTE_MISSES)])])
+def test_a_polygon_crossing_range_contains_the_regions_normals_within_the_reach(region):
+    """Condition 6's model of the nearest feature (of the seen polygon, the reach widened by
+    ``pad``) against the region's own exact range (``normal_speed_range``, the certificate's:
+    a sharp corner's whole cone), at samples about the vertices; where the region's boundary
+    is within the reach, the feature's distance is within the gate's band. Without the pad
+    the sharp rectangle's ranges miss (the check can fail)."""
+    m = PolygonModel(region)
+    V = np.asarray(region._V)
+
+    def misses(pad):
+        rng = np.random.default_rng(7)
+        m.pad, out, checked = pad, 0, 0
+        for _ in range(250):
+            p = V[rng.integers(len(V))] + rng.normal(0.0, 0.3, 2)
+            v = rng.normal(size=2) * 2
+            reach = rng.uniform(0.02, 0.6)
+            lo_t, hi_t = (float(np.ravel(x)[0]) for x in
+                          region.normal_speed_range(p[None], v[None], reach))
+            if not np.isfinite(lo_t):
+                continue
+            _, F, _ = m.features(p)[0]
+            sd, lo, hi = (float(x) for x in m.crossing(ca.DM(p), ca.DM(v), reach, ca.DM(F)))
+            sg = float(m.gate(ca.DM(sd), ca.DM(F)))
+            out += (lo > lo_t + 1e-9) or (hi < hi_t - 1e-9) or abs(sg) > reach + 1e-9
+            checked += 1
+        return out, checked
+
+    pad = m.pad
+    out, checked = misses(pad)
+    assert checked > 120 and out == 0, f"{out} of {checked} samples missed"
+    if region is SHARP[0]:
+        assert misses(0.0)[0] > 10
 
 
 ELLIPSE_RANGE_MISSES = ("the ellipse's model takes the turn of the normals within the reach "

@@ -13,7 +13,7 @@ USAGE = ROOT / "docs" / "usage.md"
 
 
 TESTED = {
-    README: ("my-ellipse", "my-triangle"),
+    README: ("my-ellipse", "my-triangle", "my-sharp-rectangle"),
     USAGE: ("dwellplan.plan(", "planner.plan(", "record_solves", "sweep(", "[grid]"),
     ROOT / "docs" / "own_dynamics.md": ('drift = "expression"', "System("),
     ROOT / "docs" / "own-lab.md": ("[region]", "dwellplan.load_scenario("),
@@ -82,6 +82,25 @@ def test_readme_triangle_file_with_limits_names_the_paper_design_beyond_them(tmp
     line, = [ln for ln in r.stdout.splitlines() if "beyond" in ln]
     assert line.startswith("smootherstep flew beyond the scenario's limits in closed loop "
                            "(peak speed ") and "> 2 m/s, peak acceleration " in line
+
+
+@pytest.mark.slow   # one NLP cycle planned on the README's file (1 s: the quick tier is full)
+def test_readme_sharp_rectangle_file_plans_a_certified_nlp_cycle(tmp_path):
+    """The sharp rectangle's file: its command names it, its corners are sharp, and the NLP
+    plans it (its program sees the corners rounded; the certificate does not)."""
+    from planner import load_scenario, plan
+    from planner.nlp.plane_models import seen_region
+    from planner.problem import as_problem
+
+    text, = [b for b in _blocks("toml") if "my-sharp-rectangle" in b]
+    (tmp_path / "sharp.toml").write_text(text)
+    assert ("`optimize sharp.toml --runs 1 --duration 15 --no-figures` exits 0"
+            in README.read_text())
+    pb = as_problem(load_scenario(tmp_path / "sharp.toml"))
+    region = pb.geometry.region
+    assert region.corner_radius == 0.0 and seen_region(region).corner_radius == 0.25
+    p = plan(pb, design="nlp", cycles=1)
+    assert p.certificate.passed and p.solver.success and p.on_path_share > 0.3
 
 
 def test_every_python_and_toml_block_of_the_docs_is_run_by_a_test():

@@ -292,7 +292,8 @@ class PlaneProgram:
             else:       # beyond the band's outer edge the gate outweighs k2 (sd - reach)
                 rate = -(hi + bm.c * E2s + k2 * sd + kE1 * E1s + bm.dbar * (1.0 + sign))
             # how far beyond the band, smooth: (sd^2 - reach^2) / (2 reach) ~ |sd| - reach
-            gap = (sd * sd - reach * reach) / (2.0 * reach + 1e-9)
+            sg = model.gate(sd, F)
+            gap = (sg * sg - reach * reach) / (2.0 * reach + 1e-9)
             self._con(rate + _GATE * relu(gap), 0.02, ca.inf, f"single crossing {tag}")
 
     def _clear(self, member, samples, h, e1, e2, offset, tag, t0):

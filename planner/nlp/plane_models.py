@@ -10,7 +10,9 @@ Each member of ``F`` gives the program two things (:mod:`planner.nlp.plane`):
   - a disk: ``sqrt(|p - c|^2 + e^2) - R + D`` (conservative by at most ``e``);
   - a rounded polygon ``P_in (+) disk(rho)``, lifted: a point ``q`` and a depth ``s >= 0`` with
     ``A q <= b_in - s``, ``|p - q|^2 <= r^2``, ``r = rho - D + s >= R_MIN`` (exact but at the
-    shrunken inner polygon's corners, where it rounds them by ``R_MIN``);
+    shrunken inner polygon's corners, where it rounds them by ``R_MIN``); a polygon with
+    corners sharper than :data:`CORNER_FLOOR` is seen with them rounded to it, inside it
+    (:func:`seen_region`; conservative there);
   - an ellipse ``x' Q x <= 1``, lifted by the S-lemma: the disk of radius ``D`` about ``p``
     lies in the ellipse exactly when some ``nu`` in ``(0, 1/q_max)`` has
     ``(nu - d^2) prod(1 - q_i nu) - nu sum_i q_i y_i^2 prod_{j != i}(1 - q_j nu) >= 0`` (a
@@ -41,16 +43,19 @@ point (:class:`MovingModel`).
 
 from __future__ import annotations
 
+import functools
 import math
 
 import casadi as ca
 import numpy as np
 
 from ..motion import MovingRegion
-from ..regions import Disk, Ellipse
+from ..polygons import corner_tangents, max_corner_radius
+from ..regions import Disk, Ellipse, Polygon
 
-__all__ = ["FEATURE", "R_MIN", "NU_GAP", "MemberModel", "KeepOut", "DiskModel", "EllipseModel",
-           "PolygonModel", "MovingModel", "member_model", "saturation", "normal_range"]
+__all__ = ["FEATURE", "R_MIN", "CORNER_FLOOR", "NU_GAP", "MemberModel", "KeepOut", "DiskModel",
+           "EllipseModel", "PolygonModel", "MovingModel", "member_model", "seen_region",
+           "seen_signed_distance", "saturation", "normal_range"]
 
 FEATURE = 14
 """Parameters of a crossing feature: ``[arc flag, a (2), b, S (2), T (2), L, W (2), m (2), c]``
@@ -60,6 +65,12 @@ half-span)."""
 
 R_MIN = 1e-2
 """The lifted polygon's least ball radius (m): the squared row never degenerates."""
+
+CORNER_FLOOR = 0.2
+"""A polygon's corners as the program sees them: rounded to at least this fraction of the
+largest radius its edges hold (:class:`PolygonModel`). With sharp corners the membership and
+condition 6's rows turn within millimetres and the solves wander (docs/DESIGN.md, section 5:
+fuzz seed 29's rectangle, corners of 6 mm, hit IPOPT's iteration limit on every rung)."""
 
 NU_GAP = 1e-3
 """The ellipse's S-lemma multiplier ``nu`` stays this far (relative) below ``1 / q_max``."""
@@ -110,6 +121,10 @@ class MemberModel:
 
     def __init__(self, region):
         self.region = region
+
+    def gate(self, sd, F):
+        """The distance condition 6's gate compares with the reach: ``sd`` (the crossing's)."""
+        return sd
 
     def local(self, p, t=None):
         """The point in the region's own frame (a static region's: itself)."""
@@ -252,15 +267,38 @@ class EllipseModel(MemberModel):
 
 
 class PolygonModel(MemberModel):
-    """A rounded convex polygon: lifted membership, condition 6 on one feature (parameters)."""
+    """A rounded convex polygon: lifted membership, condition 6 on one feature (parameters).
+
+    Corners rounded less than :data:`CORNER_FLOOR` of the largest radius the edges hold are
+    seen rounded to it (``seen``: the same vertices, radius ``rho``): that polygon lies inside
+    the region, so its membership rows are conservative, and every normal of the region's
+    boundary is one of the seen boundary's within ``pad = (rho - rho_F) max_i tan(phi_i / 2)``
+    of it (``rho_F`` the region's radius, ``phi_i`` the turns): an arc's normals in condition
+    6 are turned over the reach plus ``pad``, and its gate sees up to ``pad`` less distance
+    outside its circle (:meth:`gate`); an edge lies on the region's edge line and turns at
+    the seen edge's ends, before the region's corner. Keeping out uses the region itself
+    (its support function)."""
 
     def __init__(self, region):
         super().__init__(region)
-        self.rho = float(region.corner_radius)
-        self.A, self.bin = np.asarray(region._A, float), np.asarray(region._bin, float)
-        self.S, self.T, self.L, _ = (np.asarray(x, float) for x in region.edges())
-        self.W = np.asarray(region._W, float)
-        self.centre = np.asarray(region.deepest_point, float)
+        V = np.asarray(region._V, float)
+        rho_f = float(region.corner_radius)
+        seen = seen_region(region)
+        self.seen, self.rho = seen, float(seen.corner_radius)
+        tan_half = corner_tangents(V)
+        self.pad = (self.rho - rho_f) * float(np.max(tan_half))
+        """How far the region's boundary points are from the seen ones of the same normal (m)."""
+        self.edge_turn = (1.0 if self.pad == 0.0
+                          else max(1.0, float(np.max(2.0 / (1.0 + tan_half ** 2)))))
+        """An edge's turn over the seen arc's radius per metre of reach past its end: where the
+        region's corner (turn ``phi``) is sharper than the seen one, ``sin(phi) / tan(phi / 2)
+        = 2 cos(phi / 2)^2`` (at least 1), so that the turn is ``sin(phi)`` where the reach
+        reaches the region's vertex, ``rho tan(phi / 2)`` past the seen edge's end."""
+        self.A, self.bin = np.asarray(seen._A, float), np.asarray(seen._bin, float)
+        self.S, self.T, self.L, _ = (np.asarray(x, float) for x in seen.edges())
+        self.W = np.asarray(seen._W, float)
+        self.centre = np.asarray(seen.deepest_point, float)
+        self._support = (np.asarray(region._W, float), rho_f)
 
     def inside(self, lift, p, D):
         q = lift("lift q", 2, -1e4, 1e4)
@@ -272,8 +310,17 @@ class PolygonModel(MemberModel):
         rows.append(R_MIN - r)
         return rows
 
+    def gate(self, sd, F):
+        """An arc's distance less up to ``pad`` outside its circle (``sd - pad sat(sd /
+        pad)``: the region's boundary is at most ``pad`` nearer there, so the gate is on
+        wherever the region's is); itself inside it, and on an edge (the region's edge line)."""
+        if self.pad == 0.0:
+            return sd
+        return sd - F[0] * self.pad * saturation(_relu(sd) / self.pad)
+
     def support_terms(self, n):
-        return [ca.dot(n, ca.DM(w)) + self.rho for w in self.W]
+        W, rho = self._support
+        return [ca.dot(n, ca.DM(w)) + rho for w in W]
 
     def site_guess(self, p, D):
         """``s`` the least the rows allow, ``q`` the farthest point towards ``p`` on the segment
@@ -332,6 +379,7 @@ class PolygonModel(MemberModel):
         S, T, L, W = F[4:6], F[6:8], F[8], F[9:11]
         m, c = F[11:13], F[13]
         rho = max(self.rho, 1e-3)
+        reach = reach + self.pad * flag     # an arc: the region's normals, the seen within pad
         w = p - W
         r = ca.sqrt(ca.sumsqr(w) + 1e-12)
         off = 4.0 * self.rho * _relu(c - ca.dot(m, w) / r)
@@ -339,7 +387,7 @@ class PolygonModel(MemberModel):
         n = (1.0 - flag) * a + flag * w / r
         tau = ca.dot(T, p - S)
         excess = _relu(reach - tau) + _relu(tau + reach - L)
-        x = ((1.0 - flag) * excess + flag * reach) / rho
+        x = ((1.0 - flag) * self.edge_turn * excess + flag * reach) / rho
         lo, hi = normal_range(n, v, saturation(x))
         # an arc's normals are in its own span too: the bisector turned by the half-span;
         # the tighter of the two ranges, by smooth bounds of min and max that keep outside both
@@ -360,6 +408,7 @@ class MovingModel:
     def __init__(self, member: MovingRegion):
         self.moving = member
         self.base = _static_model(member.region)
+        self.gate = self.base.gate
 
     def local(self, p, t=None):
         return self.moving.to_body(p, t)
@@ -391,6 +440,42 @@ class MovingModel:
         return self.moving.state_to_world(q, zero, zero, t)
 
 
+@functools.lru_cache(maxsize=64)
+def seen_region(region):
+    """The region as the program's rows see it: a polygon whose corners are sharper than
+    :data:`CORNER_FLOOR` of the largest radius its edges hold, with its corners rounded to
+    that (a :class:`~planner.regions.Polygon` of the same vertices, inside it); any other
+    region itself.
+
+    Examples
+    --------
+    >>> from planner.regions import Rectangle
+    >>> seen_region(Rectangle((0.0, 0.0), (4.0, 2.0))).corner_radius
+    0.2
+    >>> r = Rectangle((0.0, 0.0), (4.0, 2.0), corner_radius=0.5)
+    >>> seen_region(r) is r
+    True
+    """
+    if not hasattr(region, "edges"):
+        return region
+    V = np.asarray(region._V, float)
+    rho = CORNER_FLOOR * max_corner_radius(V)
+    if rho <= float(region.corner_radius) * (1.0 + 1e-9):
+        return region
+    return Polygon(tuple(map(tuple, V)), rho)
+
+
+def seen_signed_distance(geometry, p, t, member: int):
+    """``geometry``'s signed distance of ``p`` to its member ``member`` at ``t``, of the
+    region the program sees (:func:`seen_region`): the same where the region is itself, else
+    at least the region's own (the seen polygon lies inside it). Depths that the program's
+    rows must meet at a fixed point (a start, a hold) are measured with it."""
+    shape = geometry.members[member]
+    if isinstance(shape, MovingRegion):
+        return seen_region(shape.region).signed_distance(shape.to_body(p, t))
+    return seen_region(shape).signed_distance(p)
+
+
 def _static_model(region) -> MemberModel:
     if isinstance(region, Disk):
         return DiskModel(region)
@@ -407,6 +492,7 @@ class _Static:
     def __init__(self, model):
         self.base = model
         self.moving = None
+        self.gate = model.gate
 
     def local(self, p, t=None):
         return p

@@ -18,6 +18,7 @@ from .ladder import Attempt, LadderResult, Outcome, best_alternative, climb
 from .offline import STARTS, OfflinePlan
 from .options import NlpOptions
 from .plane import PlaneStart, program
+from .plane_models import seen_region, seen_signed_distance
 from .plane_receding import RecedingFailed, chunks, receding_point, receding_solution
 from .settle import LimitInfeasible, move_time, settle_point
 from .unpack import phases_to_segments
@@ -259,11 +260,13 @@ def settle_at(pb, bm, margin: float, t: float, p, m: int, e1: float, e2: float, 
         if (vmax is not None and vmax <= 0) or (amax is not None and amax <= 0):
             raise PlanningError(f"the region moves as fast as the limits allow the reference "
                                 f"(speed {sv:.4g} m/s, acceleration {sa:.4g} m/s^2)")
-        st = settle_point(member.region, a, bm, e1, e2, margin, vmax, amax, uncertifiable=say,
+        st = settle_point(seen_region(member.region), a, bm, e1, e2, margin, vmax, amax,
+                          uncertifiable=say,
                           limits_note=f" less the region's own speed {sv:.3g} m/s and "
                                       f"acceleration {sa:.3g} m/s^2")
     else:
-        st = settle_point(member, p, bm, e1, e2, margin, vmax, amax, uncertifiable=say)
+        st = settle_point(seen_region(member), p, bm, e1, e2, margin, vmax, amax,
+                          uncertifiable=say)
     deep, T, rest = np.asarray(st.point, float), st.move, st.hold
     if not pb.geometry.moving:
         move = move_segment(t, p, deep, m, vmax, amax)
@@ -421,8 +424,8 @@ class PlanePolicy(Policy):
         a hold where it is, or (when the reach never fits there) a move and a hold where it settles
         (:func:`settle_at`); and their duration."""
         pb, opt, bm = self.problem, self.options, self.cbm
-        depth = -float(pb.geometry.signed_distance(np.asarray(self.state.p, float), t,
-                                                   member=self.member))
+        depth = -float(seen_signed_distance(pb.geometry, np.asarray(self.state.p, float), t,
+                                            self.member))
         hold = float(bm.hold_time(e1, e2, depth - opt.margin))
         if math.isfinite(hold):
             pre = (rest_segments(pb.geometry, t, t + hold, self.state.p, self.member, depth)
@@ -455,8 +458,8 @@ class PlanePolicy(Policy):
         """Take the state and region at the end of the flown segments."""
         self.state = end_state(segs[-1])
         self.member = segs[-1].member
-        self.depth = float(-self.problem.geometry.signed_distance(
-            np.asarray(self.state.p, float), segs[-1].t1, member=self.member))
+        self.depth = float(-seen_signed_distance(
+            self.problem.geometry, np.asarray(self.state.p, float), segs[-1].t1, self.member))
 
     def _cut_at_checkpoint(self, first):
         """The segments up to the next checkpoint, when the phase holds long enough, and the
@@ -587,7 +590,11 @@ def plan_offline_plane(problem, *, cycles: int | None = None, options: NlpOption
     member = pb.start_member
     pos = list(pb.geometry.position)
     if start == "exit":
-        point = pb.point_at_depth(pb.exit_depth(method=options.method), 0.0, member)[pos]
+        depth = pb.exit_depth(method=options.method)
+        point = pb.point_at_depth(depth, 0.0, member)[pos]
+        region = getattr(pb.geometry.members[member], "region", pb.geometry.members[member])
+        if seen_region(region) is not region:   # as deep in the polygon the program sees:
+            point = start_point(pb, depth, member)  # the anchor may be at a sharp corner
         E1, E2 = pb.exit_state()
         hold, e1, e2, pattern, pre = 0.0, E1, E2, "XS" * N, []
     else:
@@ -597,8 +604,8 @@ def plan_offline_plane(problem, *, cycles: int | None = None, options: NlpOption
         # normal crosses a polygon's medial axis (0.708 m against 0.9 m on mocap-rectangle)
         full = pb.point_at_depth(pb.design.cushion, 0.0, member)
         point = np.asarray(full, float)[pos]
-        depth = min(pb.design.cushion, -float(pb.geometry.signed_distance(
-            point, 0.0, member=member)))
+        depth = min(pb.design.cushion, -float(seen_signed_distance(pb.geometry, point, 0.0,
+                                                                   member)))
         E1, E2 = pb.initial_errors(full)
         hold = float(bm.hold_time(E1, E2, depth - 2 * options.margin))
         pattern = "R" + "XS" * N

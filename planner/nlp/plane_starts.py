@@ -23,6 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..kinematics import curve_state, quintic_coefficients
+from .plane_models import seen_signed_distance
 
 __all__ = ["integrate", "continuous", "quintic_guess", "at_depth"]
 
@@ -106,13 +107,14 @@ def quintic_guess(z0, z1, T, n):
 
 
 def at_depth(geo, p, depth, t, m):
-    """``p`` or, where it is shallower than ``depth`` inside member ``m`` at ``t``, the first
-    point that deep on the segment to the member's deepest point (bisection: the depth is
-    concave along it); at most the member's own depth."""
+    """``p`` or, where it is shallower than ``depth`` inside member ``m`` at ``t`` (as the
+    program sees it: :func:`~planner.nlp.plane_models.seen_signed_distance`), the first point
+    that deep on the segment to the member's deepest point (bisection: the depth is concave
+    along it); at most the member's own depth."""
     p = np.asarray(p, float)
 
     def d(x):
-        return -float(geo.signed_distance(x, t, member=m))
+        return -float(seen_signed_distance(geo, x, t, m))
 
     if d(p) >= depth:
         return p
