@@ -68,3 +68,28 @@ def test_show_scenario_toml_is_valid(paper_exp):
     data = tomllib.loads(scenario_to_toml(paper_exp))
     assert data["system"]["drift"] == "zero"
     assert scenario_from_dict(data) == paper_exp
+
+
+_TRIANGLE = {"name": "t", "region": {"kind": "polygon",
+                                     "vertices": [[-1.5, -1.0], [1.8, -0.8], [0.0, 1.7]]},
+             "path": {"kind": "circle", "radius": 2.6, "rate": 0.5},
+             "design": {"cushion": 0.1817}}
+
+
+def test_a_sharp_corner_narrower_than_90_degrees_is_named_with_the_radius_that_fits():
+    """Along an edge's inward normal at a sharp corner of 64.8 degrees the anchor leaves F at
+    any depth: the message names the corner and the corner radius (half the depth) with which
+    every anchor is inside, and that radius loads."""
+    from planner.scenario.files import fit_defaults
+
+    base = BUILTIN_SCENARIOS["paper-simulation"]()
+    with pytest.raises(ScenarioError) as err:
+        fit_defaults(_TRIANGLE, base)
+    msg = str(err.value)
+    assert "F's corner at (0.000, 1.700) is sharp and narrower than 90 degrees (64.8)" in msg
+    assert "region.corner_radius >= 0.0909 m" in msg and "\n" not in msg
+    rounded = dict(_TRIANGLE, region=dict(_TRIANGLE["region"], corner_radius=0.1817 / 2))
+    assert fit_defaults(rounded, base).region.corner_radius == pytest.approx(0.09085)
+    # a right angle keeps its anchors on the boundary at worst: no hint, it loads
+    square = dict(_TRIANGLE, region={"kind": "rectangle", "center": [0, 0], "size": [2, 2]})
+    assert fit_defaults(square, base).region.corner_radius == 0.0

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
+from ..polygons import corner_tangents
 from ..reachable import DriftConstants, drift_constants
 from ..shapes import Shapes, anchors, build_shapes, extent, member_accel, member_speed, still
 from .sections import Bounds, DesignSettings, Disturbance, Gains, Limits, Simulation, System
@@ -305,9 +306,15 @@ class Scenario:
                    else region.signed_distance(pts)) > 1e-9
             if np.any(out):
                 k = int(np.argmax(out))
+                corner = None if moving else _acute_corner(region, foot[k], depth)
+                fix = "lower it" if corner is None else (
+                    f"F's corner at ({corner[0]:.3f}, {corner[1]:.3f}) is sharp and narrower "
+                    f"than 90 degrees ({corner[2]:.1f}), where the inward normal leaves F at "
+                    f"any depth: round its corners, region.corner_radius >= {depth / 2:.3g} m "
+                    f"(half the depth)")
                 fail(name, depth, f"the point {depth:g} m deep along the inward normal leaves "
                                    f"F at t = {ts[k]:.3f} s (at ({pts[k, 0]:.3f}, "
-                                   f"{pts[k, 1]:.3f})): lower it")
+                                   f"{pts[k, 1]:.3f})): {fix}")
         if self.limits.speed is not None and self.limits.speed <= path.peak_speed:
             fail("limits.speed", self.limits.speed,
                   f"the path itself moves at {path.peak_speed:g} m/s: the limit must exceed it")
@@ -334,3 +341,24 @@ class Scenario:
                 fail("bounds.V_T", b.V_T,
                       f"the high-gain observer only guarantees ||e2|| -> {floor:.4g}: "
                       f"V_T must exceed {floor ** 2 / 2:.4g}")
+
+
+def _acute_corner(region, foot, depth):
+    """``(x, y, interior angle in degrees)`` of a sharp polygon corner narrower than 90
+    degrees whose anchors leave ``F`` at ``depth`` from the boundary point ``foot``, else
+    ``None``: along an edge's inward normal from ``u`` before the corner (interior angle
+    ``theta``), the other edge is crossed beyond ``u tan(theta)`` deep, so within ``depth /
+    tan(theta)`` of it (and at it, at any depth). With the corners rounded by ``r >= depth /
+    2`` every anchor stays inside: from the arc, ``r`` to its centre (inside) and at most
+    ``r`` on; from an edge at the arc's tangent point, ``r cot(theta / 2) tan(theta) >= 2 r``.
+    """
+    for m in getattr(region, "members", (region,)):
+        V = getattr(m, "_V", None)
+        if V is None or m.corner_radius > 0:
+            continue
+        V = np.asarray(V, float)
+        theta = np.pi - 2.0 * np.arctan(corner_tangents(V))
+        u = np.hypot(*(V - np.asarray(foot, float)).T)
+        for i in np.flatnonzero((theta < 0.5 * np.pi) & (u <= depth / np.tan(theta) + 1e-9)):
+            return float(V[i][0]), float(V[i][1]), float(np.degrees(theta[i]))
+    return None
