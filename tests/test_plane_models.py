@@ -237,7 +237,12 @@ SHARP = [Rectangle((0.0, 0.0), (4.0, 3.0), angle=0.3),
 turn at most 90 degrees."""
 
 
-@pytest.mark.parametrize("region", SHARP + [POLYGONS[2]])
+_SLOW_SHARP = [SHARP[0]] + [pytest.param(r, marks=pytest.mark.slow) for r in SHARP[1:]]
+"""The sharp rectangle in the quick tier, the others (0.3-0.5 s each) in the full run."""
+
+
+@pytest.mark.parametrize("region", _SLOW_SHARP + [pytest.param(POLYGONS[2],
+                                                               marks=pytest.mark.slow)])
 def test_a_sharp_polygon_is_seen_inside_it_with_its_normals_within_the_pad(region):
     """The polygon the program sees has the same vertices and corners of the floor's radius:
     it lies inside the region (``sd_F <= sd_seen``), and ``pad`` is the largest distance
@@ -274,7 +279,7 @@ ACUTE_MISSES = ("one feature's range turns its normal by at most 90 degrees: whe
                 "matters")
 
 
-@pytest.mark.parametrize("region", SHARP + [pytest.param(
+@pytest.mark.parametrize("region", _SLOW_SHARP + [pytest.param(
     POLYGONS[1], marks=[pytest.mark.slow, pytest.mark.xfail(strict=True, reason=ACUTE_MISSES)])])
 def test_a_polygon_crossing_range_contains_the_regions_normals_within_the_reach(region):
     """Condition 6's model of the nearest feature (of the seen polygon, the reach widened by

@@ -440,7 +440,6 @@ class MovingModel:
         return self.moving.state_to_world(q, zero, zero, t)
 
 
-@functools.lru_cache(maxsize=64)
 def seen_region(region):
     """The region as the program's rows see it: a polygon whose corners are sharper than
     :data:`CORNER_FLOOR` of the largest radius its edges hold, with its corners rounded to
@@ -458,10 +457,17 @@ def seen_region(region):
     """
     if not hasattr(region, "edges"):
         return region
+    rounded = _rounded(region)
+    return region if rounded is None else rounded
+
+
+@functools.lru_cache(maxsize=64)
+def _rounded(region):
+    """The seen polygon of :func:`seen_region`, ``None`` where the region is rounded enough."""
     V = np.asarray(region._V, float)
     rho = CORNER_FLOOR * max_corner_radius(V)
     if rho <= float(region.corner_radius) * (1.0 + 1e-9):
-        return region
+        return None
     return Polygon(tuple(map(tuple, V)), rho)
 
 
