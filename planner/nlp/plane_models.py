@@ -275,9 +275,10 @@ class PolygonModel(MemberModel):
     boundary is one of the seen boundary's within ``pad = (rho - rho_F) max_i tan(phi_i / 2)``
     of it (``rho_F`` the region's radius, ``phi_i`` the turns): an arc's normals in condition
     6 are turned over the reach plus ``pad``, and its gate sees up to ``pad`` less distance
-    outside its circle (:meth:`gate`); an edge lies on the region's edge line and turns at
-    the seen edge's ends, before the region's corner. Keeping out uses the region itself
-    (its support function)."""
+    outside its circle (:meth:`gate`); an edge lies on the region's edge line and turns from
+    the seen edge's ends, before the region's corner, ``edge_turn`` times faster where that
+    corner turns less than 90 degrees. Keeping out uses the region itself (its support
+    function)."""
 
     def __init__(self, region):
         super().__init__(region)
@@ -286,14 +287,14 @@ class PolygonModel(MemberModel):
         seen = seen_region(region)
         self.seen, self.rho = seen, float(seen.corner_radius)
         tan_half = corner_tangents(V)
+        # how far the region's boundary points are from the seen ones of the same normal (m)
         self.pad = (self.rho - rho_f) * float(np.max(tan_half))
-        """How far the region's boundary points are from the seen ones of the same normal (m)."""
+        # an edge's turn per metre of reach past its end, over the seen radius: where the
+        # region's corner (turn phi) is sharper than the seen one, sin(phi) / tan(phi / 2) =
+        # 2 cos(phi / 2)^2 (at least 1), so that it is sin(phi) where the reach gets to the
+        # region's vertex, rho tan(phi / 2) past the seen edge's end
         self.edge_turn = (1.0 if self.pad == 0.0
                           else max(1.0, float(np.max(2.0 / (1.0 + tan_half ** 2)))))
-        """An edge's turn over the seen arc's radius per metre of reach past its end: where the
-        region's corner (turn ``phi``) is sharper than the seen one, ``sin(phi) / tan(phi / 2)
-        = 2 cos(phi / 2)^2`` (at least 1), so that the turn is ``sin(phi)`` where the reach
-        reaches the region's vertex, ``rho tan(phi / 2)`` past the seen edge's end."""
         self.A, self.bin = np.asarray(seen._A, float), np.asarray(seen._bin, float)
         self.S, self.T, self.L, _ = (np.asarray(x, float) for x in seen.edges())
         self.W = np.asarray(seen._W, float)
@@ -311,8 +312,8 @@ class PolygonModel(MemberModel):
         return rows
 
     def gate(self, sd, F):
-        """An arc's distance less up to ``pad`` outside its circle (``sd - pad sat(sd /
-        pad)``: the region's boundary is at most ``pad`` nearer there, so the gate is on
+        """An arc's distance less up to ``pad`` outside its circle (``sd - pad sat(relu(sd)
+        / pad)``: the region's boundary is at most ``pad`` nearer there, so the gate is on
         wherever the region's is); itself inside it, and on an edge (the region's edge line)."""
         if self.pad == 0.0:
             return sd
