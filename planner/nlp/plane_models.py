@@ -409,13 +409,15 @@ class MovingModel:
     def __init__(self, member: MovingRegion):
         self.moving = member
         self.base = _static_model(member.region)
-        self.gate = self.base.gate
 
     def local(self, p, t=None):
         return self.moving.to_body(p, t)
 
     def features(self, q):
         return self.base.features(q)
+
+    def gate(self, sd, F):
+        return self.base.gate(sd, F)
 
     def site_guess(self, p, D):
         return self.base.site_guess(p, D)
@@ -499,13 +501,15 @@ class _Static:
     def __init__(self, model):
         self.base = model
         self.moving = None
-        self.gate = model.gate
 
     def local(self, p, t=None):
         return p
 
     def features(self, q):
         return self.base.features(q)
+
+    def gate(self, sd, F):
+        return self.base.gate(sd, F)
 
     def site_guess(self, p, D):
         return self.base.site_guess(p, D)
